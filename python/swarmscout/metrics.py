@@ -1,0 +1,227 @@
+"""Mission metrics over runs (MODEL.md section 8), with confidence intervals.
+
+``summarize`` turns per-run records (see docs/dev/contracts.md) into one row per target
+duration t_d. Probabilities carry a 95% Wilson interval whose ``n`` is the number of runs in
+the condition; mean times carry ``mean +- 1.96 s / sqrt(n)``. Times are in seconds.
+
+>>> import pandas as pd
+>>> rec = pd.DataFrame({"t_detect": [10.0, 50.0, float("nan")],
+...                     "immediate": [True, False, False],
+...                     "t_notify": [10.0, 80.0, float("nan")]})
+>>> s = summarize(rec, [60.0, 100.0])
+>>> s[["t_d", "runs", "detections", "p_detect", "p_notify", "time_mission"]].round(3).to_string(index=False)
+'  t_d  runs  detections  p_detect  p_notify  time_mission\\n 60.0     3           2     0.667       0.5          10.0\\n100.0     3           2     0.667       1.0          45.0'
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from numpy.typing import ArrayLike, NDArray
+
+__all__ = [
+    "METRICS",
+    "PROBABILITIES",
+    "TIMES",
+    "mean_interval",
+    "metrics_to_json",
+    "summarize",
+    "wilson_interval",
+]
+
+#: Metric names in table order.
+METRICS: tuple[str, ...] = (
+    "p_detect",
+    "p_notify_immediate",
+    "p_notify_later",
+    "p_notify",
+    "p_success",
+    "time_detect",
+    "time_notify",
+    "time_notify_later",
+    "time_mission",
+)
+#: The probabilities among :data:`METRICS` (Wilson intervals).
+PROBABILITIES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("p_"))
+#: The mean times among :data:`METRICS` (s; normal intervals).
+TIMES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("time_"))
+
+_Z95 = 1.959963984540054
+
+
+def wilson_interval(
+    k: ArrayLike, n: ArrayLike, z: float = _Z95
+) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+    """Wilson score interval for a binomial proportion k / n.
+
+    Args:
+        k: successes (count), scalar or array.
+        n: trials (count), broadcast with ``k``.
+        z: standard normal quantile (1.96 for 95%).
+
+    Returns:
+        ``(lo, hi)`` arrays, NaN where ``n == 0``.
+
+    >>> lo, hi = wilson_interval(5, 10)
+    >>> round(float(lo), 4), round(float(hi), 4)
+    (0.2366, 0.7634)
+    """
+    k = np.asarray(k, dtype=float)
+    n = np.asarray(n, dtype=float)
+    k, n = np.broadcast_arrays(k, n)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        p = k / n
+        z2 = z * z
+        denom = 1.0 + z2 / n
+        centre = (p + z2 / (2.0 * n)) / denom
+        half = z * np.sqrt(np.maximum(p * (1.0 - p) / n + z2 / (4.0 * n * n), 0.0)) / denom
+        lo = np.where(n > 0, np.clip(centre - half, 0.0, 1.0), np.nan)
+        hi = np.where(n > 0, np.clip(centre + half, 0.0, 1.0), np.nan)
+    # the exact edges (k = 0 or k = n) are 0 and 1 up to rounding
+    lo = np.where((n > 0) & (k <= 0), 0.0, lo)
+    hi = np.where((n > 0) & (k >= n), 1.0, hi)
+    return lo, hi
+
+
+def mean_interval(values: ArrayLike, z: float = _Z95) -> tuple[float, float, float, int]:
+    """Sample mean with a normal interval ``mean +- z s / sqrt(n)`` (s with ddof = 1).
+
+    Non-finite values are dropped. ``n = 1`` gives ``[mean, mean]``; ``n = 0`` gives NaNs.
+
+    Returns:
+        ``(mean, lo, hi, n)`` in the unit of ``values``.
+
+    >>> mean_interval([1.0, 2.0, 3.0])[:3] == (2.0, 2.0 - 1.959963984540054 / 3**0.5, 2.0 + 1.959963984540054 / 3**0.5)
+    True
+    >>> mean_interval([])
+    (nan, nan, nan, 0)
+    """
+    v = np.asarray(values, dtype=float).ravel()
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return (math.nan, math.nan, math.nan, 0)
+    mean = float(v.mean())
+    if n == 1:
+        return (mean, mean, mean, 1)
+    half = z * float(v.std(ddof=1)) / math.sqrt(n)
+    return (mean, mean - half, mean + half, n)
+
+
+def _column(records: pd.DataFrame, name: str, dtype: Any) -> NDArray[Any]:
+    """A records column as a plain numpy array (nullable values become NaN / False)."""
+    col = records[name]
+    if dtype is bool:
+        return col.fillna(False).to_numpy(dtype=bool)
+    return pd.to_numeric(col, errors="coerce").to_numpy(dtype=float, na_value=np.nan)
+
+
+def _summarize_one(t_detect: NDArray[np.float64], immediate: NDArray[np.bool_], t_notify: NDArray[np.float64], t_d: float) -> dict[str, float]:
+    """The metrics of one target duration t_d (s) from per-run arrays."""
+    runs = int(t_detect.size)
+    with np.errstate(invalid="ignore"):
+        detected = t_detect <= t_d  # NaN compares False
+        notified = t_notify <= t_d
+    notified_now = immediate & detected
+    notified_later = ~immediate & notified
+    n_det = int(detected.sum())
+    row: dict[str, float] = {"t_d": float(t_d), "runs": runs, "detections": n_det}
+
+    counts = {
+        "p_detect": (int(detected.sum()), runs),
+        "p_notify_immediate": (int(notified_now.sum()), n_det),
+        "p_notify_later": (int(notified_later.sum()), n_det),
+        "p_notify": (int(notified.sum()), n_det),
+        "p_success": (int(notified.sum()), runs),
+    }
+    for name, (k, n) in counts.items():
+        lo, hi = wilson_interval(k, n)
+        row[name] = k / n if n > 0 else math.nan
+        row[f"{name}_lo"] = float(lo)
+        row[f"{name}_hi"] = float(hi)
+        row[f"{name}_n"] = n
+
+    samples = {
+        "time_detect": t_detect[detected],
+        "time_notify": (t_notify - t_detect)[notified],
+        "time_notify_later": (t_notify - t_detect)[notified_later],
+        "time_mission": t_notify[notified],
+    }
+    for name, values in samples.items():
+        mean, lo, hi, n = mean_interval(values)
+        row[name], row[f"{name}_lo"], row[f"{name}_hi"], row[f"{name}_n"] = mean, lo, hi, n
+    return row
+
+
+def summary_columns() -> list[str]:
+    """Column names of :func:`summarize`'s table, in order."""
+    cols = ["t_d", "runs", "detections"]
+    for m in METRICS:
+        cols += [m, f"{m}_lo", f"{m}_hi", f"{m}_n"]
+    return cols
+
+
+def summarize(records: pd.DataFrame, target_durations: Iterable[float] | float) -> pd.DataFrame:
+    """Metrics per target duration (MODEL.md section 8, docs/dev/contracts.md).
+
+    Args:
+        records: per-run records with columns ``t_detect`` (s, NaN if never), ``immediate``
+            (bool) and ``t_notify`` (s, NaN if never); with a ``t_d`` column, only the rows of
+            each requested t_d are used.
+        target_durations: the t_d values (s).
+
+    Returns:
+        One row per t_d: ``t_d, runs, detections`` and, for every metric m of :data:`METRICS`,
+        ``m, m_lo, m_hi, m_n`` (``m_n`` the number of runs in the condition). NaN where n = 0.
+    """
+    durations: Sequence[float] = (
+        [float(target_durations)] if np.isscalar(target_durations) else [float(t) for t in target_durations]  # type: ignore[arg-type]
+    )
+    rows = []
+    for t_d in durations:
+        sub = records
+        if "t_d" in records.columns:
+            sub = records[np.isclose(records["t_d"].to_numpy(dtype=float), t_d, rtol=1e-12, atol=0.0)]
+        rows.append(
+            _summarize_one(
+                _column(sub, "t_detect", float),
+                _column(sub, "immediate", bool),
+                _column(sub, "t_notify", float),
+                t_d,
+            )
+        )
+    out = pd.DataFrame(rows, columns=summary_columns())
+    int_cols = ["runs", "detections"] + [f"{m}_n" for m in METRICS]
+    return out.astype({c: "int64" for c in int_cols})
+
+
+def _finite_or_none(x: Any) -> float | None:
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def metrics_to_json(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
+    """A :func:`summarize` table as a JSON-ready dict keyed by ``"%g" % t_d``.
+
+    Each entry holds, per metric m, ``m`` (value), ``m_ci`` ([lo, hi]) and ``m_n`` (int);
+    NaN becomes None (JSON null). Also ``runs`` and ``detections``.
+
+    >>> import pandas as pd
+    >>> rec = pd.DataFrame({"t_detect": [float("nan")], "immediate": [False], "t_notify": [float("nan")]})
+    >>> j = metrics_to_json(summarize(rec, [300]))
+    >>> j["300"]["p_detect"], j["300"]["p_notify"], j["300"]["p_notify_ci"], j["300"]["p_notify_n"]
+    (0.0, None, [None, None], 0)
+    """
+    out: dict[str, dict[str, Any]] = {}
+    for _, row in summary.iterrows():
+        entry: dict[str, Any] = {"runs": int(row["runs"]), "detections": int(row["detections"])}
+        for m in METRICS:
+            entry[m] = _finite_or_none(row[m])
+            entry[f"{m}_ci"] = [_finite_or_none(row[f"{m}_lo"]), _finite_or_none(row[f"{m}_hi"])]
+            entry[f"{m}_n"] = int(row[f"{m}_n"])
+        out["%g" % float(row["t_d"])] = entry
+    return out
