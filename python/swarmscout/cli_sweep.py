@@ -1,0 +1,97 @@
+"""``swarmscout sweep``: run every point of a sweep file, print a summary of the aggregate."""
+
+from __future__ import annotations
+
+import math
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING, Optional
+
+import typer
+
+from .errors import SwarmscoutError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+#: Rows of the aggregate shown on the terminal (the full table is in OUT/aggregate.csv).
+MAX_ROWS = 40
+
+
+def _fmt(value: float, digits: int = 3) -> str:
+    return "-" if value is None or (isinstance(value, float) and math.isnan(value)) else f"{value:.{digits}g}"
+
+
+def summary_table(aggregate: "pd.DataFrame", varied: list[str], max_rows: int = MAX_ROWS) -> object:
+    """A rich Table: the varied parameters, t_d, runs, and the main metrics with intervals."""
+    from rich.table import Table
+
+    table = Table(show_edge=False, header_style="bold")
+    cols = ["point", *varied, "t_d", "runs"]
+    for c in cols:
+        table.add_column(c, justify="right")
+    metrics = [m for m in ("p_detect", "p_success", "time_notify") if m in aggregate]
+    for m in metrics:
+        table.add_column(m + (" [95% CI]" if f"{m}_lo" in aggregate else ""), justify="right")
+    for _, row in aggregate.head(max_rows).iterrows():
+        cells = [str(row[c]) if not isinstance(row[c], float) else _fmt(row[c], 6) for c in cols]
+        for m in metrics:
+            text = _fmt(row[m])
+            if f"{m}_lo" in aggregate:
+                text += f" [{_fmt(row[f'{m}_lo'])}, {_fmt(row[f'{m}_hi'])}]"
+            cells.append(text)
+        table.add_row(*cells)
+    return table
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``sweep`` command to the swarmscout CLI."""
+
+    @app.command("sweep")
+    def sweep_command(
+        sweep_file: Path = typer.Argument(..., help="Sweep TOML file: [sweep] settings and a [scenario] with lists."),
+        runs: Optional[int] = typer.Option(None, "--runs", help="Runs per point (overrides the file)."),
+        seed: Optional[int] = typer.Option(None, "--seed", help="Seed, the same for every point (overrides the file)."),
+        out: Optional[Path] = typer.Option(
+            None, "--out", help="Results folder (resumable: rerun the same command to continue)."
+        ),
+        backend: str = typer.Option("local", "--backend", help="Where tasks run: local, dask or ray."),
+        workers: Optional[int] = typer.Option(
+            None, "--workers", help="Local threads (local) or local worker processes (dask)."
+        ),
+        scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Existing Dask scheduler, tcp://HOST:PORT."),
+        address: Optional[str] = typer.Option(None, "--address", help="Existing Ray cluster (auto or ray://HOST:PORT)."),
+        task_runs: Optional[int] = typer.Option(None, "--task-runs", help="Runs per task (default 250)."),
+        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or messages on stderr."),
+    ) -> None:
+        """Run every combination of a sweep; write per-run and aggregate tables to --out."""
+        from rich.console import Console
+
+        from .sweep import sweep
+
+        if backend not in ("local", "dask", "ray"):
+            raise SwarmscoutError(f"--backend `{backend}` is unknown", "use local, dask or ray")
+        res = sweep(
+            sweep_file,
+            runs=runs,
+            seed=seed,
+            out=out,
+            backend=backend,
+            task_runs=task_runs,
+            workers=workers,
+            scheduler=scheduler,
+            address=address,
+            progress=not quiet,
+        )
+        console = Console(file=sys.stdout, width=160)
+        if len(res.aggregate):
+            console.print(summary_table(res.aggregate, res.sweep.varied))
+            if len(res.aggregate) > MAX_ROWS:
+                console.print(f"... {len(res.aggregate) - MAX_ROWS} more rows" + (f" in {out}/aggregate.csv" if out else ""))
+        if not quiet:
+            where = f"; tables in {out}/ (runs.parquet, aggregate.parquet, aggregate.csv)" if out else ""
+            print(
+                f"{len(res.sweep.points)} points x {res.sweep.runs} runs: {res.tasks_run} tasks run, "
+                f"{res.tasks_skipped} resumed{where}",
+                file=sys.stderr,
+            )

@@ -1,0 +1,46 @@
+"""Executors: where the tasks of a sweep run.
+
+``get_executor("local" | "dask" | "ray", ...)`` builds one; all share :class:`Executor`.
+Backends are imported lazily, so ``dask`` and ``ray`` are only needed when used.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from ..errors import SwarmscoutError
+from .base import Executor
+
+BACKENDS = ("local", "dask", "ray")
+
+
+def get_executor(
+    backend: "str | Executor" = "local",
+    workers: int | None = None,
+    scheduler: str | None = None,
+    address: str | None = None,
+    **kwargs: Any,
+) -> Executor:
+    """An executor for ``backend``; an :class:`Executor` instance is returned as is."""
+    if isinstance(backend, Executor):
+        return backend
+    if scheduler and backend != "dask":
+        raise SwarmscoutError(f"--scheduler is an option of the dask backend, not of `{backend}`", "add --backend dask")
+    if address and backend != "ray":
+        raise SwarmscoutError(f"--address is an option of the ray backend, not of `{backend}`", "add --backend ray")
+    if backend == "local":
+        from .local import LocalExecutor
+
+        return LocalExecutor(workers=workers)
+    if backend == "dask":
+        from .dask import DaskExecutor
+
+        return DaskExecutor(workers=workers, scheduler=scheduler, **kwargs)
+    if backend == "ray":
+        from .ray import RayExecutor
+
+        return RayExecutor(address=address, workers=workers, **kwargs)
+    raise SwarmscoutError(f"unknown backend `{backend}`", "backend must be one of " + ", ".join(BACKENDS))
+
+
+__all__ = ["BACKENDS", "Executor", "get_executor"]

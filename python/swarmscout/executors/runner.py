@@ -1,0 +1,181 @@
+"""Runs a :class:`~swarmscout.sweep.Sweep`: plans tasks, resumes, runs, assembles the tables."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, Callable
+
+from .. import __version__
+from ..errors import EngineError, ResultsError
+from . import get_executor
+from .base import Executor
+from .progress import SweepProgress
+from .store import ResultsFolder
+from .task import TaskSpec, read_task_frame, run_task
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
+
+    from ..sweep import Sweep, SweepResult
+
+
+def plan_tasks(runs: int, task_runs: int, done: list[tuple[int, int]]) -> list[tuple[int, int]]:
+    """Run ranges ``[a, b)`` covering ``[0, runs)`` minus the ``done`` ranges.
+
+    Ranges follow the grid of multiples of ``task_runs``, so a resumed sweep plans the same
+    tasks as the interrupted one; what is done with another task size is simply not redone.
+    """
+    gaps: list[tuple[int, int]] = []
+    cursor = 0
+    for a, b in sorted(done):
+        if a > cursor:
+            gaps.append((cursor, min(a, runs)))
+        cursor = max(cursor, b)
+        if cursor >= runs:
+            break
+    if cursor < runs:
+        gaps.append((cursor, runs))
+    out = []
+    for a, b in gaps:
+        if a >= b:
+            continue
+        start = a
+        while start < b:
+            end = min(b, (start // task_runs + 1) * task_runs)
+            out.append((start, end))
+            start = end
+    return out
+
+
+def _specs(
+    sw: "Sweep", task_runs: int, done: dict[int, list[tuple[int, int, Path]]], out: Path | None, engine: Any
+) -> list[TaskSpec]:
+    fp = sw.fingerprint()
+    specs = []
+    for p in sw.points:
+        ranges = plan_tasks(sw.runs, task_runs, [(a, b) for a, b, _ in done.get(p.index, [])])
+        for a, b in ranges:
+            specs.append(
+                TaskSpec(
+                    point=p.index, first_run=a, end_run=b, seed=sw.seed, scenario=p.scenario,
+                    params=p.params, target_durations=sw.target_durations, fingerprint=fp,
+                    version=__version__, out_dir=str(out / "tasks") if out else None,
+                    engine=engine,
+                )
+            )
+    return specs
+
+
+def _point_frame(sw: "Sweep", point: int, parts: list[tuple[int, int, Any]]) -> "pd.DataFrame":
+    """The records of one point from its task parts (frames or files), in run order."""
+    import pandas as pd
+
+    parts = sorted((a, b, src) for a, b, src in parts if a < sw.runs)
+    cursor = 0
+    for a, b, _ in parts:
+        if a != cursor:
+            kind = "overlap" if a < cursor else "gap"
+            raise ResultsError(
+                f"point {point}: the task files {kind} at run {min(a, cursor)}",
+                "tasks of two different task sizes were written concurrently; delete the point's files "
+                "(tasks/p%06d_*) and resume" % point,
+            )
+        cursor = b
+    if cursor < sw.runs:
+        raise EngineError(f"point {point}: runs {cursor}..{sw.runs - 1} are missing after the sweep")
+    frames = [src if isinstance(src, pd.DataFrame) else read_task_frame(src) for _, _, src in parts]
+    frame = pd.concat(frames, ignore_index=True) if len(frames) > 1 else frames[0]
+    frame = frame[frame["run"] < sw.runs]
+    frame = frame.sort_values("run", kind="stable").reset_index(drop=True)
+    return frame
+
+
+def _with_params(sw: "Sweep", point: int, frame: "pd.DataFrame") -> "pd.DataFrame":
+    frame = frame.copy()
+    params = sw.points[point].params
+    frame.insert(0, "point", point)
+    frame["point"] = frame["point"].astype("int64")
+    for i, (k, v) in enumerate(params.items(), start=1):
+        frame.insert(i, k, v)
+    return frame
+
+
+def _summarize() -> Callable[..., "pd.DataFrame"] | None:
+    try:
+        from ..metrics import summarize
+    except ImportError as err:
+        warnings.warn(f"swarmscout.metrics is not available ({err}); no aggregate table", stacklevel=3)
+        return None
+    return summarize
+
+
+def assemble(sw: "Sweep", parts: dict[int, list[tuple[int, int, Any]]]) -> tuple["pd.DataFrame", "pd.DataFrame"]:
+    """(records, aggregate) from every point's task parts."""
+    import pandas as pd
+
+    summarize = _summarize()
+    records, aggregates = [], []
+    for p in sw.points:
+        frame = _point_frame(sw, p.index, parts.get(p.index, []))
+        records.append(_with_params(sw, p.index, frame))
+        if summarize is not None:
+            aggregates.append(_with_params(sw, p.index, summarize(frame, list(sw.target_durations))))
+    rec = pd.concat(records, ignore_index=True)
+    agg = pd.concat(aggregates, ignore_index=True) if aggregates else pd.DataFrame()
+    return rec, agg
+
+
+def run_sweep(
+    sw: "Sweep",
+    out: Path | None,
+    backend: "str | Executor",
+    task_runs: int,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    engine: Callable[..., Any] | str | None = None,
+) -> "SweepResult":
+    """Run (or resume) ``sw``; see :func:`swarmscout.sweep.sweep`."""
+    from ..sweep import SweepResult
+
+    folder = ResultsFolder(out, sw).open(task_runs) if out is not None else None
+    try:
+        done = folder.finished() if folder is not None else {}
+        parts: dict[int, list[tuple[int, int, Any]]] = {
+            p: [(a, b, path) for a, b, path in items] for p, items in done.items()
+        }
+        skipped = sum(len(v) for v in done.values())
+        specs = _specs(sw, task_runs, done, out, engine)
+        if specs:
+            own = not isinstance(backend, Executor)
+            executor = get_executor(backend, workers=workers, scheduler=scheduler, address=address)
+            try:
+                specs = [replace(s, threads=executor.engine_threads) for s in specs]
+                if progress:
+                    print(
+                        f"{sw.name}: {len(sw.points)} points x {sw.runs} runs, {len(specs)} tasks to run"
+                        + (f", {skipped} already done" if skipped else "")
+                        + f", on {executor.describe()}",
+                        file=sys.stderr,
+                    )
+                with SweepProgress(len(specs) + skipped, skipped, enabled=progress, label=sw.name) as bar:
+                    for res in executor.map_tasks(run_task, specs):
+                        src = res.frame if res.frame is not None else Path(res.path or "")
+                        parts.setdefault(res.point, []).append((res.first_run, res.end_run, src))
+                        bar.advance(res.runs)
+            finally:
+                if own:
+                    executor.close()
+        records, aggregate = assemble(sw, parts)
+        if folder is not None:
+            folder.write_tables(records, aggregate)
+            folder.write_manifest(task_runs, complete=True)
+            folder.remove_temporaries()
+        return SweepResult(sw, records, aggregate, out, tasks_run=len(specs), tasks_skipped=skipped)
+    finally:
+        if folder is not None:
+            folder.close()
