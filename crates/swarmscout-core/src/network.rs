@@ -1,0 +1,292 @@
+//! Positions in; disc graph, neighbour sets and shortest-hop routes to the base station out.
+//! No motion. Uses a uniform grid above a few dozen drones, so that the work per node stays
+//! flat when the swarm grows at constant density.
+
+use crate::geometry::dist2;
+
+/// Below this many drones, a plain scan beats building the grid.
+const BRUTE_FORCE_BELOW: usize = 48;
+/// Cap on grid cells per side (memory bound for tiny ranges in huge areas).
+const MAX_CELLS_PER_SIDE: usize = 2048;
+
+/// A uniform bucket grid over the points; cells of side >= the query radius.
+#[derive(Default, Clone, Debug)]
+pub struct Grid {
+    cell: f64,
+    x0: f64,
+    y0: f64,
+    nx: usize,
+    ny: usize,
+    start: Vec<u32>,
+    items: Vec<u32>,
+    cell_of: Vec<u32>,
+    brute: bool,
+    n: usize,
+}
+
+impl Grid {
+    /// Bucket the points with cells of side at least `cell`.
+    pub fn build(&mut self, xs: &[f64], ys: &[f64], cell: f64) {
+        let n = xs.len();
+        self.n = n;
+        self.brute = n < BRUTE_FORCE_BELOW;
+        if self.brute {
+            return;
+        }
+        let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for i in 0..n {
+            xmin = xmin.min(xs[i]);
+            xmax = xmax.max(xs[i]);
+            ymin = ymin.min(ys[i]);
+            ymax = ymax.max(ys[i]);
+        }
+        let extent = (xmax - xmin).max(ymax - ymin).max(1e-9);
+        let cell = cell.max(extent / MAX_CELLS_PER_SIDE as f64);
+        self.cell = cell;
+        self.x0 = xmin;
+        self.y0 = ymin;
+        self.nx = ((xmax - xmin) / cell).floor() as usize + 1;
+        self.ny = ((ymax - ymin) / cell).floor() as usize + 1;
+        let cells = self.nx * self.ny;
+        self.start.clear();
+        self.start.resize(cells + 1, 0);
+        self.cell_of.clear();
+        for i in 0..n {
+            let c = self.cell_index(xs[i], ys[i]);
+            self.cell_of.push(c as u32);
+            self.start[c + 1] += 1;
+        }
+        for c in 0..cells {
+            self.start[c + 1] += self.start[c];
+        }
+        self.items.clear();
+        self.items.resize(n, 0);
+        let mut fill: Vec<u32> = self.start[..cells].to_vec();
+        for i in 0..n {
+            let c = self.cell_of[i] as usize;
+            self.items[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+    }
+
+    #[inline]
+    fn cell_coords(&self, x: f64, y: f64) -> (isize, isize) {
+        (((x - self.x0) / self.cell).floor() as isize, ((y - self.y0) / self.cell).floor() as isize)
+    }
+
+    #[inline]
+    fn cell_index(&self, x: f64, y: f64) -> usize {
+        let (cx, cy) = self.cell_coords(x, y);
+        let cx = cx.clamp(0, self.nx as isize - 1) as usize;
+        let cy = cy.clamp(0, self.ny as isize - 1) as usize;
+        cy * self.nx + cx
+    }
+
+    /// Call `f(j)` for every point that may lie within `radius` of `(x, y)` (a superset:
+    /// callers test the distance).
+    #[inline]
+    pub fn for_each_candidate(&self, x: f64, y: f64, radius: f64, mut f: impl FnMut(usize)) {
+        if self.brute {
+            for j in 0..self.n {
+                f(j);
+            }
+            return;
+        }
+        let (cx0, cy0) = self.cell_coords(x - radius, y - radius);
+        let (cx1, cy1) = self.cell_coords(x + radius, y + radius);
+        let cx0 = cx0.max(0);
+        let cy0 = cy0.max(0);
+        let cx1 = cx1.min(self.nx as isize - 1);
+        let cy1 = cy1.min(self.ny as isize - 1);
+        if cx0 > cx1 || cy0 > cy1 {
+            return;
+        }
+        for cy in cy0..=cy1 {
+            let row = cy as usize * self.nx;
+            for cx in cx0..=cx1 {
+                let c = row + cx as usize;
+                for k in self.start[c]..self.start[c + 1] {
+                    f(self.items[k as usize] as usize);
+                }
+            }
+        }
+    }
+}
+
+/// Reusable buffers for graph searches over the BS + drones disc graph.
+#[derive(Default, Clone, Debug)]
+pub struct Network {
+    pub hops: Vec<i32>,
+    queue: Vec<u32>,
+    pub grid: Grid,
+}
+
+/// The disc graph's parameters.
+#[derive(Clone, Copy, Debug)]
+pub struct Links {
+    pub bs: (f64, f64),
+    pub comm_range: f64,
+    pub bs_range: f64,
+}
+
+impl Network {
+    /// Shortest-hop distances (in hops) from every drone to the BS, -1 where there is no
+    /// route. A drone within `bs_range` of the BS is 1 hop away. Builds the grid at `xs, ys`.
+    pub fn hops_to_bs(&mut self, xs: &[f64], ys: &[f64], links: &Links) -> &[i32] {
+        self.grid.build(xs, ys, links.comm_range);
+        self.search(xs, ys, links, None);
+        &self.hops
+    }
+
+    /// Like [`hops_to_bs`](Self::hops_to_bs) but stops at the first drone with `target[i]`;
+    /// returns its hop count (the shortest route of any such drone), or `None`.
+    pub fn first_reached(&mut self, xs: &[f64], ys: &[f64], links: &Links, target: &[bool]) -> Option<i32> {
+        self.grid.build(xs, ys, links.comm_range);
+        self.search(xs, ys, links, Some(target))
+    }
+
+    fn search(&mut self, xs: &[f64], ys: &[f64], links: &Links, target: Option<&[bool]>) -> Option<i32> {
+        let n = xs.len();
+        self.hops.clear();
+        self.hops.resize(n, -1);
+        self.queue.clear();
+        let rb2 = links.bs_range * links.bs_range;
+        let (bx, by) = links.bs;
+        let hops = &mut self.hops;
+        let queue = &mut self.queue;
+        self.grid.for_each_candidate(bx, by, links.bs_range, |j| {
+            if hops[j] < 0 && dist2(xs[j], ys[j], bx, by) <= rb2 {
+                hops[j] = 1;
+                queue.push(j as u32);
+            }
+        });
+        // Seeds in index order, so that results never depend on the grid's bucket order.
+        queue.sort_unstable();
+        let rc2 = links.comm_range * links.comm_range;
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            if let Some(t) = target {
+                if t[u] {
+                    return Some(self.hops[u]);
+                }
+            }
+            let hu = self.hops[u];
+            let (ux, uy) = (xs[u], ys[u]);
+            let hops = &mut self.hops;
+            let queue = &mut self.queue;
+            let before = queue.len();
+            self.grid.for_each_candidate(ux, uy, links.comm_range, |j| {
+                if hops[j] < 0 && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+                    hops[j] = hu + 1;
+                    queue.push(j as u32);
+                }
+            });
+            queue[before..].sort_unstable();
+        }
+        None
+    }
+
+    /// Flood from the drones with `mark[i]` over drone-drone links, setting `mark` on every
+    /// drone connected to one of them (store-carry-forward sharing). Builds the grid.
+    pub fn spread(&mut self, xs: &[f64], ys: &[f64], comm_range: f64, mark: &mut [bool]) {
+        self.grid.build(xs, ys, comm_range);
+        self.queue.clear();
+        for (i, &m) in mark.iter().enumerate() {
+            if m {
+                self.queue.push(i as u32);
+            }
+        }
+        let rc2 = comm_range * comm_range;
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let (ux, uy) = (xs[u], ys[u]);
+            let queue = &mut self.queue;
+            self.grid.for_each_candidate(ux, uy, comm_range, |j| {
+                if !mark[j] && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+                    mark[j] = true;
+                    queue.push(j as u32);
+                }
+            });
+        }
+    }
+
+    /// The next hop of drone `i` after [`hops_to_bs`](Self::hops_to_bs) on the same positions:
+    /// `None` without a route, `Some(None)` for the BS itself, `Some(Some(j))` for drone `j`,
+    /// the neighbour one hop closer (ties: nearest, or lowest index).
+    pub fn next_hop(&self, i: usize, xs: &[f64], ys: &[f64], comm_range: f64, nearest: bool) -> Option<Option<usize>> {
+        let h = self.hops[i];
+        if h < 0 {
+            return None;
+        }
+        if h == 1 {
+            return Some(None);
+        }
+        let rc2 = comm_range * comm_range;
+        let mut best: Option<(f64, usize)> = None;
+        self.grid.for_each_candidate(xs[i], ys[i], comm_range, |j| {
+            if self.hops[j] == h - 1 {
+                let d = dist2(xs[i], ys[i], xs[j], ys[j]);
+                if d <= rc2 {
+                    let key = if nearest { d } else { 0.0 };
+                    let better = match best {
+                        None => true,
+                        Some((bd, bj)) => key < bd || (key == bd && j < bj),
+                    };
+                    if better {
+                        best = Some((key, j));
+                    }
+                }
+            }
+        });
+        best.map(|(_, j)| Some(j))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::{Purpose, Rng};
+
+    fn brute_hops(xs: &[f64], ys: &[f64], l: &Links) -> Vec<i32> {
+        let n = xs.len();
+        let mut h = vec![-1; n];
+        let mut frontier: Vec<usize> = (0..n)
+            .filter(|&j| dist2(xs[j], ys[j], l.bs.0, l.bs.1) <= l.bs_range * l.bs_range)
+            .collect();
+        for &j in &frontier {
+            h[j] = 1;
+        }
+        let mut d = 1;
+        while !frontier.is_empty() {
+            d += 1;
+            let mut next = vec![];
+            for &u in &frontier {
+                for v in 0..n {
+                    if h[v] < 0 && dist2(xs[u], ys[u], xs[v], ys[v]) <= l.comm_range * l.comm_range {
+                        h[v] = d;
+                        next.push(v);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        h
+    }
+
+    #[test]
+    fn grid_bfs_matches_brute_force() {
+        for (n, rc) in [(10usize, 900.0), (60, 500.0), (300, 300.0), (1000, 150.0)] {
+            let mut rng = Rng::stream(5, n as u64, Purpose::Swarm);
+            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let l = Links { bs: (2000.0, 2000.0), comm_range: rc, bs_range: rc * 1.5 };
+            let mut net = Network::default();
+            let got = net.hops_to_bs(&xs, &ys, &l).to_vec();
+            assert_eq!(got, brute_hops(&xs, &ys, &l), "n={n}");
+        }
+    }
+}

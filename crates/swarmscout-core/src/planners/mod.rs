@@ -1,0 +1,109 @@
+//! Path planners. Each planner is one file implementing [`Planner`]; [`PlannerKind`] gathers
+//! the built-in ones into one enum, so the hot loop has no dynamic dispatch. Adding a planner:
+//! one new file, one variant below, one name in [`PlannerKind::NAMES`].
+
+mod connectivity;
+mod coverage;
+mod static_net;
+
+pub use connectivity::Connectivity;
+pub use coverage::Coverage;
+pub use static_net::StaticNet;
+
+use crate::config::Config;
+use crate::rng::Rng;
+use crate::swarm::Swarm;
+
+/// What a planner sees at a decision time: one snapshot of the whole swarm.
+pub struct View<'a> {
+    pub cfg: &'a Config,
+    /// Mission time (s).
+    pub t: f64,
+    pub swarm: &'a Swarm,
+    /// Drones that decide now (all of them, unless timers were reset by boundary turns).
+    pub due: &'a [bool],
+    /// Drones that know of the target (only meaningful to planners that react to detection).
+    pub knows: &'a [bool],
+    /// Base station position.
+    pub bs: (f64, f64),
+}
+
+/// A distributed path planner: every drone runs it at its decision times.
+pub trait Planner {
+    /// Whether decisions depend on who knows of the target. The engine may assume that the
+    /// trajectories do not depend on the target only for planners that return `false`.
+    fn reacts_to_detection(&self) -> bool {
+        false
+    }
+    /// Whether the drones never move (the run is decided at the target's appearance).
+    fn is_static(&self) -> bool {
+        false
+    }
+    /// Called once at the start of every run, after the engine has placed the drones at the
+    /// BS with their launch headings and speeds; may change them and must reset any state.
+    fn init(&mut self, _cfg: &Config, _swarm: &mut Swarm, _rng: &mut Rng) {}
+    /// Write the new heading (rad) of every due drone into `headings` (prefilled with the
+    /// current headings). Draw randomness only from `rng`.
+    fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng);
+}
+
+/// The built-in planners.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PlannerKind {
+    Coverage,
+    Connectivity,
+    Static,
+}
+
+impl PlannerKind {
+    pub const NAMES: [&'static str; 3] = ["coverage", "connectivity", "static"];
+
+    pub fn from_name(name: &str) -> Result<Self, String> {
+        match name {
+            "coverage" => Ok(Self::Coverage),
+            "connectivity" => Ok(Self::Connectivity),
+            "static" => Ok(Self::Static),
+            other => Err(format!("planner: unknown planner `{other}`; known: {}", Self::NAMES.join(", "))),
+        }
+    }
+
+    pub fn build(self) -> AnyPlanner {
+        match self {
+            Self::Coverage => AnyPlanner::Coverage(Coverage::default()),
+            Self::Connectivity => AnyPlanner::Connectivity(Connectivity::default()),
+            Self::Static => AnyPlanner::Static(StaticNet),
+        }
+    }
+}
+
+/// Static dispatch over the built-in planners.
+pub enum AnyPlanner {
+    Coverage(Coverage),
+    Connectivity(Connectivity),
+    Static(StaticNet),
+}
+
+macro_rules! dispatch {
+    ($self:ident, $p:ident => $e:expr) => {
+        match $self {
+            AnyPlanner::Coverage($p) => $e,
+            AnyPlanner::Connectivity($p) => $e,
+            AnyPlanner::Static($p) => $e,
+        }
+    };
+}
+
+impl Planner for AnyPlanner {
+    fn reacts_to_detection(&self) -> bool {
+        dispatch!(self, p => p.reacts_to_detection())
+    }
+    fn is_static(&self) -> bool {
+        dispatch!(self, p => p.is_static())
+    }
+    fn init(&mut self, cfg: &Config, swarm: &mut Swarm, rng: &mut Rng) {
+        dispatch!(self, p => p.init(cfg, swarm, rng))
+    }
+    fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
+        dispatch!(self, p => p.decide(view, headings, rng))
+    }
+}

@@ -1,0 +1,140 @@
+//! PyO3 bindings of swarmscout-core: the `swarmscout._core` module. Conversions, error mapping
+//! and GIL release only; the simulation lives in swarmscout-core.
+
+use std::panic::{catch_unwind, AssertUnwindSafe};
+
+use pyo3::exceptions::{PyRuntimeError, PyValueError};
+use pyo3::prelude::*;
+use pyo3::types::{PyBytes, PyDict};
+
+use swarmscout_core::planners::{Planner, PlannerKind};
+use swarmscout_core::swarm::Swarm;
+use swarmscout_core::{run_batch, run_one, Config, Observer, RunRecord};
+
+/// Run `f` without the GIL, turning a Rust panic into a Python RuntimeError.
+fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, String> + Send) -> PyResult<T> {
+    let out = py.detach(|| catch_unwind(AssertUnwindSafe(f)));
+    match out {
+        Ok(Ok(v)) => Ok(v),
+        Ok(Err(msg)) => Err(PyValueError::new_err(msg)),
+        Err(panic) => {
+            let what = panic
+                .downcast_ref::<String>()
+                .cloned()
+                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+                .unwrap_or_else(|| "unknown".into());
+            Err(PyRuntimeError::new_err(format!("internal engine error (please report): {what}")))
+        }
+    }
+}
+
+fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
+    let buf: Vec<u8> = v.flat_map(|x| x.to_le_bytes()).collect();
+    PyBytes::new(py, &buf)
+}
+
+fn i64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = i64>) -> Bound<'py, PyBytes> {
+    let buf: Vec<u8> = v.flat_map(|x| x.to_le_bytes()).collect();
+    PyBytes::new(py, &buf)
+}
+
+fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py, PyDict>> {
+    let d = PyDict::new(py);
+    d.set_item("run", i64_bytes(py, recs.iter().map(|r| r.run as i64)))?;
+    d.set_item("t_start", f64_bytes(py, recs.iter().map(|r| r.t_start)))?;
+    d.set_item("target_x", f64_bytes(py, recs.iter().map(|r| r.target_x)))?;
+    d.set_item("target_y", f64_bytes(py, recs.iter().map(|r| r.target_y)))?;
+    d.set_item("t_detect", f64_bytes(py, recs.iter().map(|r| r.t_detect)))?;
+    d.set_item("detector", i64_bytes(py, recs.iter().map(|r| r.detector)))?;
+    let imm: Vec<u8> = recs.iter().map(|r| r.immediate as u8).collect();
+    d.set_item("immediate", PyBytes::new(py, &imm))?;
+    d.set_item("t_notify", f64_bytes(py, recs.iter().map(|r| r.t_notify)))?;
+    d.set_item("hops", i64_bytes(py, recs.iter().map(|r| r.hops)))?;
+    Ok(d)
+}
+
+/// Simulate runs `first_run .. first_run + runs` of the scenario `config_json` (the dict of
+/// `Scenario.to_engine()`, as JSON). Returns column name -> little-endian bytes.
+#[pyfunction]
+#[pyo3(signature = (config_json, seed, first_run, runs, threads=0, target_duration=None))]
+fn simulate<'py>(
+    py: Python<'py>,
+    config_json: &str,
+    seed: u64,
+    first_run: u64,
+    runs: u64,
+    threads: usize,
+    target_duration: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let json = config_json.to_owned();
+    let recs = enter(py, move || {
+        let cfg = Config::from_json(&json)?;
+        run_batch(&cfg, seed, first_run, runs, threads, target_duration)
+    })?;
+    records_dict(py, &recs)
+}
+
+/// Collects every frame of one run.
+#[derive(Default)]
+struct Recorder {
+    times: Vec<f64>,
+    x: Vec<f64>,
+    y: Vec<f64>,
+    heading: Vec<f64>,
+    knows: Vec<u8>,
+    decided: Vec<u8>,
+}
+
+impl Observer for Recorder {
+    fn frame(&mut self, t: f64, s: &Swarm, knows: &[bool], decided: bool) {
+        self.times.push(t);
+        self.x.extend_from_slice(&s.x);
+        self.y.extend_from_slice(&s.y);
+        self.heading.extend_from_slice(&s.heading);
+        self.knows.extend(knows.iter().map(|&k| k as u8));
+        self.decided.push(decided as u8);
+    }
+}
+
+/// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end.
+#[pyfunction]
+#[pyo3(signature = (config_json, seed, run, target_duration=None))]
+fn record<'py>(
+    py: Python<'py>,
+    config_json: &str,
+    seed: u64,
+    run: u64,
+    target_duration: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let json = config_json.to_owned();
+    let (rec, obs) = enter(py, move || {
+        let cfg = Config::from_json(&json)?;
+        let mut planner = PlannerKind::from_name(&cfg.planner)?.build();
+        let mut obs = Recorder::default();
+        let rec = run_one(&cfg, &mut planner, seed, run, target_duration, &mut obs);
+        Ok((rec, obs))
+    })?;
+    let d = records_dict(py, &[rec])?;
+    d.set_item("times", f64_bytes(py, obs.times.into_iter()))?;
+    d.set_item("x", f64_bytes(py, obs.x.into_iter()))?;
+    d.set_item("y", f64_bytes(py, obs.y.into_iter()))?;
+    d.set_item("heading", f64_bytes(py, obs.heading.into_iter()))?;
+    d.set_item("knows", PyBytes::new(py, &obs.knows))?;
+    d.set_item("decided", PyBytes::new(py, &obs.decided))?;
+    Ok(d)
+}
+
+/// Names of the planners built into the engine.
+#[pyfunction]
+fn planners() -> Vec<&'static str> {
+    PlannerKind::NAMES.to_vec()
+}
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(record, m)?)?;
+    m.add_function(wrap_pyfunction!(planners, m)?)?;
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    Ok(())
+}
