@@ -1,0 +1,327 @@
+"""A recording of one simulated run: the contract between the engine and the viewers.
+
+A :class:`Recording` holds every drone's position and heading at every frame (frame 0 is
+``t = 0``, then the end of every increment), the links and hop counts to the base station
+(BS) at every decision time, and the run's events (detection, notification, the route that
+carried it). It is written by ``swarmscout.simulate.record`` and read by ``swarmscout.viz``.
+
+>>> rec = synthetic_recording(n_drones=3, seconds=10)
+>>> rec.n_drones, rec.n_frames
+(3, 101)
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from collections import deque
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import SwarmscoutError
+from .scenario import Scenario, make_scenario
+
+_ARRAYS = (
+    "times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links",
+    "target", "route", "knowers",
+)
+_SCALARS = ("seed", "run", "target_start", "target_end", "t_detect", "detector", "t_notify", "immediate")
+FORMAT_VERSION = 1
+
+
+@dataclass
+class Recording:
+    """One run, frame by frame. Times are absolute mission times (s), lengths in metres.
+
+    Shapes: F frames, N drones, D decision times, E links in total.
+
+    - ``scenario``: the resolved scenario fields (``Scenario.model_dump()``).
+    - ``times`` (F,): frame times; ``positions`` (F, N, 2); ``headings`` (F, N) in rad.
+    - ``decision_frames`` (D,) int64: the frame index of each decision time.
+    - ``hops`` (D, N) int32: hop count of each drone to the BS (1 = linked to the BS
+      directly, -1 = no route).
+    - ``link_offsets`` (D+1,) int64, ``links`` (E, 2) int32: the drone pairs ``i < j``
+      linked at decision ``d`` are ``links[link_offsets[d]:link_offsets[d+1]]``.
+    - ``target`` (2,); ``target_start``, ``target_end`` (``inf``: lasts to the end).
+    - ``t_detect`` (NaN if none), ``detector`` (-1 if none), ``t_notify`` (NaN if none),
+      ``immediate``; ``route`` (int32): the drones from the notifying drone to the BS's
+      neighbour (empty if none).
+    - ``knowers`` (F, N) bool: who knows of the target at each frame.
+    """
+
+    scenario: dict[str, Any]
+    seed: int
+    run: int
+    times: np.ndarray
+    positions: np.ndarray
+    headings: np.ndarray
+    decision_frames: np.ndarray
+    hops: np.ndarray
+    link_offsets: np.ndarray
+    links: np.ndarray
+    target: np.ndarray
+    target_start: float = 0.0
+    target_end: float = math.inf
+    t_detect: float = math.nan
+    detector: int = -1
+    t_notify: float = math.nan
+    immediate: bool = False
+    route: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int32))
+    knowers: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self.times = np.asarray(self.times, np.float64)
+        self.positions = np.asarray(self.positions, np.float64)
+        self.headings = np.asarray(self.headings, np.float64)
+        self.decision_frames = np.asarray(self.decision_frames, np.int64)
+        self.hops = np.asarray(self.hops, np.int32)
+        self.link_offsets = np.asarray(self.link_offsets, np.int64)
+        self.links = np.asarray(self.links, np.int32).reshape(-1, 2)
+        self.target = np.asarray(self.target, np.float64).reshape(2)
+        self.route = np.asarray(self.route, np.int32).reshape(-1)
+        if self.knowers is None:
+            self.knowers = np.zeros(self.positions.shape[:2], bool)
+        self.knowers = np.asarray(self.knowers, bool)
+        self.validate()
+
+    # --- shape --------------------------------------------------------------------
+    @property
+    def n_drones(self) -> int:
+        return int(self.positions.shape[1])
+
+    @property
+    def n_frames(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def n_decisions(self) -> int:
+        return int(self.decision_frames.shape[0])
+
+    @property
+    def area_side(self) -> float:
+        return float(self.scenario.get("area_side", 4000.0))
+
+    @property
+    def bs(self) -> np.ndarray:
+        """The base station's position, the area's centre (m)."""
+        return np.array([self.area_side / 2.0, self.area_side / 2.0])
+
+    def validate(self) -> None:
+        """Raise :class:`SwarmscoutError` if the arrays do not fit together."""
+        f, n = self.n_frames, self.n_drones
+        d = self.n_decisions
+        checks = [
+            (self.times.shape == (f,), "times must be (F,)"),
+            (self.positions.shape == (f, n, 2), "positions must be (F, N, 2)"),
+            (self.headings.shape == (f, n), "headings must be (F, N)"),
+            (self.hops.shape == (d, n), "hops must be (D, N)"),
+            (self.link_offsets.shape == (d + 1,), "link_offsets must be (D+1,)"),
+            (self.knowers.shape == (f, n), "knowers must be (F, N)"),
+            (d == 0 or (self.decision_frames.min() >= 0 and self.decision_frames.max() < f),
+             "decision_frames must index frames"),
+            (d == 0 or int(self.link_offsets[-1]) == len(self.links), "link_offsets[-1] must be len(links)"),
+        ]
+        for ok, what in checks:
+            if not ok:
+                raise SwarmscoutError(f"inconsistent recording: {what}")
+
+    # --- access -------------------------------------------------------------------
+    def links_at(self, d: int) -> np.ndarray:
+        """The (E_d, 2) drone pairs linked at decision ``d``."""
+        return self.links[self.link_offsets[d] : self.link_offsets[d + 1]]
+
+    def frame_at(self, t: float) -> int:
+        """Index of the last frame at or before time ``t`` (clamped to the recording)."""
+        i = int(np.searchsorted(self.times, t + 1e-9, side="right")) - 1
+        return min(max(i, 0), self.n_frames - 1)
+
+    def decision_at_frame(self, frame: int) -> int:
+        """Index of the last decision at or before ``frame`` (0 if none yet)."""
+        i = int(np.searchsorted(self.decision_frames, frame, side="right")) - 1
+        return max(i, 0)
+
+    def scenario_model(self) -> Scenario:
+        return make_scenario(self.scenario, source="recording")
+
+    # --- files --------------------------------------------------------------------
+    def save(self, path: str | Path) -> Path:
+        """Write a compressed ``.npz`` (the scenario stored as JSON inside)."""
+        p = Path(path)
+        if p.suffix != ".npz":
+            raise SwarmscoutError(f"recording file `{p}` must end in .npz", "for example mission.npz")
+        meta = {k: _jsonable(getattr(self, k)) for k in _SCALARS}
+        meta["format_version"] = FORMAT_VERSION
+        arrays = {k: getattr(self, k) for k in _ARRAYS}
+        np.savez_compressed(
+            p, scenario_json=np.array(json.dumps(self.scenario)), meta_json=np.array(json.dumps(meta)), **arrays
+        )
+        return p
+
+    @classmethod
+    def load(cls, path: str | Path) -> "Recording":
+        """Read a recording written by :meth:`save`."""
+        p = Path(path)
+        if not p.is_file():
+            raise SwarmscoutError(f"recording file `{p}` does not exist", "write one with --save-recording FILE.npz")
+        try:
+            with np.load(p, allow_pickle=False) as z:
+                scenario = json.loads(str(z["scenario_json"]))
+                meta = json.loads(str(z["meta_json"]))
+                arrays = {k: z[k] for k in _ARRAYS}
+        except (OSError, ValueError, KeyError) as err:
+            raise SwarmscoutError(f"`{p}` is not a swarmscout recording: {err}") from None
+        meta.pop("format_version", None)
+        meta = {k: (math.inf if v == "inf" else math.nan if v is None else v) for k, v in meta.items()}
+        return cls(scenario=scenario, **arrays, **meta)
+
+    # --- building -----------------------------------------------------------------
+    @classmethod
+    def from_positions(
+        cls, scenario: Scenario | dict[str, Any], times: np.ndarray, positions: np.ndarray,
+        headings: np.ndarray | None = None, *, decision_frames: np.ndarray | None = None,
+        seed: int = 0, run: int = 0, **events: Any,
+    ) -> "Recording":
+        """Build a recording from trajectories, computing links and hops (BFS) at decisions.
+
+        Drones are linked at distance <= ``comm_range``, a drone and the BS at <= the BS
+        range's ground footprint (``scenario.effective_bs_range`` when altitude is 0).
+        ``decision_frames`` defaults to the frames at multiples of ``decision_period`` (every
+        frame with ``decision_every = "increment"``). ``events`` are the remaining fields
+        (target, t_detect, detector, t_notify, immediate, route, knowers, ...).
+        """
+        sc = scenario if isinstance(scenario, Scenario) else make_scenario(scenario, source="recording")
+        times = np.asarray(times, np.float64)
+        positions = np.asarray(positions, np.float64)
+        if headings is None:
+            headings = _headings_from(positions)
+        if decision_frames is None:
+            decision_frames = default_decision_frames(sc, times)
+        engine = sc.to_engine()
+        hops, offsets, links = links_and_hops(
+            positions[np.asarray(decision_frames, np.int64)], sc.comm_range, engine["bs_range"],
+            np.array([sc.area_side / 2.0] * 2),
+        )
+        events.setdefault("target", np.array([sc.area_side / 2.0] * 2))
+        return cls(
+            scenario=sc.model_dump(), seed=seed, run=run, times=times, positions=positions,
+            headings=headings, decision_frames=decision_frames, hops=hops, link_offsets=offsets,
+            links=links, **events,
+        )
+
+
+def _jsonable(v: Any) -> Any:
+    if isinstance(v, (np.integer,)):
+        return int(v)
+    if isinstance(v, (float, np.floating)):
+        return None if math.isnan(v) else "inf" if math.isinf(v) else float(v)
+    if isinstance(v, np.bool_):
+        return bool(v)
+    return v
+
+
+def _headings_from(positions: np.ndarray) -> np.ndarray:
+    d = np.diff(positions, axis=0)
+    h = np.arctan2(d[..., 1], d[..., 0])
+    return np.concatenate([h[:1], h], axis=0) if len(h) else np.zeros(positions.shape[:2])
+
+
+def default_decision_frames(sc: Scenario, times: np.ndarray) -> np.ndarray:
+    """Frames whose time is a multiple of the decision period (all with per-increment decisions)."""
+    if sc.decision_every == "increment":
+        return np.arange(len(times), dtype=np.int64)
+    k = times / sc.decision_period
+    return np.flatnonzero(np.abs(k - np.round(k)) < 1e-6).astype(np.int64)
+
+
+def links_and_hops(
+    snapshots: np.ndarray, comm_range: float, bs_range: float, bs: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Links (i < j at distance <= comm_range) and BFS hop counts to the BS for each snapshot.
+
+    ``snapshots`` is (D, N, 2). Returns ``hops`` (D, N), ``link_offsets`` (D+1,), ``links`` (E, 2).
+    """
+    d_count, n = snapshots.shape[:2]
+    hops = np.full((d_count, n), -1, np.int32)
+    offsets = np.zeros(d_count + 1, np.int64)
+    all_links: list[np.ndarray] = []
+    iu, ju = np.triu_indices(n, k=1)
+    for d in range(d_count):
+        p = snapshots[d]
+        dist = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
+        adj = dist <= comm_range
+        np.fill_diagonal(adj, False)
+        mask = adj[iu, ju]
+        all_links.append(np.stack([iu[mask], ju[mask]], axis=1).astype(np.int32))
+        offsets[d + 1] = offsets[d] + int(mask.sum())
+        first = np.flatnonzero(np.hypot(*(p - bs).T) <= bs_range)
+        hops[d, first] = 1
+        queue = deque(first.tolist())
+        while queue:
+            i = queue.popleft()
+            for j in np.flatnonzero(adj[i] & (hops[d] < 0)):
+                hops[d, j] = hops[d, i] + 1
+                queue.append(int(j))
+    links = np.concatenate(all_links) if all_links else np.zeros((0, 2), np.int32)
+    return hops, offsets, links
+
+
+def route_from(hops: np.ndarray, positions: np.ndarray, links: np.ndarray, start: int) -> np.ndarray:
+    """Shortest-hop route from drone ``start`` down to a BS neighbour (next hop: nearest)."""
+    if hops[start] < 0:
+        return np.zeros(0, np.int32)
+    route = [start]
+    while hops[route[-1]] > 1:
+        i = route[-1]
+        nb = np.concatenate([links[links[:, 0] == i, 1], links[links[:, 1] == i, 0]])
+        nb = nb[hops[nb] == hops[i] - 1]
+        route.append(int(nb[np.argmin(np.hypot(*(positions[nb] - positions[i]).T))]))
+    return np.asarray(route, np.int32)
+
+
+def synthetic_recording(n_drones: int = 5, seconds: float = 60.0, seed: int = 0) -> Recording:
+    """A small made-up run for tests and docs (no engine needed).
+
+    Drones leave the centre of a 1000 m area on straight lines (turning a little at each
+    decision, reflecting at the border); the target sits near one drone's path, so the run
+    has a detection and, when a route exists, a notification with its route.
+    """
+    rng = np.random.default_rng(seed)
+    sc = make_scenario(dict(
+        drones=n_drones, area_side=1000.0, mission_time=float(seconds), speed=10.0, sensing_range=100.0,
+        comm_range=300.0, decision_period=2.0, time_step=0.5,
+    ), source="synthetic")
+    dt, side, steps = sc.time_step, sc.area_side, int(math.ceil(seconds / sc.time_step))
+    times = np.minimum(np.arange(steps + 1) * dt, seconds)
+    pos = np.empty((steps + 1, n_drones, 2))
+    head = np.empty((steps + 1, n_drones))
+    pos[0], head[0] = side / 2.0, rng.uniform(0, 2 * np.pi, n_drones)
+    for k in range(1, steps + 1):
+        h = head[k - 1] + (rng.normal(0, 0.3, n_drones) if k % sc.steps_per_decision == 0 else 0.0)
+        p = pos[k - 1] + sc.speed * (times[k] - times[k - 1]) * np.stack([np.cos(h), np.sin(h)], 1)
+        for axis in (0, 1):  # specular reflection at the border
+            out = (p[:, axis] < 0) | (p[:, axis] > side)
+            p[:, axis] = np.where(p[:, axis] < 0, -p[:, axis], np.where(p[:, axis] > side, 2 * side - p[:, axis], p[:, axis]))
+            h = np.where(out, np.pi - h if axis == 0 else -h, h)
+        pos[k], head[k] = p, np.mod(h, 2 * np.pi)
+    every, _, _ = links_and_hops(pos, sc.comm_range, sc.effective_bs_range, np.array([side / 2] * 2))
+    best: dict[str, Any] = {}
+    for _ in range(20):  # a target near a drone's path, preferring one that gets notified
+        k0, i0 = int(rng.integers(steps // 3, steps)), int(rng.integers(n_drones))
+        target = np.clip(pos[k0, i0] + rng.uniform(-0.7, 0.7, 2) * sc.sensing_range, 0, side)
+        near = np.hypot(*(pos - target).transpose(2, 0, 1)) <= sc.sensing_range
+        knowers = np.logical_or.accumulate(near, axis=0)
+        kd = int(np.argmax(near.any(axis=1)))
+        ok = np.flatnonzero(((every >= 0) & knowers).any(axis=1) & (np.arange(steps + 1) >= kd))
+        best = dict(target=target, t_detect=times[kd], detector=int(np.argmax(near[kd])), knowers=knowers)
+        if len(ok):
+            kn = int(ok[0])
+            notifier = int(np.flatnonzero((every[kn] >= 0) & knowers[kn])[0])
+            _, off, lk = links_and_hops(pos[kn : kn + 1], sc.comm_range, sc.effective_bs_range, np.array([side / 2] * 2))
+            best.update(t_notify=times[kn], immediate=kn == kd, route=route_from(every[kn], pos[kn], lk, notifier))
+            break
+    return Recording.from_positions(sc, times, pos, head, seed=seed, run=0, target_start=0.0, **best)
+
+__all__ = ["Recording", "default_decision_frames", "links_and_hops", "synthetic_recording"]
