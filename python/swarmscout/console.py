@@ -10,7 +10,10 @@ from rich.console import Console
 
 @lru_cache(maxsize=1)
 def out_console() -> Console:
-    return Console(no_color=bool(os.environ.get("NO_COLOR")), soft_wrap=True)
+    console = Console(no_color=bool(os.environ.get("NO_COLOR")), soft_wrap=True)
+    if not console.is_terminal:
+        console.width = 160  # tables piped to a file or a log keep one line per row
+    return console
 
 
 @lru_cache(maxsize=1)

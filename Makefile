@@ -1,0 +1,42 @@
+# swarmscout developer tasks. `make help` lists them.
+VENV ?= .venv
+PY := $(VENV)/bin/python
+PIP := $(PY) -m pip
+STAMP := $(VENV)/.installed
+
+.PHONY: help demo run test test-rust test-python bench lint clean
+
+help:  ## list the tasks
+	@grep -E '^[a-z-]+:.*## ' $(MAKEFILE_LIST) | sed -E 's/:.*## /\t/' | column -t -s "$$(printf '\t')"
+
+$(PY):
+	python3 -m venv $(VENV)
+	$(PIP) install --quiet --upgrade pip
+
+$(STAMP): $(PY) pyproject.toml Cargo.toml $(wildcard crates/*/Cargo.toml crates/*/src/*.rs crates/*/src/*/*.rs)
+	$(PIP) install --quiet -e '.[test]'
+	touch $(STAMP)
+
+dev: $(STAMP)  ## create .venv and install swarmscout (editable) with the test tools
+
+demo: $(STAMP)  ## install, then run the paper's default scenario and the quick reproduction
+	$(VENV)/bin/swarmscout run
+	$(VENV)/bin/swarmscout reproduce --quick --out results/quick
+
+test: $(STAMP) test-rust test-python  ## install, then run every test (Rust and Python)
+
+test-rust:  ## cargo tests of the engine crate
+	cargo test --release -p swarmscout-core
+
+test-python: $(STAMP)  ## pytest (unit, property, statistical, CLI, browser)
+	bash scripts/ensure-chromium
+	$(PY) -m pytest tests python/swarmscout -q
+
+bench: $(STAMP)  ## runs per second per planner, and criterion benches
+	$(VENV)/bin/swarmscout bench
+
+lint:  ## clippy with warnings denied
+	cargo clippy -p swarmscout-core -p swarmscout-py -- -D warnings
+
+clean:  ## remove build outputs
+	rm -rf target $(VENV) results

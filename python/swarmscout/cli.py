@@ -1,0 +1,213 @@
+"""The `swarmscout` command line: a thin layer over the public Python functions.
+
+Data goes to stdout, messages and progress bars to stderr. Every error a user can cause is
+printed as one paragraph (`error: ...`, then `hint: ...`) with exit status 2, never a traceback.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any, Optional
+
+import click
+import typer
+
+from . import __version__
+from .errors import SwarmscoutError
+
+app = typer.Typer(
+    name="swarmscout",
+    help="Simulate drone swarms that search an area for a target and notify a base station "
+    "over multi-hop radio links (coverage- and connectivity-based path planning).",
+    no_args_is_help=True,
+    add_completion=False,
+    pretty_exceptions_enable=False,
+    rich_markup_mode=None,
+)
+
+DEFAULT_TD = "300,1200,2400"
+
+
+def fields_help() -> str:
+    """Every scenario field with its default and description (for --help and `fields`)."""
+    from .scenario import Scenario
+
+    lines = []
+    for name, info in Scenario.model_fields.items():
+        default = info.default
+        lines.append(f"  {name} (default {default!r}): {info.description}")
+    return "\n".join(lines)
+
+
+def parse_td(text: str) -> list[float]:
+    from .simulate import check_durations
+
+    parts = [p for p in text.replace(" ", "").split(",") if p]
+    return check_durations(parts)
+
+
+def build_scenario(path: Optional[Path], sets: Optional[list[str]]):
+    from .scenario import load_scenario, make_scenario, parse_assignments
+
+    overrides = parse_assignments(sets)
+    if path is not None:
+        return load_scenario(path, **overrides)
+    return make_scenario({}, source="--set" if overrides else "defaults", **overrides)
+
+
+SET_HELP = "Override a scenario field, FIELD=VALUE (repeatable); the names are those of the TOML file: see `swarmscout fields`."
+
+
+def _fields_epilog() -> str:
+    # \b keeps click from rewrapping the list
+    return "Scenario fields (TOML keys and --set names; lengths m, times s, speeds m/s):\n\n\b\n" + fields_help()
+
+
+@app.command(epilog=_fields_epilog())
+def run(
+    scenario: Optional[Path] = typer.Argument(None, help="Scenario TOML file; without it, the paper's default scenario."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
+    runs: int = typer.Option(2000, "--runs", help="Monte Carlo runs (the paper uses 2000 per point)."),
+    seed: int = typer.Option(0, "--seed", help="Random seed (integer >= 0); run k uses the stream of (seed, k)."),
+    td: str = typer.Option(DEFAULT_TD, "--td", help="Target durations t_d in seconds, comma-separated."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the table."),
+    out: Optional[Path] = typer.Option(None, "--out", help="Also write the per-run records (.parquet or .csv)."),
+    threads: Optional[int] = typer.Option(None, "--threads", help="Worker threads (default: all cores)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Run Monte Carlo runs of one scenario and print the metrics per target duration."""
+    from .metrics import metrics_to_json, summarize
+    from .simulate import check_runs, check_seed, simulate
+
+    runs = check_runs(runs)
+    seed = check_seed(seed)
+    durations = parse_td(td)
+    if out is not None and out.suffix.lower() not in (".parquet", ".csv"):
+        raise SwarmscoutError(f"--out: `{out}` has an unknown extension", "use a .parquet or .csv file name")
+    sc = build_scenario(scenario, set_)
+    records = simulate(
+        sc, runs, seed, threads=threads, progress=not quiet and not as_json, target_durations=durations
+    )
+    if out is not None:
+        from .io import write_records
+
+        write_records(records, out, scenario=sc, seed=seed)
+    summary = summarize(records, durations)
+    if as_json:
+        doc = {
+            "scenario": sc.model_dump(),
+            "runs": runs,
+            "seed": seed,
+            "metrics": metrics_to_json(summary),
+        }
+        print(json.dumps(doc, indent=2, allow_nan=False))
+        return
+    print_summary(summary, title=f"{sc.planner}, {sc.drones} drones, r_c = {sc.comm_range:g} m, {runs} runs, seed {seed}")
+    if out is not None:
+        from .console import err_console
+
+        err_console().print(f"records written to {out}")
+
+
+def _fmt(v: float, lo: float, hi: float, prob: bool) -> str:
+    if not math.isfinite(v):
+        return "-"
+    if prob:
+        return f"{v:.3f} [{lo:.3f}, {hi:.3f}]"
+    return f"{v:.1f} [{lo:.1f}, {hi:.1f}]"
+
+
+def print_summary(summary: Any, title: str) -> None:
+    from rich.table import Table
+
+    from .console import out_console
+    from .metrics import METRICS
+
+    units = {m: "" if m.startswith("p_") else " (s)" for m in METRICS}
+    table = Table(title=title, title_justify="left")
+    table.add_column("metric [95% interval]")
+    for _, row in summary.iterrows():
+        table.add_column(f"t_d = {row['t_d']:g} s", justify="right")
+    for m in METRICS:
+        cells = [_fmt(r[m], r[f"{m}_lo"], r[f"{m}_hi"], m.startswith("p_")) for _, r in summary.iterrows()]
+        table.add_row(m + units[m], *cells)
+    out_console().print(table)
+
+
+@app.command()
+def fields() -> None:
+    """List every scenario field: TOML key / --set name, default, unit and meaning."""
+    print(fields_help())
+
+
+@app.command()
+def planners() -> None:
+    """List the planners built into the engine."""
+    from .simulate import _core
+
+    for name in _core().planners():
+        print(name)
+
+
+@app.command()
+def version() -> None:
+    """Print the swarmscout version."""
+    print(__version__)
+
+
+def _register_features() -> None:
+    """Feature modules add their commands; a missing optional module is skipped."""
+    import importlib
+
+    for name in ("cli_sweep", "cli_viz", "cli_reproduce", "cli_bench"):
+        try:
+            mod = importlib.import_module(f"swarmscout.{name}")
+        except ModuleNotFoundError as err:
+            if err.name == f"swarmscout.{name}":
+                continue
+            raise
+        mod.register(app)
+
+
+_register_features()
+
+
+def _print_error(message: str) -> None:
+    from .console import err_console
+
+    err_console().print(f"[bold red]error:[/] {message}", highlight=False, markup=True) if not os.environ.get(
+        "NO_COLOR"
+    ) else print(f"error: {message}", file=sys.stderr)
+
+
+def main(argv: Optional[list[str]] = None) -> int:
+    """Entry point of the `swarmscout` command; returns the exit status."""
+    from rich.markup import escape
+
+    try:
+        rv = app(args=argv, standalone_mode=False)
+        return rv if isinstance(rv, int) else 0
+    except SwarmscoutError as err:
+        _print_error(escape(str(err)))
+        return 2
+    except click.exceptions.Exit as err:
+        return err.exit_code
+    except click.ClickException as err:
+        err.show()
+        return err.exit_code or 2
+    except (click.exceptions.Abort, KeyboardInterrupt):
+        print("interrupted", file=sys.stderr)
+        return 130
+    except Exception as err:  # a bug: short message, traceback only on request
+        if os.environ.get("SWARMSCOUT_DEBUG"):
+            raise
+        _print_error(escape(f"internal error: {type(err).__name__}: {err}") + "\n  hint: rerun with SWARMSCOUT_DEBUG=1 for the traceback, and please report it")
+        return 3
+
+
+if __name__ == "__main__":
+    sys.exit(main())

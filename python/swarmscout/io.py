@@ -1,0 +1,64 @@
+"""Reading and writing per-run records, with the scenario and seed that made them."""
+
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from . import __version__
+from .errors import SwarmscoutError
+
+
+def records_metadata(scenario: Any, seed: int) -> dict[str, str]:
+    return {
+        "swarmscout.version": __version__,
+        "swarmscout.scenario": json.dumps(scenario.model_dump()),
+        "swarmscout.seed": str(seed),
+    }
+
+
+def write_records(records: pd.DataFrame, path: str | Path, scenario: Any, seed: int) -> Path:
+    """Write records to .parquet (with the scenario, seed and version in its metadata) or .csv
+    (with a sidecar ``.json``). Written to a temporary name first, then renamed."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    p = Path(path)
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        tmp = p.with_name(p.name + ".tmp")
+        meta = records_metadata(scenario, seed)
+        if p.suffix.lower() == ".parquet":
+            table = pa.Table.from_pandas(records, preserve_index=False)
+            table = table.replace_schema_metadata({**(table.schema.metadata or {}), **{k.encode(): v.encode() for k, v in meta.items()}})
+            pq.write_table(table, tmp)
+        elif p.suffix.lower() == ".csv":
+            records.to_csv(tmp, index=False)
+            p.with_suffix(".json").write_text(json.dumps(meta, indent=2))
+        else:
+            raise SwarmscoutError(f"`{p}` has an unknown extension", "use .parquet or .csv")
+        os.replace(tmp, p)
+    except OSError as err:
+        raise SwarmscoutError(f"cannot write `{p}`: {err}") from None
+    return p
+
+
+def read_records(path: str | Path) -> pd.DataFrame:
+    """Read records written by :func:`write_records` (or a sweep's runs.parquet)."""
+    p = Path(path)
+    if not p.is_file():
+        raise SwarmscoutError(f"records file `{p}` does not exist")
+    try:
+        if p.suffix.lower() == ".csv":
+            df = pd.read_csv(p)
+            for col in ("detector", "hops"):
+                if col in df:
+                    df[col] = df[col].astype("Int64")
+            return df
+        return pd.read_parquet(p)
+    except Exception as err:  # pyarrow raises several types
+        raise SwarmscoutError(f"cannot read records `{p}`: {err}") from None
