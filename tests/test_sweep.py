@@ -29,6 +29,10 @@ from swarmscout.scenario import Scenario
 from swarmscout.sweep import Sweep, expand, load_sweep, parse_sweep, sweep
 
 ROOT = Path(__file__).resolve().parents[1]
+# With --import-mode=importlib this module is not importable by name; engines given as
+# "test_sweep:..." (subprocesses, Dask workers) need its folder on sys.path.
+if str(Path(__file__).resolve().parent) not in sys.path:
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 # --------------------------------------------------------------------------------------------
 # Stand-ins and fixtures
@@ -446,7 +450,7 @@ def test_cli_sweep(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
 
     import swarmscout.executors.task as task
 
-    monkeypatch.setattr(task, "DEFAULT_ENGINE", f"{__name__}:fake_simulate")
+    monkeypatch.setattr(task, "DEFAULT_ENGINE", "test_sweep:real_or_fake_simulate")
     path = tmp_path / "s.toml"
     path.write_text(load_sweep_text())
     out = tmp_path / "out"
