@@ -205,11 +205,27 @@ class Recording:
             np.array([sc.area_side / 2.0] * 2),
         )
         events.setdefault("target", np.array([sc.area_side / 2.0] * 2))
+        if "route" not in events and events.get("knowers") is not None and math.isfinite(events.get("t_notify", math.nan)):
+            events["route"] = _notify_route(sc, times, positions, np.asarray(events["knowers"], bool), events)
         return cls(
             scenario=sc.model_dump(), seed=seed, run=run, times=times, positions=positions,
             headings=headings, decision_frames=decision_frames, hops=hops, link_offsets=offsets,
             links=links, **events,
         )
+
+
+def _notify_route(sc: Scenario, times: np.ndarray, positions: np.ndarray, knowers: np.ndarray,
+                  events: dict[str, Any]) -> np.ndarray:
+    """The route at the notification frame: from the knowing drone nearest (in hops) to the BS."""
+    k = min(int(np.searchsorted(times, float(events["t_notify"]) - 1e-9)), len(times) - 1)
+    p = positions[k]
+    hops, _, links = links_and_hops(p[None], sc.comm_range, sc.to_engine()["bs_range"], np.array([sc.area_side / 2.0] * 2))
+    ok = np.flatnonzero((hops[0] >= 0) & knowers[k])
+    if not len(ok):
+        return np.zeros(0, np.int32)
+    det = int(events.get("detector", -1))
+    start = det if det in ok else int(ok[np.argmin(hops[0][ok])])
+    return route_from(hops[0], p, links, start)
 
 
 def _jsonable(v: Any) -> Any:

@@ -42,7 +42,7 @@ def select_frames(rec: Recording, max_frames: int = 300, every: int | None = Non
     frames = set(range(0, n, step)) | {n - 1}
     for t in (rec.t_detect, rec.t_notify):
         if math.isfinite(t):
-            frames.add(rec.frame_at(t))
+            frames.add(min(int(np.searchsorted(rec.times, t - 1e-9)), n - 1))  # first frame showing it
     return np.array(sorted(frames), dtype=np.int64)
 
 

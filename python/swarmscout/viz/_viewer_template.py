@@ -8,8 +8,9 @@ TEMPLATE = r"""<!DOCTYPE html>
 <style>
   body { font-family: system-ui, sans-serif; margin: 12px; color: #222; background: #fafafa; }
   #wrap { display: flex; gap: 16px; align-items: flex-start; flex-wrap: wrap; }
+  #wrap > div:first-child { flex: 0 0 auto; }
   canvas { background: #fff; border: 1px solid #bbb; }
-  #panel { min-width: 250px; font-size: 14px; }
+  #panel { flex: 0 1 320px; min-width: 240px; font-size: 14px; }
   #clock { font: 600 22px ui-monospace, monospace; margin: 6px 0; }
   #events { min-height: 3em; white-space: pre-line; margin: 6px 0; }
   .row { margin: 8px 0; }

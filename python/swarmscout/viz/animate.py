@@ -86,7 +86,7 @@ class MissionScene:
         ], loc="upper right", fontsize=8, framealpha=0.85)
         n, dur = rec.n_drones, rec.times[-1]
         ax.set_title(f"{rec.scenario.get('planner', '?')} planner, {n} drones, seed {rec.seed} run {rec.run}, "
-                     f"T = {dur:g} s", fontsize=11)
+                     f"recorded to t = {dur:g} s", fontsize=11)
 
     def _hop_colors(self, hops: np.ndarray) -> np.ndarray:
         rgba = self.cmap(self.norm(np.maximum(hops, 1)))
@@ -165,7 +165,8 @@ def save_frame(rec: Recording, out_path: str | Path, t: float | None = None, *, 
     scene = MissionScene(rec, trail=trail, dpi=dpi)
     if t is None:
         t = rec.t_notify if math.isfinite(rec.t_notify) else rec.times[-1]
-    scene.draw(rec.frame_at(t))
+    frame = min(int(np.searchsorted(rec.times, t - 1e-9)), rec.n_frames - 1)  # first frame at or after t
+    scene.draw(frame)
     scene.fig.savefig(out_path)
     plt.close(scene.fig)
     return Path(out_path)

@@ -48,19 +48,18 @@ def ideal_coverage(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
     Uses ``swarmscout.analytic.ideal_mobile`` when it is available, else the formula inline.
     """
     t = np.asarray(t, dtype=float)
-    try:
-        from ..analytic import ideal_mobile  # type: ignore[attr-defined]
-        from ..scenario import make_scenario
-
-        out = np.asarray(ideal_mobile(make_scenario(scenario, source="recording"), t), dtype=float)
-        if out.shape == t.shape:
-            return out
-    except (ImportError, TypeError, ValueError, AttributeError):
-        pass
     n, r, side = scenario["drones"], scenario["sensing_range"], scenario["area_side"]
     ev = scenario["speed"] if scenario.get("speed_model", "fixed") == "fixed" else scenario["speed"] / 2.0
     if scenario.get("planner") == "static":
         ev = 0.0
+    try:
+        from ..analytic import ideal_mobile
+
+        out = np.asarray(ideal_mobile(t, n, sensing_range=r, mean_speed=ev, area_side=side), dtype=float)
+        if out.shape == t.shape:
+            return out
+    except (ImportError, TypeError, ValueError):
+        pass
     return 1.0 - np.exp(-n * (math.pi * r * r + 2.0 * r * ev * t) / (side * side))
 
 
@@ -71,11 +70,14 @@ def coverage_plot(recordings: Recording | Sequence[Recording], *, cells: int = 1
     with plt.rc_context(STYLE):
         fig, ax = plt.subplots(figsize=(6.4, 4.2), layout="constrained")
         t = np.linspace(0.0, max(float(r.times[-1]) for r in recs), 400)
-        curves = np.array([covered_fraction(coverage_first_time(r, cells), t) for r in recs])
+        curves = np.array([np.where(t <= r.times[-1] + 1e-9, covered_fraction(coverage_first_time(r, cells), t), np.nan)
+                           for r in recs])  # a run's curve stops where its recording ends
         for k, c in enumerate(curves):
             ax.plot(t, c, color=COLORS["coverage"], lw=0.8, alpha=0.35, label="runs" if k == 0 else None)
         if len(recs) > 1:
-            ax.plot(t, curves.mean(axis=0), color=COLORS["coverage"], lw=2.2, label=f"mean of {len(recs)} runs")
+            with np.errstate(all="ignore"):
+                mean = np.nanmean(curves, axis=0)  # over the runs still recorded at t
+            ax.plot(t, mean, color=COLORS["coverage"], lw=2.2, label=f"mean of {len(recs)} runs (recorded ones)")
         ax.plot(t, ideal_coverage(recs[0].scenario, t), color=COLORS["ideal"], ls="--", lw=1.6,
                 label="ideal mobile network, Eq. (1)")
         sc = recs[0].scenario
