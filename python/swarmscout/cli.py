@@ -13,8 +13,12 @@ import sys
 from pathlib import Path
 from typing import Any, Optional
 
-import click
 import typer
+
+try:  # typer >= 0.20 vendors click
+    from typer._click import exceptions as _cx  # type: ignore[import-not-found]
+except ImportError:  # pragma: no cover - older typer on plain click
+    from click import exceptions as _cx  # type: ignore[no-redef]
 
 from . import __version__
 from .errors import SwarmscoutError
@@ -194,12 +198,12 @@ def main(argv: Optional[list[str]] = None) -> int:
     except SwarmscoutError as err:
         _print_error(escape(str(err)))
         return 2
-    except click.exceptions.Exit as err:
+    except typer.Exit as err:
         return err.exit_code
-    except click.ClickException as err:
+    except _cx.ClickException as err:
         err.show()
         return err.exit_code or 2
-    except (click.exceptions.Abort, KeyboardInterrupt):
+    except (typer.Abort, KeyboardInterrupt):
         print("interrupted", file=sys.stderr)
         return 130
     except Exception as err:  # a bug: short message, traceback only on request

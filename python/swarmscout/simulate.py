@@ -203,10 +203,18 @@ class _progress:
             self._bar.stop()
 
 
-def record(scenario: Scenario | dict[str, Any], seed: int = 0, run: int = 0, target_duration: float | None = None):
+def record(
+    scenario: Scenario | dict[str, Any],
+    seed: int = 0,
+    run: int = 0,
+    target_duration: float | None = None,
+    full_mission: bool = True,
+):
     """Record run ``run`` of ``scenario`` frame by frame (see :class:`swarmscout.recording.Recording`).
 
-    The run is the same as run ``run`` of :func:`simulate` with the same seed.
+    The run is the same as run ``run`` of :func:`simulate` with the same seed. With
+    ``full_mission`` (the default) the recording goes on to the mission's end after the BS is
+    notified; otherwise it stops there, as Monte Carlo runs do.
     """
     from .recording import Recording
 
@@ -218,7 +226,7 @@ def record(scenario: Scenario | dict[str, Any], seed: int = 0, run: int = 0, tar
         raise ScenarioError("target_start: `uniform` needs target_duration to record a run")
     core = _core()
     try:
-        raw = core.record(engine_json(scenario), seed, run, target_duration)
+        raw = core.record(engine_json(scenario), seed, run, target_duration, full_mission)
     except ValueError as err:
         raise EngineError(f"the engine refused the scenario: {err}") from None
     rec = _frame(raw).iloc[0]

@@ -13,22 +13,23 @@ pub fn inside_square(x: f64, y: f64, side: f64) -> bool {
 pub fn first_hit(ax: f64, ay: f64, dx: f64, dy: f64, cx: f64, cy: f64, r: f64, s_min: f64) -> Option<f64> {
     let fx = ax - cx;
     let fy = ay - cy;
+    // inside (or on the circle) at s_min: the hit is s_min itself
+    let (gx, gy) = (fx + s_min * dx, fy + s_min * dy);
+    if gx * gx + gy * gy <= r * r {
+        return Some(s_min);
+    }
     let a = dx * dx + dy * dy;
+    if a == 0.0 {
+        return None;
+    }
     let b = fx * dx + fy * dy;
     let c = fx * fx + fy * fy - r * r;
-    if a == 0.0 {
-        return if c <= 0.0 { Some(s_min) } else { None };
-    }
     let disc = b * b - a * c;
     if disc < 0.0 {
         return None;
     }
-    let sq = disc.sqrt();
-    let s1 = (-b - sq) / a;
-    let s2 = (-b + sq) / a;
-    if s1 <= s_min && s_min <= s2 {
-        Some(s_min)
-    } else if s_min < s1 && s1 <= 1.0 {
+    let s1 = (-b - disc.sqrt()) / a;
+    if s_min < s1 && s1 <= 1.0 {
         Some(s1)
     } else {
         None

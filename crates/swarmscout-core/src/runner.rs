@@ -19,6 +19,11 @@ pub trait Observer {
     /// After the increment ending at `t` (and once at `t = 0`); `decided` marks increments
     /// that began with a decision.
     fn frame(&mut self, _t: f64, _swarm: &Swarm, _knows: &[bool], _decided: bool) {}
+    /// Whether the run should go on to the mission's end after the BS is notified (the
+    /// record does not change; only what the observer sees does).
+    fn full_mission(&self) -> bool {
+        false
+    }
 }
 
 /// The observer that records nothing.
@@ -169,6 +174,7 @@ pub fn run_one<P: Planner, O: Observer>(
     let k = cfg.decision_steps();
     let ti = cfg.time_step;
     let mut detected = false;
+    let mut notified = false;
     for step in 0..cfg.n_steps() {
         let t = step as f64 * ti;
         let dt = (cfg.mission_time - t).min(ti);
@@ -210,7 +216,7 @@ pub fn run_one<P: Planner, O: Observer>(
         }
         // 4. detection and 5. notification, while the target is present
         let mut done = false;
-        if t_end >= target.start {
+        if t_end >= target.start && !notified {
             let s_min = ((target.start - t) / dt).max(0.0);
             if !detected {
                 let mut best = f64::INFINITY;
@@ -252,8 +258,9 @@ pub fn run_one<P: Planner, O: Observer>(
                     }
                     if check_at_end {
                         // the end-of-increment check was the immediate one
+                        notified = done;
                         obs.frame(t_end, &s, &w.knows, any_due);
-                        if done {
+                        if done && !obs.full_mission() {
                             break;
                         }
                         continue;
@@ -279,9 +286,10 @@ pub fn run_one<P: Planner, O: Observer>(
                 }
             }
         }
+        notified |= done;
         obs.frame(t_end, &s, &w.knows, any_due);
         // once the BS is notified no metric can change, whatever the planner does next
-        if done {
+        if notified && !obs.full_mission() {
             break;
         }
     }

@@ -83,6 +83,7 @@ struct Recorder {
     heading: Vec<f64>,
     knows: Vec<u8>,
     decided: Vec<u8>,
+    full: bool,
 }
 
 impl Observer for Recorder {
@@ -94,23 +95,27 @@ impl Observer for Recorder {
         self.knows.extend(knows.iter().map(|&k| k as u8));
         self.decided.push(decided as u8);
     }
+    fn full_mission(&self) -> bool {
+        self.full
+    }
 }
 
 /// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end.
 #[pyfunction]
-#[pyo3(signature = (config_json, seed, run, target_duration=None))]
+#[pyo3(signature = (config_json, seed, run, target_duration=None, full_mission=true))]
 fn record<'py>(
     py: Python<'py>,
     config_json: &str,
     seed: u64,
     run: u64,
     target_duration: Option<f64>,
+    full_mission: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let json = config_json.to_owned();
     let (rec, obs) = enter(py, move || {
         let cfg = Config::from_json(&json)?;
         let mut planner = PlannerKind::from_name(&cfg.planner)?.build();
-        let mut obs = Recorder::default();
+        let mut obs = Recorder { full: full_mission, ..Recorder::default() };
         let rec = run_one(&cfg, &mut planner, seed, run, target_duration, &mut obs);
         Ok((rec, obs))
     })?;
@@ -124,6 +129,29 @@ fn record<'py>(
     Ok(d)
 }
 
+/// Hop counts to the BS over the disc graph (-1: no route); exposed for tests.
+#[pyfunction]
+fn hops_to_bs(xs: Vec<f64>, ys: Vec<f64>, bs: (f64, f64), comm_range: f64, bs_range: f64) -> PyResult<Vec<i32>> {
+    if xs.len() != ys.len() {
+        return Err(PyValueError::new_err("xs and ys differ in length"));
+    }
+    let mut net = swarmscout_core::network::Network::default();
+    let links = swarmscout_core::network::Links { bs, comm_range, bs_range };
+    Ok(net.hops_to_bs(&xs, &ys, &links).to_vec())
+}
+
+/// First parameter s in [s_min, 1] at which a + s d is within r of c (None: never).
+#[pyfunction]
+fn first_hit(a: (f64, f64), d: (f64, f64), c: (f64, f64), r: f64, s_min: f64) -> Option<f64> {
+    swarmscout_core::geometry::first_hit(a.0, a.1, d.0, d.1, c.0, c.1, r, s_min)
+}
+
+/// Link expiration time for relative position dp and relative velocity dv.
+#[pyfunction]
+fn contact_time(dp: (f64, f64), dv: (f64, f64), range: f64) -> f64 {
+    swarmscout_core::geometry::contact_time(dp.0, dp.1, dv.0, dv.1, range)
+}
+
 /// Names of the planners built into the engine.
 #[pyfunction]
 fn planners() -> Vec<&'static str> {
@@ -135,6 +163,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
+    m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;
+    m.add_function(wrap_pyfunction!(first_hit, m)?)?;
+    m.add_function(wrap_pyfunction!(contact_time, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

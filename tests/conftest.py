@@ -1,0 +1,27 @@
+"""Shared fixtures. Statistical tests use fixed seeds; tolerances come from intervals."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+
+#: two-sided 99% normal quantile, for statistical checks (false-failure rate 1% per check,
+#: and the seeds are fixed, so a check either always passes or always fails)
+Z99 = 2.5758293035489
+
+
+def wilson(k: int, n: int, z: float = Z99) -> tuple[float, float]:
+    p = k / n
+    d = 1 + z * z / n
+    c = (p + z * z / (2 * n)) / d
+    h = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / d
+    return c - h, c + h
+
+
+@pytest.fixture
+def small():
+    """A small, fast scenario: few drones, short mission."""
+    from swarmscout import Scenario
+
+    return Scenario(drones=5, mission_time=400.0)
