@@ -80,14 +80,14 @@ def _quadrant_area(a: NDArray[np.float64], b: NDArray[np.float64], r: NDArray[np
     b = np.minimum(np.abs(b), r)
     inside = a * a + b * b <= r * r  # the rectangle's far corner is in the disc
     # Otherwise: columns u in [0, u_star] are cut by v = b, the rest by the circle.
-    u_star = np.sqrt(np.maximum(r * r - b * b, 0.0))
+    u_star = np.sqrt(np.maximum((r - b) * (r + b), 0.0))
     u_star = np.minimum(u_star, a)
 
     def primitive(u: NDArray[np.float64]) -> NDArray[np.float64]:
-        # integral_0^u sqrt(r^2 - s^2) ds
-        with np.errstate(invalid="ignore", divide="ignore"):
-            ratio = np.where(r > 0, np.clip(u / np.where(r > 0, r, 1.0), -1.0, 1.0), 0.0)
-        return 0.5 * (u * np.sqrt(np.maximum(r * r - u * u, 0.0)) + r * r * np.arcsin(ratio))
+        # integral_0^u sqrt(r^2 - s^2) ds for 0 <= u <= r; asin(u / r) written as an atan2 of
+        # well-conditioned terms, as asin is ill-conditioned near u = r
+        root = np.sqrt(np.maximum((r - u) * (r + u), 0.0))
+        return 0.5 * (u * root + r * r * np.arctan2(u, root))
 
     cut = b * u_star + primitive(a) - primitive(u_star)
     return sign * np.where(inside, a * b, cut)
