@@ -31,6 +31,8 @@ class RayExecutor(Executor):
     """Runs tasks as Ray remote functions, yielding results as they finish."""
 
     name = "ray"
+    #: Every Ray task reserves one CPU, so the engine runs one thread per task.
+    engine_threads = 1
 
     def __init__(self, address: str | None = None, workers: int | None = None, retries: int = 3) -> None:
         self.ray = _import_ray()
