@@ -1,0 +1,582 @@
+"""The paper's Figures 3-6 (MODEL.md section 10) as data and as plots.
+
+One family of sweeps serves all four figures: for every number of drones ``N_m`` a sweep over
+``planner`` (coverage, connectivity, static) x ``comm_range`` (500, 1000, 2000 m), with the
+target durations of the Fig. 3 axis (50 .. 2500 s, step 50; they include the 300 s and 2400 s
+of Figs 4-6). The records of a run give the metrics for every ``t_d`` at once (MODEL.md section
+7), so the t_d axis costs nothing extra.
+
+Why one sweep per ``N_m``: ``--figure 3`` needs only ``N_m`` in {6, 26}, and a later full run
+reuses those folders. Each sweep lives in ``OUT/sweeps/N<NN>/`` and resumes like any
+:func:`swarmscout.sweep.sweep` folder; the joined aggregate table is ``OUT/aggregate.csv``.
+
+Reading of the paper. The coverage planner's neighbours are the drones within ``r_c``
+(MODEL.md section 5, default ``coverage_neighbor_range = "comm"``), so coverage-based detection
+depends on ``r_c`` too, and coverage-based notification certainly does ("the notification
+performance of the coverage-based model is limited by the transmission range"). The paper's
+text names ``r_c = {500, 1000, 2000}`` for Fig. 3 without saying whether the coverage curves
+are drawn per ``r_c``; we draw them per ``r_c`` (line style) in every figure, so nothing is
+hidden. The static network's detection does not depend on ``r_c`` (one simulated curve), its
+notification does (one curve per ``r_c`` in Fig. 5).
+
+>>> sorted(reproduction_sweep(6, runs=10)["scenario"])
+['comm_range', 'drones', 'planner']
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Callable, Iterable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import pandas as pd
+
+from .errors import SwarmscoutError
+
+if TYPE_CHECKING:  # pragma: no cover
+    from matplotlib.figure import Figure
+
+__all__ = [
+    "COMM_RANGES",
+    "FIGURES",
+    "FULL_DRONES",
+    "FULL_TD",
+    "PLANNERS",
+    "QUICK_DRONES",
+    "QUICK_RUNS",
+    "QUICK_TD",
+    "DATA_COLUMNS",
+    "ReproduceResult",
+    "figure3",
+    "figure4",
+    "figure5",
+    "figure6",
+    "reproduce",
+    "reproduction_sweep",
+    "run_sweeps",
+]
+
+#: Planners drawn in the figures, in legend order.
+PLANNERS: tuple[str, ...] = ("coverage", "connectivity", "static")
+#: The paper's transmission ranges r_c (m).
+COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
+#: N_m grid of the full reproduction (MODEL.md section 10: 2 to 50) [chosen]: every value up to
+#: 10, where the curves bend, then every second one, plus the 15 the paper names. (About half the
+#: cost of every integer; ``reproduce(drones=range(2, 51))`` runs them all.)
+FULL_DRONES: tuple[int, ...] = tuple(sorted(set(range(2, 11)) | set(range(12, 51, 2)) | {15}))
+#: N_m grid of ``--quick``: keeps the values the paper names (6, 15, 26, 40).
+QUICK_DRONES: tuple[int, ...] = (2, 6, 10, 15, 20, 26, 33, 40, 50)
+#: t_d axis of Fig. 3 (s); includes the 300 s and 2400 s of Figs 4-6.
+FULL_TD: tuple[float, ...] = tuple(float(t) for t in range(50, 2501, 50))
+QUICK_TD: tuple[float, ...] = tuple(float(t) for t in range(100, 2501, 100))
+#: Runs per point: the paper's 2000, and ``--quick``'s.
+FULL_RUNS = 2000
+QUICK_RUNS = 150
+#: The fixed values of the figures (MODEL.md section 10).
+FIG3_DRONES: tuple[int, ...] = (6, 26)
+FIG4_TD: tuple[float, ...] = (300.0, 2400.0)
+FIG56_TD = 2400.0
+FIGURES: tuple[str, ...] = ("3", "4", "5", "6")
+
+#: Columns of every figure's CSV (long format: one row per plotted value).
+DATA_COLUMNS: tuple[str, ...] = (
+    "figure", "panel", "curve", "source", "planner", "comm_range", "drones", "t_d",
+    "metric", "value", "lo", "hi", "n",
+)
+
+# --- style: one colour per planner (and baseline), one line style per r_c -------------------
+COLORS = {
+    "coverage": "#1f77b4",
+    "connectivity": "#d62728",
+    "static": "#2ca02c",
+    "ideal": "#000000",
+    "static_eq1": "#7f7f7f",
+    "static_border": "#2ca02c",
+}
+LINESTYLES = {500.0: ":", 1000.0: "--", 2000.0: "-"}
+MARKERS = {"coverage": "o", "connectivity": "s", "static": "^"}
+METRIC_LABELS = {
+    "p_detect": "Probability of detection",
+    "p_notify_immediate": "P(immediate notification)",
+    "p_notify_later": "P(later notification)",
+    "p_notify": "P(notification)",
+    "time_detect": "Time to detect (s)",
+    "time_notify": "Time to notify (s)",
+    "time_mission": "Mission time (s)",
+}
+TD_LABEL = r"Target duration $t_d$ (s)"
+N_LABEL = r"Number of drones $N_m$"
+
+
+# ------------------------------------------------------------------------------------------
+# The sweeps
+
+
+def reproduction_sweep(
+    drones: int,
+    runs: int = FULL_RUNS,
+    seed: int = 0,
+    target_durations: Sequence[float] = FULL_TD,
+    comm_ranges: Sequence[float] = COMM_RANGES,
+    planners: Sequence[str] = PLANNERS,
+) -> dict[str, Any]:
+    """The TOML-shaped sweep of one ``N_m``: planner x comm_range, every other field at its default."""
+    return {
+        "sweep": {
+            "name": f"reproduce-N{drones:02d}",
+            "runs": int(runs),
+            "seed": int(seed),
+            "target_durations": [float(t) for t in target_durations],
+        },
+        "scenario": {
+            "planner": list(planners),
+            "drones": int(drones),
+            "comm_range": [float(r) for r in comm_ranges],
+        },
+    }
+
+
+def run_sweeps(
+    drones: Iterable[int],
+    runs: int = FULL_RUNS,
+    seed: int = 0,
+    out: str | Path | None = None,
+    target_durations: Sequence[float] = FULL_TD,
+    backend: Any = "local",
+    progress: bool = True,
+    log: Callable[[str], None] | None = None,
+) -> pd.DataFrame:
+    """Run (or resume) the sweep of every ``N_m`` and return the joined aggregate table.
+
+    Columns: ``planner, drones, comm_range`` then :func:`swarmscout.metrics.summarize`'s. With
+    ``out``, sweep ``N`` writes ``OUT/sweeps/N<NN>/`` and the table is saved as
+    ``OUT/aggregate.csv`` and ``OUT/aggregate.parquet``.
+    """
+    from .executors import get_executor
+    from .sweep import sweep
+
+    drones = sorted({int(n) for n in drones})
+    executor = get_executor(backend)
+    own = executor is not backend
+    parts = []
+    try:
+        for i, n in enumerate(drones):
+            folder = Path(out) / "sweeps" / f"N{n:02d}" if out is not None else None
+            t0 = time.perf_counter()
+            res = sweep(
+                reproduction_sweep(n, runs=runs, seed=seed, target_durations=target_durations),
+                out=folder,
+                backend=executor,
+                progress=progress,
+            )
+            agg = res.aggregate.drop(columns=["point"])
+            agg.insert(1, "drones", n)
+            parts.append(agg)
+            if log is not None:
+                log(
+                    f"[{i + 1}/{len(drones)}] N_m = {n}: {len(res.sweep.points)} points x {runs} runs, "
+                    f"{res.tasks_run} tasks run, {res.tasks_skipped} resumed, {time.perf_counter() - t0:.1f} s"
+                )
+    finally:
+        if own:
+            executor.close()
+    table = pd.concat(parts, ignore_index=True)
+    table["comm_range"] = table["comm_range"].astype(float)
+    table = table.sort_values(["planner", "comm_range", "drones", "t_d"], kind="stable").reset_index(drop=True)
+    if out is not None:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        table.to_csv(Path(out) / "aggregate.csv", index=False)
+        table.to_parquet(Path(out) / "aggregate.parquet", index=False)
+    return table
+
+
+# ------------------------------------------------------------------------------------------
+# Selecting data
+
+
+def _check_table(agg: pd.DataFrame) -> None:
+    missing = [c for c in ("planner", "drones", "comm_range", "t_d") if c not in agg.columns]
+    if missing:
+        raise SwarmscoutError(
+            f"the aggregate table lacks the columns {missing}",
+            "pass the table of reproduce.run_sweeps (or OUT/aggregate.csv of `swarmscout reproduce`)",
+        )
+
+
+def _nearest(values: Sequence[float], target: float) -> float:
+    arr = np.asarray(sorted(set(float(v) for v in values)))
+    return float(arr[np.argmin(np.abs(arr - target))])
+
+
+def _rows(agg: pd.DataFrame, planner: str, **eq: float) -> pd.DataFrame:
+    sel = agg["planner"] == planner
+    for k, v in eq.items():
+        sel &= np.isclose(agg[k].astype(float), float(v))
+    return agg[sel]
+
+
+def _td_or_fail(agg: pd.DataFrame, td: float, figure: str) -> float:
+    tds = sorted(agg["t_d"].astype(float).unique())
+    if not any(math.isclose(t, td) for t in tds):
+        raise SwarmscoutError(
+            f"figure {figure} needs t_d = {td:g} s, which the aggregate table does not hold",
+            f"run the sweeps with target durations that include {td:g} s (it has {tds[:5]}...)",
+        )
+    return td
+
+
+def _data_row(figure: str, panel: str, curve: str, source: str, planner: str, comm_range: float,
+              drones: float, t_d: float, metric: str, value: float, lo: float, hi: float, n: float) -> dict[str, Any]:
+    return dict(zip(DATA_COLUMNS, (figure, panel, curve, source, planner, comm_range, drones, t_d,
+                                   metric, value, lo, hi, n)))
+
+
+def _sim_rows(sub: pd.DataFrame, figure: str, panel: str, curve: str, planner: str, metric: str) -> list[dict[str, Any]]:
+    out = []
+    for _, r in sub.iterrows():
+        out.append(_data_row(figure, panel, curve, "simulation", planner, float(r["comm_range"]), float(r["drones"]),
+                             float(r["t_d"]), metric, float(r[metric]), float(r[f"{metric}_lo"]),
+                             float(r[f"{metric}_hi"]), float(r[f"{metric}_n"])))
+    return out
+
+
+def _rc_label(rc: float) -> str:
+    return f"$r_c$ = {rc:g} m"
+
+
+# ------------------------------------------------------------------------------------------
+# Plotting helpers
+
+
+def _style() -> dict[str, Any]:
+    return {
+        "font.size": 8,
+        "axes.labelsize": 8,
+        "axes.titlesize": 8.5,
+        "legend.fontsize": 7,
+        "xtick.labelsize": 7.5,
+        "ytick.labelsize": 7.5,
+        "lines.linewidth": 1.3,
+        "axes.grid": True,
+        "grid.alpha": 0.3,
+        "grid.linewidth": 0.5,
+        "savefig.dpi": 200,
+        "pdf.fonttype": 42,
+    }
+
+
+def _new_figure(panels: int, height: float = 2.35):
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    with plt.rc_context(_style()):
+        fig, axes = plt.subplots(panels, 1, figsize=(3.5, height * panels + 0.95), squeeze=False)
+    return fig, [ax for row in axes for ax in row]
+
+
+def _plot_sim(ax, x: np.ndarray, y: np.ndarray, lo: np.ndarray, hi: np.ndarray, planner: str,
+              comm_range: float | None, label: str, markevery: int | None = None) -> None:
+    color = COLORS[planner]
+    ls = LINESTYLES.get(float(comm_range), "-") if comm_range is not None else "-"
+    order = np.argsort(x)
+    x, y, lo, hi = x[order], y[order], lo[order], hi[order]
+    ax.fill_between(x, lo, hi, color=color, alpha=0.15, linewidth=0)
+    ax.plot(x, y, color=color, linestyle=ls, label=label, marker=MARKERS[planner], markersize=2.6,
+            markevery=markevery if markevery else max(1, len(x) // 10))
+
+
+def _finish(fig, axes, legend_cols: int = 2) -> None:
+    import matplotlib.pyplot as plt
+
+    with plt.rc_context(_style()):
+        handles, labels = axes[0].get_legend_handles_labels()
+        seen: dict[str, Any] = {}
+        for ax in axes:
+            for h, lab in zip(*ax.get_legend_handles_labels()):
+                seen.setdefault(lab, h)
+        handles, labels = list(seen.values()), list(seen.keys())
+        rows = math.ceil(len(labels) / legend_cols)
+        fig.legend(handles, labels, loc="lower center", ncol=legend_cols, frameon=False,
+                   fontsize=7, handlelength=2.6, columnspacing=1.0, borderaxespad=0.2)
+        legend_h = 0.135 * rows + 0.08  # inches
+        fig.tight_layout(rect=(0, legend_h / fig.get_figheight(), 1, 1), h_pad=0.8)
+        for ax in axes:
+            for item in [ax.xaxis.label, ax.yaxis.label, ax.title]:
+                item.set_fontsize(8)
+            ax.tick_params(labelsize=7.5)
+
+
+def _detect_panel(ax, agg: pd.DataFrame, rows: list[dict[str, Any]], figure: str, panel: str, x_axis: str,
+                  fixed: dict[str, float], x_analytic: np.ndarray) -> None:
+    """The p_detect curves of Figs 3-4: coverage and connectivity per r_c, ideal, static."""
+    from .analytic import ideal_mobile, static_border_corrected, static_eq1
+
+    metric = "p_detect"
+    for planner in ("coverage", "connectivity"):
+        for rc in sorted(agg.loc[agg["planner"] == planner, "comm_range"].unique()):
+            sub = _rows(agg, planner, comm_range=rc, **fixed).sort_values(x_axis)
+            if sub.empty:
+                continue
+            curve = f"{planner}, {_rc_label(rc)}"
+            _plot_sim(ax, sub[x_axis].to_numpy(float), sub[metric].to_numpy(float), sub[f"{metric}_lo"].to_numpy(float),
+                      sub[f"{metric}_hi"].to_numpy(float), planner, rc, curve)
+            rows += _sim_rows(sub, figure, panel, curve, planner, metric)
+    # ideal mobile network, Eq. (1)
+    if x_axis == "t_d":
+        n = fixed["drones"]
+        y = ideal_mobile(x_analytic, n)
+        ts, ns = x_analytic, np.full_like(x_analytic, n)
+    else:
+        td = fixed["t_d"]
+        y = ideal_mobile(td, x_analytic)
+        ts, ns = np.full_like(x_analytic, td, dtype=float), x_analytic
+    ax.plot(x_analytic, y, color=COLORS["ideal"], linewidth=1.0, label="ideal mobile, Eq. (1)")
+    rows += [_data_row(figure, panel, "ideal mobile, Eq. (1)", "analytic", "ideal", math.nan, float(a), float(b), metric,
+                       float(v), math.nan, math.nan, math.nan) for a, b, v in zip(ns, ts, y)]
+    # static network: analytic (Eq. (1) at t = 0 and border-corrected), then simulated
+    ns_static = ns if x_axis == "drones" else np.array([fixed["drones"]], dtype=float)
+    eq1 = static_eq1(ns_static)
+    border = static_border_corrected(ns_static)
+    if x_axis == "t_d":
+        eq1 = np.full_like(x_analytic, float(eq1[0]))
+        border = np.full_like(x_analytic, float(border[0]))
+    ax.plot(x_analytic, eq1, color=COLORS["static_eq1"], linestyle="-.", linewidth=1.0, label="static, Eq. (1) at t = 0")
+    ax.plot(x_analytic, border, color=COLORS["static_border"], linestyle="-.", linewidth=1.0,
+            label="static, border-corrected")
+    for curve, vals in (("static, Eq. (1) at t = 0", eq1), ("static, border-corrected", border)):
+        rows += [_data_row(figure, panel, curve, "analytic", "static", math.nan, float(a), float(b), metric, float(v),
+                           math.nan, math.nan, math.nan) for a, b, v in zip(ns, ts, vals)]
+    # simulated static: p_detect does not depend on r_c (same placements); draw r_c = 1000 m or the first
+    static = agg[agg["planner"] == "static"]
+    if not static.empty:
+        rc = _nearest(static["comm_range"].unique(), 1000.0)
+        sub = _rows(agg, "static", comm_range=rc, **fixed).sort_values(x_axis)
+        if not sub.empty:
+            x = sub[x_axis].to_numpy(float)
+            y = sub[metric].to_numpy(float)
+            lo, hi = sub[f"{metric}_lo"].to_numpy(float), sub[f"{metric}_hi"].to_numpy(float)
+            ax.errorbar(x, y, yerr=[y - lo, hi - y], color=COLORS["static"], linestyle="none", marker="^",
+                        markersize=3, elinewidth=0.7, capsize=1.5, label="static, simulated",
+                        errorevery=max(1, len(x) // 10) if x_axis == "t_d" else 1,
+                        markevery=max(1, len(x) // 10) if x_axis == "t_d" else 1)
+            rows += _sim_rows(sub, figure, panel, "static, simulated", "static", metric)
+    ax.set_ylim(0, 1.02)
+    ax.set_ylabel(METRIC_LABELS[metric])
+
+
+# ------------------------------------------------------------------------------------------
+# The four figures. Each returns (matplotlib Figure, tidy DataFrame with DATA_COLUMNS).
+
+
+def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES) -> tuple["Figure", pd.DataFrame]:
+    """Fig. 3: p_detect vs t_d, one panel per N_m (6 and 26)."""
+    _check_table(agg)
+    have = set(int(n) for n in agg["drones"].unique())
+    panels = [int(n) for n in drones if int(n) in have]
+    if not panels:
+        raise SwarmscoutError(
+            f"figure 3 needs N_m in {list(drones)}, which the aggregate table does not hold",
+            "run the sweeps with drones 6 and 26",
+        )
+    fig, axes = _new_figure(len(panels))
+    rows: list[dict[str, Any]] = []
+    tmax = float(agg["t_d"].max())
+    t = np.linspace(0.0, tmax, 201)
+    for ax, n, letter in zip(axes, panels, "abcdef"):
+        panel = f"N_m = {n}"
+        _detect_panel(ax, agg, rows, "3", panel, "t_d", {"drones": n}, t)
+        ax.set_xlim(0, tmax)
+        ax.set_xlabel(TD_LABEL)
+        ax.set_title(f"({letter}) $N_m$ = {n}")
+    _finish(fig, axes)
+    return fig, pd.DataFrame(rows, columns=list(DATA_COLUMNS))
+
+
+def figure4(agg: pd.DataFrame, target_durations: Sequence[float] = FIG4_TD) -> tuple["Figure", pd.DataFrame]:
+    """Fig. 4: p_detect vs N_m, one panel per t_d (300 s and 2400 s)."""
+    _check_table(agg)
+    for td in target_durations:
+        _td_or_fail(agg, td, "4")
+    fig, axes = _new_figure(len(target_durations))
+    rows: list[dict[str, Any]] = []
+    nmin, nmax = int(agg["drones"].min()), int(agg["drones"].max())
+    ns = np.arange(1, nmax + 1, dtype=float) if nmin > 1 else np.arange(nmin, nmax + 1, dtype=float)
+    ns = ns[ns >= nmin]
+    for ax, td, letter in zip(axes, target_durations, "abcdef"):
+        panel = f"t_d = {td:g} s"
+        _detect_panel(ax, agg, rows, "4", panel, "drones", {"t_d": td}, ns)
+        ax.set_xlim(0, nmax + 1)
+        ax.set_xlabel(N_LABEL)
+        ax.set_title(f"({letter}) $t_d$ = {td:g} s")
+    _finish(fig, axes)
+    return fig, pd.DataFrame(rows, columns=list(DATA_COLUMNS))
+
+
+def _vs_drones(agg: pd.DataFrame, figure: str, metrics: Sequence[str], td: float, static_in: Sequence[str],
+               ylim: tuple[float, float] | None) -> tuple["Figure", pd.DataFrame]:
+    _check_table(agg)
+    _td_or_fail(agg, td, figure)
+    fig, axes = _new_figure(len(metrics))
+    rows: list[dict[str, Any]] = []
+    nmax = int(agg["drones"].max())
+    for ax, metric, letter in zip(axes, metrics, "abcdef"):
+        panel = f"({letter}) {metric}"
+        planners = ["coverage", "connectivity"] + (["static"] if metric in static_in else [])
+        for planner in planners:
+            for rc in sorted(agg.loc[agg["planner"] == planner, "comm_range"].unique()):
+                sub = _rows(agg, planner, comm_range=rc, t_d=td).sort_values("drones")
+                if sub.empty:
+                    continue
+                curve = f"{planner}, {_rc_label(rc)}"
+                _plot_sim(ax, sub["drones"].to_numpy(float), sub[metric].to_numpy(float),
+                          sub[f"{metric}_lo"].to_numpy(float), sub[f"{metric}_hi"].to_numpy(float), planner, rc, curve)
+                rows += _sim_rows(sub, figure, panel, curve, planner, metric)
+        ax.set_xlim(0, nmax + 1)
+        if ylim is not None:
+            ax.set_ylim(*ylim)
+        else:
+            ax.set_ylim(bottom=0)
+        ax.set_xlabel(N_LABEL)
+        ax.set_ylabel(METRIC_LABELS[metric])
+        ax.set_title(f"({letter}) {METRIC_LABELS[metric].split(' (')[0]}, $t_d$ = {td:g} s")
+    _finish(fig, axes)
+    return fig, pd.DataFrame(rows, columns=list(DATA_COLUMNS))
+
+
+def figure5(agg: pd.DataFrame, target_duration: float = FIG56_TD) -> tuple["Figure", pd.DataFrame]:
+    """Fig. 5: (a) p_notify_immediate (b) p_notify_later (c) p_notify vs N_m at t_d = 2400 s.
+
+    The static network (simulated, per r_c) is drawn in (a) and (c); its later notification
+    is 0 by construction (MODEL.md section 9).
+    """
+    return _vs_drones(agg, "5", ("p_notify_immediate", "p_notify_later", "p_notify"), target_duration,
+                      static_in=("p_notify_immediate", "p_notify"), ylim=(0, 1.02))
+
+
+def figure6(agg: pd.DataFrame, target_duration: float = FIG56_TD) -> tuple["Figure", pd.DataFrame]:
+    """Fig. 6: (a) time_detect (b) time_notify (c) time_mission vs N_m at t_d = 2400 s (mean, s)."""
+    return _vs_drones(agg, "6", ("time_detect", "time_notify", "time_mission"), target_duration,
+                      static_in=(), ylim=None)
+
+
+FIGURE_FUNCTIONS: dict[str, Callable[[pd.DataFrame], tuple["Figure", pd.DataFrame]]] = {
+    "3": figure3,
+    "4": figure4,
+    "5": figure5,
+    "6": figure6,
+}
+
+
+def write_figure(fig: "Figure", data: pd.DataFrame, out: str | Path, name: str) -> list[Path]:
+    """Write ``OUT/NAME.png``, ``.pdf`` and ``.csv``; return the paths."""
+    import matplotlib.pyplot as plt
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{name}.png", out / f"{name}.pdf", out / f"{name}.csv"]
+    fig.savefig(paths[0], dpi=200)
+    fig.savefig(paths[1])
+    data.to_csv(paths[2], index=False)
+    plt.close(fig)
+    return paths
+
+
+# ------------------------------------------------------------------------------------------
+# Everything at once
+
+
+@dataclass
+class ReproduceResult:
+    """What :func:`reproduce` returns: the aggregate table, the files written, the claims."""
+
+    aggregate: pd.DataFrame
+    files: dict[str, list[Path]] = field(default_factory=dict)
+    claims: list[Any] = field(default_factory=list)
+    seconds: float = 0.0
+    out: Path | None = None
+
+
+def parse_figures(figure: str | Iterable[str]) -> list[str]:
+    """``"all"``, ``"3"``, ``"3,5"`` (or a list) -> the figure numbers, checked."""
+    items = [figure] if isinstance(figure, str) else list(figure)
+    parts = [p.strip() for item in items for p in str(item).split(",") if p.strip()]
+    if not parts or "all" in parts:
+        return list(FIGURES)
+    bad = [p for p in parts if p not in FIGURES]
+    if bad:
+        raise SwarmscoutError(f"--figure `{','.join(bad)}` is not a figure of the paper",
+                              "use 3, 4, 5, 6 or all (several: --figure 3,5)")
+    return sorted(set(parts), key=FIGURES.index)
+
+
+def drones_for(figures: Sequence[str], grid: Sequence[int]) -> list[int]:
+    """The N_m values the figures need: Fig. 3 only 6 and 26, the others the whole grid."""
+    need: set[int] = set()
+    for f in figures:
+        need |= set(FIG3_DRONES) if f == "3" else set(int(n) for n in grid)
+    return sorted(need)
+
+
+def reproduce(
+    figures: str | Iterable[str] = "all",
+    runs: int | None = None,
+    quick: bool = False,
+    out: str | Path | None = None,
+    seed: int = 0,
+    backend: Any = "local",
+    progress: bool = True,
+    drones: Sequence[int] | None = None,
+    target_durations: Sequence[float] | None = None,
+    log: Callable[[str], None] | None = None,
+) -> ReproduceResult:
+    """Run the sweeps the figures need, draw them, write PNG/PDF/CSV and check the claims.
+
+    Args:
+        figures: ``"all"`` or figure numbers (``"3"``, ``"3,5"``, ``["4", "6"]``).
+        runs: runs per point (default 2000, or :data:`QUICK_RUNS` with ``quick``).
+        quick: coarser N_m and t_d grids (:data:`QUICK_DRONES`, :data:`QUICK_TD`).
+        out: folder for the sweeps, tables and figures (default ``results/reproduce`` or
+            ``results/quick``).
+        seed: the seed of every sweep.
+        backend: sweep backend (``local``, ``dask`` or an Executor).
+        drones, target_durations: override the grids (for tests and custom runs).
+        log: called with one line per finished sweep and per written file.
+    """
+    from .claims import check_claims
+    from .simulate import check_runs, check_seed
+
+    t0 = time.perf_counter()
+    figs = parse_figures(figures)
+    runs = check_runs(runs if runs is not None else (QUICK_RUNS if quick else FULL_RUNS), "--runs")
+    seed = check_seed(seed)
+    out = Path(out) if out is not None else Path("results/quick" if quick else "results/reproduce")
+    grid = list(drones) if drones is not None else list(QUICK_DRONES if quick else FULL_DRONES)
+    if any(isinstance(n, bool) or int(n) != n or n < 1 for n in grid) or not grid:
+        raise SwarmscoutError(f"drones: `{grid}` is not a list of whole numbers >= 1", "for example [2, 6, 26]")
+    tds = list(target_durations) if target_durations is not None else list(QUICK_TD if quick else FULL_TD)
+    needed_td = set(FIG4_TD) | {FIG56_TD} if set(figs) - {"3"} else set()
+    missing = [t for t in needed_td if not any(math.isclose(t, float(x)) for x in tds)]
+    tds = sorted(set(float(t) for t in tds) | set(missing))
+    need = drones_for(figs, grid)
+    if "3" in figs:
+        need = sorted(set(need) | set(FIG3_DRONES))
+    agg = run_sweeps(need, runs=runs, seed=seed, out=out, target_durations=tds, backend=backend,
+                     progress=progress, log=log)
+    result = ReproduceResult(aggregate=agg, out=out)
+    fig_dir = out / "figures"
+    for f in figs:
+        fig, data = FIGURE_FUNCTIONS[f](agg)
+        paths = write_figure(fig, data, fig_dir, f"fig{f}")
+        result.files[f] = paths
+        if log is not None:
+            for p in paths:
+                log(f"wrote {p}")
+    result.claims = check_claims(agg)
+    result.seconds = time.perf_counter() - t0
+    return result
