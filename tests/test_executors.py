@@ -187,8 +187,11 @@ def test_killed_and_resumed_sweep(tmp_path: Path, reference: dict[str, pd.DataFr
 @pytest.mark.skipif(os.environ.get("SWARMSCOUT_TEST_RAY") != "1", reason="set SWARMSCOUT_TEST_RAY=1 to run")
 def test_ray_matches_local(reference: dict[str, pd.DataFrame]) -> None:
     pytest.importorskip("ray")
-    res = sweep(small_sweep(runs=12), backend="ray", workers=2, task_runs=5, progress=False,
-                engine=real_or_fake_simulate)
+    from test_sweep import real_engine_available
+
+    if not real_engine_available():
+        pytest.skip("Ray workers import the engine by name: build it first")
+    res = sweep(small_sweep(runs=12), backend="ray", workers=2, task_runs=5, progress=False)
     pd.testing.assert_frame_equal(res.records, reference["records"], check_exact=True)
 
 

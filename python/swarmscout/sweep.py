@@ -39,7 +39,7 @@ import hashlib
 import itertools
 import json
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
@@ -406,7 +406,6 @@ class SweepResult:
     out: Path | None = None
     tasks_run: int = 0
     tasks_skipped: int = 0
-    extra: dict[str, Any] = field(default_factory=dict)
 
 
 def sweep(
