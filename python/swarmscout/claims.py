@@ -211,7 +211,7 @@ def _claim1(t: _Table) -> Claim:
             long = [abs(g) for td, g in gaps if td >= LONG_TD]
             gaps_long.append(max(long) if long else math.nan)
             worst = min(gaps, key=lambda x: x[1])
-            since = f"from t_d = {start:g} s" if start is not None else "not at the last t_d"
+            since = f"from t_d = {start:g} s" if start is not None else "not even at the last t_d"
             parts.append(f"N={n}, r_c={rc:g}: within {CLOSE} {since}, largest lag {_f(-worst[1])} at {worst[0]:g} s")
     ok = [s is not None and s <= LONG_TD for s in starts]
     verdict = HOLDS if all(ok) else PARTLY if any(s is not None for s in starts) else NOT

@@ -64,10 +64,10 @@ __all__ = [
 PLANNERS: tuple[str, ...] = ("coverage", "connectivity", "static")
 #: The paper's transmission ranges r_c (m).
 COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
-#: N_m grid of the full reproduction (MODEL.md section 10: 2 to 50) [chosen]: every value up to
-#: 10, where the curves bend, then every second one, plus the 15 the paper names. (About half the
-#: cost of every integer; ``reproduce(drones=range(2, 51))`` runs them all.)
-FULL_DRONES: tuple[int, ...] = tuple(sorted(set(range(2, 11)) | set(range(12, 51, 2)) | {15}))
+#: N_m grid of the full reproduction (MODEL.md section 10: 2 to 50) [chosen]: dense below 10,
+#: where the curves bend, then about every 3-5 drones, with the 6, 15, 26 and 40 the paper names.
+#: (A quarter of the cost of every integer; ``reproduce(drones=range(2, 51))`` runs them all.)
+FULL_DRONES: tuple[int, ...] = (2, 3, 4, 5, 6, 8, 10, 12, 15, 18, 20, 23, 26, 30, 35, 40, 45, 50)
 #: N_m grid of ``--quick``: keeps the values the paper names (6, 15, 26, 40).
 QUICK_DRONES: tuple[int, ...] = (2, 6, 10, 15, 20, 26, 33, 40, 50)
 #: t_d axis of Fig. 3 (s); includes the 300 s and 2400 s of Figs 4-6.
