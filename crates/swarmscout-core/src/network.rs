@@ -20,6 +20,7 @@ pub struct Grid {
     start: Vec<u32>,
     items: Vec<u32>,
     cell_of: Vec<u32>,
+    fill: Vec<u32>,
     brute: bool,
     n: usize,
 }
@@ -61,11 +62,12 @@ impl Grid {
         }
         self.items.clear();
         self.items.resize(n, 0);
-        let mut fill: Vec<u32> = self.start[..cells].to_vec();
+        self.fill.clear();
+        self.fill.extend_from_slice(&self.start[..cells]);
         for i in 0..n {
             let c = self.cell_of[i] as usize;
-            self.items[fill[c] as usize] = i as u32;
-            fill[c] += 1;
+            self.items[self.fill[c] as usize] = i as u32;
+            self.fill[c] += 1;
         }
     }
 
@@ -188,6 +190,81 @@ impl Network {
         None
     }
 
+    /// The shortest route from any drone with `from[i]` to the BS, in hops, or `None`: a
+    /// multi-source search outward from those drones, which stops at the first drone within
+    /// `bs_range` of the BS. Cheap when the senders are isolated. Builds the grid.
+    pub fn route_from(&mut self, xs: &[f64], ys: &[f64], links: &Links, from: &[bool]) -> Option<i32> {
+        self.route_or_horizon(xs, ys, links, from, None).ok()
+    }
+
+    /// Like [`route_from`](Self::route_from); when there is no route and `max_speed` (the
+    /// largest speed of any drone, m/s) is given, returns `Err(h)`: for `h` seconds no route
+    /// can appear from these senders, whatever the drones do. A route needs either a drone
+    /// reachable from the senders to come within `bs_range` of the BS, or a new link between a
+    /// reachable drone and an unreachable one; both take at least their distance gap divided by
+    /// the speed (twice the speed for a pair). `Err(0)` without `max_speed`.
+    pub fn route_or_horizon(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        links: &Links,
+        from: &[bool],
+        max_speed: Option<f64>,
+    ) -> Result<i32, f64> {
+        let n = xs.len();
+        self.grid.build(xs, ys, links.comm_range);
+        self.hops.clear();
+        self.hops.resize(n, -1);
+        self.queue.clear();
+        for (i, &f) in from.iter().enumerate() {
+            if f {
+                self.hops[i] = 0;
+                self.queue.push(i as u32);
+            }
+        }
+        let rb2 = links.bs_range * links.bs_range;
+        let rc2 = links.comm_range * links.comm_range;
+        let (bx, by) = links.bs;
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let (ux, uy) = (xs[u], ys[u]);
+            if dist2(ux, uy, bx, by) <= rb2 {
+                return Ok(self.hops[u] + 1);
+            }
+            let hu = self.hops[u];
+            let hops = &mut self.hops;
+            let queue = &mut self.queue;
+            self.grid.for_each_candidate(ux, uy, links.comm_range, |j| {
+                if hops[j] < 0 && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+                    hops[j] = hu + 1;
+                    queue.push(j as u32);
+                }
+            });
+        }
+        let Some(v) = max_speed else { return Err(0.0) };
+        if v <= 0.0 {
+            return Err(f64::INFINITY);
+        }
+        // the reachable set is the queue; everyone else has hops < 0
+        let look = 2.0 * links.comm_range;
+        let mut gap = look - links.comm_range; // pairs the grid does not show are farther than `look`
+        let mut bs_gap = f64::INFINITY;
+        for &u in &self.queue {
+            let u = u as usize;
+            let (ux, uy) = (xs[u], ys[u]);
+            bs_gap = bs_gap.min(dist2(ux, uy, bx, by).sqrt() - links.bs_range);
+            let hops = &self.hops;
+            self.grid.for_each_candidate(ux, uy, look, |j| {
+                if hops[j] < 0 {
+                    gap = gap.min(dist2(xs[j], ys[j], ux, uy).sqrt() - links.comm_range);
+                }
+            });
+        }
+        Err((bs_gap / v).min(gap / (2.0 * v)).max(0.0))
+    }
+
     /// Flood from the drones with `mark[i]` over drone-drone links, setting `mark` on every
     /// drone connected to one of them (store-carry-forward sharing). Builds the grid.
     pub fn spread(&mut self, xs: &[f64], ys: &[f64], comm_range: f64, mark: &mut [bool]) {
@@ -275,6 +352,23 @@ mod tests {
             frontier = next;
         }
         h
+    }
+
+    #[test]
+    fn route_from_senders_equals_search_from_the_bs() {
+        for (n, rc) in [(12usize, 900.0), (80, 450.0), (400, 250.0)] {
+            for trial in 0..20u64 {
+                let mut rng = Rng::stream(9, trial * 1000 + n as u64, Purpose::Swarm);
+                let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
+                let l = Links { bs: (2000.0, 2000.0), comm_range: rc, bs_range: rc };
+                let mut net = Network::default();
+                let a = net.route_from(&xs, &ys, &l, &from);
+                let b = net.first_reached(&xs, &ys, &l, &from);
+                assert_eq!(a, b, "n={n} trial={trial}");
+            }
+        }
     }
 
     #[test]

@@ -24,11 +24,20 @@ pub trait Observer {
     fn full_mission(&self) -> bool {
         false
     }
+    /// Whether the observer needs every increment (frames); otherwise the engine may move
+    /// drones that fly straight through a whole decision period in one step.
+    fn wants_frames(&self) -> bool {
+        true
+    }
 }
 
 /// The observer that records nothing.
 pub struct NoObserver;
-impl Observer for NoObserver {}
+impl Observer for NoObserver {
+    fn wants_frames(&self) -> bool {
+        false
+    }
+}
 
 /// Launch state: every drone above the BS, with its speed and launch heading.
 fn launch(cfg: &Config, rng: &mut Rng) -> Swarm {
@@ -105,10 +114,19 @@ struct Scratch {
     ix: Vec<f64>,
     iy: Vec<f64>,
     hit: Vec<f64>,
+    far: Vec<u32>,
     knows: Vec<bool>,
     due: Vec<bool>,
     timer: Vec<u32>,
     headings: Vec<f64>,
+    coasting: Vec<bool>,
+    active: Vec<usize>,
+    // anchor of each drone's straight flight: position and time of the period's start or
+    // of its last turn; positions are always anchor + v (t - t_anchor), so that a drone moved
+    // once per period and one moved every increment land on the same bits
+    ax: Vec<f64>,
+    ay: Vec<f64>,
+    at: Vec<f64>,
     net: Network,
 }
 
@@ -120,11 +138,54 @@ impl Scratch {
             ix: vec![0.0; n],
             iy: vec![0.0; n],
             hit: vec![f64::INFINITY; n],
+            far: vec![0; n],
             knows: vec![false; n],
             due: vec![false; n],
             timer: vec![0; n],
             headings: vec![0.0; n],
+            coasting: vec![false; n],
+            active: Vec::with_capacity(n),
+            ax: vec![0.0; n],
+            ay: vec![0.0; n],
+            at: vec![0.0; n],
             net: Network::default(),
+        }
+    }
+
+    /// Every drone's position at time `t` of the current period, into `ix, iy`.
+    fn positions_at(&mut self, s: &Swarm, t: f64) {
+        for i in 0..s.len() {
+            let d = s.speed[i] * (t - self.at[i]);
+            self.ix[i] = self.ax[i] + d * s.ux[i];
+            self.iy[i] = self.ay[i] + d * s.uy[i];
+        }
+    }
+
+    /// Drone `i` flies straight on from where it is at time `t`.
+    #[inline]
+    fn anchor(&mut self, s: &Swarm, i: usize, t: f64) {
+        self.ax[i] = s.x[i];
+        self.ay[i] = s.y[i];
+        self.at[i] = t;
+    }
+}
+
+/// Where drone `i` first enters the target's disc during this increment (`s` in `[s_min, 1]`),
+/// or infinity. `far[i]` counts increments in which drone `i` provably cannot reach the disc
+/// (it is farther than `r` plus its largest possible travel); those skip the exact test.
+#[inline]
+fn sense(w: &mut Scratch, s: &Swarm, i: usize, target: (f64, f64), r: f64, s_min: f64, max_step: f64) -> f64 {
+    if w.far[i] > 0 {
+        w.far[i] -= 1;
+        return f64::INFINITY;
+    }
+    let (tx, ty) = target;
+    match first_hit(w.ox[i], w.oy[i], s.x[i] - w.ox[i], s.y[i] - w.oy[i], tx, ty, r, s_min) {
+        Some(h) => h,
+        None => {
+            let gap = ((s.x[i] - tx).hypot(s.y[i] - ty) - r) / max_step;
+            w.far[i] = ((gap * (1.0 - 1e-9)).floor() - 1.0).clamp(0.0, u32::MAX as f64) as u32;
+            f64::INFINITY
         }
     }
 }
@@ -161,7 +222,7 @@ pub fn run_one<P: Planner, O: Observer>(
             if let Some(d) = w.knows.iter().position(|&k| k) {
                 rec.t_detect = 0.0;
                 rec.detector = d as i64;
-                if let Some(h) = w.net.first_reached(&s.x, &s.y, &links, &w.knows) {
+                if let Some(h) = w.net.route_from(&s.x, &s.y, &links, &w.knows) {
                     rec.immediate = true;
                     rec.t_notify = 0.0;
                     rec.hops = h as i64;
@@ -173,12 +234,18 @@ pub fn run_one<P: Planner, O: Observer>(
 
     let k = cfg.decision_steps();
     let ti = cfg.time_step;
+    let n_steps = cfg.n_steps();
+    let time_at = |step: u64| (step as f64 * ti).min(cfg.mission_time);
+    // no drone moves farther than this in one increment, whatever its speed model
+    let max_step = cfg.speed * ti;
+    let every_increment = obs.wants_frames();
     let mut detected = false;
     let mut notified = false;
-    for step in 0..cfg.n_steps() {
-        let t = step as f64 * ti;
-        let dt = (cfg.mission_time - t).min(ti);
-        let t_end = t + dt;
+    // increments to wait before the next route check can possibly succeed
+    let mut route_wait: u32 = 0;
+    let mut step: u64 = 0;
+    while step < n_steps {
+        let t = time_at(step);
 
         // 1. decisions, all due drones from one snapshot
         let mut any_due = false;
@@ -202,98 +269,171 @@ pub fn run_one<P: Planner, O: Observer>(
                 }
             }
         }
-        // 2. boundary rule, 3. move
+
+        // The period: no decision can fall inside it (a boundary turn only ever delays one).
+        let period = (w.timer.iter().copied().min().unwrap_or(1).max(1) as u64).min(n_steps - step);
+        let t_end_period = time_at(step + period);
+        let watching = t_end_period >= target.start && !notified;
+        let appears_inside = watching && target.start > t;
+        // A drone that flies straight and stays inside, and cannot reach the target's disc,
+        // needs no per-increment work: it is "coasting", moved once at the end of the period.
+        w.active.clear();
         for i in 0..n {
-            if keep_inside(cfg, &mut s, i, dt, &mut rng) && cfg.boundary_resets_timer {
-                w.timer[i] = k;
+            let stepped = every_increment
+                || period == 1
+                || appears_inside
+                || !stays_inside(cfg, &s, i, t_end_period - t)
+                || (watching && (w.far[i] as u64) < period && !w.knows[i]);
+            w.coasting[i] = !stepped;
+            w.hit[i] = f64::INFINITY;
+            w.anchor(&s, i, t);
+            if stepped {
+                w.active.push(i);
             }
-            w.ox[i] = s.x[i];
-            w.oy[i] = s.y[i];
-            let step_len = s.speed[i] * dt;
-            s.x[i] += step_len * s.ux[i];
-            s.y[i] += step_len * s.uy[i];
-            w.timer[i] -= 1;
         }
-        // 4. detection and 5. notification, while the target is present
+
         let mut done = false;
-        if t_end >= target.start && !notified {
-            let s_min = ((target.start - t) / dt).max(0.0);
-            if !detected {
-                let mut best = f64::INFINITY;
-                for i in 0..n {
-                    let h = first_hit(w.ox[i], w.oy[i], s.x[i] - w.ox[i], s.y[i] - w.oy[i], tx, ty, r, s_min)
-                        .unwrap_or(f64::INFINITY);
-                    w.hit[i] = h;
-                    best = best.min(h);
+        let mut steps_done = period;
+        for m in 0..period {
+            let ts = time_at(step + m);
+            let te = time_at(step + m + 1);
+            let dt = te - ts;
+            // 2. boundary rule, 3. move (decided drones were handled above)
+            for a in 0..w.active.len() {
+                let i = w.active[a];
+                if keep_inside(cfg, &mut s, i, dt, &mut rng) {
+                    w.anchor(&s, i, ts);
+                    if cfg.boundary_resets_timer {
+                        w.timer[i] = k;
+                    }
                 }
-                if best.is_finite() {
-                    detected = true;
-                    let at_end = cfg.detection == Detection::IncrementEnd;
-                    let t_star = if at_end { t_end } else { t + best * dt };
-                    rec.t_detect = (t_star - target.start).max(0.0);
-                    rec.detector = w.hit.iter().position(|&h| h == best).unwrap_or(0) as i64;
-                    let check_at_end = at_end || cfg.immediate_check == ImmediateCheck::IncrementEnd;
-                    let route = if check_at_end {
-                        for i in 0..n {
-                            w.knows[i] = w.hit[i].is_finite();
+                w.ox[i] = s.x[i];
+                w.oy[i] = s.y[i];
+                let d = s.speed[i] * (te - w.at[i]);
+                s.x[i] = w.ax[i] + d * s.ux[i];
+                s.y[i] = w.ay[i] + d * s.uy[i];
+                w.timer[i] -= 1;
+            }
+            // 4. detection and 5. notification, while the target is present
+            if te >= target.start && !notified {
+                let s_min = ((target.start - ts) / dt).max(0.0);
+                let mut new_knowers = false;
+                let mut checked = false;
+                if !detected {
+                    let mut best = f64::INFINITY;
+                    for a in 0..w.active.len() {
+                        let i = w.active[a];
+                        let h = sense(&mut w, &s, i, (tx, ty), r, s_min, max_step);
+                        w.hit[i] = h;
+                        best = best.min(h);
+                    }
+                    if best.is_finite() {
+                        detected = true;
+                        let at_end = cfg.detection == Detection::IncrementEnd;
+                        let t_star = if at_end { te } else { ts + best * dt };
+                        rec.t_detect = (t_star - target.start).max(0.0);
+                        rec.detector = w.hit.iter().position(|&h| h == best).unwrap_or(0) as i64;
+                        checked = at_end || cfg.immediate_check == ImmediateCheck::IncrementEnd;
+                        if checked {
+                            // the end-of-increment check is the immediate one
+                            for i in 0..n {
+                                w.knows[i] = w.hit[i].is_finite();
+                            }
+                            w.positions_at(&s, te);
+                        } else {
+                            for i in 0..n {
+                                w.knows[i] = w.hit[i] <= best;
+                            }
+                            w.positions_at(&s, t_star);
                         }
-                        w.net.first_reached(&s.x, &s.y, &links, &w.knows)
+                        if let Some(h) = w.net.route_from(&w.ix, &w.iy, &links, &w.knows) {
+                            rec.immediate = true;
+                            rec.t_notify = rec.t_detect;
+                            rec.hops = h as i64;
+                            done = true;
+                        }
+                        // drones that sensed later in the detection increment know at its end
+                        for i in 0..n {
+                            w.knows[i] |= w.hit[i].is_finite();
+                        }
+                        route_wait = 0;
+                    }
+                } else {
+                    for a in 0..w.active.len() {
+                        let i = w.active[a];
+                        if !w.knows[i] && sense(&mut w, &s, i, (tx, ty), r, s_min, max_step).is_finite() {
+                            w.knows[i] = true;
+                            new_knowers = true;
+                        }
+                    }
+                }
+                if detected && !done && !checked {
+                    if new_knowers {
+                        route_wait = 0;
+                    }
+                    if route_wait > 0 {
+                        // no route can have appeared yet (see Network::route_or_horizon)
+                        route_wait -= 1;
                     } else {
-                        for i in 0..n {
-                            w.knows[i] = w.hit[i] <= best;
-                            w.ix[i] = w.ox[i] + best * (s.x[i] - w.ox[i]);
-                            w.iy[i] = w.oy[i] + best * (s.y[i] - w.oy[i]);
+                        w.positions_at(&s, te);
+                        if cfg.info == Info::Component {
+                            w.net.spread(&w.ix, &w.iy, cfg.comm_range, &mut w.knows);
                         }
-                        w.net.first_reached(&w.ix, &w.iy, &links, &w.knows)
-                    };
-                    if let Some(h) = route {
-                        rec.immediate = true;
-                        rec.t_notify = rec.t_detect;
-                        rec.hops = h as i64;
-                        done = true;
-                    }
-                    // drones that sensed later in the detection increment know at its end
-                    for i in 0..n {
-                        w.knows[i] |= w.hit[i].is_finite();
-                    }
-                    if check_at_end {
-                        // the end-of-increment check was the immediate one
-                        notified = done;
-                        obs.frame(t_end, &s, &w.knows, any_due);
-                        if done && !obs.full_mission() {
-                            break;
+                        match w.net.route_or_horizon(&w.ix, &w.iy, &links, &w.knows, Some(cfg.speed)) {
+                            Ok(h) => {
+                                rec.t_notify = te - target.start;
+                                rec.hops = h as i64;
+                                done = true;
+                            }
+                            Err(horizon) => {
+                                // increments that end strictly before the horizon cannot notify
+                                route_wait = ((horizon / ti) * (1.0 - 1e-9) - 1.0).floor().clamp(0.0, u32::MAX as f64) as u32;
+                            }
                         }
-                        continue;
-                    }
-                }
-            } else {
-                for i in 0..n {
-                    if !w.knows[i]
-                        && first_hit(w.ox[i], w.oy[i], s.x[i] - w.ox[i], s.y[i] - w.oy[i], tx, ty, r, s_min).is_some()
-                    {
-                        w.knows[i] = true;
                     }
                 }
             }
-            if detected && !done {
-                if cfg.info == Info::Component {
-                    w.net.spread(&s.x, &s.y, cfg.comm_range, &mut w.knows);
-                }
-                if let Some(h) = w.net.first_reached(&s.x, &s.y, &links, &w.knows) {
-                    rec.t_notify = t_end - target.start;
-                    rec.hops = h as i64;
-                    done = true;
+            notified |= done;
+            if every_increment {
+                obs.frame(te, &s, &w.knows, any_due && m == 0);
+            }
+            // once the BS is notified no metric can change, whatever the planner does next
+            if notified && !obs.full_mission() {
+                steps_done = m + 1;
+                break;
+            }
+        }
+        // coasting drones fly the whole period in one move
+        let t_last = time_at(step + steps_done);
+        for i in 0..n {
+            if w.coasting[i] {
+                let d = s.speed[i] * (t_last - w.at[i]);
+                s.x[i] = w.ax[i] + d * s.ux[i];
+                s.y[i] = w.ay[i] + d * s.uy[i];
+                w.timer[i] -= steps_done as u32;
+                if watching {
+                    w.far[i] = w.far[i].saturating_sub(steps_done as u32);
                 }
             }
         }
-        notified |= done;
-        obs.frame(t_end, &s, &w.knows, any_due);
-        // once the BS is notified no metric can change, whatever the planner does next
+        step += steps_done;
         if notified && !obs.full_mission() {
             break;
         }
     }
     rec
+}
+
+/// Whether drone `i`, flying straight on, stays inside the area for `duration` seconds.
+#[inline]
+fn stays_inside(cfg: &Config, s: &Swarm, i: usize, duration: f64) -> bool {
+    let d = s.speed[i] * duration;
+    let side = cfg.area_side;
+    // a margin well above rounding, so that coasting never lands a hair outside
+    let m = 1e-9 * side;
+    let x = s.x[i] + d * s.ux[i];
+    let y = s.y[i] + d * s.uy[i];
+    x >= m && x <= side - m && y >= m && y <= side - m
 }
 
 /// A thread pool per thread count, built once.
