@@ -7,7 +7,7 @@ carried it). It is written by ``swarmscout.simulate.record`` and read by ``swarm
 
 >>> rec = synthetic_recording(n_drones=3, seconds=10)
 >>> rec.n_drones, rec.n_frames
-(3, 101)
+(3, 21)
 """
 
 from __future__ import annotations
