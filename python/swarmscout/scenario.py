@@ -83,6 +83,11 @@ class Scenario(BaseModel):
         description="Launch headings: `uniform` i.i.d. in [0, 2pi), or `spread` evenly 2pi/N apart "
         "with one random offset. [chosen]",
     )
+    launch: Literal["bs", "uniform"] = Field(
+        "bs",
+        description="Where the drones start: above the base station (`bs`, the paper), or spread "
+        "uniformly at random over the area (`uniform`, a pre-deployed swarm). [chosen]",
+    )
     boundary_rule: Literal["resample", "reflect"] = Field(
         "resample",
         description="When the next step would leave the area: `resample` a uniform heading that stays "

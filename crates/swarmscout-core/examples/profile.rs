@@ -9,7 +9,7 @@ fn main() {
     let json = format!(
         r#"{{"planner":"{planner}","drones":{drones},"area_side":4000.0,"mission_time":2500.0,"speed":5.0,
         "sensing_range":500.0,"comm_range":1000.0,"bs_range":1000.0,"decision_period":2.0,"time_step":0.1,
-        "steps_per_decision":20,"speed_model":"fixed","initial_heading":"uniform","boundary_rule":"resample",
+        "steps_per_decision":20,"speed_model":"fixed","initial_heading":"uniform","launch":"bs","boundary_rule":"resample",
         "boundary_resets_timer":false,"decision_every":"period","coverage_neighbor_range":"comm",
         "repulsion_gain":1.0,"predict_moves":"all","predict_boundary":"straight","next_hop_tie":"nearest",
         "last_contact_point":"link_break","info":"sensed","target_start":"zero","target_start_time":0.0,

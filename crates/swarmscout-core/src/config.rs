@@ -20,6 +20,13 @@ pub enum InitialHeading {
 
 #[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
+pub enum Launch {
+    Bs,
+    Uniform,
+}
+
+#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
 pub enum BoundaryRule {
     Resample,
     Reflect,
@@ -114,6 +121,7 @@ pub struct Config {
     pub steps_per_decision: u32,
     pub speed_model: SpeedModel,
     pub initial_heading: InitialHeading,
+    pub launch: Launch,
     pub boundary_rule: BoundaryRule,
     pub boundary_resets_timer: bool,
     pub decision_every: DecisionEvery,
@@ -128,6 +136,16 @@ pub struct Config {
     pub target_start_time: f64,
     pub detection: Detection,
     pub immediate_check: ImmediateCheck,
+    /// `hybrid` planner: weight of the coverage heading in [0, 1] (1: coverage, 0: connectivity).
+    #[serde(default = "default_hybrid_weight")]
+    pub hybrid_weight: f64,
+    /// `random_direction` planner: probability of a new uniform heading at each decision.
+    #[serde(default)]
+    pub random_turn_probability: f64,
+}
+
+fn default_hybrid_weight() -> f64 {
+    0.5
 }
 
 impl Config {
@@ -159,6 +177,15 @@ impl Config {
         }
         if !(self.target_start_time.is_finite() && self.target_start_time >= 0.0) {
             return Err(format!("target_start_time: `{}` must be finite and >= 0", self.target_start_time));
+        }
+        if !(self.hybrid_weight.is_finite() && (0.0..=1.0).contains(&self.hybrid_weight)) {
+            return Err(format!("hybrid_weight: `{}` must be a number in [0, 1]", self.hybrid_weight));
+        }
+        if !(self.random_turn_probability.is_finite() && (0.0..=1.0).contains(&self.random_turn_probability)) {
+            return Err(format!(
+                "random_turn_probability: `{}` must be a probability in [0, 1]",
+                self.random_turn_probability
+            ));
         }
         if self.drones == 0 {
             return Err("drones: `0` must be at least 1".into());
@@ -215,6 +242,7 @@ pub(crate) fn test_config() -> Config {
         steps_per_decision: 20,
         speed_model: SpeedModel::Fixed,
         initial_heading: InitialHeading::Uniform,
+        launch: Launch::Bs,
         boundary_rule: BoundaryRule::Resample,
         boundary_resets_timer: false,
         decision_every: DecisionEvery::Period,
@@ -229,5 +257,7 @@ pub(crate) fn test_config() -> Config {
         target_start_time: 0.0,
         detection: Detection::Exact,
         immediate_check: ImmediateCheck::Instant,
+        hybrid_weight: 0.5,
+        random_turn_probability: 0.0,
     }
 }

@@ -3,7 +3,7 @@
 
 use rayon::prelude::*;
 
-use crate::config::{BoundaryRule, Config, Detection, ImmediateCheck, Info, InitialHeading, SpeedModel};
+use crate::config::{BoundaryRule, Config, Detection, ImmediateCheck, Info, InitialHeading, Launch, SpeedModel};
 use crate::geometry::{first_hit, inside_square};
 use crate::mission::{RunRecord, Target};
 use crate::network::{Links, Network};
@@ -62,6 +62,12 @@ fn launch(cfg: &Config, rng: &mut Rng) -> Swarm {
             for i in 0..n {
                 s.set_heading(i, offset + std::f64::consts::TAU * i as f64 / n as f64);
             }
+        }
+    }
+    if cfg.launch == Launch::Uniform {
+        for i in 0..n {
+            s.x[i] = rng.uniform() * cfg.area_side;
+            s.y[i] = rng.uniform() * cfg.area_side;
         }
     }
     s

@@ -1,0 +1,178 @@
+"""Benchmarks: engine runs per second, the ratio to the numpy reference, cost scaling.
+
+Wall-clock figures; each point is repeated and reported as the median with the spread
+(min-max). Measured in one process, on the same scenarios, so that ratios are fair.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import platform
+import statistics
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import asdict, dataclass, field
+from typing import Any
+
+from .scenario import Scenario
+from .simulate import simulate
+
+
+@dataclass
+class Rate:
+    """Runs per second of one configuration over repeats."""
+
+    planner: str
+    drones: int
+    runs: int
+    rates: list[float] = field(default_factory=list)
+
+    @property
+    def median(self) -> float:
+        return statistics.median(self.rates) if self.rates else float("nan")
+
+    @property
+    def low(self) -> float:
+        return min(self.rates) if self.rates else float("nan")
+
+    @property
+    def high(self) -> float:
+        return max(self.rates) if self.rates else float("nan")
+
+    def row(self) -> dict[str, Any]:
+        return {"planner": self.planner, "drones": self.drones, "runs": self.runs, "median": self.median,
+                "min": self.low, "max": self.high, "rates": self.rates}
+
+
+def paper_point(planner: str, drones: int, **extra: Any) -> Scenario:
+    """The paper's scenario (r_c = 1000 m, t_i = 0.1 s, T = 2500 s) for a planner and team size."""
+    return Scenario(planner=planner, drones=drones, comm_range=1000.0, **extra)
+
+
+def engine_rate(scenario: Scenario, runs: int, repeats: int = 3, threads: int | None = None, seed: int = 1) -> Rate:
+    """Runs per second of the engine on ``scenario`` (all cores unless ``threads``)."""
+    simulate(scenario, runs=min(runs, 20), seed=seed + 999, threads=threads)  # warm up
+    out = Rate(scenario.planner, scenario.drones, runs)
+    for k in range(repeats):
+        t0 = time.perf_counter()
+        simulate(scenario, runs=runs, seed=seed + k, threads=threads)
+        out.rates.append(runs / (time.perf_counter() - t0))
+    return out
+
+
+def reference_rate(scenario: Scenario, budget_s: float = 20.0, max_runs: int = 40, seed: int = 1) -> Rate:
+    """Runs per second of the numpy reference, over as many runs as fit in ``budget_s`` (at least one)."""
+    from .reference import reference_simulate
+
+    out = Rate(scenario.planner, scenario.drones, 0)
+    spent = 0.0
+    k = 0
+    while k < max_runs and (k == 0 or spent < budget_s):
+        t0 = time.perf_counter()
+        reference_simulate(scenario, runs=1, seed=seed + k)
+        dt = time.perf_counter() - t0
+        spent += dt
+        out.rates.append(1.0 / dt)
+        k += 1
+    out.runs = k
+    return out
+
+
+def reference_rate_overall(rate: Rate) -> float:
+    """Overall runs per second of the reference (total runs / total time)."""
+    return rate.runs / sum(1.0 / r for r in rate.rates) if rate.rates else float("nan")
+
+
+@dataclass
+class ScalePoint:
+    drones: int
+    area_side: float
+    ns_per_drone_increment: float
+    runs: int
+    increments: float
+
+
+def scaling_point(planner: str, drones: int, mission_time: float = 200.0, runs: int | None = None) -> ScalePoint:
+    """Cost per drone per increment at the paper's density (26 drones in 4000 m x 4000 m).
+
+    The area grows with the team (side 4000 sqrt(N / 26) m), the drones start spread uniformly
+    over it (at the BS, thousands of drones would sit in one spot), and the target appears
+    only in the last increment so that every run flies the whole mission. One thread.
+    """
+    side = 4000.0 * math.sqrt(drones / 26.0)
+    sc = Scenario(
+        planner=planner, drones=drones, area_side=side, mission_time=mission_time, launch="uniform",
+        target_start="fixed", target_start_time=mission_time - 0.05,
+    )
+    runs = runs or max(2, min(200, 20000 // drones))
+    simulate(sc, runs=1, seed=7, threads=1)
+    t0 = time.perf_counter()
+    simulate(sc, runs=runs, seed=8, threads=1)
+    wall = time.perf_counter() - t0
+    increments = runs * sc.mission_time / sc.time_step
+    return ScalePoint(drones, side, wall / (increments * drones) * 1e9, runs, increments)
+
+
+def quick_reproduce_seconds() -> float | None:
+    """Wall time of `swarmscout reproduce --quick` in a fresh process, or None if unavailable."""
+    with tempfile.TemporaryDirectory() as tmp:
+        t0 = time.perf_counter()
+        proc = subprocess.run(
+            [sys.executable, "-m", "swarmscout.cli", "reproduce", "--quick", "--quiet", "--out", tmp],
+            capture_output=True, text=True,
+        )
+        if proc.returncode != 0:
+            return None
+        return time.perf_counter() - t0
+
+
+def machine() -> dict[str, Any]:
+    info: dict[str, Any] = {"python": platform.python_version(), "platform": platform.platform(), "cores": os.cpu_count()}
+    try:
+        with open("/proc/cpuinfo") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    info["cpu"] = line.split(":", 1)[1].strip()
+                    break
+    except OSError:
+        pass
+    return info
+
+
+def run_bench(
+    drones: tuple[int, ...] = (6, 26, 100, 1000),
+    planners: tuple[str, ...] = ("coverage", "connectivity"),
+    runs: int = 2000,
+    repeats: int = 3,
+    reference_budget: float = 15.0,
+    scaling: tuple[int, ...] = (10, 100, 1000, 10000),
+    reproduce: bool = True,
+    progress: Any = None,
+) -> dict[str, Any]:
+    """Everything `swarmscout bench` prints, as a dict."""
+    say = progress or (lambda msg: None)
+    rows = []
+    for planner in planners:
+        for n in drones:
+            sc = paper_point(planner, n)
+            r = runs if n <= 100 else max(50, runs // 10)
+            say(f"engine {planner} {n} drones ({r} runs x {repeats})")
+            e = engine_rate(sc, r, repeats)
+            say(f"reference {planner} {n} drones")
+            ref = reference_rate(sc, budget_s=reference_budget) if reference_budget > 0 else None
+            ref_rate = reference_rate_overall(ref) if ref else float("nan")
+            rows.append({**e.row(), "reference": ref_rate, "reference_runs": ref.runs if ref else 0,
+                         "speedup": e.median / ref_rate if ref else float("nan")})
+    scale = []
+    for planner in planners:
+        for n in scaling:
+            say(f"scaling {planner} {n} drones")
+            scale.append({"planner": planner, **asdict(scaling_point(planner, n))})
+    quick = None
+    if reproduce:
+        say("reproduce --quick")
+        quick = quick_reproduce_seconds()
+    return {"machine": machine(), "rates": rows, "scaling": scale, "reproduce_quick_s": quick}
