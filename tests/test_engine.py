@@ -177,3 +177,19 @@ def test_notify_runs_stop_early_but_match_longer_mission():
     long = simulate(Scenario(drones=6, mission_time=2500), runs=40, seed=4)
     done = short["t_notify"].notna()
     pd.testing.assert_frame_equal(short[done], long[done], check_exact=True)
+
+
+def test_a_rust_panic_becomes_a_python_exception():
+    with pytest.raises(RuntimeError, match="internal engine error"):
+        _core._panic_for_tests()
+    # the interpreter is still usable afterwards
+    assert len(simulate(Scenario(drones=2, mission_time=50), runs=2, seed=0)) == 2
+
+
+def test_engine_errors_are_swarmscout_errors():
+    from swarmscout.errors import EngineError
+    from swarmscout.simulate import _call
+
+    bad = Scenario(drones=3).model_copy(update={"planner": "nope"})  # bypasses validation on purpose
+    with pytest.raises(EngineError, match="unknown planner"):
+        _call(bad, 0, 0, 1, 1, None)

@@ -152,6 +152,12 @@ fn contact_time(dp: (f64, f64), dv: (f64, f64), range: f64) -> f64 {
     swarmscout_core::geometry::contact_time(dp.0, dp.1, dv.0, dv.1, range)
 }
 
+/// Panics inside the engine on purpose, to test that a panic becomes a Python exception.
+#[pyfunction]
+fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
+    enter(py, || -> Result<(), String> { panic!("deliberate test panic") })
+}
+
 /// Names of the planners built into the engine.
 #[pyfunction]
 fn planners() -> Vec<&'static str> {
@@ -163,6 +169,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
+    m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;
     m.add_function(wrap_pyfunction!(first_hit, m)?)?;
     m.add_function(wrap_pyfunction!(contact_time, m)?)?;
