@@ -4,10 +4,18 @@
 
 mod connectivity;
 mod coverage;
+mod detect_then_deliver;
+mod hybrid;
+mod lawnmower;
+mod random_direction;
 mod static_net;
 
-pub use connectivity::Connectivity;
+pub use connectivity::{pull_heading, Choice, Connectivity};
 pub use coverage::Coverage;
+pub use detect_then_deliver::DetectThenDeliver;
+pub use hybrid::Hybrid;
+pub use lawnmower::Lawnmower;
+pub use random_direction::RandomDirection;
 pub use static_net::StaticNet;
 
 use crate::config::Config;
@@ -53,16 +61,25 @@ pub enum PlannerKind {
     Coverage,
     Connectivity,
     Static,
+    Hybrid,
+    DetectThenDeliver,
+    RandomDirection,
+    Lawnmower,
 }
 
 impl PlannerKind {
-    pub const NAMES: [&'static str; 3] = ["coverage", "connectivity", "static"];
+    pub const NAMES: [&'static str; 7] =
+        ["coverage", "connectivity", "static", "hybrid", "detect_then_deliver", "random_direction", "lawnmower"];
 
     pub fn from_name(name: &str) -> Result<Self, String> {
         match name {
             "coverage" => Ok(Self::Coverage),
             "connectivity" => Ok(Self::Connectivity),
             "static" => Ok(Self::Static),
+            "hybrid" => Ok(Self::Hybrid),
+            "detect_then_deliver" => Ok(Self::DetectThenDeliver),
+            "random_direction" => Ok(Self::RandomDirection),
+            "lawnmower" => Ok(Self::Lawnmower),
             other => Err(format!("planner: unknown planner `{other}`; known: {}", Self::NAMES.join(", "))),
         }
     }
@@ -72,6 +89,10 @@ impl PlannerKind {
             Self::Coverage => AnyPlanner::Coverage(Coverage::default()),
             Self::Connectivity => AnyPlanner::Connectivity(Connectivity::default()),
             Self::Static => AnyPlanner::Static(StaticNet),
+            Self::Hybrid => AnyPlanner::Hybrid(Hybrid::default()),
+            Self::DetectThenDeliver => AnyPlanner::DetectThenDeliver(DetectThenDeliver::default()),
+            Self::RandomDirection => AnyPlanner::RandomDirection(RandomDirection),
+            Self::Lawnmower => AnyPlanner::Lawnmower(Lawnmower::default()),
         }
     }
 }
@@ -81,6 +102,10 @@ pub enum AnyPlanner {
     Coverage(Coverage),
     Connectivity(Connectivity),
     Static(StaticNet),
+    Hybrid(Hybrid),
+    DetectThenDeliver(DetectThenDeliver),
+    RandomDirection(RandomDirection),
+    Lawnmower(Lawnmower),
 }
 
 macro_rules! dispatch {
@@ -89,6 +114,10 @@ macro_rules! dispatch {
             AnyPlanner::Coverage($p) => $e,
             AnyPlanner::Connectivity($p) => $e,
             AnyPlanner::Static($p) => $e,
+            AnyPlanner::Hybrid($p) => $e,
+            AnyPlanner::DetectThenDeliver($p) => $e,
+            AnyPlanner::RandomDirection($p) => $e,
+            AnyPlanner::Lawnmower($p) => $e,
         }
     };
 }
