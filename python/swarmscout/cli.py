@@ -167,7 +167,7 @@ def _register_features() -> None:
     """Feature modules add their commands; a missing optional module is skipped."""
     import importlib
 
-    for name in ("cli_sweep", "cli_viz", "cli_reproduce", "cli_bench"):
+    for name in ("cli_sweep", "cli_viz", "cli_reproduce", "cli_bench", "cli_study"):
         try:
             mod = importlib.import_module(f"swarmscout.{name}")
         except ModuleNotFoundError as err:
