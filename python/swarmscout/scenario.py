@@ -26,10 +26,24 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from .errors import ScenarioError
 
-PlannerName = Literal["coverage", "connectivity", "static"]
+PlannerName = Literal[
+    "coverage", "connectivity", "static", "hybrid", "detect_then_deliver", "random_direction", "lawnmower"
+]
 
-#: Planners implemented in the Rust engine. Later planners register here too.
-PLANNERS: tuple[str, ...] = ("coverage", "connectivity", "static")
+#: Planners implemented in the Rust engine. Later planners register here too (docs/planners.md).
+PLANNERS: tuple[str, ...] = (
+    "coverage",
+    "connectivity",
+    "static",
+    "hybrid",
+    "detect_then_deliver",
+    "random_direction",
+    "lawnmower",
+)
+
+#: The `planner` value of a scenario whose planner is written in Python: such a scenario runs
+#: only as ``simulate(scenario, ..., planner=obj)`` (see :mod:`swarmscout.planners`).
+PYTHON_PLANNER = "python"
 
 
 class Scenario(BaseModel):
@@ -44,7 +58,11 @@ class Scenario(BaseModel):
     planner: str = Field(
         "coverage",
         description="Path planner run by every drone: `coverage` (paper Fig. 1), "
-        "`connectivity` (paper Fig. 2) or `static` (drones placed uniformly at random, not moving).",
+        "`connectivity` (paper Fig. 2), `static` (drones placed uniformly at random, not moving), "
+        "`hybrid` (a weighted blend of the first two, see hybrid_weight), `detect_then_deliver` "
+        "(coverage until the drone knows of the target, then toward the BS), `random_direction` "
+        "(no interaction), `lawnmower` (a boustrophedon sweep of one strip per drone), or `python` "
+        "(a planner written in Python, passed as simulate(..., planner=obj)). See docs/planners.md.",
     )
     drones: int = Field(26, ge=1, le=1_000_000, description="Number of drones N_m (count).")
     area_side: float = Field(4000.0, gt=0, description="Side L of the square search area (m).")
@@ -152,6 +170,22 @@ class Scenario(BaseModel):
         "interpolated), or at the end of the detection increment. [chosen]",
     )
 
+    # --- parameters of the planners beyond the paper (docs/planners.md) ----------------
+    hybrid_weight: float = Field(
+        0.5,
+        ge=0,
+        le=1,
+        description="`hybrid` planner: weight w in [0, 1] of the coverage heading against the "
+        "connectivity heading (dimensionless); 1 is exactly `coverage`, 0 exactly `connectivity`.",
+    )
+    random_turn_probability: float = Field(
+        0.0,
+        ge=0,
+        le=1,
+        description="`random_direction` planner: probability (per drone and decision) of turning to "
+        "a new uniform heading; 0 flies straight, turned only by the boundary rule.",
+    )
+
     # --- derived values -----------------------------------------------------------
     @property
     def effective_bs_range(self) -> float:
@@ -174,8 +208,11 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _check_consistency(self) -> "Scenario":
-        if self.planner not in PLANNERS:
-            raise ValueError(f"planner: unknown planner `{self.planner}`; known: {', '.join(PLANNERS)}")
+        if self.planner not in PLANNERS and self.planner != PYTHON_PLANNER:
+            raise ValueError(
+                f"planner: unknown planner `{self.planner}`; known: {', '.join(PLANNERS)}, "
+                f"or `{PYTHON_PLANNER}` with simulate(..., planner=obj)"
+            )
         ratio = self.decision_period / self.time_step
         if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
             raise ValueError(
@@ -243,7 +280,7 @@ def _allowed(field: str) -> str:
     if args and all(isinstance(a, str) for a in args):
         return "one of " + ", ".join(f"`{a}`" for a in args)
     if field == "planner":
-        return "one of " + ", ".join(f"`{p}`" for p in PLANNERS)
+        return "one of " + ", ".join(f"`{p}`" for p in (*PLANNERS, PYTHON_PLANNER))
     parts = []
     for m in info.metadata:
         for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
