@@ -9,7 +9,7 @@ use pyo3::types::{PyBytes, PyDict};
 
 use swarmscout_core::planners::{Planner, PlannerKind};
 use swarmscout_core::swarm::Swarm;
-use swarmscout_core::{run_batch, run_one, Config, Observer, RunRecord};
+use swarmscout_core::{run_batch, run_one, Config, NoObserver, Observer, RunRecord};
 
 /// Run `f` without the GIL, turning a Rust panic into a Python RuntimeError.
 fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, String> + Send) -> PyResult<T> {
@@ -129,6 +129,150 @@ fn record<'py>(
     Ok(d)
 }
 
+/// A planner written in Python: the core `Planner` trait, calling back into the adapter
+/// object of `swarmscout.planners` (`begin(run, x, y, heading, speed)` at each run's start,
+/// `decide(t, x, y, heading, speed, due, knows) -> bytes` at each decision; arrays travel as
+/// little-endian bytes). Runs hold the GIL throughout (they run one after the other on the
+/// calling thread), so `Python::attach` only re-enters it. The first Python error is kept,
+/// the rest of that run goes on without calling Python, and the error is raised afterwards.
+struct PyPlanner {
+    adapter: Py<PyAny>,
+    reacts: bool,
+    run: u64,
+    error: Option<PyErr>,
+}
+
+fn bool_bytes<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyBytes> {
+    let buf: Vec<u8> = v.iter().map(|&b| b as u8).collect();
+    PyBytes::new(py, &buf)
+}
+
+impl Planner for PyPlanner {
+    fn reacts_to_detection(&self) -> bool {
+        self.reacts
+    }
+
+    fn init(&mut self, _cfg: &Config, s: &mut Swarm, _rng: &mut swarmscout_core::rng::Rng) {
+        if self.error.is_some() {
+            return;
+        }
+        let run = self.run;
+        let res = Python::attach(|py| -> PyResult<()> {
+            self.adapter.bind(py).call_method1(
+                "begin",
+                (
+                    run,
+                    f64_bytes(py, s.x.iter().copied()),
+                    f64_bytes(py, s.y.iter().copied()),
+                    f64_bytes(py, s.heading.iter().copied()),
+                    f64_bytes(py, s.speed.iter().copied()),
+                ),
+            )?;
+            Ok(())
+        });
+        if let Err(e) = res {
+            self.error = Some(e);
+        }
+    }
+
+    fn decide(&mut self, view: &swarmscout_core::planners::View, headings: &mut [f64], _rng: &mut swarmscout_core::rng::Rng) {
+        if self.error.is_some() {
+            return;
+        }
+        let s = view.swarm;
+        let n = s.len();
+        let res = Python::attach(|py| -> PyResult<Vec<u8>> {
+            let out = self.adapter.bind(py).call_method1(
+                "decide",
+                (
+                    view.t,
+                    f64_bytes(py, s.x.iter().copied()),
+                    f64_bytes(py, s.y.iter().copied()),
+                    f64_bytes(py, s.heading.iter().copied()),
+                    f64_bytes(py, s.speed.iter().copied()),
+                    bool_bytes(py, view.due),
+                    bool_bytes(py, view.knows),
+                ),
+            )?;
+            out.extract::<Vec<u8>>()
+        });
+        let bytes = match res {
+            Ok(b) => b,
+            Err(e) => {
+                self.error = Some(e);
+                return;
+            }
+        };
+        if bytes.len() != 8 * n {
+            self.error = Some(PyValueError::new_err(format!(
+                "the Python planner returned {} bytes of headings for {n} drones (want {})",
+                bytes.len(),
+                8 * n
+            )));
+            return;
+        }
+        for (i, chunk) in bytes.chunks_exact(8).enumerate() {
+            let mut b = [0u8; 8];
+            b.copy_from_slice(chunk);
+            let h = f64::from_le_bytes(b);
+            if view.due[i] {
+                if !h.is_finite() {
+                    self.error = Some(PyValueError::new_err(format!(
+                        "the Python planner returned heading `{h}` for drone {i} at t = {} s (headings must be finite)",
+                        view.t
+                    )));
+                    return;
+                }
+                headings[i] = h;
+            }
+        }
+    }
+}
+
+/// Simulate runs `first_run .. first_run + runs` of `config_json` with a planner written in
+/// Python (`planner`: the adapter of `swarmscout.planners`), one after the other on the calling
+/// thread, holding the GIL. The engine's own random stream is the same as for built-in
+/// planners; the `planner` field of the configuration is not used. Returns what `simulate` does.
+#[pyfunction]
+#[pyo3(signature = (config_json, planner, seed, first_run, runs, target_duration=None))]
+fn simulate_py<'py>(
+    py: Python<'py>,
+    config_json: &str,
+    planner: Bound<'py, PyAny>,
+    seed: u64,
+    first_run: u64,
+    runs: u64,
+    target_duration: Option<f64>,
+) -> PyResult<Bound<'py, PyDict>> {
+    let cfg = Config::from_json(config_json).map_err(PyValueError::new_err)?;
+    if cfg.target_start == swarmscout_core::config::TargetStart::Uniform && target_duration.is_none() {
+        return Err(PyValueError::new_err("target_start: `uniform` needs a target duration"));
+    }
+    if let Some(td) = target_duration {
+        if !(td.is_finite() && td > 0.0) {
+            return Err(PyValueError::new_err(format!("target duration: `{td}` must be a finite number > 0")));
+        }
+    }
+    let end = first_run.checked_add(runs).ok_or_else(|| PyValueError::new_err("runs: first_run + runs overflows"))?;
+    let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
+    let mut p = PyPlanner { adapter: planner.unbind(), reacts, run: first_run, error: None };
+    let mut recs = Vec::with_capacity(runs as usize);
+    for run in first_run..end {
+        p.run = run;
+        let out = catch_unwind(AssertUnwindSafe(|| run_one(&cfg, &mut p, seed, run, target_duration, &mut NoObserver)));
+        match out {
+            Ok(rec) => recs.push(rec),
+            Err(_) => return Err(PyRuntimeError::new_err("internal engine error (please report): a panic in a Python-planned run")),
+        }
+        if let Some(e) = p.error.take() {
+            return Err(e);
+        }
+        // let Ctrl-C through between runs
+        py.check_signals()?;
+    }
+    records_dict(py, &recs)
+}
+
 /// Hop counts to the BS over the disc graph (-1: no route); exposed for tests.
 #[pyfunction]
 fn hops_to_bs(xs: Vec<f64>, ys: Vec<f64>, bs: (f64, f64), comm_range: f64, bs_range: f64) -> PyResult<Vec<i32>> {
@@ -168,6 +312,7 @@ fn planners() -> Vec<&'static str> {
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;

@@ -70,7 +70,8 @@ impl Lawnmower {
         let len = plan.len();
         for _ in 0..=len {
             let (wx, wy) = plan[self.index[i]];
-            if (wx - x).hypot(wy - y) > tol {
+            let (dx, dy) = (wx - x, wy - y);
+            if dx * dx + dy * dy > tol * tol {
                 return Some((wx, wy));
             }
             if len == 1 {
