@@ -108,6 +108,30 @@ def _call(scenario: Scenario, seed: int, first: int, count: int, threads: int, t
     return _frame(raw)
 
 
+# --- planners written in Python (swarmscout.planners): simulate(..., planner=obj) -----------
+
+
+def _call_py(scenario: Scenario, planner: Any, seed: int, first: int, count: int, td: float | None) -> pd.DataFrame:
+    """Runs with a Python planner: one after the other on this thread, holding the GIL."""
+    from .planners import SwarmscoutError, _EngineAdapter
+
+    core = _core()
+    engine = scenario.to_engine()
+    # the engine runs the Python planner instead of the named one; the name only has to pass
+    # the engine's validation
+    engine["planner"] = "coverage"
+    adapter = _EngineAdapter(planner, scenario, engine, seed)
+    try:
+        raw = core.simulate_py(json.dumps(engine), adapter, seed, first, count, td)
+    except SwarmscoutError:
+        raise
+    except ValueError as err:
+        raise EngineError(f"the engine refused the scenario: {err}") from None
+    except RuntimeError as err:
+        raise EngineError(str(err)) from None
+    return _frame(raw)
+
+
 def _chunks(first: int, runs: int, size: int) -> list[tuple[int, int]]:
     return [(a, min(size, first + runs - a)) for a in range(first, first + runs, size)]
 
@@ -122,6 +146,7 @@ def simulate(
     progress: bool = False,
     target_durations: Sequence[float] | None = None,
     chunk_runs: int | None = None,
+    planner: Any = None,
 ) -> pd.DataFrame:
     """Run ``runs`` Monte Carlo runs (indices ``first_run ..``) and return one record per run.
 
@@ -130,9 +155,20 @@ def simulate(
     and ``docs/model.md``. With ``target_start = "uniform"`` the target's start depends on
     t_d, so ``target_durations`` is required and there is one row per (run, t_d), with a ``t_d``
     column.
+
+    ``planner``: a planner written in Python (a ``swarmscout.planners.PythonPlanner``, an
+    object with ``decide(view)``, or a function ``decide(view) -> headings``; see
+    ``docs/planners.md``), run instead of the scenario's ``planner`` field, which should then
+    be ``"python"``. Such runs go one after the other on the calling thread (``threads`` is
+    ignored) and give the same records as a built-in planner would with the same decisions.
     """
     if not isinstance(scenario, Scenario):
         scenario = make_scenario(dict(scenario))
+    if planner is None and scenario.planner == "python":
+        raise ScenarioError(
+            "planner: `python` names a planner written in Python, and none was given",
+            "pass it as simulate(scenario, ..., planner=obj) (docs/planners.md)",
+        )
     runs = check_runs(runs)
     seed = check_seed(seed)
     first_run = check_seed(first_run) if first_run else 0
@@ -159,7 +195,10 @@ def simulate(
     with _progress(progress, runs * len(durations), scenario) as advance:
         for td in durations:
             for a, count in chunks:
-                df = _call(scenario, seed, a, count, threads, td)
+                if planner is not None:  # a planner written in Python
+                    df = _call_py(scenario, planner, seed, a, count, td)
+                else:
+                    df = _call(scenario, seed, a, count, threads, td)
                 if td is not None:
                     df["t_d"] = td
                 parts.append(df)
