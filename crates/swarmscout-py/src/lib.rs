@@ -302,6 +302,16 @@ fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
     enter(py, || -> Result<(), String> { panic!("deliberate test panic") })
 }
 
+/// What the engine knows of a built-in planner: `{"reacts_to_detection": bool, "static": bool}`.
+#[pyfunction]
+fn planner_info<'py>(py: Python<'py>, name: &str) -> PyResult<Bound<'py, PyDict>> {
+    let p = PlannerKind::from_name(name).map_err(PyValueError::new_err)?.build();
+    let d = PyDict::new(py);
+    d.set_item("reacts_to_detection", p.reacts_to_detection())?;
+    d.set_item("static", p.is_static())?;
+    Ok(d)
+}
+
 /// Names of the planners built into the engine.
 #[pyfunction]
 fn planners() -> Vec<&'static str> {
@@ -313,6 +323,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
+    m.add_function(wrap_pyfunction!(planner_info, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;
