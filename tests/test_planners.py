@@ -10,10 +10,15 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
-
 from swarmscout import Scenario, ScenarioError, _core, make_scenario
 from swarmscout.metrics import mean_interval, summarize, wilson_interval
-from swarmscout.planners import Lawnmower, PlannerError, PythonPlanner, RandomDirection, rng_for_run
+from swarmscout.planners import (
+    Lawnmower,
+    PlannerError,
+    PythonPlanner,
+    RandomDirection,
+    rng_for_run,
+)
 from swarmscout.simulate import simulate
 
 NEW = ["hybrid", "detect_then_deliver", "random_direction", "lawnmower"]
@@ -104,8 +109,8 @@ def test_detect_then_deliver_notifies_sooner_than_coverage():
     cov = simulate(base.model_copy(update={"planner": "coverage"}), runs=400, seed=11)
     dtd = simulate(base.model_copy(update={"planner": "detect_then_deliver"}), runs=400, seed=11)
     assert np.array_equal(cov["t_detect"].to_numpy(), dtd["t_detect"].to_numpy(), equal_nan=True)
-    censored = lambda df: np.minimum(np.nan_to_num(df["t_notify"].to_numpy(), nan=td), td)  # noqa: E731
-    mean, lo, hi, n = mean_interval(censored(dtd) - censored(cov))
+    censored = lambda df: np.minimum(np.nan_to_num(df["t_notify"].to_numpy(), nan=td), td)
+    mean, lo, hi, _ = mean_interval(censored(dtd) - censored(cov))
     assert hi < 0.0, f"detect_then_deliver - coverage notification time: {mean:.1f} [{lo:.1f}, {hi:.1f}] s"
     s_cov = summarize(cov, [td]).iloc[0]
     s_dtd = summarize(dtd, [td]).iloc[0]
@@ -186,7 +191,7 @@ def test_python_random_direction_matches_its_rust_twin():
 def _worked_example() -> str:
     text = DOCS.read_text()
     section = text.split("### Worked example", 1)[1]
-    return re.search(r"```python\n(.*?)```", section, re.S).group(1)
+    return re.search(r"```python\n(.*?)```", section, re.DOTALL).group(1)
 
 
 def test_the_worked_example_of_the_docs_runs_and_matches_coverage():

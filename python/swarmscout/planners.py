@@ -118,7 +118,7 @@ class PlannerView:
             self._dist = np.hypot(self.x[:, None] - self.x[None, :], self.y[:, None] - self.y[None, :])
         return self._dist
 
-    def neighbours(self, i: int | None = None, range: float | None = None) -> np.ndarray:  # noqa: A002
+    def neighbours(self, i: int | None = None, range: float | None = None) -> np.ndarray:
         """The drones within ``range`` (default ``comm_range``) of drone ``i`` (an index array,
         ``i`` excluded), or for ``i = None`` the (n, n) boolean adjacency matrix (no self-loops)."""
         r = self.comm_range if range is None else float(range)
