@@ -284,3 +284,11 @@ def test_python_scenario_needs_a_planner_object():
         simulate(Scenario(planner="python", drones=3, mission_time=100.0), runs=1)
     with pytest.raises(PlannerError):
         simulate(Scenario(planner="python", drones=3, mission_time=100.0), runs=1, planner=42)
+
+
+def test_detect_then_deliver_with_shared_knowledge_runs():
+    base = Scenario(drones=8, mission_time=1500.0, info="component")
+    cov = simulate(base.model_copy(update={"planner": "coverage"}), runs=20, seed=4)
+    dtd = simulate(base.model_copy(update={"planner": "detect_then_deliver"}), runs=20, seed=4)
+    assert np.array_equal(cov["t_detect"].to_numpy(), dtd["t_detect"].to_numpy(), equal_nan=True)
+    assert dtd["t_notify"].notna().sum() >= cov["t_notify"].notna().sum()
