@@ -332,12 +332,13 @@ def _claim3(t: _Table) -> Claim:
         incs.append(pts[nmax][0] - pts[n15][0])
         over += [v[1] > bound for v in pts.values()]
         nums.append(f"{planner}: " + ", ".join(f"N={n} {_f(pts[n][0])}" for n in sorted({t.nearest_n(6), n15, t.nearest_n(26), nmax})))
-    inc = max(incs)
-    verdict = HOLDS if inc <= CLOSE else PARTLY if inc <= 2 * CLOSE else NOT
+    small = [inc <= CLOSE for inc in incs]
+    verdict = HOLDS if all(small) else PARTLY if any(small) or min(incs) <= 2 * CLOSE else NOT
     c.checks.append(Check(
         "barely helps at t_d = 300 s", verdict,
         f"r_c={rc:g}, t_d=300 s: " + "; ".join(nums) + f"; reachability bound {bound:.3f}",
-        f"gain from N={n15} to N={nmax} at most {_f(inc)} (threshold {CLOSE}); "
+        f"gain from N={n15} to N={nmax}: " + ", ".join(
+            f"{p} {_f(inc)}" for p, inc in zip(("coverage", "connectivity"), incs)) + f" (threshold {CLOSE}); "
         + ("no point above the reachability bound" if not any(over) else "some point above the reachability bound"),
     ))
     if not t.has_td(2400.0):
@@ -399,7 +400,9 @@ def _claim5(t: _Table) -> Claim:
     if not t.has_td(td) or not rcs or not few:
         c.checks.append(_unchecked("more than twice", "points with few drones at t_d = 2400 s"))
         return c
-    agree = total = 0
+    # "more than twice" can only hold where coverage is at most 1/2: the other points are
+    # reported but not counted
+    agree = total = ceiling = 0
     nums = []
     for rc in rcs:
         ratios = []
@@ -407,16 +410,20 @@ def _claim5(t: _Table) -> Claim:
             cov = t.v("coverage", rc, n, td, "p_notify_immediate")
             conn = t.v("connectivity", rc, n, td, "p_notify_immediate")
             if math.isfinite(cov) and math.isfinite(conn):
+                ratios.append(conn / cov if cov > 0 else math.inf)
+                if cov > 0.5:
+                    ceiling += 1
+                    continue
                 total += 1
                 agree += conn > 2 * cov
-                ratios.append(conn / cov if cov > 0 else math.inf)
         if ratios:
             nums.append(f"r_c={rc:g}: ratio {_f(min(ratios), 1)}-{_f(max(ratios), 1)}")
     share = agree / total if total else math.nan
     c.checks.append(Check(
         f"connectivity > 2 x coverage (N_m <= {FEW})", _share_verdict(share),
         f"p_notify_immediate connectivity / coverage at t_d=2400 s, N={few[0]}..{few[-1]}: " + ", ".join(nums),
-        f"more than twice at {agree} of {total} (N_m, r_c)",
+        f"more than twice at {agree} of {total} (N_m, r_c) where coverage <= 0.5"
+        + (f"; {ceiling} points with coverage > 0.5 (doubling impossible) not counted" if ceiling else ""),
     ))
     hi = [rc for rc in rcs if rc >= 1000.0]
     if not hi:

@@ -21,7 +21,7 @@ def register(app: typer.Typer) -> None:
     def reproduce_command(
         figure: str = typer.Option("all", "--figure", help="Which figure: 3, 4, 5, 6 or all (several: 3,5)."),
         runs: Optional[int] = typer.Option(
-            None, "--runs", help="Monte Carlo runs per point (default 2000 as in the paper; 150 with --quick)."
+            None, "--runs", help="Monte Carlo runs per point (default 2000 as in the paper; 400 with --quick)."
         ),
         quick: bool = typer.Option(
             False, "--quick", help="Fewer runs and a coarser N_m / t_d grid: about a minute on a 2-core machine."
@@ -31,17 +31,25 @@ def register(app: typer.Typer) -> None:
         ),
         seed: int = typer.Option(0, "--seed", help="Seed of every sweep (integer >= 0)."),
         backend: str = typer.Option("local", "--backend", help="Where the sweeps run: local or dask."),
+        set_: Optional[list[str]] = typer.Option(
+            None, "--set", help="Another reading for every sweep, FIELD=VALUE (repeatable), e.g. speed_model=uniform; "
+            "use another --out folder for it."
+        ),
         quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars or messages on stderr."),
     ) -> None:
         """Run the sweeps of the paper's Figures 3-6, write PNG, PDF and CSV per figure, check the claims."""
         from .claims import claims_frame
         from .reproduce import parse_figures, reproduce
+        from .scenario import make_scenario, parse_assignments
 
         if backend not in BACKENDS:
             raise SwarmscoutError(f"--backend `{backend}` is not supported by reproduce", "use local or dask")
         if runs is not None and (isinstance(runs, bool) or runs < 1):
             raise SwarmscoutError(f"--runs: `{runs}` is not allowed", "--runs must be a whole number >= 1, e.g. 2000")
         figures = parse_figures(figure)
+        overrides = parse_assignments(set_)
+        if overrides:
+            make_scenario(overrides, source="--set")  # a bad field or value fails here, before any run
         if out is not None and out.exists() and not out.is_dir():
             raise SwarmscoutError(f"--out: `{out}` is a file", "give a folder path with --out")
 
@@ -51,7 +59,8 @@ def register(app: typer.Typer) -> None:
 
         t0 = time.perf_counter()
         res = reproduce(
-            figures, runs=runs, quick=quick, out=out, seed=seed, backend=backend, progress=not quiet, log=log
+            figures, runs=runs, quick=quick, out=out, seed=seed, backend=backend, progress=not quiet, log=log,
+            scenario=overrides or None,
         )
         wall = time.perf_counter() - t0
         for f, paths in res.files.items():

@@ -64,10 +64,8 @@ __all__ = [
 PLANNERS: tuple[str, ...] = ("coverage", "connectivity", "static")
 #: The paper's transmission ranges r_c (m).
 COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
-#: N_m grid of the full reproduction (MODEL.md section 10: 2 to 50) [chosen]: dense below 10,
-#: where the curves bend, then about every 3-5 drones, with the 6, 15, 26 and 40 the paper names.
-#: (A quarter of the cost of every integer; ``reproduce(drones=range(2, 51))`` runs them all.)
-FULL_DRONES: tuple[int, ...] = (2, 3, 4, 5, 6, 8, 10, 12, 15, 18, 20, 23, 26, 30, 35, 40, 45, 50)
+#: N_m grid of the full reproduction (MODEL.md section 10: every N_m from 2 to 50) [chosen].
+FULL_DRONES: tuple[int, ...] = tuple(range(2, 51))
 #: N_m grid of ``--quick``: keeps the values the paper names (6, 15, 26, 40).
 QUICK_DRONES: tuple[int, ...] = (2, 6, 10, 15, 20, 26, 33, 40, 50)
 #: t_d axis of Fig. 3 (s); includes the 300 s and 2400 s of Figs 4-6.
@@ -75,7 +73,7 @@ FULL_TD: tuple[float, ...] = tuple(float(t) for t in range(50, 2501, 50))
 QUICK_TD: tuple[float, ...] = tuple(float(t) for t in range(100, 2501, 100))
 #: Runs per point: the paper's 2000, and ``--quick``'s.
 FULL_RUNS = 2000
-QUICK_RUNS = 150
+QUICK_RUNS = 400
 #: The fixed values of the figures (MODEL.md section 10).
 FIG3_DRONES: tuple[int, ...] = (6, 26)
 FIG4_TD: tuple[float, ...] = (300.0, 2400.0)
@@ -123,8 +121,14 @@ def reproduction_sweep(
     target_durations: Sequence[float] = FULL_TD,
     comm_ranges: Sequence[float] = COMM_RANGES,
     planners: Sequence[str] = PLANNERS,
+    scenario: dict[str, Any] | None = None,
 ) -> dict[str, Any]:
-    """The TOML-shaped sweep of one ``N_m``: planner x comm_range, every other field at its default."""
+    """The TOML-shaped sweep of one ``N_m``: planner x comm_range; ``scenario`` sets other fields
+    (default: none, every other field at MODEL.md's default)."""
+    fixed = dict(scenario or {})
+    clash = sorted(set(fixed) & {"planner", "drones", "comm_range"})
+    if clash:
+        raise SwarmscoutError(f"reproduce varies {', '.join(clash)} itself", "set other scenario fields only")
     return {
         "sweep": {
             "name": f"reproduce-N{drones:02d}",
@@ -136,6 +140,7 @@ def reproduction_sweep(
             "planner": list(planners),
             "drones": int(drones),
             "comm_range": [float(r) for r in comm_ranges],
+            **fixed,
         },
     }
 
@@ -149,6 +154,7 @@ def run_sweeps(
     backend: Any = "local",
     progress: bool = True,
     log: Callable[[str], None] | None = None,
+    scenario: dict[str, Any] | None = None,
 ) -> pd.DataFrame:
     """Run (or resume) the sweep of every ``N_m`` and return the joined aggregate table.
 
@@ -168,7 +174,7 @@ def run_sweeps(
             folder = Path(out) / "sweeps" / f"N{n:02d}" if out is not None else None
             t0 = time.perf_counter()
             res = sweep(
-                reproduction_sweep(n, runs=runs, seed=seed, target_durations=target_durations),
+                reproduction_sweep(n, runs=runs, seed=seed, target_durations=target_durations, scenario=scenario),
                 out=folder,
                 backend=executor,
                 progress=progress,
@@ -534,6 +540,7 @@ def reproduce(
     drones: Sequence[int] | None = None,
     target_durations: Sequence[float] | None = None,
     log: Callable[[str], None] | None = None,
+    scenario: dict[str, Any] | None = None,
 ) -> ReproduceResult:
     """Run the sweeps the figures need, draw them, write PNG/PDF/CSV and check the claims.
 
@@ -547,6 +554,8 @@ def reproduce(
         backend: sweep backend (``local``, ``dask`` or an Executor).
         drones, target_durations: override the grids (for tests and custom runs).
         log: called with one line per finished sweep and per written file.
+        scenario: other scenario fields for every sweep (a reading other than MODEL.md's
+            default, e.g. ``{"speed_model": "uniform"}``); use another ``out`` folder for it.
     """
     from .claims import check_claims
     from .simulate import check_runs, check_seed
@@ -567,7 +576,7 @@ def reproduce(
     if "3" in figs:
         need = sorted(set(need) | set(FIG3_DRONES))
     agg = run_sweeps(need, runs=runs, seed=seed, out=out, target_durations=tds, backend=backend,
-                     progress=progress, log=log)
+                     progress=progress, log=log, scenario=scenario)
     result = ReproduceResult(aggregate=agg, out=out)
     fig_dir = out / "figures"
     for f in figs:
