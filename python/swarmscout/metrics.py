@@ -45,6 +45,9 @@ METRICS: tuple[str, ...] = (
     "time_notify_later",
     "time_mission",
 )
+#: Metrics that :func:`summarize` appends after :data:`METRICS` when the records carry the
+#: column they need (engine records always do): ``p_false_notification`` from ``t_false_notify``.
+EXTRA_METRICS: dict[str, str] = {"p_false_notification": "t_false_notify"}
 #: The probabilities among :data:`METRICS` (Wilson intervals).
 PROBABILITIES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("p_"))
 #: The mean times among :data:`METRICS` (s; normal intervals).
@@ -177,6 +180,9 @@ def summarize(records: pd.DataFrame, target_durations: Iterable[float] | float) 
     Returns:
         One row per t_d: ``t_d, runs, detections`` and, for every metric m of :data:`METRICS`,
         ``m, m_lo, m_hi, m_n`` (``m_n`` the number of runs in the condition). NaN where n = 0.
+        When the records have a ``t_false_notify`` column (engine records do), the columns of
+        ``p_false_notification`` follow, the fraction of all runs with a false notification of
+        the BS within t_d.
     """
     durations: Sequence[float] = (
         [float(target_durations)] if np.isscalar(target_durations) else [float(t) for t in target_durations]  # type: ignore[arg-type]
@@ -194,8 +200,27 @@ def summarize(records: pd.DataFrame, target_durations: Iterable[float] | float) 
                 t_d,
             )
         )
-    out = pd.DataFrame(rows, columns=summary_columns())
-    int_cols = ["runs", "detections"] + [f"{m}_n" for m in METRICS]
+    columns = summary_columns()
+    extra = [m for m, col in EXTRA_METRICS.items() if col in records.columns]
+    if extra:
+        # p_false_notification: fraction of all runs whose BS got a false notification within
+        # t_d (t_false_notify <= t_d), whatever happened to the true target (docs/realism.md)
+        for t_d, row in zip(durations, rows):
+            sub = records
+            if "t_d" in records.columns:
+                sub = records[np.isclose(records["t_d"].to_numpy(dtype=float), t_d, rtol=1e-12, atol=0.0)]
+            t_false = _column(sub, "t_false_notify", float)
+            with np.errstate(invalid="ignore"):
+                k = int((t_false <= t_d).sum())
+            n = int(t_false.size)
+            lo, hi = wilson_interval(k, n)
+            row["p_false_notification"] = k / n if n > 0 else math.nan
+            row["p_false_notification_lo"] = float(lo)
+            row["p_false_notification_hi"] = float(hi)
+            row["p_false_notification_n"] = n
+        columns += [f"p_false_notification{x}" for x in ("", "_lo", "_hi", "_n")]
+    out = pd.DataFrame(rows, columns=columns)
+    int_cols = ["runs", "detections"] + [f"{m}_n" for m in (*METRICS, *extra)]
     return out.astype({c: "int64" for c in int_cols})
 
 
@@ -223,5 +248,10 @@ def metrics_to_json(summary: pd.DataFrame) -> dict[str, dict[str, Any]]:
             entry[m] = _finite_or_none(row[m])
             entry[f"{m}_ci"] = [_finite_or_none(row[f"{m}_lo"]), _finite_or_none(row[f"{m}_hi"])]
             entry[f"{m}_n"] = int(row[f"{m}_n"])
+        for m in EXTRA_METRICS:
+            if m in summary.columns:
+                entry[m] = _finite_or_none(row[m])
+                entry[f"{m}_ci"] = [_finite_or_none(row[f"{m}_lo"]), _finite_or_none(row[f"{m}_hi"])]
+                entry[f"{m}_n"] = int(row[f"{m}_n"])
         out["%g" % float(row["t_d"])] = entry
     return out

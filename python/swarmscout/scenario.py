@@ -186,6 +186,100 @@ class Scenario(BaseModel):
         "a new uniform heading; 0 flies straight, turned only by the boundary rule.",
     )
 
+    # --- realism options beyond the paper (docs/realism.md); defaults are the paper's model ---
+    drone_speeds: list[float] | None = Field(
+        None,
+        description="Heterogeneous team: the speed of each drone (m/s, one per drone, > 0); with a "
+        "`uniform*` speed model, each drone's maximum. Unset: every drone uses `speed`. [realism]",
+    )
+    drone_sensing_ranges: list[float] | None = Field(
+        None,
+        description="Heterogeneous team: the sensing range of each drone (m, one per drone, > 0). "
+        "Unset: every drone uses `sensing_range`. The planners still use `sensing_range`. [realism]",
+    )
+    drone_comm_ranges: list[float] | None = Field(
+        None,
+        description="Heterogeneous team: the radio range of each drone (m, one per drone, > 0); two "
+        "drones link within the smaller of their two ranges, the BS link uses `bs_range`. The "
+        "planners still predict with `comm_range`. [realism]",
+    )
+    detection_model: Literal["disc", "probabilistic"] = Field(
+        "disc",
+        description="`disc`: a drone within its sensing range detects the target at once (the paper); "
+        "`probabilistic`: one look per drone and increment while within range, succeeding with "
+        "p(d) = detection_p0 * exp(-detection_falloff * (d / r)^2). [realism]",
+    )
+    detection_p0: float = Field(
+        1.0, gt=0, le=1, description="Probabilistic detection: success probability of a look at distance 0. [realism]"
+    )
+    detection_falloff: float = Field(
+        0.0,
+        ge=0,
+        description="Probabilistic detection: k in p(d) = p0 exp(-k (d/r)^2) (dimensionless); "
+        "p(r) = p0 e^-k at the edge of the range. [realism]",
+    )
+    false_alarm_rate: float = Field(
+        0.0,
+        ge=0,
+        description="False alarms per drone per second while the target is present (1/s); a drone "
+        "with a false alarm reports a false target over its routes (record column t_false_notify). [realism]",
+    )
+    radio: Literal["disc", "log_distance", "probabilistic"] = Field(
+        "disc",
+        description="Links used for notification: `disc` within the ranges (the paper); "
+        "`log_distance` path loss with shadowing and a power threshold; `probabilistic` with link "
+        "probability 1 / (1 + exp((d - range) / link_width)). Planners always predict with the disc. [realism]",
+    )
+    tx_power_dbm: float = Field(20.0, description="Log-distance radio: transmit power P_t (dBm). [realism]")
+    path_loss_ref_db: float = Field(
+        40.0, description="Log-distance radio: path loss PL0 at the reference distance d0 (dB). [realism]"
+    )
+    path_loss_ref_distance: float = Field(
+        1.0, gt=0, description="Log-distance radio: reference distance d0 (m). [realism]"
+    )
+    path_loss_exponent: float = Field(
+        3.0, gt=0, description="Log-distance radio: path-loss exponent n (dimensionless). [realism]"
+    )
+    shadowing_sigma_db: float = Field(
+        0.0,
+        ge=0,
+        description="Log-distance radio: standard deviation of the log-normal shadowing (dB), drawn "
+        "per link and increment, clipped at 6 sigma; 0 makes the radio a disc. [realism]",
+    )
+    rx_threshold_dbm: float = Field(
+        -110.0, description="Log-distance radio: received-power threshold P_th of a link (dBm). [realism]"
+    )
+    link_width: float = Field(
+        50.0,
+        gt=0,
+        description="Probabilistic radio: width w of the fall of the link probability around the "
+        "range (m). [realism]",
+    )
+    drone_join_times: list[float] | None = Field(
+        None,
+        description="When each drone joins (s from the mission's start, one per drone, >= 0), "
+        "rounded up to a decision instant; it launches from above the BS. Unset: all at 0. [realism]",
+    )
+    battery_time: float | None = Field(
+        None,
+        gt=0,
+        description="Flight time after which a drone leaves the mission (s; rounded up to a decision "
+        "instant): it vanishes with what it knows. Unset: no limit. [realism]",
+    )
+    targets: int = Field(
+        1,
+        ge=1,
+        le=10_000,
+        description="Targets per run (count): each is an independent uniform target met by the same "
+        "swarm; one record per (run, target), column `target`. [realism]",
+    )
+    target_speed: float = Field(
+        0.0,
+        ge=0,
+        description="Target speed (m/s): a straight line with a uniform heading, reflected at the "
+        "area's border; 0 is a stationary target. [realism]",
+    )
+
     # --- derived values -----------------------------------------------------------
     @property
     def effective_bs_range(self) -> float:
@@ -252,6 +346,73 @@ class Scenario(BaseModel):
             )
         return self
 
+    @model_validator(mode="after")
+    def _check_realism(self) -> "Scenario":
+        n = self.drones
+        for name, zero_ok in (
+            ("drone_speeds", False),
+            ("drone_sensing_ranges", False),
+            ("drone_comm_ranges", False),
+            ("drone_join_times", True),
+        ):
+            values = getattr(self, name)
+            if values is None:
+                continue
+            if len(values) != n:
+                raise ValueError(f"{name}: {len(values)} values for {n} drones; give one value per drone")
+            for v in values:
+                if not math.isfinite(v) or v < 0 or (v == 0 and not zero_ok):
+                    raise ValueError(f"{name}: `{v}` must be a finite number {'>= 0' if zero_ok else '> 0'}")
+        if self.drone_speeds is not None and max(self.drone_speeds) * self.time_step >= self.area_side:
+            raise ValueError(
+                f"drone_speeds: one step of `{max(self.drone_speeds)}` m/s x `{self.time_step}` s is longer "
+                f"than the area side `{self.area_side}` m"
+            )
+        if self.drone_sensing_ranges is not None:
+            for v in self.drone_sensing_ranges:
+                if v >= self.diagonal or v <= self.altitude:
+                    raise ValueError(
+                        f"drone_sensing_ranges: `{v}` m must be above the altitude ({self.altitude} m) "
+                        f"and below the area's diagonal ({self.diagonal:.0f} m)"
+                    )
+        if self.radio == "log_distance":
+            if self.drone_comm_ranges is not None:
+                raise ValueError(
+                    "drone_comm_ranges: the log_distance radio derives the range from the link budget; "
+                    "use radio = `disc` or `probabilistic` with per-drone ranges"
+                )
+            r = self.log_distance_range
+            if not (math.isfinite(r) and 0 < r <= 1000.0 * self.area_side):
+                raise ValueError(
+                    f"radio: the log_distance link budget gives a median range of `{r:.3g}` m; adjust "
+                    "tx_power_dbm, rx_threshold_dbm or the path loss"
+                )
+        if self.planner == "static":
+            if self.drone_join_times is not None or self.battery_time is not None:
+                raise ValueError(
+                    "drone_join_times / battery_time: the static planner places drones once; they cannot join or leave"
+                )
+            if self.target_speed > 0 or self.detection_model != "disc" or self.false_alarm_rate > 0:
+                raise ValueError(
+                    "planner: `static` supports only a stationary target and disc detection without false alarms"
+                )
+        if self.targets > 1 and self.planner in ("detect_then_deliver", "python"):
+            raise ValueError(
+                f"targets: the `{self.planner}` planner may react to detection, so the targets of a run "
+                "are not independent; use targets = 1"
+            )
+        return self
+
+    @property
+    def log_distance_range(self) -> float:
+        """Log-distance radio: where the median received power meets the threshold,
+        ``d0 * 10 ** ((P_t - PL0 - P_th) / (10 n))`` (m); the disc radius when sigma = 0."""
+        margin = self.tx_power_dbm - self.path_loss_ref_db - self.rx_threshold_dbm
+        try:
+            return float(self.path_loss_ref_distance * 10.0 ** (margin / (10.0 * self.path_loss_exponent)))
+        except OverflowError:
+            return math.inf
+
     def to_engine(self) -> dict[str, Any]:
         """The plain dict the Rust engine reads (effective ranges resolved)."""
         d = self.model_dump()
@@ -259,6 +420,8 @@ class Scenario(BaseModel):
         d["sensing_range"] = ground(self.sensing_range)
         d["bs_range"] = ground(self.effective_bs_range)
         d["steps_per_decision"] = self.steps_per_decision
+        if self.drone_sensing_ranges is not None:
+            d["drone_sensing_ranges"] = [ground(r) for r in self.drone_sensing_ranges]
         d.pop("altitude")
         return d
 

@@ -4,7 +4,7 @@
 >>> from swarmscout.simulate import simulate
 >>> df = simulate(Scenario(drones=4, mission_time=100), runs=3, seed=1)
 >>> list(df.columns)
-['run', 't_start', 'target_x', 'target_y', 't_detect', 'detector', 'immediate', 't_notify', 'hops']
+['run', 't_start', 'target_x', 'target_y', 't_detect', 'detector', 'immediate', 't_notify', 'hops', 'target', 't_false_notify']
 """
 
 from __future__ import annotations
@@ -20,7 +20,21 @@ import pandas as pd
 from .errors import EngineError, ScenarioError
 from .scenario import Scenario, make_scenario
 
-RECORD_COLUMNS = ["run", "t_start", "target_x", "target_y", "t_detect", "detector", "immediate", "t_notify", "hops"]
+RECORD_COLUMNS = [
+    "run",
+    "t_start",
+    "target_x",
+    "target_y",
+    "t_detect",
+    "detector",
+    "immediate",
+    "t_notify",
+    "hops",
+    # realism options (docs/realism.md): which target of the run (0 unless `targets` > 1), and
+    # the first false notification of the BS from t_start (s; NaN if none)
+    "target",
+    "t_false_notify",
+]
 
 #: Largest seed the engine accepts (seeds are unsigned 64-bit integers).
 MAX_SEED = 2**64 - 1
@@ -90,6 +104,8 @@ def _frame(raw: dict[str, bytes]) -> pd.DataFrame:
             "immediate": np.frombuffer(raw["immediate"], dtype=np.uint8).astype(bool),
             "t_notify": np.frombuffer(raw["t_notify"], dtype="<f8"),
             "hops": pd.array(np.frombuffer(raw["hops"], dtype="<i8"), dtype="Int64"),
+            "target": np.frombuffer(raw["target"], dtype="<i8").astype(np.int64),
+            "t_false_notify": np.frombuffer(raw["t_false_notify"], dtype="<f8"),
         }
     )
     for col in ("detector", "hops"):

@@ -103,6 +103,28 @@ pub enum ImmediateCheck {
     IncrementEnd,
 }
 
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum DetectionModel {
+    /// Certain detection inside the sensing disc (the paper).
+    #[default]
+    Disc,
+    /// One look per drone per increment inside the disc, succeeding with p(d).
+    Probabilistic,
+}
+
+#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[serde(rename_all = "snake_case")]
+pub enum Radio {
+    /// A link within the range (the paper).
+    #[default]
+    Disc,
+    /// Log-distance path loss with log-normal shadowing and a received-power threshold.
+    LogDistance,
+    /// Link with probability 1 / (1 + exp((d - range) / width)).
+    Probabilistic,
+}
+
 /// Every parameter of a mission, as the engine uses it (ranges already on the ground).
 /// Field meanings and units are documented on the Python `Scenario`.
 #[derive(Clone, Debug, Deserialize)]
@@ -142,7 +164,89 @@ pub struct Config {
     /// `random_direction` planner: probability of a new uniform heading at each decision.
     #[serde(default)]
     pub random_turn_probability: f64,
+
+    // --- realism options (docs/realism.md); every default is the paper's model ---------------
+    /// Per-drone speed (m/s; the maximum under the `uniform*` speed models), or none.
+    #[serde(default)]
+    pub drone_speeds: Option<Vec<f64>>,
+    /// Per-drone sensing range on the ground (m), or none.
+    #[serde(default)]
+    pub drone_sensing_ranges: Option<Vec<f64>>,
+    /// Per-drone communication range (m); a pair links within the smaller of its two ranges.
+    #[serde(default)]
+    pub drone_comm_ranges: Option<Vec<f64>>,
+    #[serde(default)]
+    pub detection_model: DetectionModel,
+    /// Probabilistic detection: look success probability at distance 0.
+    #[serde(default = "default_one")]
+    pub detection_p0: f64,
+    /// Probabilistic detection: k in p(d) = p0 exp(-k (d / r)^2).
+    #[serde(default)]
+    pub detection_falloff: f64,
+    /// False alarms per drone per second of target presence (1/s).
+    #[serde(default)]
+    pub false_alarm_rate: f64,
+    #[serde(default)]
+    pub radio: Radio,
+    /// Log-distance radio: transmit power (dBm).
+    #[serde(default = "default_tx_power")]
+    pub tx_power_dbm: f64,
+    /// Log-distance radio: path loss at the reference distance (dB).
+    #[serde(default = "default_pl0")]
+    pub path_loss_ref_db: f64,
+    /// Log-distance radio: reference distance d0 (m).
+    #[serde(default = "default_one")]
+    pub path_loss_ref_distance: f64,
+    /// Log-distance radio: path-loss exponent n.
+    #[serde(default = "default_exponent")]
+    pub path_loss_exponent: f64,
+    /// Log-distance radio: shadowing standard deviation (dB), drawn per link per increment.
+    #[serde(default)]
+    pub shadowing_sigma_db: f64,
+    /// Log-distance radio: received-power threshold (dBm).
+    #[serde(default = "default_rx_threshold")]
+    pub rx_threshold_dbm: f64,
+    /// Probabilistic radio: width of the fall of the link probability (m).
+    #[serde(default = "default_link_width")]
+    pub link_width: f64,
+    /// Per-drone join time (s from the mission's start), or none (all at 0).
+    #[serde(default)]
+    pub drone_join_times: Option<Vec<f64>>,
+    /// Flight time after which a drone leaves the mission (s), or none.
+    #[serde(default)]
+    pub battery_time: Option<f64>,
+    /// Targets per run (one record per run and target).
+    #[serde(default = "default_targets")]
+    pub targets: u32,
+    /// Target speed (m/s), straight line with a uniform heading, reflecting at the border.
+    #[serde(default)]
+    pub target_speed: f64,
 }
+
+fn default_one() -> f64 {
+    1.0
+}
+fn default_tx_power() -> f64 {
+    20.0
+}
+fn default_pl0() -> f64 {
+    40.0
+}
+fn default_exponent() -> f64 {
+    3.0
+}
+fn default_rx_threshold() -> f64 {
+    -110.0
+}
+fn default_link_width() -> f64 {
+    50.0
+}
+fn default_targets() -> u32 {
+    1
+}
+
+/// Largest probabilistic-radio distance, in `link_width`s beyond the range: p < 2.1e-9 there.
+pub const LINK_TAIL_WIDTHS: f64 = 20.0;
 
 fn default_hybrid_weight() -> f64 {
     0.5
@@ -204,7 +308,133 @@ impl Config {
             return Err("speed: one step is longer than the area side".into());
         }
         crate::planners::PlannerKind::from_name(&self.planner)?;
+        self.validate_realism()?;
         Ok(())
+    }
+
+    fn validate_realism(&self) -> Result<(), String> {
+        let n = self.drones;
+        let lists = [
+            ("drone_speeds", &self.drone_speeds, true),
+            ("drone_sensing_ranges", &self.drone_sensing_ranges, false),
+            ("drone_comm_ranges", &self.drone_comm_ranges, false),
+            ("drone_join_times", &self.drone_join_times, true),
+        ];
+        for (name, list, zero_ok) in lists {
+            if let Some(v) = list {
+                if v.len() != n {
+                    return Err(format!("{name}: {} values for {n} drones", v.len()));
+                }
+                if let Some(x) = v.iter().find(|x| !(x.is_finite() && (**x > 0.0 || (zero_ok && **x >= 0.0)))) {
+                    return Err(format!("{name}: `{x}` must be a finite number {}", if zero_ok { ">= 0" } else { "> 0" }));
+                }
+            }
+        }
+        if self.max_speed() * self.time_step >= self.area_side {
+            return Err("drone_speeds: one step is longer than the area side".into());
+        }
+        let prob = [("detection_p0", self.detection_p0)];
+        for (name, v) in prob {
+            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
+                return Err(format!("{name}: `{v}` must be a probability in (0, 1]"));
+            }
+        }
+        let nonneg = [
+            ("detection_falloff", self.detection_falloff),
+            ("false_alarm_rate", self.false_alarm_rate),
+            ("shadowing_sigma_db", self.shadowing_sigma_db),
+            ("target_speed", self.target_speed),
+        ];
+        for (name, v) in nonneg {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(format!("{name}: `{v}` must be a finite number >= 0"));
+            }
+        }
+        for (name, v) in [("tx_power_dbm", self.tx_power_dbm), ("path_loss_ref_db", self.path_loss_ref_db), ("rx_threshold_dbm", self.rx_threshold_dbm)] {
+            if !v.is_finite() {
+                return Err(format!("{name}: `{v}` must be a finite number"));
+            }
+        }
+        for (name, v) in [
+            ("path_loss_ref_distance", self.path_loss_ref_distance),
+            ("path_loss_exponent", self.path_loss_exponent),
+            ("link_width", self.link_width),
+        ] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(format!("{name}: `{v}` must be a finite number > 0"));
+            }
+        }
+        if self.radio == Radio::LogDistance {
+            if self.drone_comm_ranges.is_some() {
+                return Err("drone_comm_ranges: the log_distance radio derives the range from the link budget; use radio = `disc` or `probabilistic`".into());
+            }
+            let r = self.log_distance_range();
+            if !(r.is_finite() && r > 0.0) || r > 1e3 * self.area_side {
+                return Err(format!("radio: the log_distance link budget gives a median range of `{r}` m; adjust tx_power_dbm, rx_threshold_dbm or the path loss"));
+            }
+        }
+        if let Some(b) = self.battery_time {
+            if !(b.is_finite() && b > 0.0) {
+                return Err(format!("battery_time: `{b}` must be a finite number > 0"));
+            }
+        }
+        if self.targets == 0 {
+            return Err("targets: `0` must be at least 1".into());
+        }
+        let is_static = self.planner == "static";
+        if is_static && (self.drone_join_times.is_some() || self.battery_time.is_some()) {
+            return Err("drone_join_times / battery_time: the static planner places drones once; they cannot join or leave".into());
+        }
+        if is_static && (self.target_speed > 0.0 || self.detection_model != DetectionModel::Disc || self.false_alarm_rate > 0.0) {
+            return Err("static planner: only a stationary target and disc detection without false alarms are supported".into());
+        }
+        if self.targets > 1 {
+            let kind = crate::planners::PlannerKind::from_name(&self.planner)?;
+            if crate::planners::Planner::reacts_to_detection(&kind.build()) {
+                return Err(format!(
+                    "targets: the `{}` planner reacts to detection, so its targets are not independent; use targets = 1",
+                    self.planner
+                ));
+            }
+        }
+        Ok(())
+    }
+
+    /// The largest speed of any drone (m/s): the bound of every "cannot reach" argument.
+    pub fn max_speed(&self) -> f64 {
+        match &self.drone_speeds {
+            Some(v) => v.iter().copied().fold(self.speed, f64::max),
+            None => self.speed,
+        }
+    }
+
+    /// The largest drone-drone range of the disc graph (m).
+    pub fn max_comm_range(&self) -> f64 {
+        match &self.drone_comm_ranges {
+            Some(v) => v.iter().copied().fold(0.0, f64::max),
+            None => self.comm_range,
+        }
+    }
+
+    /// Log-distance radio: the distance at which the median received power equals the
+    /// threshold, `d0 10^((P_t - PL0 - P_th) / (10 n))` (m). With no shadowing the radio is the
+    /// disc of this radius.
+    pub fn log_distance_range(&self) -> f64 {
+        let margin = self.tx_power_dbm - self.path_loss_ref_db - self.rx_threshold_dbm;
+        self.path_loss_ref_distance * 10f64.powf(margin / (10.0 * self.path_loss_exponent))
+    }
+
+    /// Whether any realism option is on (otherwise the runner takes the paper's fast path).
+    pub fn is_paper_model(&self) -> bool {
+        self.drone_speeds.is_none()
+            && self.drone_sensing_ranges.is_none()
+            && self.drone_comm_ranges.is_none()
+            && self.detection_model == DetectionModel::Disc
+            && self.false_alarm_rate == 0.0
+            && self.radio == Radio::Disc
+            && self.drone_join_times.is_none()
+            && self.battery_time.is_none()
+            && self.target_speed == 0.0
     }
 
     /// Number of increments in the mission; the last one is cut at `mission_time`.
@@ -259,5 +489,24 @@ pub(crate) fn test_config() -> Config {
         immediate_check: ImmediateCheck::Instant,
         hybrid_weight: 0.5,
         random_turn_probability: 0.0,
+        drone_speeds: None,
+        drone_sensing_ranges: None,
+        drone_comm_ranges: None,
+        detection_model: DetectionModel::Disc,
+        detection_p0: 1.0,
+        detection_falloff: 0.0,
+        false_alarm_rate: 0.0,
+        radio: Radio::Disc,
+        tx_power_dbm: 20.0,
+        path_loss_ref_db: 40.0,
+        path_loss_ref_distance: 1.0,
+        path_loss_exponent: 3.0,
+        shadowing_sigma_db: 0.0,
+        rx_threshold_dbm: -110.0,
+        link_width: 50.0,
+        drone_join_times: None,
+        battery_time: None,
+        targets: 1,
+        target_speed: 0.0,
     }
 }

@@ -131,6 +131,27 @@ pub struct Links {
     pub bs_range: f64,
 }
 
+/// Which links exist, for the general searches ([`Network::route_or_horizon_by`]). A rule must
+/// be symmetric (`link(i, j, d2) == link(j, i, d2)`) and never link beyond [`reach`](Self::reach).
+pub trait LinkRule {
+    /// Base station position.
+    fn bs(&self) -> (f64, f64);
+    /// No drone-drone link is longer than this (m).
+    fn reach(&self) -> f64;
+    /// Whether drone `i` takes part (senders, relays and receivers).
+    fn active(&self, i: usize) -> bool;
+    /// Whether drones `i` and `j` at squared distance `d2` are linked.
+    fn link(&self, i: usize, j: usize, d2: f64) -> bool;
+    /// Whether drone `i` at squared distance `d2` from the BS is linked to it.
+    fn bs_link(&self, i: usize, d2: f64) -> bool;
+    /// For a rule that is a disc graph (a pair links iff `d <= pair_range(i, j)`, a drone and
+    /// the BS iff `d <= rbs`): `Some((largest pair range, rbs))`; `None` for random links, for
+    /// which no route horizon can be proven.
+    fn horizon_ranges(&self) -> Option<(f64, f64)>;
+    /// The pair's range for a disc-graph rule (m).
+    fn pair_range(&self, i: usize, j: usize) -> f64;
+}
+
 impl Network {
     /// Shortest-hop distances (in hops) from every drone to the BS, -1 where there is no
     /// route. A drone within `bs_range` of the BS is 1 hop away. Builds the grid at `xs, ys`.
@@ -288,6 +309,101 @@ impl Network {
                     queue.push(j as u32);
                 }
             });
+        }
+    }
+
+    /// [`route_or_horizon`](Self::route_or_horizon) over any [`LinkRule`] (inactive drones,
+    /// per-drone ranges, random links). The horizon is returned only when the rule is
+    /// [`deterministic`](LinkRule::horizon_ranges) and `max_speed` is given; else `Err(0)`.
+    pub fn route_or_horizon_by<L: LinkRule>(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        rule: &L,
+        from: &[bool],
+        max_speed: Option<f64>,
+    ) -> Result<i32, f64> {
+        let n = xs.len();
+        let reach = rule.reach();
+        self.grid.build(xs, ys, reach);
+        self.hops.clear();
+        self.hops.resize(n, -1);
+        self.queue.clear();
+        for (i, &f) in from.iter().enumerate() {
+            if f && rule.active(i) {
+                self.hops[i] = 0;
+                self.queue.push(i as u32);
+            }
+        }
+        let (bx, by) = rule.bs();
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let (ux, uy) = (xs[u], ys[u]);
+            if rule.bs_link(u, dist2(ux, uy, bx, by)) {
+                return Ok(self.hops[u] + 1);
+            }
+            let hu = self.hops[u];
+            let hops = &mut self.hops;
+            let queue = &mut self.queue;
+            // candidates in index order, so that a random rule's result never depends on the grid
+            let before = queue.len();
+            self.grid.for_each_candidate(ux, uy, reach, |j| {
+                if hops[j] < 0 && rule.active(j) && rule.link(u, j, dist2(xs[j], ys[j], ux, uy)) {
+                    hops[j] = hu + 1;
+                    queue.push(j as u32);
+                }
+            });
+            queue[before..].sort_unstable();
+        }
+        let (Some(v), Some((rmax, rbs))) = (max_speed, rule.horizon_ranges()) else { return Err(0.0) };
+        if v <= 0.0 {
+            return Err(f64::INFINITY);
+        }
+        // as in route_or_horizon, with the pair's range at most `rmax`: a pair the grid does
+        // not show within 2 rmax is farther than its own range by more than rmax
+        let look = 2.0 * rmax;
+        let mut gap = look - rmax;
+        let mut bs_gap = f64::INFINITY;
+        for &u in &self.queue {
+            let u = u as usize;
+            let (ux, uy) = (xs[u], ys[u]);
+            bs_gap = bs_gap.min(dist2(ux, uy, bx, by).sqrt() - rbs);
+            let hops = &self.hops;
+            self.grid.for_each_candidate(ux, uy, look, |j| {
+                if hops[j] < 0 && rule.active(j) {
+                    gap = gap.min(dist2(xs[j], ys[j], ux, uy).sqrt() - rule.pair_range(u, j));
+                }
+            });
+        }
+        Err((bs_gap / v).min(gap / (2.0 * v)).max(0.0))
+    }
+
+    /// [`spread`](Self::spread) over any [`LinkRule`].
+    pub fn spread_by<L: LinkRule>(&mut self, xs: &[f64], ys: &[f64], rule: &L, mark: &mut [bool]) {
+        let reach = rule.reach();
+        self.grid.build(xs, ys, reach);
+        self.queue.clear();
+        for (i, &m) in mark.iter().enumerate() {
+            if m && rule.active(i) {
+                self.queue.push(i as u32);
+            }
+        }
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let (ux, uy) = (xs[u], ys[u]);
+            let queue = &mut self.queue;
+            let before = queue.len();
+            self.grid.for_each_candidate(ux, uy, reach, |j| {
+                if !mark[j] && rule.active(j) && rule.link(u, j, dist2(xs[j], ys[j], ux, uy)) {
+                    mark[j] = true;
+                    queue.push(j as u32);
+                }
+            });
+            queue[before..].sort_unstable();
         }
     }
 

@@ -14,6 +14,41 @@ pub enum Purpose {
     Swarm = 2,
 }
 
+/// Keys of the counter-based draws ([`key_uniform`]): one per kind of event, so that two kinds
+/// never share a draw. Counter-based draws depend on their key alone, never on the order in
+/// which the engine asks for them.
+#[derive(Clone, Copy, Debug)]
+pub enum Key {
+    /// One look of a drone at the target (probabilistic detection).
+    Look = 11,
+    /// A false alarm of a drone in an increment.
+    FalseAlarm = 12,
+    /// The state of one link in one increment (probabilistic radio, shadowing).
+    Link = 13,
+    /// The second uniform of a link's shadowing (Box-Muller).
+    Link2 = 14,
+    /// The stream of a run's further targets (`targets` > 1).
+    Target = 15,
+}
+
+/// A 64-bit hash of `(seed, run, key, counter, a, b)`: SplitMix64's finaliser chained over the
+/// words, so that each word changes every output bit. Used as a counter-based generator.
+#[inline]
+pub fn key_hash(seed: u64, run: u64, key: Key, counter: u64, a: u64, b: u64) -> u64 {
+    let mut h = seed ^ 0x5851_F42D_4C95_7F2D;
+    for w in [run, key as u64, counter, a, b] {
+        let mut st = h ^ w.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+        h = splitmix64(&mut st);
+    }
+    h
+}
+
+/// Uniform in [0, 1) from [`key_hash`], 53 bits.
+#[inline]
+pub fn key_uniform(seed: u64, run: u64, key: Key, counter: u64, a: u64, b: u64) -> f64 {
+    (key_hash(seed, run, key, counter, a, b) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+}
+
 #[inline]
 fn splitmix64(state: &mut u64) -> u64 {
     *state = state.wrapping_add(0x9E37_79B9_7F4A_7C15);
@@ -92,6 +127,46 @@ mod tests {
         assert_eq!(xa, xb);
         assert_ne!(xa, xc);
         assert_ne!(xa, xd);
+    }
+
+    #[test]
+    fn key_hash_is_a_function_of_its_key_only() {
+        let a = key_hash(3, 5, Key::Link, 17, 2, 9);
+        assert_eq!(a, key_hash(3, 5, Key::Link, 17, 2, 9));
+        // every word of the key matters
+        for other in [
+            key_hash(4, 5, Key::Link, 17, 2, 9),
+            key_hash(3, 6, Key::Link, 17, 2, 9),
+            key_hash(3, 5, Key::Look, 17, 2, 9),
+            key_hash(3, 5, Key::Link, 18, 2, 9),
+            key_hash(3, 5, Key::Link, 17, 3, 9),
+            key_hash(3, 5, Key::Link, 17, 2, 10),
+            key_hash(3, 5, Key::Link, 17, 9, 2),
+        ] {
+            assert_ne!(a, other);
+        }
+    }
+
+    #[test]
+    fn key_uniform_is_uniform_and_uncorrelated_across_counters() {
+        let n = 200_000u64;
+        let us: Vec<f64> = (0..n).map(|c| key_uniform(1, 0, Key::Look, c, 7, 0)).collect();
+        let mean = us.iter().sum::<f64>() / n as f64;
+        assert!((mean - 0.5).abs() < 3.3e-3, "mean {mean}");
+        assert!(us.iter().all(|&u| (0.0..1.0).contains(&u)));
+        // ten equal bins: chi-square with 9 dof, 99.9% quantile 27.9
+        let mut bins = [0f64; 10];
+        for &u in &us {
+            bins[(u * 10.0) as usize] += 1.0;
+        }
+        let e = n as f64 / 10.0;
+        let chi2: f64 = bins.iter().map(|b| (b - e) * (b - e) / e).sum();
+        assert!(chi2 < 27.9, "chi2 {chi2}");
+        // lag-1 correlation of consecutive counters
+        let m = mean;
+        let cov: f64 = us.windows(2).map(|w| (w[0] - m) * (w[1] - m)).sum::<f64>() / (n - 1) as f64;
+        let var: f64 = us.iter().map(|u| (u - m) * (u - m)).sum::<f64>() / n as f64;
+        assert!((cov / var).abs() < 0.01, "lag-1 correlation {}", cov / var);
     }
 
     #[test]

@@ -3,12 +3,15 @@
 
 use rayon::prelude::*;
 
-use crate::config::{BoundaryRule, Config, Detection, ImmediateCheck, Info, InitialHeading, Launch, SpeedModel};
+use crate::config::{
+    BoundaryRule, Config, Detection, DetectionModel, ImmediateCheck, Info, InitialHeading, Launch, Radio, SpeedModel,
+    LINK_TAIL_WIDTHS,
+};
 use crate::geometry::{first_hit, inside_square};
 use crate::mission::{RunRecord, Target};
-use crate::network::{Links, Network};
+use crate::network::{LinkRule, Links, Network};
 use crate::planners::{Planner, PlannerKind, View};
-use crate::rng::{Purpose, Rng};
+use crate::rng::{key_uniform, Key, Purpose, Rng};
 use crate::swarm::Swarm;
 
 /// Tries of the boundary rule's draw before heading for the area's centre.
@@ -39,15 +42,16 @@ impl Observer for NoObserver {
     }
 }
 
-/// Launch state: every drone above the BS, with its speed and launch heading.
-fn launch(cfg: &Config, rng: &mut Rng) -> Swarm {
+/// Launch state: every drone above the BS, with its speed and launch heading. `vmax[i]` is
+/// drone `i`'s speed (fixed model) or the top of its uniform speed draw.
+fn launch(cfg: &Config, rng: &mut Rng, vmax: &[f64]) -> Swarm {
     let n = cfg.drones;
     let (bx, by) = cfg.bs();
     let mut s = Swarm::at(n, bx, by);
     for i in 0..n {
         s.speed[i] = match cfg.speed_model {
-            SpeedModel::Fixed => cfg.speed,
-            SpeedModel::Uniform | SpeedModel::UniformPerDecision => rng.uniform() * cfg.speed,
+            SpeedModel::Fixed => vmax[i],
+            SpeedModel::Uniform | SpeedModel::UniformPerDecision => rng.uniform() * vmax[i],
         };
     }
     match cfg.initial_heading {
@@ -134,10 +138,20 @@ struct Scratch {
     ay: Vec<f64>,
     at: Vec<f64>,
     net: Network,
+    // realism options (docs/realism.md)
+    /// sensing range of each drone (m)
+    sr: Vec<f64>,
+    /// speed, or top of the uniform speed draw, of each drone (m/s)
+    vmax: Vec<f64>,
+    /// whether the drone takes part in the mission now (joined and not left)
+    alive: Vec<bool>,
+    /// whether the drone holds a false alarm
+    fknows: Vec<bool>,
 }
 
 impl Scratch {
-    fn new(n: usize) -> Self {
+    fn new(cfg: &Config) -> Self {
+        let n = cfg.drones;
         Scratch {
             ox: vec![0.0; n],
             oy: vec![0.0; n],
@@ -155,6 +169,10 @@ impl Scratch {
             ay: vec![0.0; n],
             at: vec![0.0; n],
             net: Network::default(),
+            sr: cfg.drone_sensing_ranges.clone().unwrap_or_else(|| vec![cfg.sensing_range; n]),
+            vmax: cfg.drone_speeds.clone().unwrap_or_else(|| vec![cfg.speed; n]),
+            alive: vec![true; n],
+            fknows: vec![false; n],
         }
     }
 
@@ -176,17 +194,34 @@ impl Scratch {
     }
 }
 
+/// The target during one increment: where it is at the increment's start and end.
+#[derive(Clone, Copy)]
+struct TargetSpan {
+    t0: (f64, f64),
+    t1: (f64, f64),
+    moving: bool,
+}
+
 /// Where drone `i` first enters the target's disc during this increment (`s` in `[s_min, 1]`),
 /// or infinity. `far[i]` counts increments in which drone `i` provably cannot reach the disc
-/// (it is farther than `r` plus its largest possible travel); those skip the exact test.
+/// (it is farther than `r` plus the largest possible closing distance `max_step`, the drones'
+/// largest speed plus the target's speed, times the increment); those skip the exact test. A
+/// moving target is taken to move linearly within an increment (relative motion).
 #[inline]
-fn sense(w: &mut Scratch, s: &Swarm, i: usize, target: (f64, f64), r: f64, s_min: f64, max_step: f64) -> f64 {
+fn sense(w: &mut Scratch, s: &Swarm, i: usize, tg: &TargetSpan, s_min: f64, max_step: f64) -> f64 {
     if w.far[i] > 0 {
         w.far[i] -= 1;
         return f64::INFINITY;
     }
-    let (tx, ty) = target;
-    match first_hit(w.ox[i], w.oy[i], s.x[i] - w.ox[i], s.y[i] - w.oy[i], tx, ty, r, s_min) {
+    let r = w.sr[i];
+    let (tx, ty) = tg.t1;
+    let hit = if tg.moving {
+        let (ax, ay) = (w.ox[i] - tg.t0.0, w.oy[i] - tg.t0.1);
+        first_hit(ax, ay, (s.x[i] - tx) - ax, (s.y[i] - ty) - ay, 0.0, 0.0, r, s_min)
+    } else {
+        first_hit(w.ox[i], w.oy[i], s.x[i] - w.ox[i], s.y[i] - w.oy[i], tx, ty, r, s_min)
+    };
+    match hit {
         Some(h) => h,
         None => {
             let gap = ((s.x[i] - tx).hypot(s.y[i] - ty) - r) / max_step;
@@ -196,7 +231,216 @@ fn sense(w: &mut Scratch, s: &Swarm, i: usize, target: (f64, f64), r: f64, s_min
     }
 }
 
-/// Simulate run `run` of `cfg` with `planner`. Deterministic in `(cfg, seed, run)`.
+/// The random parts of one run that are drawn from counter-based keys (docs/realism.md).
+struct Keys<'a> {
+    cfg: &'a Config,
+    seed: u64,
+    run: u64,
+    target: u32,
+}
+
+impl Keys<'_> {
+    /// Probabilistic detection: whether the look of drone `i` in increment `inc` at distance
+    /// `d` from the target (within its range `r`) succeeds: `p0 exp(-k (d / r)^2)`.
+    #[inline]
+    fn look(&self, inc: u64, i: usize, d: f64, r: f64) -> bool {
+        let q = d / r;
+        let p = self.cfg.detection_p0 * (-self.cfg.detection_falloff * q * q).exp();
+        key_uniform(self.seed, self.run, Key::Look, inc, i as u64, self.target as u64) < p
+    }
+
+    /// Whether drone `i` raises a false alarm in increment `inc` (probability `p`).
+    #[inline]
+    fn false_alarm(&self, inc: u64, i: usize, p: f64) -> bool {
+        key_uniform(self.seed, self.run, Key::FalseAlarm, inc, i as u64, 0) < p
+    }
+}
+
+/// The links of notification (docs/realism.md): the radio model over the active drones.
+struct RadioRule<'a> {
+    cfg: &'a Config,
+    alive: &'a [bool],
+    ranges: Option<&'a [f64]>,
+    bs: (f64, f64),
+    seed: u64,
+    run: u64,
+    /// the increment whose link draws are used
+    inc: u64,
+    reach: f64,
+    rmax: f64,
+    n: u64,
+}
+
+/// Shadowing is clipped to this many standard deviations, which bounds the longest link.
+const SHADOWING_CLIP: f64 = 6.0;
+
+impl<'a> RadioRule<'a> {
+    fn new(cfg: &'a Config, alive: &'a [bool], seed: u64, run: u64) -> Self {
+        let rmax = cfg.max_comm_range();
+        let reach = match cfg.radio {
+            Radio::Disc => rmax,
+            Radio::Probabilistic => rmax + LINK_TAIL_WIDTHS * cfg.link_width,
+            Radio::LogDistance => {
+                let extra = SHADOWING_CLIP * cfg.shadowing_sigma_db / (10.0 * cfg.path_loss_exponent);
+                cfg.log_distance_range() * 10f64.powf(extra) * (1.0 + 1e-12)
+            }
+        };
+        RadioRule {
+            cfg,
+            alive,
+            ranges: cfg.drone_comm_ranges.as_deref(),
+            bs: cfg.bs(),
+            seed,
+            run,
+            inc: 0,
+            reach,
+            rmax,
+            n: cfg.drones as u64,
+        }
+    }
+
+    /// Whether the pair `(a, b)` (`b = n` is the BS) at squared distance `d2`, of disc range
+    /// `r`, is linked in this increment.
+    #[inline]
+    fn pair(&self, a: u64, b: u64, d2: f64, r: f64) -> bool {
+        let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+        match self.cfg.radio {
+            Radio::Disc => d2 <= r * r,
+            Radio::Probabilistic => {
+                let d = d2.sqrt();
+                let w = self.cfg.link_width;
+                if d > r + LINK_TAIL_WIDTHS * w {
+                    return false;
+                }
+                let p = 1.0 / (1.0 + ((d - r) / w).exp());
+                key_uniform(self.seed, self.run, Key::Link, self.inc, lo, hi) < p
+            }
+            Radio::LogDistance => {
+                let c = self.cfg;
+                let d = d2.sqrt();
+                if d > self.reach {
+                    return false;
+                }
+                let pl = c.path_loss_ref_db + 10.0 * c.path_loss_exponent * (d / c.path_loss_ref_distance).log10();
+                let shadow = if c.shadowing_sigma_db > 0.0 {
+                    let u1 = key_uniform(self.seed, self.run, Key::Link, self.inc, lo, hi);
+                    let u2 = key_uniform(self.seed, self.run, Key::Link2, self.inc, lo, hi);
+                    let z = (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+                    c.shadowing_sigma_db * z.clamp(-SHADOWING_CLIP, SHADOWING_CLIP)
+                } else {
+                    0.0
+                };
+                c.tx_power_dbm - pl - shadow >= c.rx_threshold_dbm
+            }
+        }
+    }
+}
+
+impl LinkRule for RadioRule<'_> {
+    fn bs(&self) -> (f64, f64) {
+        self.bs
+    }
+    fn reach(&self) -> f64 {
+        self.reach
+    }
+    #[inline]
+    fn active(&self, i: usize) -> bool {
+        self.alive[i]
+    }
+    #[inline]
+    fn link(&self, i: usize, j: usize, d2: f64) -> bool {
+        self.pair(i as u64, j as u64, d2, self.pair_range(i, j))
+    }
+    #[inline]
+    fn bs_link(&self, i: usize, d2: f64) -> bool {
+        self.pair(i as u64, self.n, d2, self.cfg.bs_range)
+    }
+    fn horizon_ranges(&self) -> Option<(f64, f64)> {
+        (self.cfg.radio == Radio::Disc).then_some((self.rmax, self.cfg.bs_range))
+    }
+    #[inline]
+    fn pair_range(&self, i: usize, j: usize) -> f64 {
+        match self.ranges {
+            Some(r) => r[i].min(r[j]),
+            None => self.cfg.comm_range,
+        }
+    }
+}
+
+/// Drones that join late or leave: the increments (at decision instants) of each drone's
+/// join and leave, and where inactive drones wait (outside the area, beyond every link).
+struct Roster {
+    join: Vec<u64>,
+    leave: Vec<u64>,
+    park: (f64, f64),
+    launch_speed: Vec<f64>,
+    launch_heading: Vec<f64>,
+}
+
+impl Roster {
+    fn new(cfg: &Config, s: &Swarm, reach: f64) -> Option<Roster> {
+        if cfg.drone_join_times.is_none() && cfg.battery_time.is_none() {
+            return None;
+        }
+        let n = cfg.drones;
+        let k = cfg.decision_steps() as f64;
+        let tk = k * cfg.time_step;
+        // the first decision instant at or after t, in increments
+        let at_decision = |t: f64| -> u64 { ((t / tk - 1e-9).ceil().max(0.0) * k).min(u64::MAX as f64 / 2.0) as u64 };
+        let join: Vec<u64> = (0..n).map(|i| cfg.drone_join_times.as_ref().map_or(0, |v| at_decision(v[i]))).collect();
+        let leave: Vec<u64> = (0..n)
+            .map(|i| match cfg.battery_time {
+                Some(b) => at_decision(join[i] as f64 * cfg.time_step + b).max(join[i] + 1),
+                None => u64::MAX,
+            })
+            .collect();
+        let off = -(cfg.area_side + 4.0 * (reach + cfg.bs_range + cfg.area_side));
+        Some(Roster { join, leave, park: (off, off), launch_speed: s.speed.clone(), launch_heading: s.heading.clone() })
+    }
+
+    /// The first join or leave after increment `step`, or `u64::MAX`.
+    fn next_event(&self, step: u64) -> u64 {
+        self.join.iter().chain(self.leave.iter()).copied().filter(|&e| e > step).min().unwrap_or(u64::MAX)
+    }
+
+    fn park(&self, s: &mut Swarm, w: &mut Scratch, i: usize) {
+        s.x[i] = self.park.0;
+        s.y[i] = self.park.1;
+        s.speed[i] = 0.0;
+        w.alive[i] = false;
+        w.knows[i] = false;
+        w.fknows[i] = false;
+    }
+
+    /// Apply the joins and leaves of increment `step`; returns whether a drone joined.
+    fn apply(&self, step: u64, cfg: &Config, s: &mut Swarm, w: &mut Scratch) -> bool {
+        let mut joined = false;
+        for i in 0..s.len() {
+            if self.leave[i] == step && w.alive[i] {
+                self.park(s, w, i);
+            } else if self.join[i] == step && step < self.leave[i] && !w.alive[i] {
+                let (bx, by) = cfg.bs();
+                s.x[i] = bx;
+                s.y[i] = by;
+                s.speed[i] = self.launch_speed[i];
+                s.set_heading(i, self.launch_heading[i]);
+                w.alive[i] = true;
+                w.timer[i] = 0;
+                w.far[i] = 0;
+                joined = true;
+            }
+        }
+        joined
+    }
+}
+
+/// Increments to wait after a route search's horizon (see Network::route_or_horizon).
+#[inline]
+fn wait_for(horizon: f64, ti: f64) -> u32 {
+    ((horizon / ti) * (1.0 - 1e-9) - 1.0).floor().clamp(0.0, u32::MAX as f64) as u32
+}
+
+/// Simulate run `run` of `cfg` with `planner` (its first target). Deterministic in `(cfg, seed, run)`.
 pub fn run_one<P: Planner, O: Observer>(
     cfg: &Config,
     planner: &mut P,
@@ -205,15 +449,45 @@ pub fn run_one<P: Planner, O: Observer>(
     target_duration: Option<f64>,
     obs: &mut O,
 ) -> RunRecord {
-    let target = Target::draw(cfg, seed, run, target_duration);
+    run_target(cfg, planner, seed, run, 0, target_duration, obs)
+}
+
+/// Simulate run `run` of `cfg` against its target `k` (`targets` > 1: every target of a run
+/// meets the same swarm, since the planner does not react to detection).
+pub fn run_target<P: Planner, O: Observer>(
+    cfg: &Config,
+    planner: &mut P,
+    seed: u64,
+    run: u64,
+    k_target: u32,
+    target_duration: Option<f64>,
+    obs: &mut O,
+) -> RunRecord {
+    let target = Target::draw_nth(cfg, seed, run, k_target, target_duration);
     let mut rec = RunRecord::new(run, &target);
+    rec.target = k_target;
     let mut rng = Rng::stream(seed, run, Purpose::Swarm);
-    let mut s = launch(cfg, &mut rng);
+    let mut w = Scratch::new(cfg);
+    let mut s = launch(cfg, &mut rng, &w.vmax);
     planner.init(cfg, &mut s, &mut rng);
     let n = s.len();
-    let mut w = Scratch::new(n);
     let links = Links { bs: cfg.bs(), comm_range: cfg.comm_range, bs_range: cfg.bs_range };
-    let r = cfg.sensing_range;
+    // the paper's model: the original fast path, bit for bit
+    let paper = cfg.is_paper_model();
+    let probe = RadioRule::new(cfg, &w.alive, seed, run);
+    let reach = probe.reach;
+    let general_links = !(cfg.radio == Radio::Disc && cfg.drone_comm_ranges.is_none());
+    let keys = Keys { cfg, seed, run, target: k_target };
+    let roster = Roster::new(cfg, &s, reach);
+    if let Some(ro) = &roster {
+        for i in 0..n {
+            if ro.join[i] > 0 {
+                ro.park(&mut s, &mut w, i);
+            }
+        }
+    }
+    // whether the search over links must go through the general rule
+    let general = general_links || roster.is_some();
     let (tx, ty) = (target.x, target.y);
     obs.frame(0.0, &s, &w.knows, false);
 
@@ -221,14 +495,21 @@ pub fn run_one<P: Planner, O: Observer>(
         // Nothing moves: the run is decided when the target appears.
         if target.start <= cfg.mission_time {
             for i in 0..n {
-                if first_hit(s.x[i], s.y[i], 0.0, 0.0, tx, ty, r, 0.0).is_some() {
+                if first_hit(s.x[i], s.y[i], 0.0, 0.0, tx, ty, w.sr[i], 0.0).is_some() {
                     w.knows[i] = true;
                 }
             }
             if let Some(d) = w.knows.iter().position(|&k| k) {
                 rec.t_detect = 0.0;
                 rec.detector = d as i64;
-                if let Some(h) = w.net.route_from(&s.x, &s.y, &links, &w.knows) {
+                let h = if general {
+                    let mut rule = RadioRule::new(cfg, &w.alive, seed, run);
+                    rule.inc = (target.start / cfg.time_step).floor() as u64;
+                    w.net.route_or_horizon_by(&s.x, &s.y, &rule, &w.knows, None).ok()
+                } else {
+                    w.net.route_from(&s.x, &s.y, &links, &w.knows)
+                };
+                if let Some(h) = h {
                     rec.immediate = true;
                     rec.t_notify = 0.0;
                     rec.hops = h as i64;
@@ -242,16 +523,33 @@ pub fn run_one<P: Planner, O: Observer>(
     let ti = cfg.time_step;
     let n_steps = cfg.n_steps();
     let time_at = |step: u64| (step as f64 * ti).min(cfg.mission_time);
-    // no drone moves farther than this in one increment, whatever its speed model
-    let max_step = cfg.speed * ti;
+    // no drone closes in on the target faster than this in one increment, whatever its
+    // speed model: the largest drone speed plus the target's speed
+    let max_step = if paper { cfg.speed * ti } else { (cfg.max_speed() + cfg.target_speed) * ti };
+    let max_speed = cfg.max_speed();
+    let probabilistic = cfg.detection_model == DetectionModel::Probabilistic;
+    let false_alarms = cfg.false_alarm_rate > 0.0;
     let every_increment = obs.wants_frames();
     let mut detected = false;
     let mut notified = false;
+    let mut false_notified = !false_alarms;
     // increments to wait before the next route check can possibly succeed
     let mut route_wait: u32 = 0;
+    let mut false_wait: u32 = 0;
     let mut step: u64 = 0;
+    let mut next_event = roster.as_ref().map_or(u64::MAX, |r| r.next_event(0));
     while step < n_steps {
         let t = time_at(step);
+
+        // 0. drones join and leave, at decision instants
+        if let Some(ro) = &roster {
+            // a new drone can make a route at once
+            if (ro.join.contains(&step) || ro.leave.contains(&step)) && ro.apply(step, cfg, &mut s, &mut w) {
+                route_wait = 0;
+                false_wait = 0;
+            }
+            next_event = ro.next_event(step);
+        }
 
         // 1. decisions, all due drones from one snapshot
         let mut any_due = false;
@@ -270,26 +568,35 @@ pub fn run_one<P: Planner, O: Observer>(
                     }
                     w.timer[i] = k;
                     if cfg.speed_model == SpeedModel::UniformPerDecision {
-                        s.speed[i] = rng.uniform() * cfg.speed;
+                        s.speed[i] = rng.uniform() * w.vmax[i];
+                        if !w.alive[i] {
+                            s.speed[i] = 0.0;
+                        }
                     }
                 }
             }
         }
 
-        // The period: no decision can fall inside it (a boundary turn only ever delays one).
-        let period = (w.timer.iter().copied().min().unwrap_or(1).max(1) as u64).min(n_steps - step);
+        // The period: no decision can fall inside it (a boundary turn only ever delays one),
+        // nor a join or leave.
+        let mut period = (w.timer.iter().copied().min().unwrap_or(1).max(1) as u64).min(n_steps - step);
+        if next_event != u64::MAX {
+            period = period.min(next_event - step);
+        }
         let t_end_period = time_at(step + period);
         let watching = t_end_period >= target.start && !notified;
         let appears_inside = watching && target.start > t;
         // A drone that flies straight and stays inside, and cannot reach the target's disc,
         // needs no per-increment work: it is "coasting", moved once at the end of the period.
+        // Inactive drones (not joined yet, or left) coast at speed 0 where they wait.
         w.active.clear();
         for i in 0..n {
-            let stepped = every_increment
-                || period == 1
-                || appears_inside
-                || !stays_inside(cfg, &s, i, t_end_period - t)
-                || (watching && (w.far[i] as u64) < period && !w.knows[i]);
+            let stepped = w.alive[i]
+                && (every_increment
+                    || period == 1
+                    || appears_inside
+                    || !stays_inside(cfg, &s, i, t_end_period - t)
+                    || (watching && (w.far[i] as u64) < period && !w.knows[i]));
             w.coasting[i] = !stepped;
             w.hit[i] = f64::INFINITY;
             w.anchor(&s, i, t);
@@ -301,8 +608,9 @@ pub fn run_one<P: Planner, O: Observer>(
         let mut done = false;
         let mut steps_done = period;
         for m in 0..period {
-            let ts = time_at(step + m);
-            let te = time_at(step + m + 1);
+            let inc = step + m;
+            let ts = time_at(inc);
+            let te = time_at(inc + 1);
             let dt = te - ts;
             // 2. boundary rule, 3. move (decided drones were handled above)
             for a in 0..w.active.len() {
@@ -323,13 +631,21 @@ pub fn run_one<P: Planner, O: Observer>(
             // 4. detection and 5. notification, while the target is present
             if te >= target.start && !notified {
                 let s_min = ((target.start - ts) / dt).max(0.0);
+                let tg = if target.moves() {
+                    TargetSpan { t0: target.at(ts, cfg.area_side), t1: target.at(te, cfg.area_side), moving: true }
+                } else {
+                    TargetSpan { t0: (tx, ty), t1: (tx, ty), moving: false }
+                };
                 let mut new_knowers = false;
                 let mut checked = false;
                 if !detected {
                     let mut best = f64::INFINITY;
                     for a in 0..w.active.len() {
                         let i = w.active[a];
-                        let h = sense(&mut w, &s, i, (tx, ty), r, s_min, max_step);
+                        let mut h = sense(&mut w, &s, i, &tg, s_min, max_step);
+                        if probabilistic && h.is_finite() && !look(&keys, &w, &s, i, &tg, h, inc) {
+                            h = f64::INFINITY;
+                        }
                         w.hit[i] = h;
                         best = best.min(h);
                     }
@@ -352,7 +668,14 @@ pub fn run_one<P: Planner, O: Observer>(
                             }
                             w.positions_at(&s, t_star);
                         }
-                        if let Some(h) = w.net.route_from(&w.ix, &w.iy, &links, &w.knows) {
+                        let route = if general {
+                            let mut rule = RadioRule::new(cfg, &w.alive, seed, run);
+                            rule.inc = inc;
+                            w.net.route_or_horizon_by(&w.ix, &w.iy, &rule, &w.knows, None).ok()
+                        } else {
+                            w.net.route_from(&w.ix, &w.iy, &links, &w.knows)
+                        };
+                        if let Some(h) = route {
                             rec.immediate = true;
                             rec.t_notify = rec.t_detect;
                             rec.hops = h as i64;
@@ -367,9 +690,12 @@ pub fn run_one<P: Planner, O: Observer>(
                 } else {
                     for a in 0..w.active.len() {
                         let i = w.active[a];
-                        if !w.knows[i] && sense(&mut w, &s, i, (tx, ty), r, s_min, max_step).is_finite() {
-                            w.knows[i] = true;
-                            new_knowers = true;
+                        if !w.knows[i] {
+                            let h = sense(&mut w, &s, i, &tg, s_min, max_step);
+                            if h.is_finite() && (!probabilistic || look(&keys, &w, &s, i, &tg, h, inc)) {
+                                w.knows[i] = true;
+                                new_knowers = true;
+                            }
                         }
                     }
                 }
@@ -382,10 +708,20 @@ pub fn run_one<P: Planner, O: Observer>(
                         route_wait -= 1;
                     } else {
                         w.positions_at(&s, te);
-                        if cfg.info == Info::Component {
-                            w.net.spread(&w.ix, &w.iy, cfg.comm_range, &mut w.knows);
-                        }
-                        match w.net.route_or_horizon(&w.ix, &w.iy, &links, &w.knows, Some(cfg.speed)) {
+                        let found = if general {
+                            let mut rule = RadioRule::new(cfg, &w.alive, seed, run);
+                            rule.inc = inc;
+                            if cfg.info == Info::Component {
+                                w.net.spread_by(&w.ix, &w.iy, &rule, &mut w.knows);
+                            }
+                            w.net.route_or_horizon_by(&w.ix, &w.iy, &rule, &w.knows, Some(max_speed))
+                        } else {
+                            if cfg.info == Info::Component {
+                                w.net.spread(&w.ix, &w.iy, cfg.comm_range, &mut w.knows);
+                            }
+                            w.net.route_or_horizon(&w.ix, &w.iy, &links, &w.knows, Some(max_speed))
+                        };
+                        match found {
                             Ok(h) => {
                                 rec.t_notify = te - target.start;
                                 rec.hops = h as i64;
@@ -393,8 +729,41 @@ pub fn run_one<P: Planner, O: Observer>(
                             }
                             Err(horizon) => {
                                 // increments that end strictly before the horizon cannot notify
-                                route_wait = ((horizon / ti) * (1.0 - 1e-9) - 1.0).floor().clamp(0.0, u32::MAX as f64) as u32;
+                                route_wait = wait_for(horizon, ti);
                             }
+                        }
+                    }
+                }
+            }
+            // false alarms while the target is present, and false notifications
+            if !false_notified && te >= target.start {
+                let p = -(-cfg.false_alarm_rate * (te - ts.max(target.start))).exp_m1();
+                let mut new_false = false;
+                for i in 0..n {
+                    if w.alive[i] && !w.fknows[i] && keys.false_alarm(inc, i, p) {
+                        w.fknows[i] = true;
+                        new_false = true;
+                    }
+                }
+                if new_false {
+                    false_wait = 0;
+                }
+                if w.fknows.iter().any(|&f| f) {
+                    if false_wait > 0 {
+                        false_wait -= 1;
+                    } else {
+                        w.positions_at(&s, te);
+                        let mut rule = RadioRule::new(cfg, &w.alive, seed, run);
+                        rule.inc = inc;
+                        if cfg.info == Info::Component {
+                            w.net.spread_by(&w.ix, &w.iy, &rule, &mut w.fknows);
+                        }
+                        match w.net.route_or_horizon_by(&w.ix, &w.iy, &rule, &w.fknows, Some(max_speed)) {
+                            Ok(_) => {
+                                rec.t_false_notify = te - target.start;
+                                false_notified = true;
+                            }
+                            Err(horizon) => false_wait = wait_for(horizon, ti),
                         }
                     }
                 }
@@ -404,7 +773,7 @@ pub fn run_one<P: Planner, O: Observer>(
                 obs.frame(te, &s, &w.knows, any_due && m == 0);
             }
             // once the BS is notified no metric can change, whatever the planner does next
-            if notified && !obs.full_mission() {
+            if notified && false_notified && !obs.full_mission() {
                 steps_done = m + 1;
                 break;
             }
@@ -423,11 +792,24 @@ pub fn run_one<P: Planner, O: Observer>(
             }
         }
         step += steps_done;
-        if notified && !obs.full_mission() {
+        if notified && false_notified && !obs.full_mission() {
             break;
         }
     }
     rec
+}
+
+/// Probabilistic detection: the look of drone `i` at the first instant `h` (fraction of the
+/// increment) it is within its sensing range of the target.
+#[inline]
+fn look(keys: &Keys, w: &Scratch, s: &Swarm, i: usize, tg: &TargetSpan, h: f64, inc: u64) -> bool {
+    let px = w.ox[i] + h * (s.x[i] - w.ox[i]);
+    let py = w.oy[i] + h * (s.y[i] - w.oy[i]);
+    let qx = tg.t0.0 + h * (tg.t1.0 - tg.t0.0);
+    let qy = tg.t0.1 + h * (tg.t1.1 - tg.t0.1);
+    let r = w.sr[i];
+    let d = (px - qx).hypot(py - qy).min(r);
+    keys.look(inc, i, d, r)
 }
 
 /// Whether drone `i`, flying straight on, stays inside the area for `duration` seconds.
@@ -482,11 +864,27 @@ pub fn run_batch(
         }
     }
     first_run.checked_add(runs).ok_or("runs: first_run + runs overflows")?;
+    let targets = cfg.targets;
     let work = || {
-        (first_run..first_run + runs)
-            .into_par_iter()
-            .map_init(|| kind.build(), |p, run| run_one(cfg, p, seed, run, target_duration, &mut NoObserver))
-            .collect::<Vec<_>>()
+        if targets == 1 {
+            (first_run..first_run + runs)
+                .into_par_iter()
+                .map_init(|| kind.build(), |p, run| run_one(cfg, p, seed, run, target_duration, &mut NoObserver))
+                .collect::<Vec<_>>()
+        } else {
+            (first_run..first_run + runs)
+                .into_par_iter()
+                .map_init(
+                    || kind.build(),
+                    |p, run| {
+                        (0..targets)
+                            .map(|k| run_target(cfg, p, seed, run, k, target_duration, &mut NoObserver))
+                            .collect::<Vec<_>>()
+                    },
+                )
+                .flatten_iter()
+                .collect::<Vec<_>>()
+        }
     };
     Ok(if threads == 0 { work() } else { pool(threads).install(work) })
 }

@@ -50,6 +50,8 @@ fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py,
     d.set_item("immediate", PyBytes::new(py, &imm))?;
     d.set_item("t_notify", f64_bytes(py, recs.iter().map(|r| r.t_notify)))?;
     d.set_item("hops", i64_bytes(py, recs.iter().map(|r| r.hops)))?;
+    d.set_item("target", i64_bytes(py, recs.iter().map(|r| r.target as i64)))?;
+    d.set_item("t_false_notify", f64_bytes(py, recs.iter().map(|r| r.t_false_notify)))?;
     Ok(d)
 }
 
