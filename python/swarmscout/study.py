@@ -163,12 +163,13 @@ def figure_weights(aggregate: pd.DataFrame, t_d: float, metric: str = "p_success
             if len(dtd):
                 ax.plot([1.05], dtd[metric], marker="*", ms=8, color=col, clip_on=False)
         ax.set_title(f"r_c = {rc:g} m", fontsize=9)
-        ax.set_xlabel("weight w (0: connectivity, 1: coverage; *: detect-then-deliver)", fontsize=7)
+        ax.set_xlabel("hybrid weight w (0 = connectivity, 1 = coverage)", fontsize=8)
         ax.set_xlim(-0.03, 1.1)
         ax.grid(alpha=0.3)
     unit = "" if metric.startswith("p_") else " (s)"
     axes[0][0].set_ylabel(f"{metric}{unit}, t_d = {t_d:g} s")
     axes[0][-1].legend(fontsize=7, loc="best")
+    fig.suptitle("lines: hybrid planner; bands: 95% intervals; stars at the right: detect-then-deliver", fontsize=8)
     fig.tight_layout()
     return fig
 
