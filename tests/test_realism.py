@@ -157,8 +157,10 @@ def test_a_link_needs_both_ranges():
     # only at launch, when both are on the BS
     assert df["t_detect"].notna().sum() > 20
     assert (df["t_notify"].dropna() == 0.0).all()
-    both = simulate(alone.model_copy(update={"drone_comm_ranges": [3000.0, 3000.0]}), runs=100, seed=4)
-    assert (both["t_notify"] > 0).sum() > 10
+    # equal lists are the scalar range, bit for bit (the min rule on the general path)
+    same = simulate(alone.model_copy(update={"drone_comm_ranges": [3000.0, 3000.0]}), runs=100, seed=4)
+    scalar = simulate(alone.model_copy(update={"drone_comm_ranges": None}), runs=100, seed=4)
+    pd.testing.assert_frame_equal(same, scalar, check_exact=True)
 
 
 # --- 2. imperfect sensing ---------------------------------------------------------------------

@@ -888,3 +888,97 @@ pub fn run_batch(
     };
     Ok(if threads == 0 { work() } else { pool(threads).install(work) })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::test_config;
+
+    #[test]
+    fn a_link_needs_the_smaller_of_both_ranges() {
+        let mut cfg = test_config();
+        cfg.drones = 3;
+        cfg.drone_comm_ranges = Some(vec![100.0, 300.0, 300.0]);
+        let alive = vec![true, true, false];
+        let rule = RadioRule::new(&cfg, &alive, 1, 2);
+        assert!(rule.link(0, 1, 99.0 * 99.0) && rule.link(1, 0, 100.0 * 100.0));
+        assert!(!rule.link(0, 1, 150.0 * 150.0));
+        assert!(rule.link(1, 2, 250.0 * 250.0));
+        assert!(!rule.active(2));
+        assert_eq!(rule.horizon_ranges(), Some((300.0, cfg.bs_range)));
+    }
+
+    #[test]
+    fn general_search_equals_the_disc_search_and_random_links_are_symmetric() {
+        use crate::rng::{Purpose, Rng};
+        let mut cfg = test_config();
+        for (n, rc) in [(12usize, 900.0), (80, 450.0)] {
+            cfg.drones = n;
+            cfg.comm_range = rc;
+            cfg.bs_range = rc;
+            let alive = vec![true; n];
+            for trial in 0..10u64 {
+                let mut rng = Rng::stream(3, trial, Purpose::Swarm);
+                let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
+                let links = Links { bs: cfg.bs(), comm_range: rc, bs_range: rc };
+                let mut net = Network::default();
+                cfg.radio = Radio::Disc;
+                let a = net.route_or_horizon(&xs, &ys, &links, &from, Some(5.0));
+                let rule = RadioRule::new(&cfg, &alive, 1, trial);
+                let b = net.route_or_horizon_by(&xs, &ys, &rule, &from, Some(5.0));
+                match (a, b) {
+                    (Ok(x), Ok(y)) => assert_eq!(x, y),
+                    (Err(x), Err(y)) => assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{x} {y}"),
+                    other => panic!("{other:?}"),
+                }
+                cfg.radio = Radio::Probabilistic;
+                let rule = RadioRule::new(&cfg, &alive, 1, trial);
+                for i in 0..n {
+                    for j in 0..n {
+                        let d2 = (xs[i] - xs[j]).powi(2) + (ys[i] - ys[j]).powi(2);
+                        assert_eq!(rule.link(i, j, d2), rule.link(j, i, d2));
+                    }
+                }
+                // random links prove no horizon: a failed search never allows skipping
+                if let Err(h) = net.route_or_horizon_by(&xs, &ys, &rule, &from, Some(5.0)) {
+                    assert_eq!(h, 0.0);
+                }
+                assert_eq!(rule.horizon_ranges(), None);
+            }
+        }
+    }
+
+    #[test]
+    fn probabilistic_link_rate_follows_the_logistic() {
+        let mut cfg = test_config();
+        cfg.radio = Radio::Probabilistic;
+        cfg.comm_range = 500.0;
+        cfg.link_width = 50.0;
+        let alive = vec![true; 2];
+        for (d, p) in [(500.0f64, 0.5f64), (550.0, 1.0 / (1.0 + 1f64.exp())), (400.0, 1.0 / (1.0 + (-2f64).exp()))] {
+            let m = 40_000u64;
+            let mut k = 0u64;
+            for inc in 0..m {
+                let mut rule = RadioRule::new(&cfg, &alive, 9, 0);
+                rule.inc = inc;
+                k += rule.link(0, 1, d * d) as u64;
+            }
+            let sd = (p * (1.0 - p) / m as f64).sqrt();
+            assert!((k as f64 / m as f64 - p).abs() < 4.0 * sd, "d={d}: {} vs {p}", k as f64 / m as f64);
+        }
+    }
+
+    #[test]
+    fn log_distance_without_shadowing_is_its_disc() {
+        let mut cfg = test_config();
+        cfg.radio = Radio::LogDistance;
+        let r = cfg.log_distance_range();
+        assert!((r - 1000.0).abs() < 1e-9);
+        let alive = vec![true; 2];
+        let rule = RadioRule::new(&cfg, &alive, 0, 0);
+        assert!(rule.link(0, 1, (r * (1.0 - 1e-9)).powi(2)));
+        assert!(!rule.link(0, 1, (r * (1.0 + 1e-9)).powi(2)));
+    }
+}
