@@ -394,7 +394,9 @@ impl Roster {
                 None => u64::MAX,
             })
             .collect();
-        let off = -(cfg.area_side + 4.0 * (reach + cfg.bs_range + cfg.area_side));
+        // beyond every link and every planner's neighbour range from any point of the area
+        let far = reach.max(cfg.comm_range).max(cfg.sensing_range).max(cfg.bs_range);
+        let off = -(cfg.area_side + 4.0 * (far + cfg.area_side));
         Some(Roster { join, leave, park: (off, off), launch_speed: s.speed.clone(), launch_heading: s.heading.clone() })
     }
 
