@@ -17,7 +17,8 @@ SCENARIOS = sorted(p for p in (Path(__file__).parent.parent / "scenarios").glob(
 def test_bundled_scenario_runs(path):
     sc = load_scenario(path)
     df = simulate(sc.model_copy(update={"mission_time": 300.0}), runs=5, seed=0)
-    assert len(df) == 5
+    # several targets give one row per (run, target)
+    assert len(df) == 5 * sc.targets
 
 
 def test_engine_and_python_know_the_same_planners():
