@@ -215,3 +215,12 @@ def test_cli_reproduce_bad_input(args, message, tmp_path, capsys):
     assert main(["reproduce", "--out", str(tmp_path / "x"), "--quiet", *args]) == 2
     err = capsys.readouterr().err
     assert message in err and "hint" in err
+
+
+def test_analytic_curves_follow_the_scenario():
+    agg = paper_like_table()
+    _, data = rp.figure3(agg, scenario={"speed_model": "uniform"})
+    ideal = data[data["curve"] == "ideal mobile, Eq. (1)"]
+    expected = ideal_mobile(ideal["t_d"].to_numpy(), ideal["drones"].to_numpy(), mean_speed=2.5)
+    assert np.allclose(ideal["value"], expected)
+    assert rp.baseline_params({"speed_model": "uniform", "speed": 10.0})["mean_speed"] == 5.0

@@ -107,7 +107,8 @@ def _share_verdict(share: float) -> str:
 
 
 class _Table:
-    def __init__(self, agg: pd.DataFrame) -> None:
+    def __init__(self, agg: pd.DataFrame, base: dict[str, float]) -> None:
+        self.base = base
         self.agg = agg.copy()
         self.agg["comm_range"] = self.agg["comm_range"].astype(float)
         self.agg["t_d"] = self.agg["t_d"].astype(float)
@@ -200,7 +201,7 @@ def _claim1(t: _Table) -> Claim:
     starts, gaps_long, parts = [], [], []
     for n in ns:
         for rc in rcs:
-            gaps = [(td, t.v("coverage", rc, n, td, "p_detect") - float(ideal_mobile(td, n))) for td in tds]
+            gaps = [(td, t.v("coverage", rc, n, td, "p_detect") - float(ideal_mobile(td, n, t.base["sensing_range"], t.base["mean_speed"], t.base["area_side"]))) for td in tds]
             start = None
             for td, g in reversed(gaps):
                 if abs(g) <= CLOSE:
@@ -211,8 +212,8 @@ def _claim1(t: _Table) -> Claim:
             long = [abs(g) for td, g in gaps if td >= LONG_TD]
             gaps_long.append(max(long) if long else math.nan)
             worst = min(gaps, key=lambda x: x[1])
-            since = f"from t_d = {start:g} s" if start is not None else "not even at the last t_d"
-            parts.append(f"N={n}, r_c={rc:g}: within {CLOSE} {since}, largest lag {_f(-worst[1])} at {worst[0]:g} s")
+            since = f"within {CLOSE} from t_d = {start:g} s" if start is not None else f"not within {CLOSE} at the last t_d"
+            parts.append(f"N={n}, r_c={rc:g}: {since}, largest lag {_f(-worst[1])} at {worst[0]:g} s")
     ok = [s is not None and s <= LONG_TD for s in starts]
     verdict = HOLDS if all(ok) else PARTLY if any(s is not None for s in starts) else NOT
     late = [p for p, good in zip(parts, ok) if not good]
@@ -321,7 +322,7 @@ def _claim3(t: _Table) -> Claim:
     if not ns or not t.has_td(300.0):
         c.checks.append(_unchecked("barely helps at 300 s", "coverage points at t_d = 300 s"))
         return c
-    bound = float(reachability_bound(300.0))
+    bound = float(reachability_bound(300.0, t.base["speed"], t.base["sensing_range"], t.base["area_side"]))
     rc = min(t.ranges("coverage"), key=lambda r: abs(r - 1000.0))
     n15, nmax = t.nearest_n(15), ns[-1]
     nums, incs, over = [], [], []
@@ -556,9 +557,15 @@ CHECKERS: dict[int, Callable[[_Table], Claim]] = {
 }
 
 
-def check_claims(aggregate: pd.DataFrame) -> list[Claim]:
-    """Every claim of MODEL.md section 11 checked on the aggregate table (see the module doc)."""
-    t = _Table(aggregate)
+def check_claims(aggregate: pd.DataFrame, scenario: Any = None) -> list[Claim]:
+    """Every claim of MODEL.md section 11 checked on the aggregate table (see the module doc).
+
+    ``scenario``: the fields the sweeps were run with, if not MODEL.md's defaults (a dict or a
+    Scenario); the analytic baselines (Eq. (1), the reachability bound) are computed for it.
+    """
+    from .reproduce import baseline_params
+
+    t = _Table(aggregate, baseline_params(scenario))
     return [fn(t) for fn in CHECKERS.values()]
 
 

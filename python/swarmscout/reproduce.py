@@ -318,8 +318,22 @@ def _finish(fig, axes, legend_cols: int = 2) -> None:
             ax.tick_params(labelsize=7.5)
 
 
+def baseline_params(scenario: Any = None) -> dict[str, float]:
+    """The analytic curves' parameters (m, m/s) of a scenario (or of MODEL.md's defaults).
+
+    ``scenario``: a :class:`~swarmscout.scenario.Scenario`, a dict of fields, or None.
+    Eq. (1) uses the mean speed E[V] (V, or V_m / 2 for uniform speeds); the reachability bound
+    the maximum speed.
+    """
+    from .scenario import Scenario, make_scenario
+
+    sc = scenario if isinstance(scenario, Scenario) else make_scenario(dict(scenario or {}), source="baseline")
+    return {"sensing_range": float(sc.sensing_range), "mean_speed": float(sc.mean_speed),
+            "area_side": float(sc.area_side), "speed": float(sc.speed)}
+
+
 def _detect_panel(ax, agg: pd.DataFrame, rows: list[dict[str, Any]], figure: str, panel: str, x_axis: str,
-                  fixed: dict[str, float], x_analytic: np.ndarray) -> None:
+                  fixed: dict[str, float], x_analytic: np.ndarray, base: dict[str, float]) -> None:
     """The p_detect curves of Figs 3-4: coverage and connectivity per r_c, ideal, static."""
     from .analytic import ideal_mobile, static_border_corrected, static_eq1
 
@@ -336,19 +350,19 @@ def _detect_panel(ax, agg: pd.DataFrame, rows: list[dict[str, Any]], figure: str
     # ideal mobile network, Eq. (1)
     if x_axis == "t_d":
         n = fixed["drones"]
-        y = ideal_mobile(x_analytic, n)
+        y = ideal_mobile(x_analytic, n, base["sensing_range"], base["mean_speed"], base["area_side"])
         ts, ns = x_analytic, np.full_like(x_analytic, n)
     else:
         td = fixed["t_d"]
-        y = ideal_mobile(td, x_analytic)
+        y = ideal_mobile(td, x_analytic, base["sensing_range"], base["mean_speed"], base["area_side"])
         ts, ns = np.full_like(x_analytic, td, dtype=float), x_analytic
     ax.plot(x_analytic, y, color=COLORS["ideal"], linewidth=1.0, label="ideal mobile, Eq. (1)")
     rows += [_data_row(figure, panel, "ideal mobile, Eq. (1)", "analytic", "ideal", math.nan, float(a), float(b), metric,
                        float(v), math.nan, math.nan, math.nan) for a, b, v in zip(ns, ts, y)]
     # static network: analytic (Eq. (1) at t = 0 and border-corrected), then simulated
     ns_static = ns if x_axis == "drones" else np.array([fixed["drones"]], dtype=float)
-    eq1 = static_eq1(ns_static)
-    border = static_border_corrected(ns_static)
+    eq1 = static_eq1(ns_static, base["sensing_range"], base["area_side"])
+    border = static_border_corrected(ns_static, base["sensing_range"], base["area_side"])
     if x_axis == "t_d":
         eq1 = np.full_like(x_analytic, float(eq1[0]))
         border = np.full_like(x_analytic, float(border[0]))
@@ -380,8 +394,12 @@ def _detect_panel(ax, agg: pd.DataFrame, rows: list[dict[str, Any]], figure: str
 # The four figures. Each returns (matplotlib Figure, tidy DataFrame with DATA_COLUMNS).
 
 
-def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES) -> tuple["Figure", pd.DataFrame]:
-    """Fig. 3: p_detect vs t_d, one panel per N_m (6 and 26)."""
+def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES, scenario: Any = None) -> tuple["Figure", pd.DataFrame]:
+    """Fig. 3: p_detect vs t_d, one panel per N_m (6 and 26).
+
+    ``scenario``: the fields the sweeps were run with (for the analytic curves; default MODEL.md's).
+    """
+    base = baseline_params(scenario)
     _check_table(agg)
     have = set(int(n) for n in agg["drones"].unique())
     panels = [int(n) for n in drones if int(n) in have]
@@ -396,7 +414,7 @@ def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES) -> tuple["Fi
     t = np.linspace(0.0, tmax, 201)
     for ax, n, letter in zip(axes, panels, "abcdef"):
         panel = f"N_m = {n}"
-        _detect_panel(ax, agg, rows, "3", panel, "t_d", {"drones": n}, t)
+        _detect_panel(ax, agg, rows, "3", panel, "t_d", {"drones": n}, t, base)
         ax.set_xlim(0, tmax)
         ax.set_xlabel(TD_LABEL)
         ax.set_title(f"({letter}) $N_m$ = {n}")
@@ -404,8 +422,9 @@ def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES) -> tuple["Fi
     return fig, pd.DataFrame(rows, columns=list(DATA_COLUMNS))
 
 
-def figure4(agg: pd.DataFrame, target_durations: Sequence[float] = FIG4_TD) -> tuple["Figure", pd.DataFrame]:
-    """Fig. 4: p_detect vs N_m, one panel per t_d (300 s and 2400 s)."""
+def figure4(agg: pd.DataFrame, target_durations: Sequence[float] = FIG4_TD, scenario: Any = None) -> tuple["Figure", pd.DataFrame]:
+    """Fig. 4: p_detect vs N_m, one panel per t_d (300 s and 2400 s); ``scenario`` as in :func:`figure3`."""
+    base = baseline_params(scenario)
     _check_table(agg)
     for td in target_durations:
         _td_or_fail(agg, td, "4")
@@ -416,7 +435,7 @@ def figure4(agg: pd.DataFrame, target_durations: Sequence[float] = FIG4_TD) -> t
     ns = ns[ns >= nmin]
     for ax, td, letter in zip(axes, target_durations, "abcdef"):
         panel = f"t_d = {td:g} s"
-        _detect_panel(ax, agg, rows, "4", panel, "drones", {"t_d": td}, ns)
+        _detect_panel(ax, agg, rows, "4", panel, "drones", {"t_d": td}, ns, base)
         ax.set_xlim(0, nmax + 1)
         ax.set_xlabel(N_LABEL)
         ax.set_title(f"({letter}) $t_d$ = {td:g} s")
@@ -455,7 +474,7 @@ def _vs_drones(agg: pd.DataFrame, figure: str, metrics: Sequence[str], td: float
     return fig, pd.DataFrame(rows, columns=list(DATA_COLUMNS))
 
 
-def figure5(agg: pd.DataFrame, target_duration: float = FIG56_TD) -> tuple["Figure", pd.DataFrame]:
+def figure5(agg: pd.DataFrame, target_duration: float = FIG56_TD, scenario: Any = None) -> tuple["Figure", pd.DataFrame]:
     """Fig. 5: (a) p_notify_immediate (b) p_notify_later (c) p_notify vs N_m at t_d = 2400 s.
 
     The static network (simulated, per r_c) is drawn in (a) and (c); its later notification
@@ -465,13 +484,13 @@ def figure5(agg: pd.DataFrame, target_duration: float = FIG56_TD) -> tuple["Figu
                       static_in=("p_notify_immediate", "p_notify"), ylim=(0, 1.02))
 
 
-def figure6(agg: pd.DataFrame, target_duration: float = FIG56_TD) -> tuple["Figure", pd.DataFrame]:
+def figure6(agg: pd.DataFrame, target_duration: float = FIG56_TD, scenario: Any = None) -> tuple["Figure", pd.DataFrame]:
     """Fig. 6: (a) time_detect (b) time_notify (c) time_mission vs N_m at t_d = 2400 s (mean, s)."""
     return _vs_drones(agg, "6", ("time_detect", "time_notify", "time_mission"), target_duration,
                       static_in=(), ylim=None)
 
 
-FIGURE_FUNCTIONS: dict[str, Callable[[pd.DataFrame], tuple["Figure", pd.DataFrame]]] = {
+FIGURE_FUNCTIONS: dict[str, Callable[..., tuple["Figure", pd.DataFrame]]] = {
     "3": figure3,
     "4": figure4,
     "5": figure5,
@@ -580,12 +599,12 @@ def reproduce(
     result = ReproduceResult(aggregate=agg, out=out)
     fig_dir = out / "figures"
     for f in figs:
-        fig, data = FIGURE_FUNCTIONS[f](agg)
+        fig, data = FIGURE_FUNCTIONS[f](agg, scenario=scenario)
         paths = write_figure(fig, data, fig_dir, f"fig{f}")
         result.files[f] = paths
         if log is not None:
             for p in paths:
                 log(f"wrote {p}")
-    result.claims = check_claims(agg)
+    result.claims = check_claims(agg, scenario=scenario)
     result.seconds = time.perf_counter() - t0
     return result
