@@ -25,7 +25,9 @@ demo: $(STAMP)  ## install, then run the paper's default scenario and the quick 
 
 test: $(STAMP) test-rust test-python  ## install, then run every test (Rust and Python)
 
-test-rust:  ## cargo tests of the engine crate
+test-rust:  ## format check, clippy (warnings denied) and cargo tests of the engine
+	cargo fmt --all --check
+	cargo clippy -p swarmscout-core -p swarmscout-py --all-targets -- -D warnings
 	cargo test --release -p swarmscout-core
 
 test-python: $(STAMP)  ## pytest (unit, property, statistical, CLI, browser)
@@ -35,8 +37,9 @@ test-python: $(STAMP)  ## pytest (unit, property, statistical, CLI, browser)
 bench: $(STAMP)  ## runs per second per planner, and criterion benches
 	$(VENV)/bin/swarmscout bench
 
-lint:  ## clippy with warnings denied
-	cargo clippy -p swarmscout-core -p swarmscout-py -- -D warnings
+lint:  ## rustfmt and clippy with warnings denied
+	cargo fmt --all --check
+	cargo clippy -p swarmscout-core -p swarmscout-py --all-targets -- -D warnings
 
 clean:  ## remove build outputs
 	rm -rf target $(VENV) results

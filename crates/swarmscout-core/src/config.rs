@@ -277,13 +277,22 @@ impl Config {
             }
         }
         if !(self.repulsion_gain.is_finite() && self.repulsion_gain >= 0.0) {
-            return Err(format!("repulsion_gain: `{}` must be finite and >= 0", self.repulsion_gain));
+            return Err(format!(
+                "repulsion_gain: `{}` must be finite and >= 0",
+                self.repulsion_gain
+            ));
         }
         if !(self.target_start_time.is_finite() && self.target_start_time >= 0.0) {
-            return Err(format!("target_start_time: `{}` must be finite and >= 0", self.target_start_time));
+            return Err(format!(
+                "target_start_time: `{}` must be finite and >= 0",
+                self.target_start_time
+            ));
         }
         if !(self.hybrid_weight.is_finite() && (0.0..=1.0).contains(&self.hybrid_weight)) {
-            return Err(format!("hybrid_weight: `{}` must be a number in [0, 1]", self.hybrid_weight));
+            return Err(format!(
+                "hybrid_weight: `{}` must be a number in [0, 1]",
+                self.hybrid_weight
+            ));
         }
         if !(self.random_turn_probability.is_finite() && (0.0..=1.0).contains(&self.random_turn_probability)) {
             return Err(format!(
@@ -325,8 +334,14 @@ impl Config {
                 if v.len() != n {
                     return Err(format!("{name}: {} values for {n} drones", v.len()));
                 }
-                if let Some(x) = v.iter().find(|x| !(x.is_finite() && (**x > 0.0 || (zero_ok && **x >= 0.0)))) {
-                    return Err(format!("{name}: `{x}` must be a finite number {}", if zero_ok { ">= 0" } else { "> 0" }));
+                if let Some(x) = v
+                    .iter()
+                    .find(|x| !(x.is_finite() && (**x > 0.0 || (zero_ok && **x >= 0.0))))
+                {
+                    return Err(format!(
+                        "{name}: `{x}` must be a finite number {}",
+                        if zero_ok { ">= 0" } else { "> 0" }
+                    ));
                 }
             }
         }
@@ -350,7 +365,11 @@ impl Config {
                 return Err(format!("{name}: `{v}` must be a finite number >= 0"));
             }
         }
-        for (name, v) in [("tx_power_dbm", self.tx_power_dbm), ("path_loss_ref_db", self.path_loss_ref_db), ("rx_threshold_dbm", self.rx_threshold_dbm)] {
+        for (name, v) in [
+            ("tx_power_dbm", self.tx_power_dbm),
+            ("path_loss_ref_db", self.path_loss_ref_db),
+            ("rx_threshold_dbm", self.rx_threshold_dbm),
+        ] {
             if !v.is_finite() {
                 return Err(format!("{name}: `{v}` must be a finite number"));
             }
@@ -383,10 +402,17 @@ impl Config {
         }
         let is_static = self.planner == "static";
         if is_static && (self.drone_join_times.is_some() || self.battery_time.is_some()) {
-            return Err("drone_join_times / battery_time: the static planner places drones once; they cannot join or leave".into());
+            return Err(
+                "drone_join_times / battery_time: the static planner places drones once; they cannot join or leave"
+                    .into(),
+            );
         }
-        if is_static && (self.target_speed > 0.0 || self.detection_model != DetectionModel::Disc || self.false_alarm_rate > 0.0) {
-            return Err("static planner: only a stationary target and disc detection without false alarms are supported".into());
+        if is_static
+            && (self.target_speed > 0.0 || self.detection_model != DetectionModel::Disc || self.false_alarm_rate > 0.0)
+        {
+            return Err(
+                "static planner: only a stationary target and disc detection without false alarms are supported".into(),
+            );
         }
         if self.targets > 1 {
             let kind = crate::planners::PlannerKind::from_name(&self.planner)?;
@@ -458,55 +484,63 @@ impl Config {
 
 #[cfg(test)]
 pub(crate) fn test_config() -> Config {
-    Config {
-        planner: "coverage".into(),
-        drones: 6,
-        area_side: 4000.0,
-        mission_time: 2500.0,
-        speed: 5.0,
-        sensing_range: 500.0,
-        comm_range: 1000.0,
-        bs_range: 1000.0,
-        decision_period: 2.0,
-        time_step: 0.1,
-        steps_per_decision: 20,
-        speed_model: SpeedModel::Fixed,
-        initial_heading: InitialHeading::Uniform,
-        launch: Launch::Bs,
-        boundary_rule: BoundaryRule::Resample,
-        boundary_resets_timer: false,
-        decision_every: DecisionEvery::Period,
-        coverage_neighbor_range: NeighborRange::Comm,
-        repulsion_gain: 1.0,
-        predict_moves: PredictMoves::All,
-        predict_boundary: PredictBoundary::Straight,
-        next_hop_tie: NextHopTie::Nearest,
-        last_contact_point: LastContactPoint::LinkBreak,
-        info: Info::Sensed,
-        target_start: TargetStart::Zero,
-        target_start_time: 0.0,
-        detection: Detection::Exact,
-        immediate_check: ImmediateCheck::Instant,
-        hybrid_weight: 0.5,
-        random_turn_probability: 0.0,
-        drone_speeds: None,
-        drone_sensing_ranges: None,
-        drone_comm_ranges: None,
-        detection_model: DetectionModel::Disc,
-        detection_p0: 1.0,
-        detection_falloff: 0.0,
-        false_alarm_rate: 0.0,
-        radio: Radio::Disc,
-        tx_power_dbm: 20.0,
-        path_loss_ref_db: 40.0,
-        path_loss_ref_distance: 1.0,
-        path_loss_exponent: 3.0,
-        shadowing_sigma_db: 0.0,
-        rx_threshold_dbm: -110.0,
-        link_width: 50.0,
-        drone_join_times: None,
-        battery_time: None,
-        targets: 1,
-        target_speed: 0.0,
+    Config::paper("coverage", 6)
+}
+
+impl Config {
+    /// The paper's scenario (Section IV, r_c = 1000 m) for a planner and a team size, with every
+    /// reading at its default: the same as the Python `Scenario(planner=..., drones=...)`.
+    pub fn paper(planner: &str, drones: usize) -> Config {
+        Config {
+            planner: planner.into(),
+            drones,
+            area_side: 4000.0,
+            mission_time: 2500.0,
+            speed: 5.0,
+            sensing_range: 500.0,
+            comm_range: 1000.0,
+            bs_range: 1000.0,
+            decision_period: 2.0,
+            time_step: 0.1,
+            steps_per_decision: 20,
+            speed_model: SpeedModel::Fixed,
+            initial_heading: InitialHeading::Uniform,
+            launch: Launch::Bs,
+            boundary_rule: BoundaryRule::Resample,
+            boundary_resets_timer: false,
+            decision_every: DecisionEvery::Period,
+            coverage_neighbor_range: NeighborRange::Comm,
+            repulsion_gain: 1.0,
+            predict_moves: PredictMoves::All,
+            predict_boundary: PredictBoundary::Straight,
+            next_hop_tie: NextHopTie::Nearest,
+            last_contact_point: LastContactPoint::LinkBreak,
+            info: Info::Sensed,
+            target_start: TargetStart::Zero,
+            target_start_time: 0.0,
+            detection: Detection::Exact,
+            immediate_check: ImmediateCheck::Instant,
+            hybrid_weight: 0.5,
+            random_turn_probability: 0.0,
+            drone_speeds: None,
+            drone_sensing_ranges: None,
+            drone_comm_ranges: None,
+            detection_model: DetectionModel::Disc,
+            detection_p0: 1.0,
+            detection_falloff: 0.0,
+            false_alarm_rate: 0.0,
+            radio: Radio::Disc,
+            tx_power_dbm: 20.0,
+            path_loss_ref_db: 40.0,
+            path_loss_ref_distance: 1.0,
+            path_loss_exponent: 3.0,
+            shadowing_sigma_db: 0.0,
+            rx_threshold_dbm: -110.0,
+            link_width: 50.0,
+            drone_join_times: None,
+            battery_time: None,
+            targets: 1,
+            target_speed: 0.0,
+        }
     }
 }

@@ -71,7 +71,10 @@ impl Target {
             return (self.x, self.y);
         }
         let dt = (t - self.start).max(0.0);
-        (reflect_into(self.x + self.vx * dt, side), reflect_into(self.y + self.vy * dt, side))
+        (
+            reflect_into(self.x + self.vx * dt, side),
+            reflect_into(self.y + self.vy * dt, side),
+        )
     }
 }
 

@@ -73,7 +73,10 @@ impl Grid {
 
     #[inline]
     fn cell_coords(&self, x: f64, y: f64) -> (isize, isize) {
-        (((x - self.x0) / self.cell).floor() as isize, ((y - self.y0) / self.cell).floor() as isize)
+        (
+            ((x - self.x0) / self.cell).floor() as isize,
+            ((y - self.y0) / self.cell).floor() as isize,
+        )
     }
 
     #[inline]
@@ -357,7 +360,9 @@ impl Network {
             });
             queue[before..].sort_unstable();
         }
-        let (Some(v), Some((rmax, rbs))) = (max_speed, rule.horizon_ranges()) else { return Err(0.0) };
+        let (Some(v), Some((rmax, rbs))) = (max_speed, rule.horizon_ranges()) else {
+            return Err(0.0);
+        };
         if v <= 0.0 {
             return Err(f64::INFINITY);
         }
@@ -478,7 +483,11 @@ mod tests {
                 let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
                 let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
                 let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
-                let l = Links { bs: (2000.0, 2000.0), comm_range: rc, bs_range: rc };
+                let l = Links {
+                    bs: (2000.0, 2000.0),
+                    comm_range: rc,
+                    bs_range: rc,
+                };
                 let mut net = Network::default();
                 let a = net.route_from(&xs, &ys, &l, &from);
                 let b = net.first_reached(&xs, &ys, &l, &from);
@@ -493,7 +502,11 @@ mod tests {
             let mut rng = Rng::stream(5, n as u64, Purpose::Swarm);
             let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
             let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let l = Links { bs: (2000.0, 2000.0), comm_range: rc, bs_range: rc * 1.5 };
+            let l = Links {
+                bs: (2000.0, 2000.0),
+                comm_range: rc,
+                bs_range: rc * 1.5,
+            };
             let mut net = Network::default();
             let got = net.hops_to_bs(&xs, &ys, &l).to_vec();
             assert_eq!(got, brute_hops(&xs, &ys, &l), "n={n}");

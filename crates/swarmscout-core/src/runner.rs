@@ -169,7 +169,10 @@ impl Scratch {
             ay: vec![0.0; n],
             at: vec![0.0; n],
             net: Network::default(),
-            sr: cfg.drone_sensing_ranges.clone().unwrap_or_else(|| vec![cfg.sensing_range; n]),
+            sr: cfg
+                .drone_sensing_ranges
+                .clone()
+                .unwrap_or_else(|| vec![cfg.sensing_range; n]),
             vmax: cfg.drone_speeds.clone().unwrap_or_else(|| vec![cfg.speed; n]),
             alive: vec![true; n],
             fknows: vec![false; n],
@@ -387,7 +390,9 @@ impl Roster {
         let tk = k * cfg.time_step;
         // the first decision instant at or after t, in increments
         let at_decision = |t: f64| -> u64 { ((t / tk - 1e-9).ceil().max(0.0) * k).min(u64::MAX as f64 / 2.0) as u64 };
-        let join: Vec<u64> = (0..n).map(|i| cfg.drone_join_times.as_ref().map_or(0, |v| at_decision(v[i]))).collect();
+        let join: Vec<u64> = (0..n)
+            .map(|i| cfg.drone_join_times.as_ref().map_or(0, |v| at_decision(v[i])))
+            .collect();
         let leave: Vec<u64> = (0..n)
             .map(|i| match cfg.battery_time {
                 Some(b) => at_decision(join[i] as f64 * cfg.time_step + b).max(join[i] + 1),
@@ -397,12 +402,24 @@ impl Roster {
         // beyond every link and every planner's neighbour range from any point of the area
         let far = reach.max(cfg.comm_range).max(cfg.sensing_range).max(cfg.bs_range);
         let off = -(cfg.area_side + 4.0 * (far + cfg.area_side));
-        Some(Roster { join, leave, park: (off, off), launch_speed: s.speed.clone(), launch_heading: s.heading.clone() })
+        Some(Roster {
+            join,
+            leave,
+            park: (off, off),
+            launch_speed: s.speed.clone(),
+            launch_heading: s.heading.clone(),
+        })
     }
 
     /// The first join or leave after increment `step`, or `u64::MAX`.
     fn next_event(&self, step: u64) -> u64 {
-        self.join.iter().chain(self.leave.iter()).copied().filter(|&e| e > step).min().unwrap_or(u64::MAX)
+        self.join
+            .iter()
+            .chain(self.leave.iter())
+            .copied()
+            .filter(|&e| e > step)
+            .min()
+            .unwrap_or(u64::MAX)
     }
 
     fn park(&self, s: &mut Swarm, w: &mut Scratch, i: usize) {
@@ -439,7 +456,9 @@ impl Roster {
 /// Increments to wait after a route search's horizon (see Network::route_or_horizon).
 #[inline]
 fn wait_for(horizon: f64, ti: f64) -> u32 {
-    ((horizon / ti) * (1.0 - 1e-9) - 1.0).floor().clamp(0.0, u32::MAX as f64) as u32
+    ((horizon / ti) * (1.0 - 1e-9) - 1.0)
+        .floor()
+        .clamp(0.0, u32::MAX as f64) as u32
 }
 
 /// Simulate run `run` of `cfg` with `planner` (its first target). Deterministic in `(cfg, seed, run)`.
@@ -473,13 +492,22 @@ pub fn run_target<P: Planner, O: Observer>(
     let mut s = launch(cfg, &mut rng, &w.vmax);
     planner.init(cfg, &mut s, &mut rng);
     let n = s.len();
-    let links = Links { bs: cfg.bs(), comm_range: cfg.comm_range, bs_range: cfg.bs_range };
+    let links = Links {
+        bs: cfg.bs(),
+        comm_range: cfg.comm_range,
+        bs_range: cfg.bs_range,
+    };
     // the paper's model: the original fast path, bit for bit
     let paper = cfg.is_paper_model();
     let probe = RadioRule::new(cfg, &w.alive, seed, run);
     let reach = probe.reach;
     let general_links = !(cfg.radio == Radio::Disc && cfg.drone_comm_ranges.is_none());
-    let keys = Keys { cfg, seed, run, target: k_target };
+    let keys = Keys {
+        cfg,
+        seed,
+        run,
+        target: k_target,
+    };
     let roster = Roster::new(cfg, &s, reach);
     if let Some(ro) = &roster {
         for i in 0..n {
@@ -527,7 +555,11 @@ pub fn run_target<P: Planner, O: Observer>(
     let time_at = |step: u64| (step as f64 * ti).min(cfg.mission_time);
     // no drone closes in on the target faster than this in one increment, whatever its
     // speed model: the largest drone speed plus the target's speed
-    let max_step = if paper { cfg.speed * ti } else { (cfg.max_speed() + cfg.target_speed) * ti };
+    let max_step = if paper {
+        cfg.speed * ti
+    } else {
+        (cfg.max_speed() + cfg.target_speed) * ti
+    };
     let max_speed = cfg.max_speed();
     let probabilistic = cfg.detection_model == DetectionModel::Probabilistic;
     let false_alarms = cfg.false_alarm_rate > 0.0;
@@ -561,7 +593,14 @@ pub fn run_target<P: Planner, O: Observer>(
         }
         if any_due {
             w.headings.copy_from_slice(&s.heading);
-            let view = View { cfg, t, swarm: &s, due: &w.due, knows: &w.knows, bs: links.bs };
+            let view = View {
+                cfg,
+                t,
+                swarm: &s,
+                due: &w.due,
+                knows: &w.knows,
+                bs: links.bs,
+            };
             planner.decide(&view, &mut w.headings, &mut rng);
             for i in 0..n {
                 if w.due[i] {
@@ -634,9 +673,17 @@ pub fn run_target<P: Planner, O: Observer>(
             if te >= target.start && !notified {
                 let s_min = ((target.start - ts) / dt).max(0.0);
                 let tg = if target.moves() {
-                    TargetSpan { t0: target.at(ts, cfg.area_side), t1: target.at(te, cfg.area_side), moving: true }
+                    TargetSpan {
+                        t0: target.at(ts, cfg.area_side),
+                        t1: target.at(te, cfg.area_side),
+                        moving: true,
+                    }
                 } else {
-                    TargetSpan { t0: (tx, ty), t1: (tx, ty), moving: false }
+                    TargetSpan {
+                        t0: (tx, ty),
+                        t1: (tx, ty),
+                        moving: false,
+                    }
                 };
                 let mut new_knowers = false;
                 let mut checked = false;
@@ -716,7 +763,8 @@ pub fn run_target<P: Planner, O: Observer>(
                             if cfg.info == Info::Component {
                                 w.net.spread_by(&w.ix, &w.iy, &rule, &mut w.knows);
                             }
-                            w.net.route_or_horizon_by(&w.ix, &w.iy, &rule, &w.knows, Some(max_speed))
+                            w.net
+                                .route_or_horizon_by(&w.ix, &w.iy, &rule, &w.knows, Some(max_speed))
                         } else {
                             if cfg.info == Info::Component {
                                 w.net.spread(&w.ix, &w.iy, cfg.comm_range, &mut w.knows);
@@ -760,7 +808,10 @@ pub fn run_target<P: Planner, O: Observer>(
                         if cfg.info == Info::Component {
                             w.net.spread_by(&w.ix, &w.iy, &rule, &mut w.fknows);
                         }
-                        match w.net.route_or_horizon_by(&w.ix, &w.iy, &rule, &w.fknows, Some(max_speed)) {
+                        match w
+                            .net
+                            .route_or_horizon_by(&w.ix, &w.iy, &rule, &w.fknows, Some(max_speed))
+                        {
                             Ok(_) => {
                                 rec.t_false_notify = te - target.start;
                                 false_notified = true;
@@ -839,7 +890,12 @@ fn pool(threads: usize) -> std::sync::Arc<rayon::ThreadPool> {
                 rayon::ThreadPoolBuilder::new()
                     .num_threads(threads)
                     .build()
-                    .unwrap_or_else(|_| rayon::ThreadPoolBuilder::new().num_threads(1).build().expect("a 1-thread pool")),
+                    .unwrap_or_else(|_| {
+                        rayon::ThreadPoolBuilder::new()
+                            .num_threads(1)
+                            .build()
+                            .expect("a 1-thread pool")
+                    }),
             )
         })
         .clone()
@@ -871,7 +927,10 @@ pub fn run_batch(
         if targets == 1 {
             (first_run..first_run + runs)
                 .into_par_iter()
-                .map_init(|| kind.build(), |p, run| run_one(cfg, p, seed, run, target_duration, &mut NoObserver))
+                .map_init(
+                    || kind.build(),
+                    |p, run| run_one(cfg, p, seed, run, target_duration, &mut NoObserver),
+                )
                 .collect::<Vec<_>>()
         } else {
             (first_run..first_run + runs)
@@ -888,7 +947,11 @@ pub fn run_batch(
                 .collect::<Vec<_>>()
         }
     };
-    Ok(if threads == 0 { work() } else { pool(threads).install(work) })
+    Ok(if threads == 0 {
+        work()
+    } else {
+        pool(threads).install(work)
+    })
 }
 
 #[cfg(test)]
@@ -924,7 +987,11 @@ mod tests {
                 let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
                 let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
                 let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
-                let links = Links { bs: cfg.bs(), comm_range: rc, bs_range: rc };
+                let links = Links {
+                    bs: cfg.bs(),
+                    comm_range: rc,
+                    bs_range: rc,
+                };
                 let mut net = Network::default();
                 cfg.radio = Radio::Disc;
                 let a = net.route_or_horizon(&xs, &ys, &links, &from, Some(5.0));
@@ -932,7 +999,9 @@ mod tests {
                 let b = net.route_or_horizon_by(&xs, &ys, &rule, &from, Some(5.0));
                 match (a, b) {
                     (Ok(x), Ok(y)) => assert_eq!(x, y),
-                    (Err(x), Err(y)) => assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{x} {y}"),
+                    (Err(x), Err(y)) => {
+                        assert!((x - y).abs() <= 1e-9 * x.abs().max(1.0), "{x} {y}")
+                    }
                     other => panic!("{other:?}"),
                 }
                 cfg.radio = Radio::Probabilistic;
@@ -959,7 +1028,11 @@ mod tests {
         cfg.comm_range = 500.0;
         cfg.link_width = 50.0;
         let alive = vec![true; 2];
-        for (d, p) in [(500.0f64, 0.5f64), (550.0, 1.0 / (1.0 + 1f64.exp())), (400.0, 1.0 / (1.0 + (-2f64).exp()))] {
+        for (d, p) in [
+            (500.0f64, 0.5f64),
+            (550.0, 1.0 / (1.0 + 1f64.exp())),
+            (400.0, 1.0 / (1.0 + (-2f64).exp())),
+        ] {
             let m = 40_000u64;
             let mut k = 0u64;
             for inc in 0..m {
@@ -968,7 +1041,11 @@ mod tests {
                 k += rule.link(0, 1, d * d) as u64;
             }
             let sd = (p * (1.0 - p) / m as f64).sqrt();
-            assert!((k as f64 / m as f64 - p).abs() < 4.0 * sd, "d={d}: {} vs {p}", k as f64 / m as f64);
+            assert!(
+                (k as f64 / m as f64 - p).abs() < 4.0 * sd,
+                "d={d}: {} vs {p}",
+                k as f64 / m as f64
+            );
         }
     }
 

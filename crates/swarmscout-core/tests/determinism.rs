@@ -3,16 +3,11 @@
 use swarmscout_core::{run_batch, Config};
 
 fn config(planner: &str, drones: usize, mission: f64) -> Config {
-    let json = format!(
-        r#"{{"planner":"{planner}","drones":{drones},"area_side":4000.0,"mission_time":{mission},"speed":5.0,
-        "sensing_range":500.0,"comm_range":1000.0,"bs_range":1000.0,"decision_period":2.0,"time_step":0.1,
-        "steps_per_decision":20,"speed_model":"uniform","initial_heading":"uniform","launch":"bs","boundary_rule":"resample",
-        "boundary_resets_timer":false,"decision_every":"period","coverage_neighbor_range":"comm",
-        "repulsion_gain":1.0,"predict_moves":"all","predict_boundary":"straight","next_hop_tie":"nearest",
-        "last_contact_point":"link_break","info":"component","target_start":"zero","target_start_time":0.0,
-        "detection":"exact","immediate_check":"instant"}}"#
-    );
-    Config::from_json(&json).expect("valid config")
+    let mut cfg = Config::paper(planner, drones);
+    cfg.mission_time = mission;
+    cfg.speed_model = swarmscout_core::config::SpeedModel::Uniform;
+    cfg.info = swarmscout_core::config::Info::Component;
+    cfg
 }
 
 #[test]

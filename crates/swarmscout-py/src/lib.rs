@@ -23,7 +23,9 @@ fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, String> + Send) 
                 .cloned()
                 .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
                 .unwrap_or_else(|| "unknown".into());
-            Err(PyRuntimeError::new_err(format!("internal engine error (please report): {what}")))
+            Err(PyRuntimeError::new_err(format!(
+                "internal engine error (please report): {what}"
+            )))
         }
     }
 }
@@ -117,7 +119,10 @@ fn record<'py>(
     let (rec, obs) = enter(py, move || {
         let cfg = Config::from_json(&json)?;
         let mut planner = PlannerKind::from_name(&cfg.planner)?.build();
-        let mut obs = Recorder { full: full_mission, ..Recorder::default() };
+        let mut obs = Recorder {
+            full: full_mission,
+            ..Recorder::default()
+        };
         let rec = run_one(&cfg, &mut planner, seed, run, target_duration, &mut obs);
         Ok((rec, obs))
     })?;
@@ -177,7 +182,12 @@ impl Planner for PyPlanner {
         }
     }
 
-    fn decide(&mut self, view: &swarmscout_core::planners::View, headings: &mut [f64], _rng: &mut swarmscout_core::rng::Rng) {
+    fn decide(
+        &mut self,
+        view: &swarmscout_core::planners::View,
+        headings: &mut [f64],
+        _rng: &mut swarmscout_core::rng::Rng,
+    ) {
         if self.error.is_some() {
             return;
         }
@@ -252,19 +262,34 @@ fn simulate_py<'py>(
     }
     if let Some(td) = target_duration {
         if !(td.is_finite() && td > 0.0) {
-            return Err(PyValueError::new_err(format!("target duration: `{td}` must be a finite number > 0")));
+            return Err(PyValueError::new_err(format!(
+                "target duration: `{td}` must be a finite number > 0"
+            )));
         }
     }
-    let end = first_run.checked_add(runs).ok_or_else(|| PyValueError::new_err("runs: first_run + runs overflows"))?;
+    let end = first_run
+        .checked_add(runs)
+        .ok_or_else(|| PyValueError::new_err("runs: first_run + runs overflows"))?;
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
-    let mut p = PyPlanner { adapter: planner.unbind(), reacts, run: first_run, error: None };
+    let mut p = PyPlanner {
+        adapter: planner.unbind(),
+        reacts,
+        run: first_run,
+        error: None,
+    };
     let mut recs = Vec::with_capacity(runs as usize);
     for run in first_run..end {
         p.run = run;
-        let out = catch_unwind(AssertUnwindSafe(|| run_one(&cfg, &mut p, seed, run, target_duration, &mut NoObserver)));
+        let out = catch_unwind(AssertUnwindSafe(|| {
+            run_one(&cfg, &mut p, seed, run, target_duration, &mut NoObserver)
+        }));
         match out {
             Ok(rec) => recs.push(rec),
-            Err(_) => return Err(PyRuntimeError::new_err("internal engine error (please report): a panic in a Python-planned run")),
+            Err(_) => {
+                return Err(PyRuntimeError::new_err(
+                    "internal engine error (please report): a panic in a Python-planned run",
+                ))
+            }
         }
         if let Some(e) = p.error.take() {
             return Err(e);
@@ -282,7 +307,11 @@ fn hops_to_bs(xs: Vec<f64>, ys: Vec<f64>, bs: (f64, f64), comm_range: f64, bs_ra
         return Err(PyValueError::new_err("xs and ys differ in length"));
     }
     let mut net = swarmscout_core::network::Network::default();
-    let links = swarmscout_core::network::Links { bs, comm_range, bs_range };
+    let links = swarmscout_core::network::Links {
+        bs,
+        comm_range,
+        bs_range,
+    };
     Ok(net.hops_to_bs(&xs, &ys, &links).to_vec())
 }
 

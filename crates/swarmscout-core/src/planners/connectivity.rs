@@ -73,12 +73,24 @@ impl Connectivity {
     /// Build R_next, R+ and the current neighbour grid for this snapshot (all drones moving).
     pub fn prepare(&mut self, view: &View) {
         let cfg = view.cfg;
-        let links = Links { bs: view.bs, comm_range: cfg.comm_range, bs_range: cfg.bs_range };
+        let links = Links {
+            bs: view.bs,
+            comm_range: cfg.comm_range,
+            bs_range: cfg.bs_range,
+        };
         let clip = cfg.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
         self.current.grid.build(&s.x, &s.y, cfg.comm_range);
         if cfg.predict_moves == PredictMoves::All {
-            predict(s, cfg.decision_period, cfg.area_side, clip, None, &mut self.nx, &mut self.ny);
+            predict(
+                s,
+                cfg.decision_period,
+                cfg.area_side,
+                clip,
+                None,
+                &mut self.nx,
+                &mut self.ny,
+            );
             self.next.hops_to_bs(&self.nx, &self.ny, &links);
             predict(s, cfg.time_step, cfg.area_side, clip, None, &mut self.px, &mut self.py);
             self.plus.hops_to_bs(&self.px, &self.py, &links);
@@ -90,20 +102,42 @@ impl Connectivity {
     fn prepare_for(&mut self, view: &View, i: usize, moving: &mut Vec<bool>) {
         let cfg = view.cfg;
         let s = view.swarm;
-        let links = Links { bs: view.bs, comm_range: cfg.comm_range, bs_range: cfg.bs_range };
+        let links = Links {
+            bs: view.bs,
+            comm_range: cfg.comm_range,
+            bs_range: cfg.bs_range,
+        };
         let clip = cfg.predict_boundary == PredictBoundary::Clip;
         moving.clear();
         moving.resize(s.len(), false);
         moving[i] = true;
         let rc2 = cfg.comm_range * cfg.comm_range;
-        self.current.grid.for_each_candidate(s.x[i], s.y[i], cfg.comm_range, |j| {
-            if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
-                moving[j] = true;
-            }
-        });
-        predict(s, cfg.decision_period, cfg.area_side, clip, Some(moving), &mut self.nx, &mut self.ny);
+        self.current
+            .grid
+            .for_each_candidate(s.x[i], s.y[i], cfg.comm_range, |j| {
+                if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
+                    moving[j] = true;
+                }
+            });
+        predict(
+            s,
+            cfg.decision_period,
+            cfg.area_side,
+            clip,
+            Some(moving),
+            &mut self.nx,
+            &mut self.ny,
+        );
         self.next.hops_to_bs(&self.nx, &self.ny, &links);
-        predict(s, cfg.time_step, cfg.area_side, clip, Some(moving), &mut self.px, &mut self.py);
+        predict(
+            s,
+            cfg.time_step,
+            cfg.area_side,
+            clip,
+            Some(moving),
+            &mut self.px,
+            &mut self.py,
+        );
         self.plus.hops_to_bs(&self.px, &self.py, &links);
     }
 
@@ -115,7 +149,13 @@ impl Connectivity {
         }
         let (vix, viy) = s.velocity(i);
         let (vjx, vjy) = s.velocity(j);
-        let tc = contact_time(s.x[j] - s.x[i], s.y[j] - s.y[i], vjx - vix, vjy - viy, view.cfg.comm_range);
+        let tc = contact_time(
+            s.x[j] - s.x[i],
+            s.y[j] - s.y[i],
+            vjx - vix,
+            vjy - viy,
+            view.cfg.comm_range,
+        );
         if tc.is_finite() {
             (s.x[j] + vjx * tc, s.y[j] + vjy * tc)
         } else {

@@ -35,7 +35,11 @@ impl Planner for DetectThenDeliver {
             self.net.spread(&s.x, &s.y, cfg.comm_range, &mut self.knows);
         }
         let range = self.coverage.prepare(view);
-        let links = Links { bs: view.bs, comm_range: cfg.comm_range, bs_range: cfg.bs_range };
+        let links = Links {
+            bs: view.bs,
+            comm_range: cfg.comm_range,
+            bs_range: cfg.bs_range,
+        };
         self.net.hops_to_bs(&s.x, &s.y, &links);
         let nearest = cfg.next_hop_tie == NextHopTie::Nearest;
         let (bx, by) = view.bs;

@@ -45,9 +45,14 @@ pub fn plan(side: f64, n: usize, i: usize, sensing_range: f64, margin: f64) -> V
     let half = (r2 - margin * margin).max(r2 / 4.0).sqrt();
     let lanes = ((w / (2.0 * half)) * (1.0 - 1e-12)).ceil().max(1.0) as usize;
     let s = w / lanes as f64;
-    let end = (sensing_range * sensing_range - s * s / 4.0).max(0.0).sqrt().clamp(margin, side / 2.0);
+    let end = (sensing_range * sensing_range - s * s / 4.0)
+        .max(0.0)
+        .sqrt()
+        .clamp(margin, side / 2.0);
     let (y0, y1) = (end, side - end);
-    let mut xs: Vec<f64> = (0..lanes).map(|k| (a + (k as f64 + 0.5) * s).clamp(margin, side - margin)).collect();
+    let mut xs: Vec<f64> = (0..lanes)
+        .map(|k| (a + (k as f64 + 0.5) * s).clamp(margin, side - margin))
+        .collect();
     if a + w / 2.0 < side / 2.0 {
         xs.reverse();
     }
@@ -95,7 +100,9 @@ impl Lawnmower {
     /// Set up the plans of `n` drones (and forget any progress).
     pub fn reset(&mut self, cfg: &Config, n: usize) {
         let margin = cfg.speed * cfg.decision_steps() as f64 * cfg.time_step;
-        self.plans = (0..n).map(|i| plan(cfg.area_side, n, i, cfg.sensing_range, margin)).collect();
+        self.plans = (0..n)
+            .map(|i| plan(cfg.area_side, n, i, cfg.sensing_range, margin))
+            .collect();
         self.index = vec![0; n];
         self.forward = vec![true; n];
     }
@@ -136,7 +143,10 @@ mod tests {
             for p in &plans {
                 assert!(!p.is_empty() && p.len().is_multiple_of(2));
                 for &(x, y) in p {
-                    assert!((10.0..=side - 10.0).contains(&x) && (10.0..=side - 10.0).contains(&y), "{n}: {x} {y}");
+                    assert!(
+                        (10.0..=side - 10.0).contains(&x) && (10.0..=side - 10.0).contains(&y),
+                        "{n}: {x} {y}"
+                    );
                 }
                 // lanes are vertical, consecutive lanes joined at the same end
                 for k in (0..p.len()).step_by(2) {
@@ -150,7 +160,11 @@ mod tests {
             let seg_dist = |px: f64, py: f64, a: (f64, f64), b: (f64, f64)| {
                 let (dx, dy) = (b.0 - a.0, b.1 - a.1);
                 let l2 = dx * dx + dy * dy;
-                let t = if l2 > 0.0 { (((px - a.0) * dx + (py - a.1) * dy) / l2).clamp(0.0, 1.0) } else { 0.0 };
+                let t = if l2 > 0.0 {
+                    (((px - a.0) * dx + (py - a.1) * dy) / l2).clamp(0.0, 1.0)
+                } else {
+                    0.0
+                };
                 (px - a.0 - t * dx).hypot(py - a.1 - t * dy)
             };
             for gx in 0..=40 {
@@ -160,7 +174,10 @@ mod tests {
                         .iter()
                         .flat_map(|p| p.windows(2).map(|w| seg_dist(px, py, w[0], w[1])))
                         .fold(f64::INFINITY, f64::min);
-                    assert!(best <= r * (1.0 + 1e-9), "{n} drones: ({px}, {py}) is {best} m from every lane");
+                    assert!(
+                        best <= r * (1.0 + 1e-9),
+                        "{n} drones: ({px}, {py}) is {best} m from every lane"
+                    );
                 }
             }
         }
@@ -210,7 +227,11 @@ mod tests {
 
     #[test]
     fn a_single_waypoint_within_reach_keeps_the_heading() {
-        let mut m = Lawnmower { plans: vec![vec![(5.0, 5.0)]], index: vec![0], forward: vec![true] };
+        let mut m = Lawnmower {
+            plans: vec![vec![(5.0, 5.0)]],
+            index: vec![0],
+            forward: vec![true],
+        };
         assert_eq!(m.waypoint(0, 5.0, 5.0, 1.0), None);
         assert_eq!(m.waypoint(0, 50.0, 5.0, 1.0), Some((5.0, 5.0)));
     }

@@ -68,8 +68,15 @@ pub enum PlannerKind {
 }
 
 impl PlannerKind {
-    pub const NAMES: [&'static str; 7] =
-        ["coverage", "connectivity", "static", "hybrid", "detect_then_deliver", "random_direction", "lawnmower"];
+    pub const NAMES: [&'static str; 7] = [
+        "coverage",
+        "connectivity",
+        "static",
+        "hybrid",
+        "detect_then_deliver",
+        "random_direction",
+        "lawnmower",
+    ];
 
     pub fn from_name(name: &str) -> Result<Self, String> {
         match name {
@@ -80,7 +87,10 @@ impl PlannerKind {
             "detect_then_deliver" => Ok(Self::DetectThenDeliver),
             "random_direction" => Ok(Self::RandomDirection),
             "lawnmower" => Ok(Self::Lawnmower),
-            other => Err(format!("planner: unknown planner `{other}`; known: {}", Self::NAMES.join(", "))),
+            other => Err(format!(
+                "planner: unknown planner `{other}`; known: {}",
+                Self::NAMES.join(", ")
+            )),
         }
     }
 
