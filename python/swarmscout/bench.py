@@ -15,7 +15,7 @@ import sys
 import tempfile
 import time
 from dataclasses import asdict, dataclass, field
-from typing import Any
+from typing import Any, Sequence
 
 from .scenario import Scenario
 from .simulate import simulate
@@ -116,6 +116,60 @@ def scaling_point(planner: str, drones: int, mission_time: float = 200.0, runs: 
     return ScalePoint(drones, side, wall / (increments * drones) * 1e9, runs, increments)
 
 
+def growth(planner: str = "coverage", drones: int = 26, runs: Sequence[int] = (250, 500, 1000, 2000, 4000),
+           missions: Sequence[float] = (500.0, 1000.0, 2500.0, 5000.0, 10000.0)) -> dict[str, list[dict[str, float]]]:
+    """Wall time against the number of runs (paper point) and against the mission time (runs
+    that never notify: the target appears in the last increment, so each run flies it all)."""
+    out: dict[str, list[dict[str, float]]] = {"runs": [], "mission": []}
+    sc = paper_point(planner, drones)
+    simulate(sc, runs=50, seed=1)
+    for r in runs:
+        t0 = time.perf_counter()
+        simulate(sc, runs=r, seed=2)
+        out["runs"].append({"runs": r, "seconds": time.perf_counter() - t0})
+    for T in missions:
+        m = Scenario(planner=planner, drones=drones, mission_time=T, target_start="fixed", target_start_time=T - 0.05)
+        t0 = time.perf_counter()
+        simulate(m, runs=200, seed=3)
+        out["mission"].append({"mission_time": T, "seconds": time.perf_counter() - t0})
+    return out
+
+
+def plot(result: dict[str, Any], path: str) -> None:
+    """Three panels: cost per drone-increment against team size, wall time against runs and
+    against mission time."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(1, 3, figsize=(10, 3.2))
+    colours = {"coverage": "#1f77b4", "connectivity": "#d62728"}
+    for planner in sorted({r["planner"] for r in result.get("scaling", [])}):
+        pts = [r for r in result["scaling"] if r["planner"] == planner]
+        axes[0].plot([p["drones"] for p in pts], [p["ns_per_drone_increment"] for p in pts], "-o",
+                     color=colours.get(planner), label=planner)
+    axes[0].set_xscale("log")
+    axes[0].set_ylim(bottom=0)
+    axes[0].set_xlabel("drones (area grown at constant density)")
+    axes[0].set_ylabel("ns per drone per increment (1 thread)")
+    axes[0].legend(fontsize=8)
+    g = result.get("growth") or {}
+    if g.get("runs"):
+        axes[1].plot([p["runs"] for p in g["runs"]], [p["seconds"] for p in g["runs"]], "-o", color="#1f77b4")
+        axes[1].set_xlabel("runs (coverage, 26 drones, paper point)")
+        axes[1].set_ylabel("wall time (s), 2 cores")
+    if g.get("mission"):
+        axes[2].plot([p["mission_time"] for p in g["mission"]], [p["seconds"] for p in g["mission"]], "-o", color="#1f77b4")
+        axes[2].set_xlabel("mission time (s), runs fly it all (200 runs)")
+        axes[2].set_ylabel("wall time (s), 2 cores")
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=150)
+    plt.close(fig)
+
+
 def quick_reproduce_seconds() -> float | None:
     """Wall time of `swarmscout reproduce --quick` in a fresh process, or None if unavailable."""
     with tempfile.TemporaryDirectory() as tmp:
@@ -151,6 +205,7 @@ def run_bench(
     scaling: tuple[int, ...] = (10, 100, 1000, 10000),
     reproduce: bool = True,
     progress: Any = None,
+    with_growth: bool = False,
 ) -> dict[str, Any]:
     """Everything `swarmscout bench` prints, as a dict."""
     say = progress or (lambda msg: None)
@@ -171,8 +226,9 @@ def run_bench(
         for n in scaling:
             say(f"scaling {planner} {n} drones")
             scale.append({"planner": planner, **asdict(scaling_point(planner, n))})
+    grow = growth() if with_growth else None
     quick = None
     if reproduce:
         say("reproduce --quick")
         quick = quick_reproduce_seconds()
-    return {"machine": machine(), "rates": rows, "scaling": scale, "reproduce_quick_s": quick}
+    return {"machine": machine(), "rates": rows, "scaling": scale, "growth": grow, "reproduce_quick_s": quick}

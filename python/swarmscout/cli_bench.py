@@ -32,6 +32,7 @@ def register(app: typer.Typer) -> None:
         reproduce: bool = typer.Option(True, help="Also time `swarmscout reproduce --quick`."),
         as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
         planners: Optional[str] = typer.Option("coverage,connectivity", help="Planners to measure."),
+        plot: Optional[str] = typer.Option(None, help="Also measure growth with runs and mission time, and plot to this PNG."),
     ) -> None:
         """Measure the engine: runs/s per planner and team size, against the numpy reference."""
         from rich.table import Table
@@ -47,8 +48,13 @@ def register(app: typer.Typer) -> None:
         res = run_bench(
             drones=_ints(drones, "--drones"), planners=plist, runs=runs, repeats=repeats,
             reference_budget=reference_budget, scaling=_ints(scaling, "--scaling") if scaling else (),
-            reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"),
+            reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"), with_growth=plot is not None,
         )
+        if plot:
+            from .bench import plot as draw
+
+            draw(res, plot)
+            err.print(f"plot written to {plot}")
         if as_json:
             print(json.dumps(res, indent=2, default=lambda x: None if isinstance(x, float) and math.isnan(x) else x))
             return

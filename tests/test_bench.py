@@ -1,0 +1,35 @@
+"""`swarmscout bench` and its building blocks (small settings: a smoke test, not a timing)."""
+
+from __future__ import annotations
+
+import json
+
+from swarmscout.bench import plot, run_bench
+from swarmscout.cli import main
+
+
+def test_run_bench_reports_every_part(tmp_path):
+    res = run_bench(drones=(4,), planners=("coverage",), runs=20, repeats=2, reference_budget=0.2,
+                    scaling=(10, 60), reproduce=False)
+    (row,) = res["rates"]
+    assert row["drones"] == 4 and len(row["rates"]) == 2 and row["median"] > 0
+    assert row["reference_runs"] >= 1 and row["speedup"] > 0
+    assert [p["drones"] for p in res["scaling"]] == [10, 60]
+    assert all(p["ns_per_drone_increment"] > 0 for p in res["scaling"])
+    res["growth"] = {"runs": [{"runs": 10, "seconds": 0.1}], "mission": [{"mission_time": 100.0, "seconds": 0.1}]}
+    plot(res, str(tmp_path / "p.png"))
+    assert (tmp_path / "p.png").stat().st_size > 1000
+
+
+def test_bench_cli_json(capsys):
+    code = main(["bench", "--drones", "3", "--runs", "10", "--repeats", "1", "--reference-budget", "0",
+                 "--scaling", "10", "--no-reproduce", "--json"])
+    out, err = capsys.readouterr()
+    assert code == 0, err
+    doc = json.loads(out)
+    assert doc["rates"][0]["drones"] == 3 and doc["machine"]["cores"] >= 1
+
+
+def test_bench_bad_list_is_a_clear_error(capsys):
+    assert main(["bench", "--drones", "six"]) == 2
+    assert "--drones" in capsys.readouterr().err
