@@ -136,8 +136,9 @@ def compare(records: pd.DataFrame, target_durations: Sequence[float]) -> pd.Data
             if "detect_then_deliver" in succ:
                 d, lo, hi = paired_difference(succ["detect_then_deliver"], succ[paper_best])
                 row.update(dtd_gain=d, dtd_gain_lo=lo, dtd_gain_hi=hi)
-            winner = max(p, key=p.get)
-            row["winner"] = winner
+            top = max(p.values())
+            leaders = sorted(lab for lab, v in p.items() if v == top)
+            row["winner"] = leaders[0] if len(leaders) == 1 else f"tie ({len(leaders)} settings at {top:.3f})"
             rows.append(row)
     return pd.DataFrame(rows)
 
