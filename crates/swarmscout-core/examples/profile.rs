@@ -1,4 +1,6 @@
 //! A fixed workload for profilers: `cargo run --release --example profile -- coverage 26 400`.
+//! With a fourth argument `dense`, the constant-density scaling scenario of `swarmscout bench`
+//! (area grown with the team, drones spread at launch, target in the last increment, 200 s).
 use swarmscout_core::{run_batch, Config};
 
 fn main() {
@@ -6,7 +8,15 @@ fn main() {
     let planner = args.get(1).map(String::as_str).unwrap_or("coverage");
     let drones: usize = args.get(2).and_then(|s| s.parse().ok()).unwrap_or(26);
     let runs: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(400);
-    let cfg = Config::paper(planner, drones);
+    let mut cfg = Config::paper(planner, drones);
+    if args.get(4).map(String::as_str) == Some("dense") {
+        cfg.area_side = 4000.0 * (drones as f64 / 26.0).sqrt();
+        cfg.bs_range = cfg.comm_range;
+        cfg.mission_time = 200.0;
+        cfg.launch = swarmscout_core::config::Launch::Uniform;
+        cfg.target_start = swarmscout_core::config::TargetStart::Fixed;
+        cfg.target_start_time = 199.95;
+    }
     let t = std::time::Instant::now();
     let recs = run_batch(&cfg, 1, 0, runs, 1, None).expect("runs");
     let notified = recs.iter().filter(|r| r.t_notify.is_finite()).count();

@@ -21,17 +21,22 @@ pub struct Grid {
     items: Vec<u32>,
     cell_of: Vec<u32>,
     fill: Vec<u32>,
+    // coordinates in bucket order, so that a query streams through contiguous memory
+    px: Vec<f64>,
+    py: Vec<f64>,
     brute: bool,
     n: usize,
 }
 
 impl Grid {
-    /// Bucket the points with cells of side at least `cell`.
+    /// Bucket the points with cells of side at least `cell`. Below a few dozen points the
+    /// queries are a plain scan.
     pub fn build(&mut self, xs: &[f64], ys: &[f64], cell: f64) {
         let n = xs.len();
         self.n = n;
         self.brute = n < BRUTE_FORCE_BELOW;
         if self.brute {
+            // a plain scan: no buckets, no copies
             return;
         }
         let (mut xmin, mut xmax, mut ymin, mut ymax) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
@@ -46,8 +51,8 @@ impl Grid {
         self.cell = cell;
         self.x0 = xmin;
         self.y0 = ymin;
-        self.nx = ((xmax - xmin) / cell).floor() as usize + 1;
-        self.ny = ((ymax - ymin) / cell).floor() as usize + 1;
+        self.nx = ((xmax - xmin) / cell) as usize + 1;
+        self.ny = ((ymax - ymin) / cell) as usize + 1;
         let cells = self.nx * self.ny;
         self.start.clear();
         self.start.resize(cells + 1, 0);
@@ -62,20 +67,29 @@ impl Grid {
         }
         self.items.clear();
         self.items.resize(n, 0);
+        self.px.clear();
+        self.px.resize(n, 0.0);
+        self.py.clear();
+        self.py.resize(n, 0.0);
         self.fill.clear();
         self.fill.extend_from_slice(&self.start[..cells]);
         for i in 0..n {
             let c = self.cell_of[i] as usize;
-            self.items[self.fill[c] as usize] = i as u32;
+            let k = self.fill[c] as usize;
+            self.items[k] = i as u32;
+            self.px[k] = xs[i];
+            self.py[k] = ys[i];
             self.fill[c] += 1;
         }
     }
 
+    /// Cell coordinates, truncated toward zero: callers clamp them into the grid, so values
+    /// below zero (left of every point) and their rounding do not matter.
     #[inline]
     fn cell_coords(&self, x: f64, y: f64) -> (isize, isize) {
         (
-            ((x - self.x0) / self.cell).floor() as isize,
-            ((y - self.y0) / self.cell).floor() as isize,
+            ((x - self.x0) / self.cell) as isize,
+            ((y - self.y0) / self.cell) as isize,
         )
     }
 
@@ -85,6 +99,24 @@ impl Grid {
         let cx = cx.clamp(0, self.nx as isize - 1) as usize;
         let cy = cy.clamp(0, self.ny as isize - 1) as usize;
         cy * self.nx + cx
+    }
+
+    /// The range of cells a query of `radius` around `(x, y)` must visit, or `None`.
+    #[inline]
+    fn cell_range(&self, x: f64, y: f64, radius: f64) -> Option<(usize, usize, usize, usize)> {
+        if self.n == 0 {
+            return None;
+        }
+        let (cx0, cy0) = self.cell_coords(x - radius, y - radius);
+        let (cx1, cy1) = self.cell_coords(x + radius, y + radius);
+        let cx0 = cx0.max(0);
+        let cy0 = cy0.max(0);
+        let cx1 = cx1.min(self.nx as isize - 1);
+        let cy1 = cy1.min(self.ny as isize - 1);
+        if cx0 > cx1 || cy0 > cy1 {
+            return None;
+        }
+        Some((cx0 as usize, cy0 as usize, cx1 as usize, cy1 as usize))
     }
 
     /// Call `f(j)` for every point that may lie within `radius` of `(x, y)` (a superset:
@@ -97,22 +129,46 @@ impl Grid {
             }
             return;
         }
-        let (cx0, cy0) = self.cell_coords(x - radius, y - radius);
-        let (cx1, cy1) = self.cell_coords(x + radius, y + radius);
-        let cx0 = cx0.max(0);
-        let cy0 = cy0.max(0);
-        let cx1 = cx1.min(self.nx as isize - 1);
-        let cy1 = cy1.min(self.ny as isize - 1);
-        if cx0 > cx1 || cy0 > cy1 {
+        let Some((cx0, cy0, cx1, cy1)) = self.cell_range(x, y, radius) else {
+            return;
+        };
+        for cy in cy0..=cy1 {
+            let row = cy * self.nx;
+            for k in self.start[row + cx0] as usize..self.start[row + cx1 + 1] as usize {
+                f(self.items[k] as usize);
+            }
+        }
+    }
+
+    /// Like [`for_each_candidate`](Self::for_each_candidate), with each candidate's position:
+    /// `f(j, x_j, y_j)`, read from the grid's own bucket-ordered copy (cache-friendly) or, for
+    /// a plain scan, from `xs, ys` (the positions the grid was built on).
+    #[inline]
+    pub fn for_each_near(
+        &self,
+        xs: &[f64],
+        ys: &[f64],
+        x: f64,
+        y: f64,
+        radius: f64,
+        mut f: impl FnMut(usize, f64, f64),
+    ) {
+        if self.brute {
+            for j in 0..self.n {
+                f(j, xs[j], ys[j]);
+            }
             return;
         }
+        let Some((cx0, cy0, cx1, cy1)) = self.cell_range(x, y, radius) else {
+            return;
+        };
         for cy in cy0..=cy1 {
-            let row = cy as usize * self.nx;
-            for cx in cx0..=cx1 {
-                let c = row + cx as usize;
-                for k in self.start[c]..self.start[c + 1] {
-                    f(self.items[k as usize] as usize);
-                }
+            let row = cy * self.nx;
+            // the cells of one row are contiguous in bucket order
+            let lo = self.start[row + cx0] as usize;
+            let hi = self.start[row + cx1 + 1] as usize;
+            for k in lo..hi {
+                f(self.items[k] as usize, self.px[k], self.py[k]);
             }
         }
     }
@@ -180,8 +236,8 @@ impl Network {
         let (bx, by) = links.bs;
         let hops = &mut self.hops;
         let queue = &mut self.queue;
-        self.grid.for_each_candidate(bx, by, links.bs_range, |j| {
-            if hops[j] < 0 && dist2(xs[j], ys[j], bx, by) <= rb2 {
+        self.grid.for_each_near(xs, ys, bx, by, links.bs_range, |j, xj, yj| {
+            if hops[j] < 0 && dist2(xj, yj, bx, by) <= rb2 {
                 hops[j] = 1;
                 queue.push(j as u32);
             }
@@ -203,8 +259,8 @@ impl Network {
             let hops = &mut self.hops;
             let queue = &mut self.queue;
             let before = queue.len();
-            self.grid.for_each_candidate(ux, uy, links.comm_range, |j| {
-                if hops[j] < 0 && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+            self.grid.for_each_near(xs, ys, ux, uy, links.comm_range, |j, xj, yj| {
+                if hops[j] < 0 && dist2(xj, yj, ux, uy) <= rc2 {
                     hops[j] = hu + 1;
                     queue.push(j as u32);
                 }
@@ -260,8 +316,8 @@ impl Network {
             let hu = self.hops[u];
             let hops = &mut self.hops;
             let queue = &mut self.queue;
-            self.grid.for_each_candidate(ux, uy, links.comm_range, |j| {
-                if hops[j] < 0 && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+            self.grid.for_each_near(xs, ys, ux, uy, links.comm_range, |j, xj, yj| {
+                if hops[j] < 0 && dist2(xj, yj, ux, uy) <= rc2 {
                     hops[j] = hu + 1;
                     queue.push(j as u32);
                 }
@@ -280,9 +336,9 @@ impl Network {
             let (ux, uy) = (xs[u], ys[u]);
             bs_gap = bs_gap.min(dist2(ux, uy, bx, by).sqrt() - links.bs_range);
             let hops = &self.hops;
-            self.grid.for_each_candidate(ux, uy, look, |j| {
+            self.grid.for_each_near(xs, ys, ux, uy, look, |j, xj, yj| {
                 if hops[j] < 0 {
-                    gap = gap.min(dist2(xs[j], ys[j], ux, uy).sqrt() - links.comm_range);
+                    gap = gap.min(dist2(xj, yj, ux, uy).sqrt() - links.comm_range);
                 }
             });
         }
@@ -306,8 +362,8 @@ impl Network {
             head += 1;
             let (ux, uy) = (xs[u], ys[u]);
             let queue = &mut self.queue;
-            self.grid.for_each_candidate(ux, uy, comm_range, |j| {
-                if !mark[j] && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+            self.grid.for_each_near(xs, ys, ux, uy, comm_range, |j, xj, yj| {
+                if !mark[j] && dist2(xj, yj, ux, uy) <= rc2 {
                     mark[j] = true;
                     queue.push(j as u32);
                 }
@@ -352,8 +408,8 @@ impl Network {
             let queue = &mut self.queue;
             // candidates in index order, so that a random rule's result never depends on the grid
             let before = queue.len();
-            self.grid.for_each_candidate(ux, uy, reach, |j| {
-                if hops[j] < 0 && rule.active(j) && rule.link(u, j, dist2(xs[j], ys[j], ux, uy)) {
+            self.grid.for_each_near(xs, ys, ux, uy, reach, |j, xj, yj| {
+                if hops[j] < 0 && rule.active(j) && rule.link(u, j, dist2(xj, yj, ux, uy)) {
                     hops[j] = hu + 1;
                     queue.push(j as u32);
                 }
@@ -376,9 +432,9 @@ impl Network {
             let (ux, uy) = (xs[u], ys[u]);
             bs_gap = bs_gap.min(dist2(ux, uy, bx, by).sqrt() - rbs);
             let hops = &self.hops;
-            self.grid.for_each_candidate(ux, uy, look, |j| {
+            self.grid.for_each_near(xs, ys, ux, uy, look, |j, xj, yj| {
                 if hops[j] < 0 && rule.active(j) {
-                    gap = gap.min(dist2(xs[j], ys[j], ux, uy).sqrt() - rule.pair_range(u, j));
+                    gap = gap.min(dist2(xj, yj, ux, uy).sqrt() - rule.pair_range(u, j));
                 }
             });
         }
@@ -402,8 +458,8 @@ impl Network {
             let (ux, uy) = (xs[u], ys[u]);
             let queue = &mut self.queue;
             let before = queue.len();
-            self.grid.for_each_candidate(ux, uy, reach, |j| {
-                if !mark[j] && rule.active(j) && rule.link(u, j, dist2(xs[j], ys[j], ux, uy)) {
+            self.grid.for_each_near(xs, ys, ux, uy, reach, |j, xj, yj| {
+                if !mark[j] && rule.active(j) && rule.link(u, j, dist2(xj, yj, ux, uy)) {
                     mark[j] = true;
                     queue.push(j as u32);
                 }
@@ -425,9 +481,9 @@ impl Network {
         }
         let rc2 = comm_range * comm_range;
         let mut best: Option<(f64, usize)> = None;
-        self.grid.for_each_candidate(xs[i], ys[i], comm_range, |j| {
+        self.grid.for_each_near(xs, ys, xs[i], ys[i], comm_range, |j, xj, yj| {
             if self.hops[j] == h - 1 {
-                let d = dist2(xs[i], ys[i], xs[j], ys[j]);
+                let d = dist2(xs[i], ys[i], xj, yj);
                 if d <= rc2 {
                     let key = if nearest { d } else { 0.0 };
                     let better = match best {

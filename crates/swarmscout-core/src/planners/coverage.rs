@@ -22,12 +22,12 @@ impl Coverage {
         let (xi, yi) = (s.x[i], s.y[i]);
         let mut any = false;
         let (mut fx, mut fy) = (0.0, 0.0);
-        self.grid.for_each_candidate(xi, yi, range, |j| {
+        self.grid.for_each_near(&s.x, &s.y, xi, yi, range, |j, xj, yj| {
             if j == i {
                 return;
             }
-            let dx = xi - s.x[j];
-            let dy = yi - s.y[j];
+            let dx = xi - xj;
+            let dy = yi - yj;
             let d2 = dx * dx + dy * dy;
             if d2 <= r2 {
                 any = true;
