@@ -143,7 +143,7 @@ impl Grid {
     /// Like [`for_each_candidate`](Self::for_each_candidate), with each candidate's position:
     /// `f(j, x_j, y_j)`, read from the grid's own bucket-ordered copy (cache-friendly) or, for
     /// a plain scan, from `xs, ys` (the positions the grid was built on).
-    #[inline]
+    #[inline(always)]
     pub fn for_each_near(
         &self,
         xs: &[f64],
@@ -154,8 +154,9 @@ impl Grid {
         mut f: impl FnMut(usize, f64, f64),
     ) {
         if self.brute {
-            for j in 0..self.n {
-                f(j, xs[j], ys[j]);
+            let n = self.n.min(xs.len()).min(ys.len());
+            for (j, (&xj, &yj)) in xs[..n].iter().zip(&ys[..n]).enumerate() {
+                f(j, xj, yj);
             }
             return;
         }
