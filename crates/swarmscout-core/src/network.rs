@@ -24,6 +24,10 @@ pub struct Grid {
     // coordinates in bucket order, so that a query streams through contiguous memory
     px: Vec<f64>,
     py: Vec<f64>,
+    // consuming searches: per cell, the end of the points not yet taken, and each point's
+    // bucket position
+    end: Vec<u32>,
+    pos: Vec<u32>,
     brute: bool,
     n: usize,
 }
@@ -80,6 +84,85 @@ impl Grid {
             self.px[k] = xs[i];
             self.py[k] = ys[i];
             self.fill[c] += 1;
+        }
+        self.pos.clear();
+        self.pos.resize(n, 0);
+        for (k, &i) in self.items.iter().enumerate() {
+            self.pos[i as usize] = k as u32;
+        }
+        self.end.clear();
+        self.end.extend_from_slice(&self.start[1..]);
+    }
+
+    /// Make every point available again to [`near_untaken`](Self::near_untaken).
+    pub fn untake_all(&mut self) {
+        if !self.brute {
+            self.end.clear();
+            self.end.extend_from_slice(&self.start[1..]);
+        }
+    }
+
+    /// Take point `j` out of later [`near_untaken`](Self::near_untaken) results (a no-op for
+    /// a plain scan, where callers keep their own visited marks).
+    #[inline]
+    pub fn take(&mut self, j: usize) {
+        if self.brute {
+            return;
+        }
+        let c = self.cell_of[j] as usize;
+        let k = self.pos[j] as usize;
+        let e = self.end[c] as usize;
+        if k >= e {
+            return; // already taken
+        }
+        self.swap_out(c, k);
+    }
+
+    /// Move bucket slot `k` of cell `c` behind the cell's untaken points.
+    #[inline]
+    fn swap_out(&mut self, c: usize, k: usize) {
+        let last = self.end[c] as usize - 1;
+        if k != last {
+            self.items.swap(k, last);
+            self.px.swap(k, last);
+            self.py.swap(k, last);
+            self.pos[self.items[k] as usize] = k as u32;
+            self.pos[self.items[last] as usize] = last as u32;
+        }
+        self.end[c] -= 1;
+    }
+
+    /// Whether queries are a plain scan (few points, no buckets).
+    #[inline]
+    pub fn is_scan(&self) -> bool {
+        self.brute
+    }
+
+    /// Call `f(j)` for every point within `range` of `(x, y)` that has not been taken, and take
+    /// it: a breadth-first search then touches each point once, however dense the swarm (the
+    /// visited points no longer sit in the cells it scans). Not for a plain scan
+    /// ([`is_scan`](Self::is_scan)), where callers test their own visited marks first.
+    #[inline]
+    pub fn near_untaken(&mut self, x: f64, y: f64, range: f64, mut f: impl FnMut(usize)) {
+        debug_assert!(!self.brute);
+        let r2 = range * range;
+        let Some((cx0, cy0, cx1, cy1)) = self.cell_range(x, y, range) else {
+            return;
+        };
+        for cy in cy0..=cy1 {
+            let row = cy * self.nx;
+            for c in row + cx0..=row + cx1 {
+                let mut k = self.start[c] as usize;
+                while k < self.end[c] as usize {
+                    if dist2(self.px[k], self.py[k], x, y) <= r2 {
+                        let j = self.items[k] as usize;
+                        self.swap_out(c, k);
+                        f(j);
+                    } else {
+                        k += 1;
+                    }
+                }
+            }
         }
     }
 
@@ -175,6 +258,37 @@ impl Grid {
     }
 }
 
+/// Visit every drone within `range` of `(x, y)` with `hops < 0`: give it `hop` and queue it.
+#[inline(always)]
+fn expand(
+    grid: &mut Grid,
+    xs: &[f64],
+    ys: &[f64],
+    at: (f64, f64),
+    range: f64,
+    hops: &mut [i32],
+    queue: &mut Vec<u32>,
+    hop: i32,
+) {
+    let (x, y) = at;
+    if grid.is_scan() {
+        let r2 = range * range;
+        for (j, ((h, &xj), &yj)) in hops.iter_mut().zip(xs).zip(ys).enumerate() {
+            if *h < 0 && dist2(xj, yj, x, y) <= r2 {
+                *h = hop;
+                queue.push(j as u32);
+            }
+        }
+    } else {
+        grid.near_untaken(x, y, range, |j| {
+            if hops[j] < 0 {
+                hops[j] = hop;
+                queue.push(j as u32);
+            }
+        });
+    }
+}
+
 /// Reusable buffers for graph searches over the BS + drones disc graph.
 #[derive(Default, Clone, Debug)]
 pub struct Network {
@@ -233,19 +347,19 @@ impl Network {
         self.hops.clear();
         self.hops.resize(n, -1);
         self.queue.clear();
-        let rb2 = links.bs_range * links.bs_range;
         let (bx, by) = links.bs;
-        let hops = &mut self.hops;
-        let queue = &mut self.queue;
-        self.grid.for_each_near(xs, ys, bx, by, links.bs_range, |j, xj, yj| {
-            if hops[j] < 0 && dist2(xj, yj, bx, by) <= rb2 {
-                hops[j] = 1;
-                queue.push(j as u32);
-            }
-        });
+        expand(
+            &mut self.grid,
+            xs,
+            ys,
+            (bx, by),
+            links.bs_range,
+            &mut self.hops,
+            &mut self.queue,
+            1,
+        );
         // Seeds in index order, so that results never depend on the grid's bucket order.
-        queue.sort_unstable();
-        let rc2 = links.comm_range * links.comm_range;
+        self.queue.sort_unstable();
         let mut head = 0;
         while head < self.queue.len() {
             let u = self.queue[head] as usize;
@@ -257,16 +371,18 @@ impl Network {
             }
             let hu = self.hops[u];
             let (ux, uy) = (xs[u], ys[u]);
-            let hops = &mut self.hops;
-            let queue = &mut self.queue;
-            let before = queue.len();
-            self.grid.for_each_near(xs, ys, ux, uy, links.comm_range, |j, xj, yj| {
-                if hops[j] < 0 && dist2(xj, yj, ux, uy) <= rc2 {
-                    hops[j] = hu + 1;
-                    queue.push(j as u32);
-                }
-            });
-            queue[before..].sort_unstable();
+            let before = self.queue.len();
+            expand(
+                &mut self.grid,
+                xs,
+                ys,
+                (ux, uy),
+                links.comm_range,
+                &mut self.hops,
+                &mut self.queue,
+                hu + 1,
+            );
+            self.queue[before..].sort_unstable();
         }
         None
     }
@@ -301,10 +417,10 @@ impl Network {
             if f {
                 self.hops[i] = 0;
                 self.queue.push(i as u32);
+                self.grid.take(i);
             }
         }
         let rb2 = links.bs_range * links.bs_range;
-        let rc2 = links.comm_range * links.comm_range;
         let (bx, by) = links.bs;
         let mut head = 0;
         while head < self.queue.len() {
@@ -315,14 +431,16 @@ impl Network {
                 return Ok(self.hops[u] + 1);
             }
             let hu = self.hops[u];
-            let hops = &mut self.hops;
-            let queue = &mut self.queue;
-            self.grid.for_each_near(xs, ys, ux, uy, links.comm_range, |j, xj, yj| {
-                if hops[j] < 0 && dist2(xj, yj, ux, uy) <= rc2 {
-                    hops[j] = hu + 1;
-                    queue.push(j as u32);
-                }
-            });
+            expand(
+                &mut self.grid,
+                xs,
+                ys,
+                (ux, uy),
+                links.comm_range,
+                &mut self.hops,
+                &mut self.queue,
+                hu + 1,
+            );
         }
         let Some(v) = max_speed else { return Err(0.0) };
         if v <= 0.0 {
@@ -354,21 +472,31 @@ impl Network {
         for (i, &m) in mark.iter().enumerate() {
             if m {
                 self.queue.push(i as u32);
+                self.grid.take(i);
             }
         }
-        let rc2 = comm_range * comm_range;
         let mut head = 0;
         while head < self.queue.len() {
             let u = self.queue[head] as usize;
             head += 1;
             let (ux, uy) = (xs[u], ys[u]);
             let queue = &mut self.queue;
-            self.grid.for_each_near(xs, ys, ux, uy, comm_range, |j, xj, yj| {
-                if !mark[j] && dist2(xj, yj, ux, uy) <= rc2 {
-                    mark[j] = true;
-                    queue.push(j as u32);
+            if self.grid.is_scan() {
+                let rc2 = comm_range * comm_range;
+                for j in 0..mark.len() {
+                    if !mark[j] && dist2(xs[j], ys[j], ux, uy) <= rc2 {
+                        mark[j] = true;
+                        queue.push(j as u32);
+                    }
                 }
-            });
+            } else {
+                self.grid.near_untaken(ux, uy, comm_range, |j| {
+                    if !mark[j] {
+                        mark[j] = true;
+                        queue.push(j as u32);
+                    }
+                });
+            }
         }
     }
 

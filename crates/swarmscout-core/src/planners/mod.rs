@@ -108,6 +108,8 @@ impl PlannerKind {
 }
 
 /// Static dispatch over the built-in planners.
+// built once per worker thread (rayon map_init), so the size of the largest variant is harmless
+#[allow(clippy::large_enum_variant)]
 pub enum AnyPlanner {
     Coverage(Coverage),
     Connectivity(Connectivity),
