@@ -94,14 +94,6 @@ impl Grid {
         self.end.extend_from_slice(&self.start[1..]);
     }
 
-    /// Make every point available again to [`near_untaken`](Self::near_untaken).
-    pub fn untake_all(&mut self) {
-        if !self.brute {
-            self.end.clear();
-            self.end.extend_from_slice(&self.start[1..]);
-        }
-    }
-
     /// Take point `j` out of later [`near_untaken`](Self::near_untaken) results (a no-op for
     /// a plain scan, where callers keep their own visited marks).
     #[inline]
