@@ -101,7 +101,7 @@ def register(app: typer.Typer) -> None:
         runs: Annotated[int, typer.Option(help="Runs to simulate for coverage/routes without --recording.")] = 4,
         seed: Annotated[int, typer.Option(help="Random seed of simulated runs.")] = 0,
     ) -> None:
-        """Diagnostic plots: coverage vs Eq. (1), route availability, time CDFs, missed targets."""
+        """Diagnostic plots: covered area against Eq (1), routes to the BS, time CDFs, missed targets."""
         from .viz import diagnostics as dg
 
         if kind not in PLOT_KINDS:
