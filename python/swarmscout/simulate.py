@@ -207,7 +207,6 @@ def simulate(
         durations = [None]
 
     parts: list[pd.DataFrame] = []
-    total = len(chunks) * len(durations)
     with _progress(progress, runs * len(durations), scenario) as advance:
         for td in durations:
             for a, count in chunks:
@@ -219,7 +218,6 @@ def simulate(
                     df["t_d"] = td
                 parts.append(df)
                 advance(count)
-    del total
     out = pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
     return out
 

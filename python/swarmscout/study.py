@@ -17,7 +17,6 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
-from .errors import SwarmscoutError
 
 DRONES: tuple[int, ...] = (6, 10, 15, 26, 40)
 COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
@@ -188,8 +187,3 @@ def write_figures(result: StudyResult, out: Path) -> list[Path]:
             plt.close(fig)
             paths.append(p)
     return paths
-
-
-def check_args(runs: int) -> None:
-    if runs < 1:
-        raise SwarmscoutError(f"--runs: `{runs}` must be >= 1")
