@@ -22,14 +22,15 @@ fn bench(c: &mut Criterion) {
 criterion_group!(benches, bench);
 
 fn bench_network(c: &mut Criterion) {
-    use swarmscout_core::network::{Links, Network};
+    use swarmscout_core::network::Network;
+    use swarmscout_core::radio::Disc;
     use swarmscout_core::rng::{Purpose, Rng};
     let mut g = c.benchmark_group("network");
     for (n, side) in [(26usize, 4000.0), (1000, 24807.0), (10000, 78446.0)] {
         let mut rng = Rng::stream(3, n as u64, Purpose::Swarm);
         let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * side).collect();
         let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * side).collect();
-        let links = Links {
+        let links = Disc {
             bs: (side / 2.0, side / 2.0),
             comm_range: 1000.0,
             bs_range: 1000.0,

@@ -1,18 +1,33 @@
 //! swarmscout-core: drones that search a square area for a target and notify a base station
 //! over multi-hop radio links (Balkan J. of Electrical & Computer Engineering 7(3), 2019).
 //!
-//! Pure Rust, no Python: the bindings live in `swarmscout-py`. One module per stage:
-//! [`geometry`], [`swarm`], [`planners`], [`network`], [`mission`], [`rng`], [`runner`].
+//! Pure Rust, no Python: the bindings live in `swarmscout-py`. The layout follows the
+//! pipeline (see docs/architecture.md):
+//!
+//! - [`config`]: the scenario as the engine uses it; [`geometry`], [`rng`]: the basics;
+//! - [`swarm`]: drone state; [`target`]: the target; [`record`]: the per-run record and its
+//!   columns;
+//! - [`planners`]: one file per path planner; [`radio`]: which drones can talk;
+//!   [`network`]: neighbour grids and route searches;
+//! - [`mission`]: one steppable run, whose stages are the files of [`pipeline`];
+//! - [`batch`]: Monte Carlo runs in parallel; [`recorder`]: a run frame by frame.
 
+pub mod batch;
 pub mod config;
 pub mod geometry;
 pub mod mission;
 pub mod network;
+mod pipeline;
 pub mod planners;
+pub mod radio;
+pub mod record;
+pub mod recorder;
 pub mod rng;
-pub mod runner;
 pub mod swarm;
+pub mod target;
 
+pub use batch::{run_batch, run_sequential, Stopped};
 pub use config::Config;
-pub use mission::RunRecord;
-pub use runner::{run_batch, run_one, NoObserver, Observer};
+pub use mission::{check_request, Mission, Options};
+pub use record::{RunRecord, COLUMNS};
+pub use recorder::{record_run, Frames};

@@ -1,131 +1,486 @@
-//! The target, and the per-run record of detection and notification.
+//! One mission, steppable: its state, its workspace, and the short [`Mission::step_increment`]
+//! that runs the stages of [`crate::pipeline`] in order.
+//!
+//! A mission is created for `(scenario, seed, run)` (and a target index), and can then be
+//! advanced one increment or one decision period at a time, observed, steered from outside
+//! (headings instead of its planner's) and run to the end. Batch runs ([`crate::run_batch`])
+//! and recordings ([`crate::recorder`]) are loops over it. However it is stepped, the record
+//! is the same, bit for bit.
 
-use crate::config::{Config, TargetStart};
-use crate::rng::{key_hash, Key, Purpose, Rng};
+use std::sync::Arc;
 
-/// One target: stationary, or moving on a straight line reflected at the area's border.
+use crate::config::{Config, DetectionModel, Radio, TargetStart};
+use crate::pipeline::detect::Keys;
+use crate::pipeline::launch::launch;
+use crate::pipeline::roster::Roster;
+use crate::pipeline::Workspace;
+use crate::planners::{AnyPlanner, Planner, PlannerKind};
+use crate::radio::{Disc, RadioLinks, RadioReach};
+use crate::record::RunRecord;
+use crate::rng::{Purpose, Rng};
+use crate::swarm::Swarm;
+use crate::target::Target;
+
+/// How a mission is run.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct Options {
+    /// Step every drone in every increment (no coasting), so that [`Mission::swarm`] is
+    /// current after every increment (recordings). The record does not change.
+    pub every_increment: bool,
+    /// Go on to the mission's end after the BS is notified. The record does not change; only
+    /// what an observer sees does.
+    pub until_end: bool,
+}
+
+/// The constants of one mission, derived once from its scenario.
+pub(crate) struct Setup {
+    /// Increments between two decisions.
+    pub k: u32,
+    /// The time increment (s).
+    pub ti: f64,
+    pub mission_time: f64,
+    pub n_steps: u64,
+    /// No drone closes in on the target faster than this in one increment.
+    pub max_step: f64,
+    /// The largest speed of any drone (m/s).
+    pub max_speed: f64,
+    pub probabilistic: bool,
+    /// Whether route searches go through the general radio model (otherwise the disc graph).
+    pub general: bool,
+    pub disc: Disc,
+    pub radio: RadioReach,
+    pub keys: Keys,
+}
+
+impl Setup {
+    /// Mission time at the start of increment `step` (s).
+    #[inline]
+    pub fn time_at(&self, step: u64) -> f64 {
+        (step as f64 * self.ti).min(self.mission_time)
+    }
+}
+
+/// Where the mission stands.
+#[derive(Clone, Copy, Debug, Default)]
+pub(crate) struct Progress {
+    /// Increments done before the current period.
+    pub step: u64,
+    pub detected: bool,
+    pub notified: bool,
+    pub false_notified: bool,
+    /// Increments to wait before the next route check can possibly succeed.
+    pub route_wait: u32,
+    pub false_wait: u32,
+    /// The next join or leave (increment), or `u64::MAX`.
+    pub next_event: u64,
+    /// Nothing more can happen (the end of the mission, or notification).
+    pub finished: bool,
+}
+
+/// The increments between two decision instants.
 #[derive(Clone, Copy, Debug)]
-pub struct Target {
-    /// Position at the appearance time (m).
-    pub x: f64,
-    pub y: f64,
-    /// Appearance time (s from mission start).
-    pub start: f64,
-    /// Velocity (m/s); zero for a stationary target.
-    pub vx: f64,
-    pub vy: f64,
+pub(crate) struct Period {
+    pub start: u64,
+    pub len: u64,
+    /// Increments of it done so far.
+    pub done: u64,
+    /// Whether it began with a decision.
+    pub decided: bool,
+    /// Whether the target can be present during it (and the BS is not notified yet).
+    pub watching: bool,
 }
 
-/// `u` folded into `[0, side]` by reflections at 0 and `side`.
-#[inline]
-fn reflect_into(u: f64, side: f64) -> f64 {
-    let m = u.rem_euclid(2.0 * side);
-    if m > side {
-        2.0 * side - m
-    } else {
-        m
-    }
+/// One run of a scenario, as a value that can be stepped.
+pub struct Mission<P: Planner = AnyPlanner> {
+    pub(crate) cfg: Arc<Config>,
+    pub(crate) planner: P,
+    pub(crate) seed: u64,
+    pub(crate) run: u64,
+    pub(crate) target: Target,
+    pub(crate) rec: RunRecord,
+    pub(crate) rng: Rng,
+    pub(crate) s: Swarm,
+    pub(crate) w: Workspace,
+    pub(crate) c: Setup,
+    pub(crate) p: Progress,
+    pub(crate) roster: Option<Roster>,
+    pub(crate) opts: Options,
+    /// The current period, between its first and last increment.
+    period: Option<Period>,
+    /// A decision computed ahead of the next period (whether any drone is due).
+    pending: Option<bool>,
+    /// Whether the last increment began with a decision.
+    last_decided: bool,
 }
 
-impl Target {
-    /// The target of run `run`: uniform in the area, from its own stream (the same for every
-    /// planner). `target_duration` is needed only when the start is uniform in `[0, T - t_d]`.
-    pub fn draw(cfg: &Config, seed: u64, run: u64, target_duration: Option<f64>) -> Target {
-        Self::draw_nth(cfg, seed, run, 0, target_duration)
+/// Checks a request before any run starts: the scenario, the target duration it needs, and
+/// the run range.
+pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), String> {
+    cfg.validate()?;
+    if cfg.target_start == TargetStart::Uniform && target_duration.is_none() {
+        return Err("target_start: `uniform` needs a target duration".into());
     }
-
-    /// Target `k` of run `run` (target 0 is [`draw`](Self::draw)'s); each from its own stream.
-    pub fn draw_nth(cfg: &Config, seed: u64, run: u64, k: u32, target_duration: Option<f64>) -> Target {
-        let mut rng = if k == 0 {
-            Rng::stream(seed, run, Purpose::Target)
-        } else {
-            Rng::stream(key_hash(seed, run, Key::Target, k as u64, 0, 0), run, Purpose::Target)
-        };
-        let x = rng.uniform() * cfg.area_side;
-        let y = rng.uniform() * cfg.area_side;
-        let u = rng.uniform();
-        let start = match cfg.target_start {
-            TargetStart::Zero => 0.0,
-            TargetStart::Fixed => cfg.target_start_time,
-            TargetStart::Uniform => u * (cfg.mission_time - target_duration.unwrap_or(0.0)).max(0.0),
-        };
-        let (vx, vy) = if cfg.target_speed > 0.0 {
-            let (sn, cs) = rng.angle().sin_cos();
-            (cfg.target_speed * cs, cfg.target_speed * sn)
-        } else {
-            (0.0, 0.0)
-        };
-        Target { x, y, start, vx, vy }
-    }
-
-    /// Whether the target moves.
-    #[inline]
-    pub fn moves(&self) -> bool {
-        self.vx != 0.0 || self.vy != 0.0
-    }
-
-    /// Position at mission time `t` (the start position before it appears).
-    #[inline]
-    pub fn at(&self, t: f64, side: f64) -> (f64, f64) {
-        if !self.moves() {
-            return (self.x, self.y);
+    if let Some(td) = target_duration {
+        if !(td.is_finite() && td > 0.0) {
+            return Err(format!("target duration: `{td}` must be a finite number > 0"));
         }
-        let dt = (t - self.start).max(0.0);
-        (
-            reflect_into(self.x + self.vx * dt, side),
-            reflect_into(self.y + self.vy * dt, side),
-        )
+    }
+    first_run.checked_add(runs).ok_or("runs: first_run + runs overflows")?;
+    Ok(())
+}
+
+impl Mission<AnyPlanner> {
+    /// Mission `run` of the scenario against its target `target`, with the scenario's own
+    /// planner; the scenario is checked first.
+    pub fn new(
+        cfg: Arc<Config>,
+        seed: u64,
+        run: u64,
+        target: u32,
+        target_duration: Option<f64>,
+        opts: Options,
+    ) -> Result<Self, String> {
+        check_request(&cfg, run, 1, target_duration)?;
+        if target >= cfg.targets {
+            return Err(format!(
+                "target: `{target}` is not a target of this scenario (it has {}; the first is 0)",
+                cfg.targets
+            ));
+        }
+        let planner = PlannerKind::from_name(&cfg.planner)?.build();
+        Ok(Mission::start(cfg, planner, seed, run, target, target_duration, opts))
     }
 }
 
-/// What happened in one run. Times are measured from the target's appearance; NaN (or -1 for
-/// the integer fields) where a thing never happened within the mission.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RunRecord {
-    pub run: u64,
-    pub t_start: f64,
-    pub target_x: f64,
-    pub target_y: f64,
-    pub t_detect: f64,
-    pub detector: i64,
-    pub immediate: bool,
-    pub t_notify: f64,
-    pub hops: i64,
-    /// Which target of the run this record describes (0 unless `targets` > 1).
-    pub target: u32,
-    /// First false notification of the BS, from the target's appearance (s); NaN if none.
-    pub t_false_notify: f64,
-}
-
-impl RunRecord {
-    pub fn new(run: u64, target: &Target) -> Self {
-        RunRecord {
+impl<P: Planner> Mission<P> {
+    /// Launch mission `run` of a checked scenario ([`check_request`]) with `planner`.
+    pub fn start(
+        cfg: Arc<Config>,
+        mut planner: P,
+        seed: u64,
+        run: u64,
+        k_target: u32,
+        target_duration: Option<f64>,
+        opts: Options,
+    ) -> Self {
+        let target = Target::draw_nth(&cfg, seed, run, k_target, target_duration);
+        let mut rec = RunRecord::new(run, &target);
+        rec.target = k_target;
+        let mut rng = Rng::stream(seed, run, Purpose::Swarm);
+        let mut w = Workspace::new(&cfg);
+        let mut s = launch(&cfg, &mut rng, &w.vmax);
+        planner.init(&cfg, &mut s, &mut rng);
+        let radio = RadioReach::of(&cfg);
+        let roster = Roster::new(&cfg, &s, radio.reach);
+        if let Some(ro) = &roster {
+            for i in 0..s.len() {
+                if ro.join[i] > 0 {
+                    ro.park(&mut s, &mut w, i);
+                }
+            }
+        }
+        let c = Setup {
+            k: cfg.decision_steps(),
+            ti: cfg.time_step,
+            mission_time: cfg.mission_time,
+            n_steps: cfg.n_steps(),
+            // the largest drone speed plus the target's speed; the paper's model: the original
+            // fast path, bit for bit
+            max_step: if cfg.is_paper_model() {
+                cfg.speed * cfg.time_step
+            } else {
+                (cfg.max_speed() + cfg.target_speed) * cfg.time_step
+            },
+            max_speed: cfg.max_speed(),
+            probabilistic: cfg.detection_model == DetectionModel::Probabilistic,
+            general: !(cfg.radio == Radio::Disc && cfg.drone_comm_ranges.is_none()) || roster.is_some(),
+            disc: Disc::of(&cfg),
+            radio,
+            keys: Keys {
+                seed,
+                run,
+                target: k_target,
+            },
+        };
+        let p = Progress {
+            false_notified: cfg.false_alarm_rate <= 0.0,
+            next_event: roster.as_ref().map_or(u64::MAX, |r| r.next_event(0)),
+            ..Progress::default()
+        };
+        Mission {
+            cfg,
+            planner,
+            seed,
             run,
-            t_start: target.start,
-            target_x: target.x,
-            target_y: target.y,
-            t_detect: f64::NAN,
-            detector: -1,
-            immediate: false,
-            t_notify: f64::NAN,
-            hops: -1,
-            target: 0,
-            t_false_notify: f64::NAN,
+            target,
+            rec,
+            rng,
+            s,
+            w,
+            c,
+            p,
+            roster,
+            opts,
+            period: None,
+            pending: None,
+            last_decided: false,
         }
     }
 
-    /// Bitwise equality (NaN == NaN), for determinism checks.
-    pub fn same_bits(&self, other: &Self) -> bool {
-        self.run == other.run
-            && self.t_start.to_bits() == other.t_start.to_bits()
-            && self.target_x.to_bits() == other.target_x.to_bits()
-            && self.target_y.to_bits() == other.target_y.to_bits()
-            && self.t_detect.to_bits() == other.t_detect.to_bits()
-            && self.detector == other.detector
-            && self.immediate == other.immediate
-            && self.t_notify.to_bits() == other.t_notify.to_bits()
-            && self.hops == other.hops
-            && self.target == other.target
-            && self.t_false_notify.to_bits() == other.t_false_notify.to_bits()
+    /// Whether the mission cannot be stepped (over, or a static swarm, decided at once).
+    fn over(&mut self) -> bool {
+        if !self.p.finished && self.planner.is_static() {
+            // nothing moves: the run is decided when the target appears, without increments
+            self.settle_static();
+            self.p.finished = true;
+        }
+        self.p.finished
+    }
+
+    // --- stepping ---------------------------------------------------------------------------
+
+    /// The decision at the start of a period: roster, then the planner's headings.
+    fn prepare_decision(&mut self) -> bool {
+        self.update_roster();
+        self.plan_headings()
+    }
+
+    /// A new period: the decision (prepared ahead, or now) is applied, then the period planned.
+    fn begin_period(&mut self) -> Period {
+        let any_due = match self.pending.take() {
+            Some(d) => d,
+            None => self.prepare_decision(),
+        };
+        if any_due {
+            self.apply_headings();
+        }
+        self.plan_period(any_due)
+    }
+
+    /// One increment of `period`: keep inside -> move -> detect (with false alarms) -> notify.
+    /// Returns the period if it goes on.
+    #[inline]
+    fn tick(&mut self, mut period: Period) -> Option<Period> {
+        let inc = period.start + period.done;
+        let ts = self.c.time_at(inc);
+        let te = self.c.time_at(inc + 1);
+        let dt = te - ts;
+        self.keep_inside(ts, dt);
+        self.advance(te);
+        let present = te >= self.target.start;
+        let sensing = (present && !self.p.notified).then(|| self.detect(inc, ts, te, dt));
+        let new_false = present && !self.p.false_notified && self.false_alarms(inc, ts, te);
+        if let Some(sensing) = sensing {
+            let notified = self.notify(inc, te, sensing);
+            self.p.notified |= notified;
+        }
+        if present && !self.p.false_notified {
+            self.notify_false(inc, te, new_false);
+        }
+        period.done += 1;
+        self.last_decided = period.decided && period.done == 1;
+        // once the BS is notified no metric can change, whatever the planner does next
+        let stop = self.p.notified && self.p.false_notified && !self.opts.until_end;
+        if !stop && period.done < period.len {
+            return Some(period);
+        }
+        self.coast(&period, period.done);
+        self.p.step += period.done;
+        self.p.finished = stop || self.p.step >= self.c.n_steps;
+        None
+    }
+
+    /// Advance one time increment (starting a period with its decision when one is due).
+    /// Returns `false`, doing nothing, once the mission is over.
+    pub fn step_increment(&mut self) -> bool {
+        if self.over() {
+            return false;
+        }
+        let period = match self.period.take() {
+            Some(p) => p,
+            None => self.begin_period(),
+        };
+        self.period = self.tick(period);
+        true
+    }
+
+    /// Advance to the next decision instant (the end of the current period). Returns `false`,
+    /// doing nothing, once the mission is over.
+    pub fn step_decision(&mut self) -> bool {
+        if self.over() {
+            return false;
+        }
+        let mut period = match self.period.take() {
+            Some(p) => p,
+            None => self.begin_period(),
+        };
+        while let Some(p) = self.tick(period) {
+            period = p;
+        }
+        true
+    }
+
+    /// Run to the end and return the record.
+    pub fn run(&mut self) -> RunRecord {
+        while self.step_decision() {}
+        self.rec
+    }
+
+    // --- steering ---------------------------------------------------------------------------
+
+    /// Whether the mission stands at a decision instant (not inside a period).
+    pub fn at_decision(&self) -> bool {
+        self.period.is_none()
+    }
+
+    fn check_decision_instant(&mut self) -> Result<(), String> {
+        if self.over() {
+            return Err("the mission is over: no decision is left".into());
+        }
+        if self.period.is_some() {
+            return Err(format!(
+                "the mission is between two decisions (t = {} s); step to the next decision first",
+                self.time()
+            ));
+        }
+        Ok(())
+    }
+
+    /// The headings the planner sets at the decision that starts now (every drone; drones
+    /// that are not due keep theirs). The decision is computed once: stepping on applies it.
+    pub fn planned_headings(&mut self) -> Result<&[f64], String> {
+        self.check_decision_instant()?;
+        if self.pending.is_none() {
+            let any_due = self.prepare_decision();
+            if !any_due {
+                self.w.headings.copy_from_slice(&self.s.heading);
+            }
+            self.pending = Some(any_due);
+        }
+        Ok(&self.w.headings)
+    }
+
+    /// Which drones decide at the decision that starts now.
+    pub fn due(&mut self) -> Result<&[bool], String> {
+        self.planned_headings()?;
+        Ok(&self.w.due)
+    }
+
+    /// The decision that starts now uses `headings` (rad, one per drone; only due drones
+    /// take theirs) instead of the planner's. The planner still runs, so that every random
+    /// draw is what it would be: headings equal to [`planned_headings`](Self::planned_headings)
+    /// give the planner's mission, bit for bit.
+    pub fn set_headings(&mut self, headings: &[f64]) -> Result<(), String> {
+        let n = self.s.len();
+        if headings.len() != n {
+            return Err(format!("headings: {} values for {n} drones", headings.len()));
+        }
+        if let Some(i) = headings.iter().position(|h| !h.is_finite()) {
+            return Err(format!(
+                "headings: `{}` for drone {i} is not a finite angle",
+                headings[i]
+            ));
+        }
+        self.planned_headings()?;
+        for i in 0..n {
+            if self.w.due[i] {
+                self.w.headings[i] = headings[i];
+            }
+        }
+        Ok(())
+    }
+
+    // --- observing --------------------------------------------------------------------------
+
+    /// Mission time (s).
+    pub fn time(&self) -> f64 {
+        self.c.time_at(self.p.step + self.period.map_or(0, |p| p.done))
+    }
+
+    /// Whether the mission is over (its end, or the BS notified without `until_end`).
+    pub fn is_done(&self) -> bool {
+        self.p.finished
+    }
+
+    /// The run's record so far (final once the mission is over).
+    pub fn record(&self) -> RunRecord {
+        self.rec
+    }
+
+    pub fn config(&self) -> &Config {
+        &self.cfg
+    }
+
+    pub fn target(&self) -> &Target {
+        &self.target
+    }
+
+    /// The swarm as the engine holds it: current for every drone at a decision instant, or
+    /// after every increment with [`Options::every_increment`]; mid-period, coasting drones
+    /// are where their period started (use [`positions`](Self::positions)).
+    pub fn swarm(&self) -> &Swarm {
+        &self.s
+    }
+
+    /// Every drone's position now (m), into `xs, ys`.
+    pub fn positions(&self, xs: &mut Vec<f64>, ys: &mut Vec<f64>) {
+        xs.clear();
+        ys.clear();
+        xs.extend_from_slice(&self.s.x);
+        ys.extend_from_slice(&self.s.y);
+        if self.period.is_some() {
+            let t = self.time();
+            let (s, w) = (&self.s, &self.w);
+            for i in 0..s.len() {
+                if w.coasting[i] {
+                    let d = s.speed[i] * (t - w.at[i]);
+                    xs[i] = w.ax[i] + d * s.ux[i];
+                    ys[i] = w.ay[i] + d * s.uy[i];
+                }
+            }
+        }
+    }
+
+    /// Who knows of the target.
+    pub fn knows(&self) -> &[bool] {
+        &self.w.knows
+    }
+
+    /// Who takes part now (joined and not left).
+    pub fn active(&self) -> &[bool] {
+        &self.w.alive
+    }
+
+    /// Whether the last increment began with a decision.
+    pub fn decided_last(&self) -> bool {
+        self.last_decided
+    }
+
+    pub fn detected(&self) -> bool {
+        self.p.detected
+    }
+
+    pub fn notified(&self) -> bool {
+        self.p.notified
+    }
+
+    /// Each drone's shortest-hop count to the BS now over the mission's radio (-1: no route).
+    pub fn hops_to_bs(&mut self) -> Vec<i32> {
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        self.positions(&mut xs, &mut ys);
+        let w = &mut self.w;
+        if self.c.general {
+            let links = RadioLinks {
+                cfg: &self.cfg,
+                alive: &w.alive,
+                seed: self.seed,
+                run: self.run,
+                inc: self.p.step + self.period.map_or(0, |p| p.done),
+                limits: self.c.radio,
+            };
+            w.net.hops_to_bs(&xs, &ys, &links).to_vec()
+        } else {
+            w.net.hops_to_bs(&xs, &ys, &self.c.disc).to_vec()
+        }
     }
 }

@@ -1,33 +1,39 @@
 //! PyO3 bindings of swarmscout-core: the `swarmscout._core` module. Conversions, error mapping
-//! and GIL release only; the simulation lives in swarmscout-core.
+//! and GIL release only; the simulation, its checks and its record schema live in
+//! swarmscout-core.
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::sync::Arc;
 
 use pyo3::exceptions::{PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use swarmscout_core::planners::{Planner, PlannerKind};
+use swarmscout_core::record::{ColumnType, Value};
 use swarmscout_core::swarm::Swarm;
-use swarmscout_core::{run_batch, run_one, Config, NoObserver, Observer, RunRecord};
+use swarmscout_core::{record_run, run_batch, run_sequential, Config, Mission, Options, RunRecord, Stopped, COLUMNS};
+
+fn panic_message(panic: Box<dyn std::any::Any + Send>) -> PyErr {
+    let what = panic
+        .downcast_ref::<String>()
+        .cloned()
+        .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
+        .unwrap_or_else(|| "unknown".into());
+    PyRuntimeError::new_err(format!("internal engine error (please report): {what}"))
+}
 
 /// Run `f` without the GIL, turning a Rust panic into a Python RuntimeError.
 fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, String> + Send) -> PyResult<T> {
-    let out = py.detach(|| catch_unwind(AssertUnwindSafe(f)));
-    match out {
+    match py.detach(|| catch_unwind(AssertUnwindSafe(f))) {
         Ok(Ok(v)) => Ok(v),
         Ok(Err(msg)) => Err(PyValueError::new_err(msg)),
-        Err(panic) => {
-            let what = panic
-                .downcast_ref::<String>()
-                .cloned()
-                .or_else(|| panic.downcast_ref::<&str>().map(|s| s.to_string()))
-                .unwrap_or_else(|| "unknown".into());
-            Err(PyRuntimeError::new_err(format!(
-                "internal engine error (please report): {what}"
-            )))
-        }
+        Err(panic) => Err(panic_message(panic)),
     }
+}
+
+fn parse(config_json: &str) -> PyResult<Config> {
+    Config::from_json(config_json).map_err(PyValueError::new_err)
 }
 
 fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
@@ -40,21 +46,61 @@ fn i64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = i64>) -> Bound<'py, P
     PyBytes::new(py, &buf)
 }
 
+fn bool_bytes<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyBytes> {
+    let buf: Vec<u8> = v.iter().map(|&b| b as u8).collect();
+    PyBytes::new(py, &buf)
+}
+
+/// The records as column name -> little-endian bytes (`<i8`, `<f8` or `u1`), in the order and
+/// with the types of the core's `COLUMNS`.
 fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    d.set_item("run", i64_bytes(py, recs.iter().map(|r| r.run as i64)))?;
-    d.set_item("t_start", f64_bytes(py, recs.iter().map(|r| r.t_start)))?;
-    d.set_item("target_x", f64_bytes(py, recs.iter().map(|r| r.target_x)))?;
-    d.set_item("target_y", f64_bytes(py, recs.iter().map(|r| r.target_y)))?;
-    d.set_item("t_detect", f64_bytes(py, recs.iter().map(|r| r.t_detect)))?;
-    d.set_item("detector", i64_bytes(py, recs.iter().map(|r| r.detector)))?;
-    let imm: Vec<u8> = recs.iter().map(|r| r.immediate as u8).collect();
-    d.set_item("immediate", PyBytes::new(py, &imm))?;
-    d.set_item("t_notify", f64_bytes(py, recs.iter().map(|r| r.t_notify)))?;
-    d.set_item("hops", i64_bytes(py, recs.iter().map(|r| r.hops)))?;
-    d.set_item("target", i64_bytes(py, recs.iter().map(|r| r.target as i64)))?;
-    d.set_item("t_false_notify", f64_bytes(py, recs.iter().map(|r| r.t_false_notify)))?;
+    let rows: Vec<_> = recs.iter().map(RunRecord::values).collect();
+    for (k, col) in COLUMNS.iter().enumerate() {
+        let buf: Vec<u8> = match col.kind {
+            ColumnType::Int | ColumnType::OptionalInt => rows
+                .iter()
+                .flat_map(|r| match r[k] {
+                    Value::Int(v) => v.to_le_bytes(),
+                    _ => unreachable!("column {} is an integer", col.name),
+                })
+                .collect(),
+            ColumnType::Float => rows
+                .iter()
+                .flat_map(|r| match r[k] {
+                    Value::Float(v) => v.to_le_bytes(),
+                    _ => unreachable!("column {} is a float", col.name),
+                })
+                .collect(),
+            ColumnType::Bool => rows
+                .iter()
+                .map(|r| match r[k] {
+                    Value::Bool(v) => v as u8,
+                    _ => unreachable!("column {} is a bool", col.name),
+                })
+                .collect(),
+        };
+        d.set_item(col.name, PyBytes::new(py, &buf))?;
+    }
     Ok(d)
+}
+
+/// The record's columns: `[(name, kind, description)]` with kind `int`, `optional_int`
+/// (-1 where missing), `float` or `bool`.
+#[pyfunction]
+fn record_columns() -> Vec<(&'static str, &'static str, &'static str)> {
+    COLUMNS
+        .iter()
+        .map(|c| {
+            let kind = match c.kind {
+                ColumnType::Int => "int",
+                ColumnType::OptionalInt => "optional_int",
+                ColumnType::Float => "float",
+                ColumnType::Bool => "bool",
+            };
+            (c.name, kind, c.doc)
+        })
+        .collect()
 }
 
 /// Simulate runs `first_run .. first_run + runs` of the scenario `config_json` (the dict of
@@ -70,38 +116,11 @@ fn simulate<'py>(
     threads: usize,
     target_duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let json = config_json.to_owned();
+    let cfg = parse(config_json)?;
     let recs = enter(py, move || {
-        let cfg = Config::from_json(&json)?;
         run_batch(&cfg, seed, first_run, runs, threads, target_duration)
     })?;
     records_dict(py, &recs)
-}
-
-/// Collects every frame of one run.
-#[derive(Default)]
-struct Recorder {
-    times: Vec<f64>,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    heading: Vec<f64>,
-    knows: Vec<u8>,
-    decided: Vec<u8>,
-    full: bool,
-}
-
-impl Observer for Recorder {
-    fn frame(&mut self, t: f64, s: &Swarm, knows: &[bool], decided: bool) {
-        self.times.push(t);
-        self.x.extend_from_slice(&s.x);
-        self.y.extend_from_slice(&s.y);
-        self.heading.extend_from_slice(&s.heading);
-        self.knows.extend(knows.iter().map(|&k| k as u8));
-        self.decided.push(decided as u8);
-    }
-    fn full_mission(&self) -> bool {
-        self.full
-    }
 }
 
 /// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end.
@@ -115,25 +134,127 @@ fn record<'py>(
     target_duration: Option<f64>,
     full_mission: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let json = config_json.to_owned();
-    let (rec, obs) = enter(py, move || {
-        let cfg = Config::from_json(&json)?;
-        let mut planner = PlannerKind::from_name(&cfg.planner)?.build();
-        let mut obs = Recorder {
-            full: full_mission,
-            ..Recorder::default()
-        };
-        let rec = run_one(&cfg, &mut planner, seed, run, target_duration, &mut obs);
-        Ok((rec, obs))
-    })?;
+    let cfg = parse(config_json)?;
+    let (rec, frames) = enter(py, move || record_run(&cfg, seed, run, target_duration, full_mission))?;
     let d = records_dict(py, &[rec])?;
-    d.set_item("times", f64_bytes(py, obs.times.into_iter()))?;
-    d.set_item("x", f64_bytes(py, obs.x.into_iter()))?;
-    d.set_item("y", f64_bytes(py, obs.y.into_iter()))?;
-    d.set_item("heading", f64_bytes(py, obs.heading.into_iter()))?;
-    d.set_item("knows", PyBytes::new(py, &obs.knows))?;
-    d.set_item("decided", PyBytes::new(py, &obs.decided))?;
+    d.set_item("times", f64_bytes(py, frames.times.into_iter()))?;
+    d.set_item("x", f64_bytes(py, frames.x.into_iter()))?;
+    d.set_item("y", f64_bytes(py, frames.y.into_iter()))?;
+    d.set_item("heading", f64_bytes(py, frames.heading.into_iter()))?;
+    d.set_item("knows", bool_bytes(py, &frames.knows))?;
+    d.set_item("decided", bool_bytes(py, &frames.decided))?;
     Ok(d)
+}
+
+/// One mission, stepped from Python (`swarmscout.Mission` wraps it).
+#[pyclass(name = "Mission", module = "swarmscout._core")]
+struct PyMission {
+    m: Mission,
+}
+
+#[pymethods]
+impl PyMission {
+    #[new]
+    #[pyo3(signature = (config_json, seed, run, target=0, target_duration=None, until_end=false))]
+    fn new(
+        config_json: &str,
+        seed: u64,
+        run: u64,
+        target: u32,
+        target_duration: Option<f64>,
+        until_end: bool,
+    ) -> PyResult<Self> {
+        let cfg = Arc::new(parse(config_json)?);
+        let opts = Options {
+            every_increment: false,
+            until_end,
+        };
+        let m = Mission::new(cfg, seed, run, target, target_duration, opts).map_err(PyValueError::new_err)?;
+        Ok(PyMission { m })
+    }
+
+    /// Advance up to `k` increments; returns how many were done.
+    fn step_increments(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
+        let m = &mut self.m;
+        enter(py, move || Ok((0..k).take_while(|_| m.step_increment()).count() as u64))
+    }
+
+    /// Advance up to `k` decision periods; returns how many were done.
+    fn step_decisions(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
+        let m = &mut self.m;
+        enter(py, move || Ok((0..k).take_while(|_| m.step_decision()).count() as u64))
+    }
+
+    /// Run to the end.
+    fn run(&mut self, py: Python<'_>) -> PyResult<()> {
+        let m = &mut self.m;
+        enter(py, move || {
+            m.run();
+            Ok(())
+        })
+    }
+
+    #[getter]
+    fn done(&self) -> bool {
+        self.m.is_done()
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.m.time()
+    }
+
+    #[getter]
+    fn at_decision(&self) -> bool {
+        self.m.at_decision()
+    }
+
+    /// The state now: positions, headings, speeds, who knows, who is active, hop counts to
+    /// the BS (-1: none), and the target, as little-endian bytes and numbers.
+    fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        self.m.positions(&mut xs, &mut ys);
+        let hops = self.m.hops_to_bs();
+        let s = self.m.swarm();
+        let d = PyDict::new(py);
+        d.set_item("x", f64_bytes(py, xs.into_iter()))?;
+        d.set_item("y", f64_bytes(py, ys.into_iter()))?;
+        d.set_item("heading", f64_bytes(py, s.heading.iter().copied()))?;
+        d.set_item("speed", f64_bytes(py, s.speed.iter().copied()))?;
+        d.set_item("knows", bool_bytes(py, self.m.knows()))?;
+        d.set_item("active", bool_bytes(py, self.m.active()))?;
+        d.set_item("hops", i64_bytes(py, hops.into_iter().map(i64::from)))?;
+        let t = self.m.target();
+        let (tx, ty) = t.at(self.m.time(), self.m.config().area_side);
+        d.set_item("target", (tx, ty))?;
+        d.set_item("target_start", t.start)?;
+        d.set_item("time", self.m.time())?;
+        d.set_item("detected", self.m.detected())?;
+        d.set_item("notified", self.m.notified())?;
+        Ok(d)
+    }
+
+    /// The headings (rad, every drone) the planner sets at the decision that starts now.
+    fn planned_headings<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let h = self.m.planned_headings().map_err(PyValueError::new_err)?;
+        Ok(f64_bytes(py, h.iter().copied()))
+    }
+
+    /// Which drones decide at the decision that starts now.
+    fn due<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+        let d = self.m.due().map_err(PyValueError::new_err)?;
+        Ok(bool_bytes(py, d))
+    }
+
+    /// The decision that starts now uses these headings for its due drones.
+    fn set_headings(&mut self, headings: Vec<f64>) -> PyResult<()> {
+        self.m.set_headings(&headings).map_err(PyValueError::new_err)
+    }
+
+    /// The run's record so far, as `simulate` returns it.
+    fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        records_dict(py, &[self.m.record()])
+    }
 }
 
 /// A planner written in Python: the core `Planner` trait, calling back into the adapter
@@ -147,11 +268,6 @@ struct PyPlanner {
     reacts: bool,
     run: u64,
     error: Option<PyErr>,
-}
-
-fn bool_bytes<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyBytes> {
-    let buf: Vec<u8> = v.iter().map(|&b| b as u8).collect();
-    PyBytes::new(py, &buf)
 }
 
 impl Planner for PyPlanner {
@@ -256,20 +372,7 @@ fn simulate_py<'py>(
     runs: u64,
     target_duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = Config::from_json(config_json).map_err(PyValueError::new_err)?;
-    if cfg.target_start == swarmscout_core::config::TargetStart::Uniform && target_duration.is_none() {
-        return Err(PyValueError::new_err("target_start: `uniform` needs a target duration"));
-    }
-    if let Some(td) = target_duration {
-        if !(td.is_finite() && td > 0.0) {
-            return Err(PyValueError::new_err(format!(
-                "target duration: `{td}` must be a finite number > 0"
-            )));
-        }
-    }
-    let end = first_run
-        .checked_add(runs)
-        .ok_or_else(|| PyValueError::new_err("runs: first_run + runs overflows"))?;
+    let cfg = parse(config_json)?;
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
     let mut p = PyPlanner {
         adapter: planner.unbind(),
@@ -277,27 +380,28 @@ fn simulate_py<'py>(
         run: first_run,
         error: None,
     };
-    let mut recs = Vec::with_capacity(runs as usize);
-    for run in first_run..end {
-        p.run = run;
-        let out = catch_unwind(AssertUnwindSafe(|| {
-            run_one(&cfg, &mut p, seed, run, target_duration, &mut NoObserver)
-        }));
-        match out {
-            Ok(rec) => recs.push(rec),
-            Err(_) => {
-                return Err(PyRuntimeError::new_err(
-                    "internal engine error (please report): a panic in a Python-planned run",
-                ))
-            }
-        }
-        if let Some(e) = p.error.take() {
-            return Err(e);
-        }
-        // let Ctrl-C through between runs
-        py.check_signals()?;
+    let out = catch_unwind(AssertUnwindSafe(|| {
+        run_sequential(
+            &cfg,
+            &mut p,
+            seed,
+            first_run,
+            runs,
+            target_duration,
+            |p, run| p.run = run,
+            |p| match p.error.take() {
+                Some(e) => Err(e),
+                // let Ctrl-C through between runs
+                None => py.check_signals(),
+            },
+        )
+    }));
+    match out {
+        Ok(Ok(recs)) => records_dict(py, &recs),
+        Ok(Err(Stopped::Invalid(msg))) => Err(PyValueError::new_err(msg)),
+        Ok(Err(Stopped::By(e))) => Err(e),
+        Err(panic) => Err(panic_message(panic)),
     }
-    records_dict(py, &recs)
 }
 
 /// Hop counts to the BS over the disc graph (-1: no route); exposed for tests.
@@ -307,7 +411,7 @@ fn hops_to_bs(xs: Vec<f64>, ys: Vec<f64>, bs: (f64, f64), comm_range: f64, bs_ra
         return Err(PyValueError::new_err("xs and ys differ in length"));
     }
     let mut net = swarmscout_core::network::Network::default();
-    let links = swarmscout_core::network::Links {
+    let links = swarmscout_core::radio::Disc {
         bs,
         comm_range,
         bs_range,
@@ -354,12 +458,14 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
+    m.add_function(wrap_pyfunction!(record_columns, m)?)?;
     m.add_function(wrap_pyfunction!(planner_info, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;
     m.add_function(wrap_pyfunction!(first_hit, m)?)?;
     m.add_function(wrap_pyfunction!(contact_time, m)?)?;
+    m.add_class::<PyMission>()?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

@@ -4,7 +4,8 @@
 use super::{Planner, View};
 use crate::config::{LastContactPoint, NextHopTie, PredictBoundary, PredictMoves};
 use crate::geometry::{contact_time, dist2};
-use crate::network::{Links, Network};
+use crate::network::Network;
+use crate::radio::Disc;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
@@ -73,11 +74,7 @@ impl Connectivity {
     /// Build R_next, R+ and the current neighbour grid for this snapshot (all drones moving).
     pub fn prepare(&mut self, view: &View) {
         let cfg = view.cfg;
-        let links = Links {
-            bs: view.bs,
-            comm_range: cfg.comm_range,
-            bs_range: cfg.bs_range,
-        };
+        let links = Disc::of(cfg);
         let clip = cfg.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
         self.current.grid.build(&s.x, &s.y, cfg.comm_range);
@@ -102,11 +99,7 @@ impl Connectivity {
     fn prepare_for(&mut self, view: &View, i: usize, moving: &mut Vec<bool>) {
         let cfg = view.cfg;
         let s = view.swarm;
-        let links = Links {
-            bs: view.bs,
-            comm_range: cfg.comm_range,
-            bs_range: cfg.bs_range,
-        };
+        let links = Disc::of(cfg);
         let clip = cfg.predict_boundary == PredictBoundary::Clip;
         moving.clear();
         moving.resize(s.len(), false);

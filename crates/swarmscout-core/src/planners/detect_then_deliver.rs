@@ -8,7 +8,8 @@
 
 use super::{Coverage, Planner, View};
 use crate::config::{Info, NextHopTie};
-use crate::network::{Links, Network};
+use crate::network::Network;
+use crate::radio::Disc;
 use crate::rng::Rng;
 
 #[derive(Clone, Debug, Default)]
@@ -32,14 +33,10 @@ impl Planner for DetectThenDeliver {
             return self.coverage.decide(view, headings, rng);
         }
         if cfg.info == Info::Component {
-            self.net.spread(&s.x, &s.y, cfg.comm_range, &mut self.knows);
+            self.net.spread(&s.x, &s.y, &Disc::of(cfg), &mut self.knows);
         }
         let range = self.coverage.prepare(view);
-        let links = Links {
-            bs: view.bs,
-            comm_range: cfg.comm_range,
-            bs_range: cfg.bs_range,
-        };
+        let links = Disc::of(cfg);
         self.net.hops_to_bs(&s.x, &s.y, &links);
         let nearest = cfg.next_hop_tie == NextHopTie::Nearest;
         let (bx, by) = view.bs;

@@ -77,8 +77,8 @@ mod tests {
 
     #[test]
     fn the_end_weights_are_the_papers_planners() {
+        use crate::batch::run_batch;
         use crate::config::test_config;
-        use crate::runner::run_batch;
         for (w, pure) in [(1.0, "coverage"), (0.0, "connectivity")] {
             let mut a = test_config();
             a.planner = "hybrid".into();

@@ -55,6 +55,22 @@ pub trait Planner {
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng);
 }
 
+/// A planner borrowed for one run (batches reuse one planner per thread).
+impl<P: Planner + ?Sized> Planner for &mut P {
+    fn reacts_to_detection(&self) -> bool {
+        (**self).reacts_to_detection()
+    }
+    fn is_static(&self) -> bool {
+        (**self).is_static()
+    }
+    fn init(&mut self, cfg: &Config, swarm: &mut Swarm, rng: &mut Rng) {
+        (**self).init(cfg, swarm, rng)
+    }
+    fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
+        (**self).decide(view, headings, rng)
+    }
+}
+
 /// The built-in planners.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PlannerKind {

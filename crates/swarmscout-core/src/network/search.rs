@@ -1,0 +1,381 @@
+//! Breadth-first searches over the links of any radio model: hop counts from the BS, the
+//! shortest route from a set of senders (with a horizon before which no route can appear),
+//! and the connected component of a set of drones.
+//!
+//! For the paper's disc graph ([`Links::UNIFORM_DISC`]) a search takes each drone out of the
+//! grid when it first reaches it, so it touches each drone once however dense the swarm; other
+//! models test each candidate pair. Both visit candidates so that the results never depend on
+//! the grid's bucket order.
+
+use super::Grid;
+use crate::geometry::dist2;
+use crate::radio::Links;
+
+/// Reusable buffers for graph searches over the BS + drones graph.
+#[derive(Default, Clone, Debug)]
+pub struct Network {
+    pub hops: Vec<i32>,
+    queue: Vec<u32>,
+    pub grid: Grid,
+}
+
+/// Visit every drone within `range` of `(x, y)` with `hops < 0`: give it `hop` and queue it,
+/// taking it out of the grid (disc graphs).
+#[inline(always)]
+fn expand_disc(
+    grid: &mut Grid,
+    xs: &[f64],
+    ys: &[f64],
+    at: (f64, f64),
+    range: f64,
+    hops: &mut [i32],
+    queue: &mut Vec<u32>,
+    hop: i32,
+) {
+    let (x, y) = at;
+    if grid.is_scan() {
+        let r2 = range * range;
+        for (j, ((h, &xj), &yj)) in hops.iter_mut().zip(xs).zip(ys).enumerate() {
+            if *h < 0 && dist2(xj, yj, x, y) <= r2 {
+                *h = hop;
+                queue.push(j as u32);
+            }
+        }
+    } else {
+        grid.near_untaken(x, y, range, |j| {
+            if hops[j] < 0 {
+                hops[j] = hop;
+                queue.push(j as u32);
+            }
+        });
+    }
+}
+
+/// Visit every active drone linked to drone `u` with `hops < 0` (any radio model): give it
+/// `hop` and queue it, in index order.
+#[inline(always)]
+fn expand_pairs<L: Links>(
+    grid: &Grid,
+    xs: &[f64],
+    ys: &[f64],
+    links: &L,
+    u: usize,
+    hops: &mut [i32],
+    queue: &mut Vec<u32>,
+    hop: i32,
+) {
+    let (ux, uy) = (xs[u], ys[u]);
+    let before = queue.len();
+    grid.for_each_near(xs, ys, ux, uy, links.reach(), |j, xj, yj| {
+        if hops[j] < 0 && links.active(j) && links.link(u, j, dist2(xj, yj, ux, uy)) {
+            hops[j] = hop;
+            queue.push(j as u32);
+        }
+    });
+    queue[before..].sort_unstable();
+}
+
+impl Network {
+    fn reset(&mut self, n: usize) {
+        self.hops.clear();
+        self.hops.resize(n, -1);
+        self.queue.clear();
+    }
+
+    /// Shortest-hop distances (in hops) from every drone to the BS, -1 where there is no
+    /// route. A drone linked to the BS is 1 hop away. Builds the grid at `xs, ys`.
+    pub fn hops_to_bs<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L) -> &[i32] {
+        self.grid.build(xs, ys, links.reach());
+        self.reset(xs.len());
+        let (bx, by) = links.bs();
+        if L::UNIFORM_DISC {
+            let rbs = links.horizon_ranges().map_or(0.0, |r| r.1);
+            expand_disc(
+                &mut self.grid,
+                xs,
+                ys,
+                (bx, by),
+                rbs,
+                &mut self.hops,
+                &mut self.queue,
+                1,
+            );
+            // seeds in index order, so that results never depend on the grid's bucket order
+            self.queue.sort_unstable();
+        } else {
+            for i in 0..xs.len() {
+                if links.active(i) && links.bs_link(i, dist2(xs[i], ys[i], bx, by)) {
+                    self.hops[i] = 1;
+                    self.queue.push(i as u32);
+                }
+            }
+        }
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let hu = self.hops[u];
+            if L::UNIFORM_DISC {
+                let before = self.queue.len();
+                let at = (xs[u], ys[u]);
+                expand_disc(
+                    &mut self.grid,
+                    xs,
+                    ys,
+                    at,
+                    links.reach(),
+                    &mut self.hops,
+                    &mut self.queue,
+                    hu + 1,
+                );
+                self.queue[before..].sort_unstable();
+            } else {
+                expand_pairs(&self.grid, xs, ys, links, u, &mut self.hops, &mut self.queue, hu + 1);
+            }
+        }
+        &self.hops
+    }
+
+    /// The shortest route from any drone with `from[i]` to the BS, in hops, or `None`.
+    pub fn route_from<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L, from: &[bool]) -> Option<i32> {
+        self.route_or_horizon(xs, ys, links, from, None).ok()
+    }
+
+    /// The shortest route from any active drone with `from[i]` to the BS, in hops: a
+    /// multi-source search outward from those drones, which stops at the first drone linked to
+    /// the BS (cheap when the senders are isolated). Builds the grid.
+    ///
+    /// Without a route, and when `max_speed` (the largest speed of any drone, m/s) is given and
+    /// the links are a disc graph, returns `Err(h)`: for `h` seconds no route can appear from
+    /// these senders, whatever the drones do. A route needs either a drone reachable from the
+    /// senders to come within range of the BS, or a new link between a reachable drone and an
+    /// unreachable one; both take at least their distance gap divided by the speed (twice the
+    /// speed for a pair). Otherwise `Err(0)`.
+    pub fn route_or_horizon<L: Links>(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        links: &L,
+        from: &[bool],
+        max_speed: Option<f64>,
+    ) -> Result<i32, f64> {
+        self.grid.build(xs, ys, links.reach());
+        self.reset(xs.len());
+        for (i, &f) in from.iter().enumerate() {
+            if f && links.active(i) {
+                self.hops[i] = 0;
+                self.queue.push(i as u32);
+                if L::UNIFORM_DISC {
+                    self.grid.take(i);
+                }
+            }
+        }
+        let (bx, by) = links.bs();
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let (ux, uy) = (xs[u], ys[u]);
+            if links.bs_link(u, dist2(ux, uy, bx, by)) {
+                return Ok(self.hops[u] + 1);
+            }
+            let hu = self.hops[u];
+            if L::UNIFORM_DISC {
+                expand_disc(
+                    &mut self.grid,
+                    xs,
+                    ys,
+                    (ux, uy),
+                    links.reach(),
+                    &mut self.hops,
+                    &mut self.queue,
+                    hu + 1,
+                );
+            } else {
+                expand_pairs(&self.grid, xs, ys, links, u, &mut self.hops, &mut self.queue, hu + 1);
+            }
+        }
+        let (Some(v), Some((rmax, rbs))) = (max_speed, links.horizon_ranges()) else {
+            return Err(0.0);
+        };
+        Err(self.horizon(xs, ys, links, v, rmax, rbs))
+    }
+
+    /// After a failed [`route_or_horizon`](Self::route_or_horizon) (the reachable set is the
+    /// queue, everyone else has `hops < 0`): how long no route can appear (s).
+    fn horizon<L: Links>(&self, xs: &[f64], ys: &[f64], links: &L, v: f64, rmax: f64, rbs: f64) -> f64 {
+        if v <= 0.0 {
+            return f64::INFINITY;
+        }
+        let (bx, by) = links.bs();
+        // a pair the grid does not show within 2 rmax is farther than its own range by more
+        // than rmax
+        let look = 2.0 * rmax;
+        let mut gap = look - rmax;
+        let mut bs_gap = f64::INFINITY;
+        for &u in &self.queue {
+            let u = u as usize;
+            let (ux, uy) = (xs[u], ys[u]);
+            bs_gap = bs_gap.min(dist2(ux, uy, bx, by).sqrt() - rbs);
+            let hops = &self.hops;
+            self.grid.for_each_near(xs, ys, ux, uy, look, |j, xj, yj| {
+                if hops[j] < 0 && links.active(j) {
+                    gap = gap.min(dist2(xj, yj, ux, uy).sqrt() - links.pair_range(u, j));
+                }
+            });
+        }
+        (bs_gap / v).min(gap / (2.0 * v)).max(0.0)
+    }
+
+    /// Flood from the active drones with `mark[i]` over drone-drone links, setting `mark` on
+    /// every drone connected to one of them (store-carry-forward sharing). Builds the grid.
+    pub fn spread<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L, mark: &mut [bool]) {
+        let reach = links.reach();
+        self.grid.build(xs, ys, reach);
+        self.queue.clear();
+        for (i, &m) in mark.iter().enumerate() {
+            if m && links.active(i) {
+                self.queue.push(i as u32);
+                if L::UNIFORM_DISC {
+                    self.grid.take(i);
+                }
+            }
+        }
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head] as usize;
+            head += 1;
+            let (ux, uy) = (xs[u], ys[u]);
+            let queue = &mut self.queue;
+            if L::UNIFORM_DISC && self.grid.is_scan() {
+                let r2 = reach * reach;
+                for j in 0..mark.len() {
+                    if !mark[j] && dist2(xs[j], ys[j], ux, uy) <= r2 {
+                        mark[j] = true;
+                        queue.push(j as u32);
+                    }
+                }
+            } else if L::UNIFORM_DISC {
+                self.grid.near_untaken(ux, uy, reach, |j| {
+                    if !mark[j] {
+                        mark[j] = true;
+                        queue.push(j as u32);
+                    }
+                });
+            } else {
+                let before = queue.len();
+                self.grid.for_each_near(xs, ys, ux, uy, reach, |j, xj, yj| {
+                    if !mark[j] && links.active(j) && links.link(u, j, dist2(xj, yj, ux, uy)) {
+                        mark[j] = true;
+                        queue.push(j as u32);
+                    }
+                });
+                queue[before..].sort_unstable();
+            }
+        }
+    }
+
+    /// The next hop of drone `i` after [`hops_to_bs`](Self::hops_to_bs) on the same positions
+    /// (disc graph of range `comm_range`): `None` without a route, `Some(None)` for the BS
+    /// itself, `Some(Some(j))` for drone `j`, the neighbour one hop closer (ties: nearest, or
+    /// lowest index).
+    pub fn next_hop(&self, i: usize, xs: &[f64], ys: &[f64], comm_range: f64, nearest: bool) -> Option<Option<usize>> {
+        let h = self.hops[i];
+        if h < 0 {
+            return None;
+        }
+        if h == 1 {
+            return Some(None);
+        }
+        let rc2 = comm_range * comm_range;
+        let mut best: Option<(f64, usize)> = None;
+        self.grid.for_each_near(xs, ys, xs[i], ys[i], comm_range, |j, xj, yj| {
+            if self.hops[j] == h - 1 {
+                let d = dist2(xs[i], ys[i], xj, yj);
+                if d <= rc2 {
+                    let key = if nearest { d } else { 0.0 };
+                    let better = match best {
+                        None => true,
+                        Some((bd, bj)) => key < bd || (key == bd && j < bj),
+                    };
+                    if better {
+                        best = Some((key, j));
+                    }
+                }
+            }
+        });
+        best.map(|(_, j)| Some(j))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::radio::Disc;
+    use crate::rng::{Purpose, Rng};
+
+    fn brute_hops(xs: &[f64], ys: &[f64], l: &Disc) -> Vec<i32> {
+        let n = xs.len();
+        let mut h = vec![-1; n];
+        let mut frontier: Vec<usize> = (0..n)
+            .filter(|&j| dist2(xs[j], ys[j], l.bs.0, l.bs.1) <= l.bs_range * l.bs_range)
+            .collect();
+        for &j in &frontier {
+            h[j] = 1;
+        }
+        let mut d = 1;
+        while !frontier.is_empty() {
+            d += 1;
+            let mut next = vec![];
+            for &u in &frontier {
+                for v in 0..n {
+                    if h[v] < 0 && dist2(xs[u], ys[u], xs[v], ys[v]) <= l.comm_range * l.comm_range {
+                        h[v] = d;
+                        next.push(v);
+                    }
+                }
+            }
+            frontier = next;
+        }
+        h
+    }
+
+    #[test]
+    fn route_from_senders_equals_the_search_from_the_bs() {
+        for (n, rc) in [(12usize, 900.0), (80, 450.0), (400, 250.0)] {
+            for trial in 0..20u64 {
+                let mut rng = Rng::stream(9, trial * 1000 + n as u64, Purpose::Swarm);
+                let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
+                let l = Disc {
+                    bs: (2000.0, 2000.0),
+                    comm_range: rc,
+                    bs_range: rc,
+                };
+                let mut net = Network::default();
+                let a = net.route_from(&xs, &ys, &l, &from);
+                let hops = net.hops_to_bs(&xs, &ys, &l).to_vec();
+                let b = (0..n).filter(|&i| from[i] && hops[i] >= 0).map(|i| hops[i]).min();
+                assert_eq!(a, b, "n={n} trial={trial}");
+            }
+        }
+    }
+
+    #[test]
+    fn grid_bfs_matches_brute_force() {
+        for (n, rc) in [(10usize, 900.0), (60, 500.0), (300, 300.0), (1000, 150.0)] {
+            let mut rng = Rng::stream(5, n as u64, Purpose::Swarm);
+            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let l = Disc {
+                bs: (2000.0, 2000.0),
+                comm_range: rc,
+                bs_range: rc * 1.5,
+            };
+            let mut net = Network::default();
+            let got = net.hops_to_bs(&xs, &ys, &l).to_vec();
+            assert_eq!(got, brute_hops(&xs, &ys, &l), "n={n}");
+        }
+    }
+}

@@ -1,0 +1,53 @@
+//! Decide: at a decision instant every due drone takes a new heading, from one snapshot of
+//! the whole swarm. The headings are the planner's, unless the outside set its own.
+
+use crate::config::SpeedModel;
+use crate::mission::Mission;
+use crate::planners::{Planner, View};
+
+impl<P: Planner> Mission<P> {
+    /// Which drones are due, and the planner's headings for them (into `w.headings`).
+    /// Returns whether any drone is due.
+    pub(crate) fn plan_headings(&mut self) -> bool {
+        let n = self.s.len();
+        let w = &mut self.w;
+        let mut any_due = false;
+        for i in 0..n {
+            w.due[i] = w.timer[i] == 0;
+            any_due |= w.due[i];
+        }
+        if any_due {
+            w.headings.copy_from_slice(&self.s.heading);
+            let view = View {
+                cfg: &self.cfg,
+                t: self.c.time_at(self.p.step),
+                swarm: &self.s,
+                due: &w.due,
+                knows: &w.knows,
+                bs: self.cfg.bs(),
+            };
+            self.planner.decide(&view, &mut w.headings, &mut self.rng);
+        }
+        any_due
+    }
+
+    /// Every due drone takes its heading in `w.headings`, restarts its timer and (under the
+    /// `uniform_per_decision` speed model) draws a new speed.
+    pub(crate) fn apply_headings(&mut self) {
+        let (s, w) = (&mut self.s, &mut self.w);
+        for i in 0..s.len() {
+            if w.due[i] {
+                if w.headings[i] != s.heading[i] {
+                    s.set_heading(i, w.headings[i]);
+                }
+                w.timer[i] = self.c.k;
+                if self.cfg.speed_model == SpeedModel::UniformPerDecision {
+                    s.speed[i] = self.rng.uniform() * w.vmax[i];
+                    if !w.alive[i] {
+                        s.speed[i] = 0.0;
+                    }
+                }
+            }
+        }
+    }
+}
