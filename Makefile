@@ -30,7 +30,9 @@ test-rust:  ## format check, clippy (warnings denied) and cargo tests of the eng
 	cargo clippy -p swarmscout-core -p swarmscout-py --all-targets -- -D warnings
 	cargo test --release -p swarmscout-core
 
-test-python: $(STAMP)  ## pytest (unit, property, statistical, CLI, browser)
+test-python: $(STAMP)  ## import contracts, ruff, pytest (unit, property, statistical, CLI, browser)
+	$(VENV)/bin/lint-imports
+	$(VENV)/bin/ruff check python tests scripts
 	bash scripts/ensure-chromium
 	$(PY) -m pytest tests python/swarmscout -q
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python
-"""How much each [chosen] reading of MODEL.md moves the results (issue 3, docs/reproduction.md).
+"""How much each [chosen] reading of docs/model.md moves the results (docs/reproduction.md).
 
 Every reading is one sweep (coverage and connectivity x N_m in {6, 15, 26, 40}, r_c = 1000 m,
 t_d in {300, 2400} s, 2000 runs), run through swarmscout.sweep into a resumable folder
@@ -9,7 +9,7 @@ OUT/sensitivity.md (the table of docs/reproduction.md), and prints the table.
     python scripts/sensitivity.py [--runs 2000] [--out results/sensitivity] [--only name,name]
 
 Only one field (or the pair speed_model + speed) changes per reading; everything else is the
-default of MODEL.md.
+default of docs/model.md.
 """
 
 from __future__ import annotations
@@ -22,11 +22,11 @@ from pathlib import Path
 
 import pandas as pd
 
-from swarmscout.sweep import sweep
+from swarmscout import sweep
 
 #: name -> (scenario fields changed, planners affected, what it is)
 READINGS: dict[str, tuple[dict, tuple[str, ...], str]] = {
-    "default": ({}, ("coverage", "connectivity"), "MODEL.md defaults"),
+    "default": ({}, ("coverage", "connectivity"), "docs/model.md defaults"),
     "speed_uniform_5": ({"speed_model": "uniform", "speed": 5.0}, ("coverage", "connectivity"),
                         "speed U[0, 5] m/s per drone"),
     "speed_uniform_10": ({"speed_model": "uniform", "speed": 10.0}, ("coverage", "connectivity"),
@@ -48,7 +48,7 @@ DRONES = [6, 15, 26, 40]
 TD = [300.0, 2400.0]
 COMM_RANGE = 1000.0
 
-#: The paper's quantitative statements at r_c = 1000 m, t_d = 2400 s (MODEL.md section 11,
+#: The paper's quantitative statements at r_c = 1000 m, t_d = 2400 s (docs/model.md section 11,
 #: claims 4 and 5): (planner, N_m, metric, the paper's value).
 PAPER_TARGETS = [
     ("coverage", 15, "p_detect", 1.0),

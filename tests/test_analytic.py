@@ -1,4 +1,4 @@
-"""Tests of the analytic baselines (MODEL.md section 9)."""
+"""Tests of the analytic baselines (docs/model.md section 9)."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmscout import analytic
-from swarmscout.analytic import (
+from swarmscout.paper import analytic
+from swarmscout.paper.analytic import (
     clipped_disc_area,
     ideal_mobile,
     reachability_bound,
@@ -37,7 +37,7 @@ def test_eq1_by_hand() -> None:
     # t = 0 is the static Eq. (1): 1 - exp(-6 pi / 64) = 0.25511
     assert float(ideal_mobile(0.0, 6)) == pytest.approx(1 - math.exp(-6 * math.pi / 64), rel=1e-12)
     assert float(static_eq1(26, 500, L)) == pytest.approx(1 - math.exp(-26 * math.pi / 64), rel=1e-12)
-    # the MODEL.md values 0.255 and 0.721
+    # the docs/model.md section 9 values 0.255 and 0.721
     np.testing.assert_allclose(static_eq1([6, 26], 500, L), [0.255, 0.721], atol=5e-4)
 
 

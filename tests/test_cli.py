@@ -1,4 +1,4 @@
-"""The command line: output contracts and every bad input the engine issue lists."""
+"""The command line: output contracts and the bad inputs a user can give (each a one-paragraph error)."""
 
 from __future__ import annotations
 
@@ -125,3 +125,20 @@ def test_help_lists_fields_with_units(capsys):
     assert "(m)" in out and "(s)" in out
     code, out, _ = run_cli(capsys, "fields")
     assert "sensing_range" in out and code == 0
+
+
+def test_version_option_prints_the_version(capsys):
+    from swarmscout import __version__
+
+    assert run_cli(capsys, "--version") == (0, f"{__version__}\n", "")
+    # eager: it wins over a command that follows, and needs none
+    code, out, _ = run_cli(capsys, "--version", "run", "--runs", "0")
+    assert (code, out) == (0, f"{__version__}\n")
+    assert run_cli(capsys, "version")[:2] == (0, f"{__version__}\n")
+
+
+def test_version_option_of_the_installed_command():
+    from swarmscout import __version__
+
+    out = subprocess.run([sys.executable, "-m", "swarmscout.cli", "--version"], capture_output=True, text=True)
+    assert (out.returncode, out.stdout) == (0, f"{__version__}\n")

@@ -11,8 +11,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from swarmscout import Scenario, _core
-from swarmscout.simulate import RECORD_COLUMNS, record, simulate
+from swarmscout import Scenario, engine, record, simulate
+from swarmscout.engine import RECORD_COLUMNS
 
 PLANNERS = ["coverage", "connectivity", "static"]
 
@@ -28,7 +28,7 @@ PLANNERS = ["coverage", "connectivity", "static"]
     r=st.floats(1, 30),
 )
 def test_first_hit_is_on_the_circle_and_first(ax, ay, dx, dy, r):
-    s = _core.first_hit((ax, ay), (dx, dy), (0.0, 0.0), r, 0.0)
+    s = engine.first_hit((ax, ay), (dx, dy), (0.0, 0.0), r, 0.0)
     ts = np.linspace(0, 1, 4001)
     d = np.hypot(ax + ts * dx, ay + ts * dy)
     inside = np.flatnonzero(d <= r)
@@ -44,11 +44,11 @@ def test_first_hit_is_on_the_circle_and_first(ax, ay, dx, dy, r):
 
 
 def test_contact_time_known_values():
-    assert _core.contact_time((0.0, 0.0), (1.0, 0.0), 10.0) == pytest.approx(10.0)
-    assert _core.contact_time((5.0, 0.0), (-1.0, 0.0), 10.0) == pytest.approx(15.0)
+    assert engine.contact_time((0.0, 0.0), (1.0, 0.0), 10.0) == pytest.approx(10.0)
+    assert engine.contact_time((5.0, 0.0), (-1.0, 0.0), 10.0) == pytest.approx(15.0)
     # perpendicular: |(6, t)| = 10 at t = 8
-    assert _core.contact_time((6.0, 0.0), (0.0, 1.0), 10.0) == pytest.approx(8.0)
-    assert math.isinf(_core.contact_time((3.0, 4.0), (0.0, 0.0), 10.0))
+    assert engine.contact_time((6.0, 0.0), (0.0, 1.0), 10.0) == pytest.approx(8.0)
+    assert math.isinf(engine.contact_time((3.0, 4.0), (0.0, 0.0), 10.0))
 
 
 @settings(max_examples=60, deadline=None)
@@ -63,7 +63,7 @@ def test_hops_match_networkx(n, rc, rbs_factor, seed):
     xy = rng.uniform(0, 4000, size=(n, 2))
     bs = (2000.0, 2000.0)
     rbs = rc * rbs_factor
-    got = _core.hops_to_bs(list(xy[:, 0]), list(xy[:, 1]), bs, rc, rbs)
+    got = engine.hops_to_bs(list(xy[:, 0]), list(xy[:, 1]), bs, rc, rbs)
     g = nx.Graph()
     g.add_nodes_from(range(-1, n))
     d = np.hypot(xy[:, None, 0] - xy[None, :, 0], xy[:, None, 1] - xy[None, :, 1])
@@ -181,14 +181,14 @@ def test_notify_runs_stop_early_but_match_longer_mission():
 
 def test_a_rust_panic_becomes_a_python_exception():
     with pytest.raises(RuntimeError, match="internal engine error"):
-        _core._panic_for_tests()
+        engine._core()._panic_for_tests()
     # the interpreter is still usable afterwards
     assert len(simulate(Scenario(drones=2, mission_time=50), runs=2, seed=0)) == 2
 
 
 def test_engine_errors_are_swarmscout_errors():
     from swarmscout.errors import EngineError
-    from swarmscout.simulate import _call
+    from swarmscout.simulation import _call
 
     bad = Scenario(drones=3).model_copy(update={"planner": "nope"})  # bypasses validation on purpose
     with pytest.raises(EngineError, match="unknown planner"):

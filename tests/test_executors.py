@@ -20,10 +20,10 @@ from typing import Any, Iterator
 import pandas as pd
 import pytest
 
+from swarmscout import sweep
 from swarmscout.errors import SwarmscoutError
-from swarmscout.executors import get_executor
-from swarmscout.executors.local import LocalExecutor
-from swarmscout.sweep import sweep
+from swarmscout.sweeps import get_executor
+from swarmscout.sweeps.backends.local import LocalExecutor
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))  # helpers of test_sweep, also on workers
 from test_sweep import CountingEngine, fake_simulate, real_or_fake_simulate, slow_simulate, small_sweep  # noqa: F401
@@ -71,7 +71,7 @@ def reference() -> dict[str, pd.DataFrame]:
 @pytest.mark.parametrize("task_runs", [1, 5, 12])
 def test_dask_matches_local(dask_client: Any, reference: dict[str, pd.DataFrame], tmp_path: Path,
                             task_runs: int) -> None:
-    from swarmscout.executors.dask import DaskExecutor
+    from swarmscout.sweeps.backends.dask import DaskExecutor
 
     out = tmp_path / "out" if task_runs == 5 else None
     res = sweep(small_sweep(runs=12), backend=DaskExecutor(client=dask_client), task_runs=task_runs,
@@ -96,7 +96,7 @@ def test_killed_dask_worker(tmp_path: Path, reference: dict[str, pd.DataFrame]) 
 
     import distributed
 
-    from swarmscout.executors.dask import DaskExecutor
+    from swarmscout.sweeps.backends.dask import DaskExecutor
 
     out = tmp_path / "out"
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1",
@@ -136,7 +136,7 @@ SCRIPT = textwrap.dedent(
     """
     import sys
     sys.path[:0] = [{tests!r}, {python!r}]
-    from swarmscout.sweep import sweep
+    from swarmscout import sweep
     sweep({path!r}, out={out!r}, backend={backend!r}, workers=2, task_runs=2, progress=False,
           engine="test_sweep:slow_simulate")
     """

@@ -1,4 +1,4 @@
-"""Tests of the metrics (MODEL.md section 8, docs/dev/contracts.md)."""
+"""Tests of the metrics (docs/model.md section 8, docs/dev/contracts.md)."""
 
 from __future__ import annotations
 

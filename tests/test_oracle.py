@@ -12,9 +12,8 @@ import math
 
 import pytest
 
-from swarmscout import Scenario
-from swarmscout.reference import reference_simulate
-from swarmscout.simulate import simulate
+from swarmscout import Scenario, simulate
+from swarmscout.testing.reference import reference_simulate
 
 from .conftest import Z99
 

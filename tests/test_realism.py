@@ -10,11 +10,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarmscout import Scenario, _core
+from swarmscout import Scenario, engine, simulate
+from swarmscout.engine import engine_json
 from swarmscout.errors import ScenarioError
 from swarmscout.metrics import summarize
 from swarmscout.scenario import make_scenario
-from swarmscout.simulate import _frame, engine_json, simulate
 
 from .conftest import wilson
 
@@ -107,8 +107,8 @@ def test_recorded_run_equals_simulated_run(name):
     sc = base(**OPTIONS[name])
     df = simulate(sc, runs=8, seed=5)
     for run in range(8):
-        raw = _core.record(engine_json(sc), 5, run, None, False)
-        rec = _frame(raw).iloc[0]
+        raw = engine.record(engine_json(sc), 5, run, None, False)
+        rec = engine.frame(raw).iloc[0]
         row = df.iloc[run]
         for col in ("t_detect", "t_notify", "t_false_notify"):
             assert (np.isnan(rec[col]) and np.isnan(row[col])) or rec[col] == row[col], (name, run, col)
@@ -121,7 +121,7 @@ def test_recorded_run_equals_simulated_run(name):
 def test_drones_fly_at_their_own_speeds():
     speeds = [2.0, 4.0, 6.0, 8.0]
     sc = Scenario(drones=4, mission_time=300.0, drone_speeds=speeds)
-    rec = _core.record(engine_json(sc), 1, 0, None, True)
+    rec = engine.record(engine_json(sc), 1, 0, None, True)
     f = len(np.frombuffer(rec["times"], dtype="<f8"))
     x = np.frombuffer(rec["x"], dtype="<f8").reshape(f, 4)
     y = np.frombuffer(rec["y"], dtype="<f8").reshape(f, 4)
@@ -363,7 +363,7 @@ def test_bad_options_are_refused(kw, match):
 
 def test_the_engine_refuses_what_python_refuses():
     from swarmscout.errors import EngineError
-    from swarmscout.simulate import _call
+    from swarmscout.simulation import _call
 
     bad = Scenario(drones=2).model_copy(update={"drone_speeds": [5.0]})  # bypasses validation
     with pytest.raises(EngineError, match="drone_speeds"):

@@ -13,11 +13,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarmscout import reference
-from swarmscout.analytic import ideal_mobile, reachability_bound, static_border_corrected
 from swarmscout.metrics import summarize, wilson_interval
-from swarmscout.reference import _contact_time, _first_entry, hop_counts, reference_simulate, reference_trajectory
+from swarmscout.paper.analytic import ideal_mobile, reachability_bound, static_border_corrected
 from swarmscout.scenario import Scenario
+from swarmscout.testing import reference
+from swarmscout.testing.reference import _contact_time, _first_entry, hop_counts, reference_simulate, reference_trajectory
 
 L = 4000.0
 Z99 = 2.5758293035489004

@@ -8,11 +8,13 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from swarmscout import reproduce as rp
-from swarmscout.analytic import ideal_mobile, static_border_corrected
-from swarmscout.claims import HOLDS, NOT, UNCHECKED, check_claims, claims_frame, claims_markdown, combine
+import swarmscout.paper.reproduce as reproduce_module
 from swarmscout.errors import SwarmscoutError
 from swarmscout.metrics import METRICS
+from swarmscout.paper import figures, grid
+from swarmscout.paper.analytic import ideal_mobile, static_border_corrected
+from swarmscout.paper.claims import HOLDS, NOT, UNCHECKED, check_claims, claims_frame, claims_markdown, combine
+from swarmscout.paper.reproduce import reproduce
 
 GRID_N = [2, 6, 10, 15, 26, 40, 50]
 GRID_RC = [500.0, 1000.0, 2000.0]
@@ -65,11 +67,11 @@ def paper_like_table(swap: bool = False, tds=GRID_TD) -> pd.DataFrame:
 # --- figures on a hand-made table -------------------------------------------------------------
 
 
-@pytest.mark.parametrize("number", rp.FIGURES)
+@pytest.mark.parametrize("number", grid.FIGURES)
 def test_figure_functions_on_a_hand_made_table(number, tmp_path):
     agg = paper_like_table()
-    fig, data = rp.FIGURE_FUNCTIONS[number](agg)
-    assert list(data.columns) == list(rp.DATA_COLUMNS)
+    fig, data = figures.FIGURE_FUNCTIONS[number](agg)
+    assert list(data.columns) == list(figures.DATA_COLUMNS)
     assert len(data) > 0 and set(data["figure"]) == {number}
     curves = set(data["curve"])
     for planner in ("coverage", "connectivity"):
@@ -92,28 +94,28 @@ def test_figure_functions_on_a_hand_made_table(number, tmp_path):
     if number == "6":
         assert set(data["metric"]) == {"time_detect", "time_notify", "time_mission"}
         assert "static" not in set(data["planner"])
-    paths = rp.write_figure(fig, data, tmp_path, f"fig{number}")
+    paths = figures.write_figure(fig, data, tmp_path, f"fig{number}")
     assert all(p.stat().st_size > 0 for p in paths)
 
 
 def test_figures_name_what_is_missing():
     agg = paper_like_table(tds=[100.0, 1200.0])
     with pytest.raises(SwarmscoutError, match="t_d = 300"):
-        rp.figure4(agg)
+        figures.figure4(agg)
     with pytest.raises(SwarmscoutError, match="2400"):
-        rp.figure5(agg)
+        figures.figure5(agg)
     with pytest.raises(SwarmscoutError, match="N_m"):
-        rp.figure3(agg[~agg["drones"].isin([6, 26])])
+        figures.figure3(agg[~agg["drones"].isin([6, 26])])
     with pytest.raises(SwarmscoutError, match="columns"):
-        rp.figure6(agg.drop(columns=["planner"]))
+        figures.figure6(agg.drop(columns=["planner"]))
 
 
 def test_parse_figures():
-    assert rp.parse_figures("all") == ["3", "4", "5", "6"]
-    assert rp.parse_figures("5,3") == ["3", "5"]
+    assert grid.parse_figures("all") == ["3", "4", "5", "6"]
+    assert grid.parse_figures("5,3") == ["3", "5"]
     with pytest.raises(SwarmscoutError, match="7"):
-        rp.parse_figures("7")
-    assert rp.drones_for(["3"], rp.FULL_DRONES) == [6, 26]
+        grid.parse_figures("7")
+    assert grid.drones_for(["3"], grid.FULL_DRONES) == [6, 26]
 
 
 # --- claims on hand-made tables ---------------------------------------------------------------
@@ -162,8 +164,8 @@ def test_combine():
 @pytest.fixture
 def tiny_quick(monkeypatch):
     """`--quick` with a tiny grid, so the command runs in seconds."""
-    monkeypatch.setattr(rp, "QUICK_DRONES", (2, 6, 26))
-    monkeypatch.setattr(rp, "QUICK_TD", (300.0, 1200.0, 2400.0))
+    monkeypatch.setattr(reproduce_module, "QUICK_DRONES", (2, 6, 26))
+    monkeypatch.setattr(reproduce_module, "QUICK_TD", (300.0, 1200.0, 2400.0))
 
 
 def test_cli_reproduce_quick_writes_every_figure(tiny_quick, tmp_path, capsys):
@@ -172,13 +174,13 @@ def test_cli_reproduce_quick_writes_every_figure(tiny_quick, tmp_path, capsys):
     out = tmp_path / "quick"
     assert main(["reproduce", "--quick", "--runs", "12", "--out", str(out), "--quiet"]) == 0
     printed = capsys.readouterr().out
-    for f in rp.FIGURES:
+    for f in grid.FIGURES:
         for ext in ("png", "pdf", "csv"):
             path = out / "figures" / f"fig{f}.{ext}"
             assert path.is_file() and path.stat().st_size > 0, path
             assert str(path) in printed
         data = pd.read_csv(out / "figures" / f"fig{f}.csv")
-        assert list(data.columns) == list(rp.DATA_COLUMNS)
+        assert list(data.columns) == list(figures.DATA_COLUMNS)
         assert len(data) > 0
     agg = pd.read_csv(out / "aggregate.csv")
     assert set(agg["planner"]) == {"coverage", "connectivity", "static"}
@@ -187,14 +189,14 @@ def test_cli_reproduce_quick_writes_every_figure(tiny_quick, tmp_path, capsys):
     assert (out / "claims.csv").stat().st_size > 0
     assert "The paper's claims" in printed
     # resumable: a second call runs nothing and gives the same table
-    res = rp.reproduce(quick=True, runs=12, out=out, progress=False)
+    res = reproduce(quick=True, runs=12, out=out, progress=False)
     pd.testing.assert_frame_equal(
         res.aggregate.reset_index(drop=True), agg, check_dtype=False, check_exact=False, rtol=1e-12
     )
 
 
 def test_reproduce_single_figure_runs_only_what_it_needs(tmp_path):
-    res = rp.reproduce("3", runs=8, out=tmp_path, progress=False, target_durations=[500.0, 2500.0])
+    res = reproduce("3", runs=8, out=tmp_path, progress=False, target_durations=[500.0, 2500.0])
     assert sorted(res.aggregate["drones"].unique()) == [6, 26]
     assert set(res.files) == {"3"}
     assert sorted(p.name for p in (tmp_path / "sweeps").iterdir()) == ["N06", "N26"]
@@ -219,8 +221,8 @@ def test_cli_reproduce_bad_input(args, message, tmp_path, capsys):
 
 def test_analytic_curves_follow_the_scenario():
     agg = paper_like_table()
-    _, data = rp.figure3(agg, scenario={"speed_model": "uniform"})
+    _, data = figures.figure3(agg, scenario={"speed_model": "uniform"})
     ideal = data[data["curve"] == "ideal mobile, Eq. (1)"]
     expected = ideal_mobile(ideal["t_d"].to_numpy(), ideal["drones"].to_numpy(), mean_speed=2.5)
     assert np.allclose(ideal["value"], expected)
-    assert rp.baseline_params({"speed_model": "uniform", "speed": 10.0})["mean_speed"] == 5.0
+    assert grid.baseline_params({"speed_model": "uniform", "speed": 10.0})["mean_speed"] == 5.0

@@ -6,9 +6,8 @@ from pathlib import Path
 
 import pytest
 
-from swarmscout import _core, load_scenario
+from swarmscout import engine, load_scenario, simulate
 from swarmscout.scenario import PLANNERS, Scenario
-from swarmscout.simulate import simulate
 
 SCENARIOS = sorted(p for p in (Path(__file__).parent.parent / "scenarios").glob("*.toml") if not p.name.startswith("sweep"))
 
@@ -22,7 +21,7 @@ def test_bundled_scenario_runs(path):
 
 
 def test_engine_and_python_know_the_same_planners():
-    assert sorted(_core.planners()) == sorted(PLANNERS)
+    assert sorted(engine.planners()) == sorted(PLANNERS)
 
 
 @pytest.mark.parametrize("planner", PLANNERS)

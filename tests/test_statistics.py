@@ -10,9 +10,8 @@ import math
 import numpy as np
 import pytest
 
-from swarmscout import Scenario
-from swarmscout.analytic import ideal_mobile, reachability_bound, static_border_corrected
-from swarmscout.simulate import simulate
+from swarmscout import Scenario, simulate
+from swarmscout.paper.analytic import ideal_mobile, reachability_bound, static_border_corrected
 
 from .conftest import wilson
 

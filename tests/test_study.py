@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from swarmscout.study import paired_difference, run_study, write_figures
+from swarmscout.paper.study import paired_difference, run_study, write_figures
 
 
 def test_paired_difference_by_hand():

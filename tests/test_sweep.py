@@ -24,9 +24,10 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from swarmscout import sweep
 from swarmscout.errors import ResultsError, ScenarioError, SwarmscoutError
 from swarmscout.scenario import Scenario
-from swarmscout.sweep import Sweep, expand, load_sweep, parse_sweep, sweep
+from swarmscout.sweeps import Sweep, expand, load_sweep, parse_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 # With --import-mode=importlib this module is not importable by name; engines given as
@@ -106,8 +107,8 @@ def fake_summarize(records: pd.DataFrame, target_durations: list[float]) -> pd.D
 
 def real_engine_available() -> bool:
     try:
-        importlib.import_module("swarmscout._core")
-        importlib.import_module("swarmscout.simulate")
+        importlib.import_module("swarmscout.engine")._core()
+        importlib.import_module("swarmscout.simulation")
     except Exception:  # noqa: BLE001
         return False
     return True
@@ -116,7 +117,7 @@ def real_engine_available() -> bool:
 def real_or_fake_simulate(*args: Any, **kwargs: Any) -> pd.DataFrame:
     """The real engine when built, else the stand-in (importable by workers and subprocesses)."""
     if real_engine_available():
-        from swarmscout.simulate import simulate
+        from swarmscout import simulate
 
         return simulate(*args, **kwargs)
     return fake_simulate(*args, **kwargs)
@@ -329,7 +330,7 @@ def test_results_folder_layout(tmp_path: Path) -> None:
                      "sweep.json", "sweep.toml", "tasks"]
     tasks = sorted(p.name for p in (out / "tasks").iterdir())
     assert len(tasks) == 4 * 2 and tasks[0] == "p000000_r000000000-000000004.parquet"
-    from swarmscout.executors.task import read_task_metadata
+    from swarmscout.sweeps.tasks import read_task_metadata
 
     meta = read_task_metadata(out / "tasks" / tasks[1])
     assert meta["stream_key"] == {"seed": 7, "runs": [4, 6]} and meta["point"] == 0
@@ -433,7 +434,7 @@ def test_interrupted_write_leaves_no_task_file(tmp_path: Path, monkeypatch: pyte
 def _cli_app() -> Any:
     import typer
 
-    from swarmscout.cli_sweep import register
+    from swarmscout.cli.sweep import register
 
     app = typer.Typer()
 
@@ -448,7 +449,7 @@ def _cli_app() -> Any:
 def test_cli_sweep(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from typer.testing import CliRunner
 
-    import swarmscout.executors.task as task
+    import swarmscout.sweeps.tasks as task
 
     monkeypatch.setattr(task, "DEFAULT_ENGINE", "test_sweep:real_or_fake_simulate")
     path = tmp_path / "s.toml"

@@ -9,8 +9,6 @@ import importlib
 import json
 import math
 import re
-import sys
-import types
 from pathlib import Path
 
 import numpy as np
@@ -168,11 +166,11 @@ def test_ideal_coverage_is_eq1() -> None:
 
 @pytest.fixture
 def cli(monkeypatch, rec: Recording) -> typer.Typer:
-    from swarmscout.cli_viz import register
+    import swarmscout.recording
+    from swarmscout.cli.viz import register
 
-    fake = types.ModuleType("swarmscout.simulate")
-    fake.record = lambda scenario, seed=0, run=0: synthetic_recording(n_drones=scenario.drones, seconds=30, seed=seed + run)
-    monkeypatch.setitem(sys.modules, "swarmscout.simulate", fake)
+    fake = lambda scenario, seed=0, run=0: synthetic_recording(n_drones=scenario.drones, seconds=30, seed=seed + run)
+    monkeypatch.setattr(swarmscout.recording, "record", fake)
     app = typer.Typer()
     register(app)
     return app

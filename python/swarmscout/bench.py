@@ -18,7 +18,8 @@ from dataclasses import asdict, dataclass, field
 from typing import Any, Sequence
 
 from .scenario import Scenario
-from .simulate import simulate
+from .simulation import simulate
+from .testing.reference import reference_simulate
 
 
 @dataclass
@@ -65,8 +66,6 @@ def engine_rate(scenario: Scenario, runs: int, repeats: int = 3, threads: int | 
 
 def reference_rate(scenario: Scenario, budget_s: float = 20.0, max_runs: int = 40, seed: int = 1) -> Rate:
     """Runs per second of the numpy reference, over as many runs as fit in ``budget_s`` (at least one)."""
-    from .reference import reference_simulate
-
     out = Rate(scenario.planner, scenario.drones, 0)
     spent = 0.0
     k = 0

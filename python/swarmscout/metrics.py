@@ -1,4 +1,4 @@
-"""Mission metrics over runs (MODEL.md section 8), with confidence intervals.
+"""Mission metrics over runs (docs/model.md section 8), with confidence intervals.
 
 ``summarize`` turns per-run records (see docs/dev/contracts.md) into one row per target
 duration t_d. Probabilities carry a 95% Wilson interval whose ``n`` is the number of runs in
@@ -169,7 +169,7 @@ def summary_columns() -> list[str]:
 
 
 def summarize(records: pd.DataFrame, target_durations: Iterable[float] | float) -> pd.DataFrame:
-    """Metrics per target duration (MODEL.md section 8, docs/dev/contracts.md).
+    """Metrics per target duration (docs/model.md section 8, docs/dev/contracts.md).
 
     Args:
         records: per-run records with columns ``t_detect`` (s, NaN if never), ``immediate``

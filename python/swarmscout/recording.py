@@ -3,7 +3,7 @@
 A :class:`Recording` holds every drone's position and heading at every frame (frame 0 is
 ``t = 0``, then the end of every increment), the links and hop counts to the base station
 (BS) at every decision time, and the run's events (detection, notification, the route that
-carried it). It is written by ``swarmscout.simulate.record`` and read by ``swarmscout.viz``.
+carried it). It is written by :func:`record` (``swarmscout.record``) and read by ``swarmscout.viz``.
 
 >>> rec = synthetic_recording(n_drones=3, seconds=10)
 >>> rec.n_drones, rec.n_frames
@@ -20,9 +20,11 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import pandas as pd
 
-from .errors import SwarmscoutError
-from .scenario import Scenario, make_scenario
+from . import engine
+from .errors import ScenarioError, SwarmscoutError
+from .scenario import Scenario, check_seed, make_scenario
 
 _ARRAYS = (
     "times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links",
@@ -341,3 +343,60 @@ def synthetic_recording(n_drones: int = 5, seconds: float = 60.0, seed: int = 0)
     return Recording.from_positions(sc, times, pos, head, seed=seed, run=0, target_start=0.0, **best)
 
 __all__ = ["Recording", "default_decision_frames", "links_and_hops", "synthetic_recording"]
+
+
+def record(
+    scenario: Scenario | dict[str, Any],
+    seed: int = 0,
+    run: int = 0,
+    target_duration: float | None = None,
+    full_mission: bool = True,
+) -> Recording:
+    """Record run ``run`` of ``scenario`` frame by frame (a :class:`Recording`).
+
+    The run is the same as run ``run`` of :func:`simulate` with the same seed. With
+    ``full_mission`` (the default) the recording goes on to the mission's end after the BS is
+    notified; otherwise it stops there, as Monte Carlo runs do.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = make_scenario(dict(scenario))
+    seed = check_seed(seed)
+    run = check_seed(run)
+    if scenario.target_start == "uniform" and target_duration is None:
+        raise ScenarioError("target_start: `uniform` needs target_duration to record a run")
+    raw = engine.record(engine.engine_json(scenario), seed, run, target_duration, full_mission)
+    rec = engine.frame(raw).iloc[0]
+    times = np.frombuffer(raw["times"], dtype="<f8").copy()
+    n = scenario.drones
+    f = len(times)
+    pos = np.stack(
+        [np.frombuffer(raw["x"], dtype="<f8").reshape(f, n), np.frombuffer(raw["y"], dtype="<f8").reshape(f, n)],
+        axis=-1,
+    )
+    headings = np.frombuffer(raw["heading"], dtype="<f8").reshape(f, n).copy()
+    knowers = np.frombuffer(raw["knows"], dtype=np.uint8).reshape(f, n).astype(bool)
+    decided = np.frombuffer(raw["decided"], dtype=np.uint8).astype(bool)
+    # a decision happens at the start of the increment that ends at frame k, i.e. at frame k-1
+    decision_frames = np.flatnonzero(decided) - 1
+    decision_frames = decision_frames[decision_frames >= 0]
+    t0 = float(rec["t_start"])
+    t_detect = float(rec["t_detect"]) + t0 if np.isfinite(rec["t_detect"]) else float("nan")
+    t_notify = float(rec["t_notify"]) + t0 if np.isfinite(rec["t_notify"]) else float("nan")
+    detector = -1 if pd.isna(rec["detector"]) else int(rec["detector"])
+    return Recording.from_positions(
+        scenario,
+        times,
+        pos,
+        headings,
+        decision_frames=decision_frames,
+        seed=seed,
+        run=run,
+        target=(float(rec["target_x"]), float(rec["target_y"])),
+        target_start=t0,
+        target_end=(t0 + target_duration) if target_duration else float("inf"),
+        t_detect=t_detect,
+        detector=detector,
+        t_notify=t_notify,
+        immediate=bool(rec["immediate"]),
+        knowers=knowers,
+    )

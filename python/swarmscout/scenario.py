@@ -18,7 +18,9 @@ pydantic_core._pydantic_core.ValidationError: 1 validation error for Scenario
 from __future__ import annotations
 
 import math
+import numbers
 import tomllib
+from collections.abc import Iterable
 from pathlib import Path
 from typing import Any, Literal
 
@@ -348,6 +350,12 @@ class Scenario(BaseModel):
 
     @model_validator(mode="after")
     def _check_realism(self) -> "Scenario":
+        self._check_per_drone_values()
+        self._check_radio()
+        self._check_planner_support()
+        return self
+
+    def _check_per_drone_values(self) -> None:
         n = self.drones
         for name, zero_ok in (
             ("drone_speeds", False),
@@ -375,6 +383,8 @@ class Scenario(BaseModel):
                         f"drone_sensing_ranges: `{v}` m must be above the altitude ({self.altitude} m) "
                         f"and below the area's diagonal ({self.diagonal:.0f} m)"
                     )
+
+    def _check_radio(self) -> None:
         if self.radio == "log_distance":
             if self.drone_comm_ranges is not None:
                 raise ValueError(
@@ -387,6 +397,8 @@ class Scenario(BaseModel):
                     f"radio: the log_distance link budget gives a median range of `{r:.3g}` m; adjust "
                     "tx_power_dbm, rx_threshold_dbm or the path loss"
                 )
+
+    def _check_planner_support(self) -> None:
         if self.planner == "static":
             if self.drone_join_times is not None or self.battery_time is not None:
                 raise ValueError(
@@ -401,7 +413,6 @@ class Scenario(BaseModel):
                 f"targets: the `{self.planner}` planner may react to detection, so the targets of a run "
                 "are not independent; use targets = 1"
             )
-        return self
 
     @property
     def log_distance_range(self) -> float:
@@ -543,4 +554,42 @@ def parse_assignments(items: list[str] | None) -> dict[str, Any]:
     for item in items or []:
         k, v = parse_assignment(item)
         out[k] = v
+    return out
+
+
+# ------------------------------------------------------------------------------------------
+# The arguments of a run: seed, number of runs, target durations
+
+
+#: Largest seed the engine accepts (seeds are unsigned 64-bit integers).
+MAX_SEED = 2**64 - 1
+
+
+def check_seed(seed: Any) -> int:
+    """``seed`` as an int, or a :class:`ScenarioError` (numpy integers are accepted)."""
+    if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= int(seed) <= MAX_SEED:
+        raise ScenarioError(f"seed: `{seed}` is not allowed", f"a seed is an integer from 0 to {MAX_SEED}")
+    return int(seed)
+
+
+def check_runs(runs: Any, name: str = "runs") -> int:
+    """``runs`` (a whole number >= 1) as an int, or a :class:`ScenarioError` naming ``name``."""
+    if isinstance(runs, bool) or not isinstance(runs, numbers.Integral) or int(runs) < 1:
+        raise ScenarioError(f"{name}: `{runs}` is not allowed", f"{name} must be a whole number >= 1")
+    return int(runs)
+
+
+def check_durations(target_durations: Iterable[Any]) -> list[float]:
+    """The target durations t_d (s) as floats, each finite and > 0, at least one."""
+    out = []
+    for td in target_durations:
+        try:
+            v = float(td)
+        except (TypeError, ValueError):
+            raise ScenarioError(f"target duration: `{td}` is not a number", "t_d is in seconds, > 0") from None
+        if not math.isfinite(v) or v <= 0:
+            raise ScenarioError(f"target duration: `{td}` is not allowed", "t_d must be a finite number of seconds > 0")
+        out.append(v)
+    if not out:
+        raise ScenarioError("target durations: the list is empty", "give at least one t_d, e.g. --td 300,1200,2400")
     return out

@@ -26,7 +26,8 @@ HOP_CMAP = "viridis"  # hop 1 dark blue-purple ... far hops green; cut before ye
 
 def hop_cmap(levels: int):
     """A discrete colour map of ``levels`` hop counts (1 = linked to the BS)."""
-    from matplotlib import colors, pyplot as plt
+    from matplotlib import colors
+    from matplotlib import pyplot as plt
 
     base = plt.get_cmap(HOP_CMAP)
     return colors.ListedColormap(base(np.linspace(0.0, 0.85, max(levels, 1))), name="hops")

@@ -1,7 +1,7 @@
 """Diagnostic plots: coverage against Eq. (1), route availability, time CDFs, missed targets.
 
 Each function returns a matplotlib Figure and, given ``path``, also saves it (PNG at 150 dpi).
-The per-run records are those of ``swarmscout.simulate.simulate`` (see docs/dev/contracts.md).
+The per-run records are those of ``swarmscout.simulate`` (see docs/dev/contracts.md).
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ..errors import SwarmscoutError  # noqa: E402
+from ..paper.analytic import ideal_mobile  # noqa: E402
 from ..recording import Recording  # noqa: E402
 from ._common import COLORS, coverage_first_time, covered_fraction  # noqa: E402
 
@@ -45,7 +46,7 @@ def _as_list(recordings: Recording | Sequence[Recording]) -> list[Recording]:
 def ideal_coverage(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
     """Eq. (1), the ideal mobile network: ``1 - exp(-N (pi r^2 + 2 r E[V] t) / A)``.
 
-    Uses ``swarmscout.analytic.ideal_mobile`` when it is available, else the formula inline.
+    Uses :func:`swarmscout.paper.analytic.ideal_mobile`, else (should it refuse) the formula inline.
     """
     t = np.asarray(t, dtype=float)
     n, r, side = scenario["drones"], scenario["sensing_range"], scenario["area_side"]
@@ -53,12 +54,10 @@ def ideal_coverage(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
     if scenario.get("planner") == "static":
         ev = 0.0
     try:
-        from ..analytic import ideal_mobile
-
         out = np.asarray(ideal_mobile(t, n, sensing_range=r, mean_speed=ev, area_side=side), dtype=float)
         if out.shape == t.shape:
             return out
-    except (ImportError, TypeError, ValueError):
+    except (TypeError, ValueError):
         pass
     return 1.0 - np.exp(-n * (math.pi * r * r + 2.0 * r * ev * t) / (side * side))
 

@@ -26,7 +26,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..scenario import Scenario
 
-DEFAULT_ENGINE = "swarmscout.simulate:simulate"
+DEFAULT_ENGINE = "swarmscout.simulation:simulate"
 METADATA_KEY = b"swarmscout"
 TASK_FILE = re.compile(r"^p(\d+)_r(\d+)-(\d+)\.parquet$")
 

@@ -1,84 +1,44 @@
-"""The paper's Figures 3-6 (MODEL.md section 10) as data and as plots.
+"""The paper's Figures 3-6 (docs/model.md section 10) drawn from the aggregate table.
 
-One family of sweeps serves all four figures: for every number of drones ``N_m`` a sweep over
-``planner`` (coverage, connectivity, static) x ``comm_range`` (500, 1000, 2000 m), with the
-target durations of the Fig. 3 axis (50 .. 2500 s, step 50; they include the 300 s and 2400 s
-of Figs 4-6). The records of a run give the metrics for every ``t_d`` at once (MODEL.md section
-7), so the t_d axis costs nothing extra.
-
-Why one sweep per ``N_m``: ``--figure 3`` needs only ``N_m`` in {6, 26}, and a later full run
-reuses those folders. Each sweep lives in ``OUT/sweeps/N<NN>/`` and resumes like any
-:func:`swarmscout.sweep.sweep` folder; the joined aggregate table is ``OUT/aggregate.csv``.
+Each ``figureN(agg)`` returns a matplotlib Figure and a tidy table of every plotted value
+(columns :data:`DATA_COLUMNS`); :func:`write_figure` saves PNG, PDF and CSV.
 
 Reading of the paper. The coverage planner's neighbours are the drones within ``r_c``
-(MODEL.md section 5, default ``coverage_neighbor_range = "comm"``), so coverage-based detection
-depends on ``r_c`` too, and coverage-based notification certainly does ("the notification
-performance of the coverage-based model is limited by the transmission range"). The paper's
-text names ``r_c = {500, 1000, 2000}`` for Fig. 3 without saying whether the coverage curves
-are drawn per ``r_c``; we draw them per ``r_c`` (line style) in every figure, so nothing is
-hidden. The static network's detection does not depend on ``r_c`` (one simulated curve), its
-notification does (one curve per ``r_c`` in Fig. 5).
-
->>> sorted(reproduction_sweep(6, runs=10)["scenario"])
-['comm_range', 'drones', 'planner']
+(docs/model.md section 5, default ``coverage_neighbor_range = "comm"``), so coverage-based
+detection depends on ``r_c`` too, and coverage-based notification certainly does ("the
+notification performance of the coverage-based model is limited by the transmission range").
+The paper's text names ``r_c = {500, 1000, 2000}`` for Fig. 3 without saying whether the
+coverage curves are drawn per ``r_c``; we draw them per ``r_c`` (line style) in every figure, so
+nothing is hidden. The static network's detection does not depend on ``r_c`` (one simulated
+curve), its notification does (one curve per ``r_c`` in Fig. 5).
 """
 
 from __future__ import annotations
 
 import math
-import time
-from collections.abc import Callable, Iterable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pandas as pd
 
-from .errors import SwarmscoutError
+from ..errors import SwarmscoutError
+from .analytic import ideal_mobile, static_border_corrected, static_eq1
+from .grid import FIG3_DRONES, FIG4_TD, FIG56_TD, baseline_params
 
 if TYPE_CHECKING:  # pragma: no cover
     from matplotlib.figure import Figure
 
 __all__ = [
-    "COMM_RANGES",
-    "FIGURES",
-    "FULL_DRONES",
-    "FULL_TD",
-    "PLANNERS",
-    "QUICK_DRONES",
-    "QUICK_RUNS",
-    "QUICK_TD",
     "DATA_COLUMNS",
-    "ReproduceResult",
+    "FIGURE_FUNCTIONS",
     "figure3",
     "figure4",
     "figure5",
     "figure6",
-    "reproduce",
-    "reproduction_sweep",
-    "run_sweeps",
+    "write_figure",
 ]
-
-#: Planners drawn in the figures, in legend order.
-PLANNERS: tuple[str, ...] = ("coverage", "connectivity", "static")
-#: The paper's transmission ranges r_c (m).
-COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
-#: N_m grid of the full reproduction (MODEL.md section 10: every N_m from 2 to 50) [chosen].
-FULL_DRONES: tuple[int, ...] = tuple(range(2, 51))
-#: N_m grid of ``--quick``: keeps the values the paper names (6, 15, 26, 40).
-QUICK_DRONES: tuple[int, ...] = (2, 6, 10, 15, 20, 26, 33, 40, 50)
-#: t_d axis of Fig. 3 (s); includes the 300 s and 2400 s of Figs 4-6.
-FULL_TD: tuple[float, ...] = tuple(float(t) for t in range(50, 2501, 50))
-QUICK_TD: tuple[float, ...] = tuple(float(t) for t in range(100, 2501, 100))
-#: Runs per point: the paper's 2000, and ``--quick``'s.
-FULL_RUNS = 2000
-QUICK_RUNS = 400
-#: The fixed values of the figures (MODEL.md section 10).
-FIG3_DRONES: tuple[int, ...] = (6, 26)
-FIG4_TD: tuple[float, ...] = (300.0, 2400.0)
-FIG56_TD = 2400.0
-FIGURES: tuple[str, ...] = ("3", "4", "5", "6")
 
 #: Columns of every figure's CSV (long format: one row per plotted value).
 DATA_COLUMNS: tuple[str, ...] = (
@@ -108,96 +68,6 @@ METRIC_LABELS = {
 }
 TD_LABEL = r"Target duration $t_d$ (s)"
 N_LABEL = r"Number of drones $N_m$"
-
-
-# ------------------------------------------------------------------------------------------
-# The sweeps
-
-
-def reproduction_sweep(
-    drones: int,
-    runs: int = FULL_RUNS,
-    seed: int = 0,
-    target_durations: Sequence[float] = FULL_TD,
-    comm_ranges: Sequence[float] = COMM_RANGES,
-    planners: Sequence[str] = PLANNERS,
-    scenario: dict[str, Any] | None = None,
-) -> dict[str, Any]:
-    """The TOML-shaped sweep of one ``N_m``: planner x comm_range; ``scenario`` sets other fields
-    (default: none, every other field at MODEL.md's default)."""
-    fixed = dict(scenario or {})
-    clash = sorted(set(fixed) & {"planner", "drones", "comm_range"})
-    if clash:
-        raise SwarmscoutError(f"reproduce varies {', '.join(clash)} itself", "set other scenario fields only")
-    return {
-        "sweep": {
-            "name": f"reproduce-N{drones:02d}",
-            "runs": int(runs),
-            "seed": int(seed),
-            "target_durations": [float(t) for t in target_durations],
-        },
-        "scenario": {
-            "planner": list(planners),
-            "drones": int(drones),
-            "comm_range": [float(r) for r in comm_ranges],
-            **fixed,
-        },
-    }
-
-
-def run_sweeps(
-    drones: Iterable[int],
-    runs: int = FULL_RUNS,
-    seed: int = 0,
-    out: str | Path | None = None,
-    target_durations: Sequence[float] = FULL_TD,
-    backend: Any = "local",
-    progress: bool = True,
-    log: Callable[[str], None] | None = None,
-    scenario: dict[str, Any] | None = None,
-) -> pd.DataFrame:
-    """Run (or resume) the sweep of every ``N_m`` and return the joined aggregate table.
-
-    Columns: ``planner, drones, comm_range`` then :func:`swarmscout.metrics.summarize`'s. With
-    ``out``, sweep ``N`` writes ``OUT/sweeps/N<NN>/`` and the table is saved as
-    ``OUT/aggregate.csv`` and ``OUT/aggregate.parquet``.
-    """
-    from .executors import get_executor
-    from .sweep import sweep
-
-    drones = sorted({int(n) for n in drones})
-    executor = get_executor(backend)
-    own = executor is not backend
-    parts = []
-    try:
-        for i, n in enumerate(drones):
-            folder = Path(out) / "sweeps" / f"N{n:02d}" if out is not None else None
-            t0 = time.perf_counter()
-            res = sweep(
-                reproduction_sweep(n, runs=runs, seed=seed, target_durations=target_durations, scenario=scenario),
-                out=folder,
-                backend=executor,
-                progress=progress,
-            )
-            agg = res.aggregate.drop(columns=["point"])
-            agg.insert(1, "drones", n)
-            parts.append(agg)
-            if log is not None:
-                log(
-                    f"[{i + 1}/{len(drones)}] N_m = {n}: {len(res.sweep.points)} points x {runs} runs, "
-                    f"{res.tasks_run} tasks run, {res.tasks_skipped} resumed, {time.perf_counter() - t0:.1f} s"
-                )
-    finally:
-        if own:
-            executor.close()
-    table = pd.concat(parts, ignore_index=True)
-    table["comm_range"] = table["comm_range"].astype(float)
-    table = table.sort_values(["planner", "comm_range", "drones", "t_d"], kind="stable").reset_index(drop=True)
-    if out is not None:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        table.to_csv(Path(out) / "aggregate.csv", index=False)
-        table.to_parquet(Path(out) / "aggregate.parquet", index=False)
-    return table
 
 
 # ------------------------------------------------------------------------------------------
@@ -318,25 +188,9 @@ def _finish(fig, axes, legend_cols: int = 2) -> None:
             ax.tick_params(labelsize=7.5)
 
 
-def baseline_params(scenario: Any = None) -> dict[str, float]:
-    """The analytic curves' parameters (m, m/s) of a scenario (or of MODEL.md's defaults).
-
-    ``scenario``: a :class:`~swarmscout.scenario.Scenario`, a dict of fields, or None.
-    Eq. (1) uses the mean speed E[V] (V, or V_m / 2 for uniform speeds); the reachability bound
-    the maximum speed.
-    """
-    from .scenario import Scenario, make_scenario
-
-    sc = scenario if isinstance(scenario, Scenario) else make_scenario(dict(scenario or {}), source="baseline")
-    return {"sensing_range": float(sc.sensing_range), "mean_speed": float(sc.mean_speed),
-            "area_side": float(sc.area_side), "speed": float(sc.speed)}
-
-
 def _detect_panel(ax, agg: pd.DataFrame, rows: list[dict[str, Any]], figure: str, panel: str, x_axis: str,
                   fixed: dict[str, float], x_analytic: np.ndarray, base: dict[str, float]) -> None:
     """The p_detect curves of Figs 3-4: coverage and connectivity per r_c, ideal, static."""
-    from .analytic import ideal_mobile, static_border_corrected, static_eq1
-
     metric = "p_detect"
     for planner in ("coverage", "connectivity"):
         for rc in sorted(agg.loc[agg["planner"] == planner, "comm_range"].unique()):
@@ -397,7 +251,7 @@ def _detect_panel(ax, agg: pd.DataFrame, rows: list[dict[str, Any]], figure: str
 def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES, scenario: Any = None) -> tuple["Figure", pd.DataFrame]:
     """Fig. 3: p_detect vs t_d, one panel per N_m (6 and 26).
 
-    ``scenario``: the fields the sweeps were run with (for the analytic curves; default MODEL.md's).
+    ``scenario``: the fields the sweeps were run with (for the analytic curves; default docs/model.md's).
     """
     base = baseline_params(scenario)
     _check_table(agg)
@@ -478,7 +332,7 @@ def figure5(agg: pd.DataFrame, target_duration: float = FIG56_TD, scenario: Any 
     """Fig. 5: (a) p_notify_immediate (b) p_notify_later (c) p_notify vs N_m at t_d = 2400 s.
 
     The static network (simulated, per r_c) is drawn in (a) and (c); its later notification
-    is 0 by construction (MODEL.md section 9).
+    is 0 by construction (docs/model.md section 9).
     """
     return _vs_drones(agg, "5", ("p_notify_immediate", "p_notify_later", "p_notify"), target_duration,
                       static_in=("p_notify_immediate", "p_notify"), ylim=(0, 1.02))
@@ -510,101 +364,3 @@ def write_figure(fig: "Figure", data: pd.DataFrame, out: str | Path, name: str) 
     data.to_csv(paths[2], index=False)
     plt.close(fig)
     return paths
-
-
-# ------------------------------------------------------------------------------------------
-# Everything at once
-
-
-@dataclass
-class ReproduceResult:
-    """What :func:`reproduce` returns: the aggregate table, the files written, the claims."""
-
-    aggregate: pd.DataFrame
-    files: dict[str, list[Path]] = field(default_factory=dict)
-    claims: list[Any] = field(default_factory=list)
-    seconds: float = 0.0
-    out: Path | None = None
-
-
-def parse_figures(figure: str | Iterable[str]) -> list[str]:
-    """``"all"``, ``"3"``, ``"3,5"`` (or a list) -> the figure numbers, checked."""
-    items = [figure] if isinstance(figure, str) else list(figure)
-    parts = [p.strip() for item in items for p in str(item).split(",") if p.strip()]
-    if not parts or "all" in parts:
-        return list(FIGURES)
-    bad = [p for p in parts if p not in FIGURES]
-    if bad:
-        raise SwarmscoutError(f"--figure `{','.join(bad)}` is not a figure of the paper",
-                              "use 3, 4, 5, 6 or all (several: --figure 3,5)")
-    return sorted(set(parts), key=FIGURES.index)
-
-
-def drones_for(figures: Sequence[str], grid: Sequence[int]) -> list[int]:
-    """The N_m values the figures need: Fig. 3 only 6 and 26, the others the whole grid."""
-    need: set[int] = set()
-    for f in figures:
-        need |= set(FIG3_DRONES) if f == "3" else set(int(n) for n in grid)
-    return sorted(need)
-
-
-def reproduce(
-    figures: str | Iterable[str] = "all",
-    runs: int | None = None,
-    quick: bool = False,
-    out: str | Path | None = None,
-    seed: int = 0,
-    backend: Any = "local",
-    progress: bool = True,
-    drones: Sequence[int] | None = None,
-    target_durations: Sequence[float] | None = None,
-    log: Callable[[str], None] | None = None,
-    scenario: dict[str, Any] | None = None,
-) -> ReproduceResult:
-    """Run the sweeps the figures need, draw them, write PNG/PDF/CSV and check the claims.
-
-    Args:
-        figures: ``"all"`` or figure numbers (``"3"``, ``"3,5"``, ``["4", "6"]``).
-        runs: runs per point (default 2000, or :data:`QUICK_RUNS` with ``quick``).
-        quick: coarser N_m and t_d grids (:data:`QUICK_DRONES`, :data:`QUICK_TD`).
-        out: folder for the sweeps, tables and figures (default ``results/reproduce`` or
-            ``results/quick``).
-        seed: the seed of every sweep.
-        backend: sweep backend (``local``, ``dask`` or an Executor).
-        drones, target_durations: override the grids (for tests and custom runs).
-        log: called with one line per finished sweep and per written file.
-        scenario: other scenario fields for every sweep (a reading other than MODEL.md's
-            default, e.g. ``{"speed_model": "uniform"}``); use another ``out`` folder for it.
-    """
-    from .claims import check_claims
-    from .simulate import check_runs, check_seed
-
-    t0 = time.perf_counter()
-    figs = parse_figures(figures)
-    runs = check_runs(runs if runs is not None else (QUICK_RUNS if quick else FULL_RUNS), "--runs")
-    seed = check_seed(seed)
-    out = Path(out) if out is not None else Path("results/quick" if quick else "results/reproduce")
-    grid = list(drones) if drones is not None else list(QUICK_DRONES if quick else FULL_DRONES)
-    if any(isinstance(n, bool) or int(n) != n or n < 1 for n in grid) or not grid:
-        raise SwarmscoutError(f"drones: `{grid}` is not a list of whole numbers >= 1", "for example [2, 6, 26]")
-    tds = list(target_durations) if target_durations is not None else list(QUICK_TD if quick else FULL_TD)
-    needed_td = set(FIG4_TD) | {FIG56_TD} if set(figs) - {"3"} else set()
-    missing = [t for t in needed_td if not any(math.isclose(t, float(x)) for x in tds)]
-    tds = sorted(set(float(t) for t in tds) | set(missing))
-    need = drones_for(figs, grid)
-    if "3" in figs:
-        need = sorted(set(need) | set(FIG3_DRONES))
-    agg = run_sweeps(need, runs=runs, seed=seed, out=out, target_durations=tds, backend=backend,
-                     progress=progress, log=log, scenario=scenario)
-    result = ReproduceResult(aggregate=agg, out=out)
-    fig_dir = out / "figures"
-    for f in figs:
-        fig, data = FIGURE_FUNCTIONS[f](agg, scenario=scenario)
-        paths = write_figure(fig, data, fig_dir, f"fig{f}")
-        result.files[f] = paths
-        if log is not None:
-            for p in paths:
-                log(f"wrote {p}")
-    result.claims = check_claims(agg, scenario=scenario)
-    result.seconds = time.perf_counter() - t0
-    return result

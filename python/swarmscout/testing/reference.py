@@ -1,13 +1,13 @@
-"""A plain numpy implementation of the reference model (MODEL.md sections 2-8).
+"""A plain numpy implementation of the reference model (docs/model.md sections 2-8).
 
 This is the test oracle and the speed baseline of the Rust engine: written to be read
-next to MODEL.md, not to be fast. It vectorises over drones within one increment and
+next to docs/model.md, not to be fast. It vectorises over drones within one increment and
 loops over increments. Its random streams are its own (numpy's PCG64 seeded by
 ``SeedSequence([seed, run])``): it matches the engine in distribution, not run by run.
 
 Lengths are in metres, times in seconds, speeds in metres per second, angles in radians.
 
-Details MODEL.md leaves open, as read here:
+Details docs/model.md leaves open, as read here:
 
 - ``speed_model = uniform_per_decision``: speeds are redrawn at every decision time after
   t = 0, before the planner decides (so its predictions use the new speeds).
@@ -36,7 +36,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from .scenario import Scenario
+from ..scenario import Scenario
 
 __all__ = ["hop_counts", "reference_simulate", "reference_trajectory"]
 
@@ -194,7 +194,7 @@ def _first_entry(p0: FloatArray, p1: FloatArray, target: FloatArray, r: float) -
 
 
 # ------------------------------------------------------------------------------------------
-# planners (MODEL.md sections 5 and 6): new headings from one snapshot
+# planners (docs/model.md sections 5 and 6): new headings from one snapshot
 
 
 def _coverage_headings(s: Scenario, w: _World, pos: FloatArray, theta: FloatArray) -> FloatArray:

@@ -20,8 +20,11 @@ try:  # typer >= 0.20 vendors click
 except ImportError:  # pragma: no cover - older typer on plain click
     from click import exceptions as _cx  # type: ignore[no-redef]
 
-from . import __version__
-from .errors import SwarmscoutError
+from .._version import __version__
+from ..console import err_console, out_console
+from ..errors import SwarmscoutError
+from ..scenario import Scenario, check_durations, load_scenario, make_scenario, parse_assignments
+from . import bench, reproduce, study, sweep, viz
 
 app = typer.Typer(
     name="swarmscout",
@@ -38,8 +41,6 @@ DEFAULT_TD = "300,1200,2400"
 
 def fields_help() -> str:
     """Every scenario field with its default and description (for --help and `fields`)."""
-    from .scenario import Scenario
-
     lines = []
     for name, info in Scenario.model_fields.items():
         default = info.default
@@ -48,15 +49,11 @@ def fields_help() -> str:
 
 
 def parse_td(text: str) -> list[float]:
-    from .simulate import check_durations
-
     parts = [p for p in text.replace(" ", "").split(",") if p]
     return check_durations(parts)
 
 
-def build_scenario(path: Optional[Path], sets: Optional[list[str]]):
-    from .scenario import load_scenario, make_scenario, parse_assignments
-
+def build_scenario(path: Optional[Path], sets: Optional[list[str]]) -> Scenario:
     overrides = parse_assignments(sets)
     if path is not None:
         return load_scenario(path, **overrides)
@@ -69,6 +66,21 @@ SET_HELP = "Override a scenario field, FIELD=VALUE (repeatable); the names are t
 def _fields_epilog() -> str:
     # \b keeps click from rewrapping the list
     return "Scenario fields (TOML keys and --set names; lengths m, times s, speeds m/s):\n\n\b\n" + fields_help()
+
+
+def _print_version(value: bool) -> None:
+    if value:
+        print(__version__)
+        raise typer.Exit()
+
+
+@app.callback()
+def _options(
+    version: bool = typer.Option(
+        False, "--version", help="Print the swarmscout version and exit.", callback=_print_version, is_eager=True
+    ),
+) -> None:
+    pass
 
 
 @app.command(epilog=_fields_epilog())
@@ -84,8 +96,9 @@ def run(
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Run Monte Carlo runs of one scenario and print the metrics per target duration."""
-    from .metrics import metrics_to_json, summarize
-    from .simulate import check_runs, check_seed, simulate
+    from ..metrics import metrics_to_json, summarize
+    from ..scenario import check_runs, check_seed
+    from ..simulation import simulate
 
     runs = check_runs(runs)
     seed = check_seed(seed)
@@ -97,7 +110,7 @@ def run(
         sc, runs, seed, threads=threads, progress=not quiet and not as_json, target_durations=durations
     )
     if out is not None:
-        from .io import write_records
+        from ..io import write_records
 
         write_records(records, out, scenario=sc, seed=seed)
     summary = summarize(records, durations)
@@ -112,8 +125,6 @@ def run(
         return
     print_summary(summary, title=f"{sc.planner}, {sc.drones} drones, r_c = {sc.comm_range:g} m, {runs} runs, seed {seed}")
     if out is not None:
-        from .console import err_console
-
         err_console().print(f"records written to {out}")
 
 
@@ -128,8 +139,7 @@ def _fmt(v: float, lo: float, hi: float, prob: bool) -> str:
 def print_summary(summary: Any, title: str) -> None:
     from rich.table import Table
 
-    from .console import out_console
-    from .metrics import METRICS
+    from ..metrics import METRICS
 
     units = {m: "" if m.startswith("p_") else " (s)" for m in METRICS}
     table = Table(title=title, title_justify="left")
@@ -151,9 +161,9 @@ def fields() -> None:
 @app.command()
 def planners() -> None:
     """List the planners built into the engine."""
-    from .simulate import _core
+    from ..engine import planners as engine_planners
 
-    for name in _core().planners():
+    for name in engine_planners():
         print(name)
 
 
@@ -163,26 +173,11 @@ def version() -> None:
     print(__version__)
 
 
-def _register_features() -> None:
-    """Feature modules add their commands; a missing optional module is skipped."""
-    import importlib
-
-    for name in ("cli_sweep", "cli_viz", "cli_reproduce", "cli_bench", "cli_study"):
-        try:
-            mod = importlib.import_module(f"swarmscout.{name}")
-        except ModuleNotFoundError as err:
-            if err.name == f"swarmscout.{name}":
-                continue
-            raise
-        mod.register(app)
-
-
-_register_features()
+for _feature in (sweep, viz, reproduce, bench, study):  # each module adds its commands
+    _feature.register(app)
 
 
 def _print_error(message: str) -> None:
-    from .console import err_console
-
     err_console().print(f"[bold red]error:[/] {message}", highlight=False, markup=True) if not os.environ.get(
         "NO_COLOR"
     ) else print(f"error: {message}", file=sys.stderr)
@@ -211,7 +206,3 @@ def main(argv: Optional[list[str]] = None) -> int:
             raise
         _print_error(escape(f"internal error: {type(err).__name__}: {err}") + "\n  hint: rerun with SWARMSCOUT_DEBUG=1 for the traceback, and please report it")
         return 3
-
-
-if __name__ == "__main__":
-    sys.exit(main())

@@ -1,25 +1,46 @@
-"""Runs a :class:`~swarmscout.sweep.Sweep`: plans tasks, resumes, runs, assembles the tables."""
+"""Runs a :class:`~swarmscout.sweeps.spec.Sweep`: plans tasks, resumes, runs, assembles the tables.
+
+:func:`sweep` (``swarmscout.sweep``) is the entry point; it returns a :class:`SweepResult`.
+"""
 
 from __future__ import annotations
 
 import sys
 import warnings
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable
+from typing import TYPE_CHECKING, Any, Callable, Mapping
 
-from .. import __version__
-from ..errors import EngineError, ResultsError
-from . import get_executor
-from .base import Executor
+from .._version import __version__
+from ..errors import EngineError, ResultsError, ScenarioError
+from .backends import Executor, get_executor
 from .progress import SweepProgress
+from .spec import DEFAULT_TASK_RUNS, Sweep, as_sweep
 from .store import ResultsFolder
-from .task import TaskSpec, read_task_frame, run_task
+from .tasks import TaskSpec, read_task_frame, run_task
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-    from ..sweep import Sweep, SweepResult
+__all__ = ["SweepResult", "assemble", "plan_tasks", "run_sweep", "sweep"]
+
+
+@dataclass
+class SweepResult:
+    """What :func:`sweep` returns.
+
+    ``records``: one row per run (per run and t_d when ``target_start = "uniform"``), columns
+    ``point``, the varied fields, then the engine's columns (docs/dev/contracts.md), sorted by
+    point and run. ``aggregate``: :func:`swarmscout.metrics.summarize` per point, one row per
+    (point, t_d), with ``point`` and the varied fields first.
+    """
+
+    sweep: Sweep
+    records: "pd.DataFrame"
+    aggregate: "pd.DataFrame"
+    out: Path | None = None
+    tasks_run: int = 0
+    tasks_skipped: int = 0
 
 
 def plan_tasks(runs: int, task_runs: int, done: list[tuple[int, int]]) -> list[tuple[int, int]]:
@@ -139,9 +160,7 @@ def run_sweep(
     progress: bool = True,
     engine: Callable[..., Any] | str | None = None,
 ) -> "SweepResult":
-    """Run (or resume) ``sw``; see :func:`swarmscout.sweep.sweep`."""
-    from ..sweep import SweepResult
-
+    """Run (or resume) ``sw``; see :func:`sweep`."""
     folder = ResultsFolder(out, sw).open(task_runs) if out is not None else None
     try:
         done = folder.finished() if folder is not None else {}
@@ -179,3 +198,49 @@ def run_sweep(
     finally:
         if folder is not None:
             folder.close()
+
+
+def sweep(
+    sweep_or_path: "Sweep | Mapping[str, Any] | str | Path",
+    runs: int | None = None,
+    seed: int | None = None,
+    out: str | Path | None = None,
+    backend: "str | Executor" = "local",
+    task_runs: int | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    address: str | None = None,
+    progress: bool = True,
+    engine: Callable[..., Any] | str | None = None,
+) -> SweepResult:
+    """Run every point of a sweep and return the per-run and aggregate tables.
+
+    Args:
+        sweep_or_path: a :class:`Sweep`, a TOML-shaped dict or the path of a sweep file.
+        runs, seed: override the sweep's ``runs`` / ``seed``.
+        out: results folder; finished tasks are kept there and a rerun resumes (see docs/scaling.md).
+        backend: ``"local"`` (default), ``"dask"``, ``"ray"`` or an :class:`~swarmscout.sweeps.backends.Executor`.
+        task_runs: runs per task (default: the sweep's ``task_runs``, else 250). Results do not
+            depend on it.
+        workers: local threads (``local``) or local worker processes (``dask`` without a scheduler).
+        scheduler: address of an existing Dask scheduler (``dask``).
+        address: address of an existing Ray cluster (``ray``).
+        progress: show a progress bar on stderr.
+        engine: the simulate function or ``"module:function"`` (default
+            ``swarmscout.simulation:simulate``); for tests and alternative engines.
+    """
+    sw = as_sweep(sweep_or_path, runs=runs, seed=seed)
+    size = task_runs if task_runs is not None else (sw.task_runs or DEFAULT_TASK_RUNS)
+    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
+        raise ScenarioError(f"task_runs: `{task_runs}` is not allowed", "task_runs must be a whole number >= 1")
+    return run_sweep(
+        sw,
+        out=Path(out) if out is not None else None,
+        backend=backend,
+        task_runs=size,
+        workers=workers,
+        scheduler=scheduler,
+        address=address,
+        progress=progress,
+        engine=engine,
+    )

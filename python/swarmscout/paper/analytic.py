@@ -1,4 +1,4 @@
-"""Analytic baselines of the model (docs: MODEL.md section 9).
+"""Analytic baselines of the model (docs/model.md section 9).
 
 Pure numpy; every function is vectorised over its array arguments. Lengths are in
 metres, times in seconds, speeds in metres per second, areas in square metres.

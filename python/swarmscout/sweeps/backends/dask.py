@@ -16,7 +16,7 @@ import logging
 import os
 from typing import Any, Callable, Iterator, Sequence, TypeVar
 
-from ..errors import EngineError, SwarmscoutError
+from ...errors import EngineError, SwarmscoutError
 from .base import Executor
 
 T = TypeVar("T")

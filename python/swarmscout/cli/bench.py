@@ -8,10 +8,11 @@ from typing import Optional
 
 import typer
 
+from ..console import err_console, out_console
+from ..errors import SwarmscoutError
+
 
 def _ints(text: str, name: str) -> tuple[int, ...]:
-    from .errors import SwarmscoutError
-
     try:
         vals = tuple(int(v) for v in text.split(",") if v.strip())
     except ValueError:
@@ -37,9 +38,7 @@ def register(app: typer.Typer) -> None:
         """Measure the engine: runs/s per planner and team size, against the numpy reference."""
         from rich.table import Table
 
-        from .bench import run_bench
-        from .console import err_console, out_console
-        from .errors import SwarmscoutError
+        from ..bench import run_bench
 
         if runs < 1 or repeats < 1:
             raise SwarmscoutError(f"runs `{runs}` and repeats `{repeats}` must be >= 1")
@@ -51,7 +50,7 @@ def register(app: typer.Typer) -> None:
             reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"), with_growth=plot is not None,
         )
         if plot:
-            from .bench import plot as draw
+            from ..bench import plot as draw
 
             draw(res, plot)
             err.print(f"plot written to {plot}")

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from ..errors import SwarmscoutError
+from ...errors import SwarmscoutError
 from .base import Executor
 
 BACKENDS = ("local", "dask", "ray")

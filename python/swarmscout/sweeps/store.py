@@ -22,14 +22,14 @@ import time
 from pathlib import Path
 from typing import IO, TYPE_CHECKING, Any
 
-from .. import __version__
+from .._version import __version__
 from ..errors import ResultsError
-from .task import parse_task_file_name, read_task_metadata, write_bytes_atomic, write_table_atomic
+from .tasks import parse_task_file_name, read_task_metadata, write_bytes_atomic, write_table_atomic
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-    from ..sweep import Sweep
+    from .spec import Sweep
 
 MANIFEST = "manifest.json"
 

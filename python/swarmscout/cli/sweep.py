@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Optional
 
 import typer
 
-from .errors import SwarmscoutError
+from ..errors import SwarmscoutError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -67,7 +67,7 @@ def register(app: typer.Typer) -> None:
         """Run every combination of a sweep; write per-run and aggregate tables to --out."""
         from rich.console import Console
 
-        from .sweep import sweep
+        from ..sweeps import sweep
 
         if backend not in ("local", "dask", "ray"):
             raise SwarmscoutError(f"--backend `{backend}` is unknown", "use local, dask or ray")

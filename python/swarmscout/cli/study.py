@@ -7,6 +7,9 @@ from typing import Optional
 
 import typer
 
+from ..console import err_console, out_console
+from ..scenario import check_runs, check_seed
+
 
 def register(app: typer.Typer) -> None:
     study_app = typer.Typer(help="Studies beyond the paper.", no_args_is_help=True)
@@ -24,9 +27,7 @@ def register(app: typer.Typer) -> None:
         """Which planner maximises mission success, and the best hybrid weight w, per N_m, r_c, t_d."""
         from rich.table import Table
 
-        from .console import err_console, out_console
-        from .simulate import check_runs, check_seed
-        from .study import DRONES, COMM_RANGES, QUICK, WEIGHTS, run_study, write_figures
+        from ..paper.study import COMM_RANGES, DRONES, QUICK, WEIGHTS, run_study, write_figures
 
         seed = check_seed(seed)
         kw = dict(drones=DRONES, comm_ranges=COMM_RANGES, weights=WEIGHTS)

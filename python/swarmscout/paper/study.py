@@ -17,6 +17,8 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
+from ..metrics import summarize
+from ..sweeps import sweep
 
 DRONES: tuple[int, ...] = (6, 10, 15, 26, 40)
 COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
@@ -52,8 +54,6 @@ def run_study(
     progress: bool = True,
 ) -> StudyResult:
     """Run the study's two sweeps (resumable under ``out``) and compare the planners."""
-    from .sweep import sweep
-
     out_path = Path(out) if out is not None else None
     common = {"drones": list(drones), "comm_range": list(comm_ranges)}
     sweeps = {
@@ -83,8 +83,6 @@ def run_study(
 
 
 def summarize_labels(records: pd.DataFrame, target_durations: Sequence[float]) -> pd.DataFrame:
-    from .metrics import summarize
-
     rows = []
     for (label, n, rc), g in records.groupby(["label", "drones", "comm_range"], sort=True):
         s = summarize(g, list(target_durations))

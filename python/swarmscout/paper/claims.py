@@ -1,4 +1,4 @@
-"""The paper's claims (MODEL.md section 11) as checks over the reproduction's aggregate table.
+"""The paper's claims (docs/model.md section 11) as checks over the reproduction's aggregate table.
 
 Each claim is split into the statements it makes; each statement is measured on the table
 (columns ``planner, drones, comm_range, t_d`` and the metrics of :mod:`swarmscout.metrics`) and
@@ -20,6 +20,9 @@ from typing import Any
 
 import numpy as np
 import pandas as pd
+
+from .analytic import ideal_mobile, reachability_bound
+from .grid import baseline_params
 
 __all__ = ["CLAIMS", "Check", "Claim", "check_claims", "claims_frame", "claims_markdown", "combine"]
 
@@ -65,7 +68,7 @@ class Check:
 
 @dataclass
 class Claim:
-    """One claim of MODEL.md section 11 with its checks and overall verdict."""
+    """One claim of docs/model.md section 11 with its checks and overall verdict."""
 
     number: int
     text: str
@@ -187,8 +190,6 @@ def _unchecked(statement: str, what: str) -> Check:
 
 
 def _claim1(t: _Table) -> Claim:
-    from .analytic import ideal_mobile
-
     c = Claim(1, CLAIMS[1])
     ns = [n for n in (6, 26) if n in t.drones("coverage")]
     rcs = t.ranges("coverage")
@@ -315,8 +316,6 @@ def _claim2(t: _Table) -> Claim:
 
 
 def _claim3(t: _Table) -> Claim:
-    from .analytic import reachability_bound
-
     c = Claim(3, CLAIMS[3])
     ns = t.drones("coverage")
     if not ns or not t.has_td(300.0):
@@ -558,13 +557,11 @@ CHECKERS: dict[int, Callable[[_Table], Claim]] = {
 
 
 def check_claims(aggregate: pd.DataFrame, scenario: Any = None) -> list[Claim]:
-    """Every claim of MODEL.md section 11 checked on the aggregate table (see the module doc).
+    """Every claim of docs/model.md section 11 checked on the aggregate table (see the module doc).
 
-    ``scenario``: the fields the sweeps were run with, if not MODEL.md's defaults (a dict or a
+    ``scenario``: the fields the sweeps were run with, if not docs/model.md's defaults (a dict or a
     Scenario); the analytic baselines (Eq. (1), the reachability bound) are computed for it.
     """
-    from .reproduce import baseline_params
-
     t = _Table(aggregate, baseline_params(scenario))
     return [fn(t) for fn in CHECKERS.values()]
 

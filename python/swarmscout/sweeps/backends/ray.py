@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Any, Callable, Iterator, Sequence, TypeVar
 
-from ..errors import SwarmscoutError
+from ...errors import SwarmscoutError
 from .base import Executor
 
 T = TypeVar("T")

@@ -29,8 +29,9 @@ launch headings, ...) are therefore shared between points wherever the scenarios
 alike: the planners are compared on the same targets, which narrows the confidence interval of
 their *difference*. Change ``seed`` to get independent replications.
 
-:func:`sweep` runs every point (see :mod:`swarmscout.executors` for the backends) and returns a
-:class:`SweepResult`; with ``out=DIR`` it writes resumable results (see ``docs/scaling.md``).
+:func:`swarmscout.sweep` (:mod:`swarmscout.sweeps.runner`) runs every point (see
+:mod:`swarmscout.sweeps.backends` for the backends) and returns a ``SweepResult``; with
+``out=DIR`` it writes resumable results (see ``docs/scaling.md``).
 """
 
 from __future__ import annotations
@@ -41,15 +42,10 @@ import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, Callable, Mapping
+from typing import Any, Mapping
 
-from .errors import ScenarioError
-from .scenario import Scenario, field_names, make_scenario, read_toml
-
-if TYPE_CHECKING:  # pragma: no cover
-    import pandas as pd
-
-    from .executors import Executor
+from ..errors import ScenarioError
+from ..scenario import Scenario, field_names, make_scenario, read_toml
 
 #: Keys allowed in the ``[sweep]`` table.
 SWEEP_KEYS = ("name", "runs", "seed", "target_durations", "task_runs")
@@ -221,18 +217,8 @@ def _check_axis(name: str, values: list[Any], where: str, source: str) -> list[A
     return list(values)
 
 
-def parse_sweep(data: Mapping[str, Any], source: str = "sweep") -> Sweep:
-    """Validate a TOML-shaped sweep dict into a :class:`Sweep` (points expanded and checked).
-
-    Raises :class:`ScenarioError` naming the table, field and value; for a value that is bad
-    only in combination, the message names the point and its varied values.
-    """
-    unknown = [k for k in data if k not in ("sweep", "scenario", "zip")]
-    if unknown:
-        raise ScenarioError(
-            f"invalid sweep ({source}): unknown top-level table `{unknown[0]}`",
-            "a sweep file has a [sweep] table, a [scenario] table and optional [[zip]] tables",
-        )
+def _parse_settings(data: Mapping[str, Any], source: str) -> tuple[str, int, int, int | None, tuple[float, ...]]:
+    """The ``[sweep]`` table: (name, runs, seed, task_runs, target durations), checked."""
     settings = data.get("sweep", {})
     if not isinstance(settings, dict):
         raise ScenarioError(f"invalid sweep ({source}): `sweep` must be a table", "write a [sweep] table")
@@ -253,7 +239,13 @@ def parse_sweep(data: Mapping[str, Any], source: str = "sweep") -> Sweep:
     name = settings.get("name", Path(source).stem if source.endswith(".toml") else "sweep")
     if not isinstance(name, str):
         raise ScenarioError(f"invalid sweep ({source}): sweep.name: `{name}` is not a string")
+    return name, runs, seed, task_runs, durations
 
+
+def _parse_scenario_table(
+    data: Mapping[str, Any], source: str
+) -> tuple[dict[str, Any], dict[str, Any], dict[str, list[Any]]]:
+    """The ``[scenario]`` table, split into (table, fixed values, varied axes)."""
     table = data.get("scenario", {})
     if not isinstance(table, dict):
         raise ScenarioError(f"invalid sweep ({source}): `scenario` must be a table", "write a [scenario] table")
@@ -268,39 +260,47 @@ def parse_sweep(data: Mapping[str, Any], source: str = "sweep") -> Sweep:
             )
         else:
             fixed[k] = v
+    return table, fixed, axes
 
+
+def _parse_zip(z: Any, where: str, taken: set[str], source: str) -> dict[str, list[Any]]:
+    """One ``[[zip]]`` table: equally long lists of fields not set elsewhere (added to ``taken``)."""
+    if not isinstance(z, dict) or not z:
+        raise ScenarioError(f"invalid sweep ({source}): {where} must be a non-empty table of lists")
+    group: dict[str, list[Any]] = {}
+    for k, v in z.items():
+        if not isinstance(v, list):
+            raise ScenarioError(
+                f"invalid sweep ({source}): {where}.{k}: `{v}` is not a list",
+                "every field of a [[zip]] table is a list; fixed values go in [scenario]",
+            )
+        if k in taken:
+            raise ScenarioError(
+                f"invalid sweep ({source}): {where}.{k} is set twice (also in [scenario] or another [[zip]])"
+            )
+        taken.add(k)
+        group[k] = _check_axis(k, v, where, source)
+    lengths = {k: len(v) for k, v in group.items()}
+    if len(set(lengths.values())) != 1:
+        raise ScenarioError(
+            f"invalid sweep ({source}): {where}: paired lists differ in length {lengths}",
+            "the lists of one [[zip]] table are paired element by element and must be equally long",
+        )
+    return group
+
+
+def _parse_zips(data: Mapping[str, Any], table: dict[str, Any], source: str) -> list[dict[str, list[Any]]]:
+    """Every ``[[zip]]`` table, in order."""
     raw_zips = data.get("zip", [])
     if isinstance(raw_zips, dict):
         raw_zips = [raw_zips]
     if not isinstance(raw_zips, list):
         raise ScenarioError(f"invalid sweep ({source}): `zip` must be [[zip]] tables")
-    zips: list[dict[str, list[Any]]] = []
     taken = set(table)
-    for i, z in enumerate(raw_zips):
-        where = f"zip[{i}]"
-        if not isinstance(z, dict) or not z:
-            raise ScenarioError(f"invalid sweep ({source}): {where} must be a non-empty table of lists")
-        group: dict[str, list[Any]] = {}
-        for k, v in z.items():
-            if not isinstance(v, list):
-                raise ScenarioError(
-                    f"invalid sweep ({source}): {where}.{k}: `{v}` is not a list",
-                    "every field of a [[zip]] table is a list; fixed values go in [scenario]",
-                )
-            if k in taken:
-                raise ScenarioError(
-                    f"invalid sweep ({source}): {where}.{k} is set twice (also in [scenario] or another [[zip]])"
-                )
-            taken.add(k)
-            group[k] = _check_axis(k, v, where, source)
-        lengths = {k: len(v) for k, v in group.items()}
-        if len(set(lengths.values())) != 1:
-            raise ScenarioError(
-                f"invalid sweep ({source}): {where}: paired lists differ in length {lengths}",
-                "the lists of one [[zip]] table are paired element by element and must be equally long",
-            )
-        zips.append(group)
+    return [_parse_zip(z, f"zip[{i}]", taken, source) for i, z in enumerate(raw_zips)]
 
+
+def _check_fixed_fields(fixed: dict[str, Any], source: str) -> None:
     for k, v in fixed.items():
         if k not in field_names():
             close = [f for f in field_names() if f.startswith(k[:3])]
@@ -308,6 +308,24 @@ def parse_sweep(data: Mapping[str, Any], source: str = "sweep") -> Sweep:
                 f"invalid sweep ({source}): scenario: unknown field `{k}` (value `{v}`)",
                 "known fields: " + ", ".join(close or field_names()),
             )
+
+
+def parse_sweep(data: Mapping[str, Any], source: str = "sweep") -> Sweep:
+    """Validate a TOML-shaped sweep dict into a :class:`Sweep` (points expanded and checked).
+
+    Raises :class:`ScenarioError` naming the table, field and value; for a value that is bad
+    only in combination, the message names the point and its varied values.
+    """
+    unknown = [k for k in data if k not in ("sweep", "scenario", "zip")]
+    if unknown:
+        raise ScenarioError(
+            f"invalid sweep ({source}): unknown top-level table `{unknown[0]}`",
+            "a sweep file has a [sweep] table, a [scenario] table and optional [[zip]] tables",
+        )
+    name, runs, seed, task_runs, durations = _parse_settings(data, source)
+    table, fixed, axes = _parse_scenario_table(data, source)
+    zips = _parse_zips(data, table, source)
+    _check_fixed_fields(fixed, source)
 
     points = _expand(fixed, axes, zips, source)
     varied = set(axes) | {k for z in zips for k in z}
@@ -384,74 +402,3 @@ def as_sweep(sweep_or_path: "Sweep | Mapping[str, Any] | str | Path", runs: int 
         data["sweep"] = settings
         return parse_sweep(data, source="sweep (dict)")
     return load_sweep(sweep_or_path, runs=runs, seed=seed)
-
-
-# ------------------------------------------------------------------------------------------
-# Running
-
-
-@dataclass
-class SweepResult:
-    """What :func:`sweep` returns.
-
-    ``records``: one row per run (per run and t_d when ``target_start = "uniform"``), columns
-    ``point``, the varied fields, then the engine's columns (docs/dev/contracts.md), sorted by
-    point and run. ``aggregate``: :func:`swarmscout.metrics.summarize` per point, one row per
-    (point, t_d), with ``point`` and the varied fields first.
-    """
-
-    sweep: Sweep
-    records: "pd.DataFrame"
-    aggregate: "pd.DataFrame"
-    out: Path | None = None
-    tasks_run: int = 0
-    tasks_skipped: int = 0
-
-
-def sweep(
-    sweep_or_path: "Sweep | Mapping[str, Any] | str | Path",
-    runs: int | None = None,
-    seed: int | None = None,
-    out: str | Path | None = None,
-    backend: "str | Executor" = "local",
-    task_runs: int | None = None,
-    workers: int | None = None,
-    scheduler: str | None = None,
-    address: str | None = None,
-    progress: bool = True,
-    engine: Callable[..., Any] | str | None = None,
-) -> SweepResult:
-    """Run every point of a sweep and return the per-run and aggregate tables.
-
-    Args:
-        sweep_or_path: a :class:`Sweep`, a TOML-shaped dict or the path of a sweep file.
-        runs, seed: override the sweep's ``runs`` / ``seed``.
-        out: results folder; finished tasks are kept there and a rerun resumes (see docs/scaling.md).
-        backend: ``"local"`` (default), ``"dask"``, ``"ray"`` or an :class:`~swarmscout.executors.Executor`.
-        task_runs: runs per task (default: the sweep's ``task_runs``, else 250). Results do not
-            depend on it.
-        workers: local threads (``local``) or local worker processes (``dask`` without a scheduler).
-        scheduler: address of an existing Dask scheduler (``dask``).
-        address: address of an existing Ray cluster (``ray``).
-        progress: show a progress bar on stderr.
-        engine: the simulate function or ``"module:function"`` (default
-            ``swarmscout.simulate:simulate``); for tests and alternative engines.
-    """
-    from .executors.runner import run_sweep
-
-    sw = as_sweep(sweep_or_path, runs=runs, seed=seed)
-    size = task_runs if task_runs is not None else (sw.task_runs or DEFAULT_TASK_RUNS)
-    if isinstance(size, bool) or not isinstance(size, int) or size < 1:
-        raise ScenarioError(f"task_runs: `{task_runs}` is not allowed", "task_runs must be a whole number >= 1")
-    return run_sweep(
-        sw,
-        out=Path(out) if out is not None else None,
-        backend=backend,
-        task_runs=size,
-        workers=workers,
-        scheduler=scheduler,
-        address=address,
-        progress=progress,
-        engine=engine,
-    )
-

@@ -1,0 +1,95 @@
+"""``swarmscout reproduce``: the paper's Figures 3-6 and a summary of its claims."""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+from typing import Any, Optional
+
+import typer
+
+from ..errors import SwarmscoutError
+from ..scenario import make_scenario, parse_assignments
+
+BACKENDS = ("local", "dask")
+
+
+def _check_options(backend: str, runs: Optional[int]) -> None:
+    if backend not in BACKENDS:
+        raise SwarmscoutError(f"--backend `{backend}` is not supported by reproduce", "use local or dask")
+    if runs is not None and (isinstance(runs, bool) or runs < 1):
+        raise SwarmscoutError(f"--runs: `{runs}` is not allowed", "--runs must be a whole number >= 1, e.g. 2000")
+
+
+def _check_out(out: Optional[Path]) -> None:
+    if out is not None and out.exists() and not out.is_dir():
+        raise SwarmscoutError(f"--out: `{out}` is a file", "give a folder path with --out")
+
+
+def reproduce_command(
+    figure: str = typer.Option("all", "--figure", help="Which figure: 3, 4, 5, 6 or all (several: 3,5)."),
+    runs: Optional[int] = typer.Option(
+        None, "--runs", help="Monte Carlo runs per point (default 2000 as in the paper; 400 with --quick)."
+    ),
+    quick: bool = typer.Option(
+        False, "--quick", help="Fewer runs and a coarser N_m / t_d grid: about a minute on a 2-core machine."
+    ),
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Results folder (default results/reproduce, or results/quick); rerun to resume."
+    ),
+    seed: int = typer.Option(0, "--seed", help="Seed of every sweep (integer >= 0)."),
+    backend: str = typer.Option("local", "--backend", help="Where the sweeps run: local or dask."),
+    set_: Optional[list[str]] = typer.Option(
+        None, "--set", help="Another reading for every sweep, FIELD=VALUE (repeatable), e.g. speed_model=uniform; "
+        "use another --out folder for it."
+    ),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bars or messages on stderr."),
+) -> None:
+    """Run the sweeps of the paper's Figures 3-6, write PNG, PDF and CSV per figure, check the claims."""
+    from ..paper.grid import parse_figures
+    from ..paper.reproduce import reproduce
+
+    _check_options(backend, runs)
+    figures = parse_figures(figure)
+    overrides = parse_assignments(set_)
+    if overrides:
+        make_scenario(overrides, source="--set")  # a bad field or value fails here, before any run
+    _check_out(out)
+
+    def log(msg: str) -> None:
+        if not quiet:
+            print(msg, file=sys.stderr)
+
+    t0 = time.perf_counter()
+    res = reproduce(
+        figures, runs=runs, quick=quick, out=out, seed=seed, backend=backend, progress=not quiet, log=log,
+        scenario=overrides or None,
+    )
+    wall = time.perf_counter() - t0
+    _print_result(res, wall)
+
+
+def _print_result(res: Any, wall: float) -> None:
+    """The files written, the claims' verdicts and the wall time, on stdout."""
+    from ..paper.claims import claims_frame
+
+    for f, paths in res.files.items():
+        for p in paths:
+            print(f"fig{f}: {p}")
+    print(f"aggregate: {res.out / 'aggregate.csv'}")
+    frame = claims_frame(res.claims)
+    claims_csv = res.out / "claims.csv"
+    frame.to_csv(claims_csv, index=False)
+    print(f"claims: {claims_csv}")
+    print(f"\nThe paper's claims (docs/model.md section 11), {res.aggregate['runs'].max()} runs per point:")
+    for c in res.claims:
+        print(f"  {c.number}. {c.verdict:>13}: {c.text}")
+        for k in c.checks:
+            print(f"       - {k.statement}: {k.verdict}. {k.reason}")
+    print(f"done in {wall:.1f} s")
+
+
+def register(app: typer.Typer) -> None:
+    """Add the ``reproduce`` command to the swarmscout CLI."""
+    app.command("reproduce")(reproduce_command)

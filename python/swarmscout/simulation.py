@@ -1,0 +1,149 @@
+"""Monte Carlo runs of a scenario in the Rust engine.
+
+>>> from swarmscout import Scenario, simulate
+>>> df = simulate(Scenario(drones=4, mission_time=100), runs=3, seed=1)
+>>> list(df.columns)
+['run', 't_start', 'target_x', 'target_y', 't_detect', 'detector', 'immediate', 't_notify', 'hops', 'target', 't_false_notify']
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from typing import Any
+
+import pandas as pd
+
+from . import engine
+from .console import err_console
+from .engine import RECORD_COLUMNS
+from .errors import ScenarioError
+from .planners import run_python_planner
+from .scenario import Scenario, check_durations, check_runs, check_seed, make_scenario
+
+__all__ = ["RECORD_COLUMNS", "default_threads", "simulate"]
+
+
+def default_threads() -> int:
+    env = os.environ.get("SWARMSCOUT_THREADS")
+    if env:
+        try:
+            return max(0, int(env))
+        except ValueError:
+            raise ScenarioError(f"SWARMSCOUT_THREADS: `{env}` is not a whole number", "0 means all cores") from None
+    return 0
+
+
+def _call(scenario: Scenario, seed: int, first: int, count: int, threads: int, td: float | None) -> pd.DataFrame:
+    return engine.frame(engine.simulate(engine.engine_json(scenario), seed, first, count, threads, td))
+
+
+def _chunks(first: int, runs: int, size: int) -> list[tuple[int, int]]:
+    return [(a, min(size, first + runs - a)) for a in range(first, first + runs, size)]
+
+
+def _durations(scenario: Scenario, target_durations: Sequence[float] | None) -> list[float | None]:
+    """The t_d values to run: each of ``target_durations`` when the target's start depends on
+    t_d (``target_start = "uniform"``), else one pass (None) that serves every t_d."""
+    if scenario.target_start != "uniform":
+        return [None]
+    if target_durations is None:
+        raise ScenarioError(
+            "target_start: `uniform` draws the start in [0, T - t_d], so the target durations are needed",
+            "pass target_durations=[...] (CLI: --td)",
+        )
+    return list(check_durations(target_durations))
+
+
+def simulate(
+    scenario: Scenario | dict[str, Any],
+    runs: int,
+    seed: int = 0,
+    *,
+    first_run: int = 0,
+    threads: int | None = None,
+    progress: bool = False,
+    target_durations: Sequence[float] | None = None,
+    chunk_runs: int | None = None,
+    planner: Any = None,
+) -> pd.DataFrame:
+    """Run ``runs`` Monte Carlo runs (indices ``first_run ..``) and return one record per run.
+
+    Run ``k`` draws all its randomness from a stream derived from ``(seed, k)`` alone, so the
+    result does not depend on ``threads`` or ``chunk_runs``. Columns: see ``RECORD_COLUMNS``
+    and ``docs/model.md``. With ``target_start = "uniform"`` the target's start depends on
+    t_d, so ``target_durations`` is required and there is one row per (run, t_d), with a ``t_d``
+    column.
+
+    ``planner``: a planner written in Python (a ``swarmscout.planners.PythonPlanner``, an
+    object with ``decide(view)``, or a function ``decide(view) -> headings``; see
+    ``docs/planners.md``), run instead of the scenario's ``planner`` field, which should then
+    be ``"python"``. Such runs go one after the other on the calling thread (``threads`` is
+    ignored) and give the same records as a built-in planner would with the same decisions.
+    """
+    if not isinstance(scenario, Scenario):
+        scenario = make_scenario(dict(scenario))
+    if planner is None and scenario.planner == "python":
+        raise ScenarioError(
+            "planner: `python` names a planner written in Python, and none was given",
+            "pass it as simulate(scenario, ..., planner=obj) (docs/planners.md)",
+        )
+    runs = check_runs(runs)
+    seed = check_seed(seed)
+    first_run = check_seed(first_run) if first_run else 0
+    threads = default_threads() if threads is None else int(threads)
+    if threads < 0:
+        raise ScenarioError(f"threads: `{threads}` is not allowed", "0 means all cores; otherwise >= 1")
+    if chunk_runs is None:
+        chunk_runs = max(64, min(4096, runs // 50 + 1)) if progress else runs
+    chunks = _chunks(first_run, runs, max(1, int(chunk_runs)))
+
+    durations = _durations(scenario, target_durations)
+
+    parts: list[pd.DataFrame] = []
+    with _progress(progress, runs * len(durations), scenario) as advance:
+        for td in durations:
+            for a, count in chunks:
+                if planner is not None:  # a planner written in Python
+                    df = run_python_planner(scenario, planner, seed, a, count, td)
+                else:
+                    df = _call(scenario, seed, a, count, threads, td)
+                if td is not None:
+                    df["t_d"] = td
+                parts.append(df)
+                advance(count)
+    out = pd.concat(parts, ignore_index=True) if len(parts) > 1 else parts[0]
+    return out
+
+
+class _progress:
+    """A rich progress bar over runs (or nothing), usable as a context manager."""
+
+    def __init__(self, enabled: bool, total: int, scenario: Scenario) -> None:
+        self.enabled = enabled
+        self.total = total
+        self.label = f"{scenario.planner}, {scenario.drones} drones"
+        self._bar: Any = None
+
+    def __enter__(self):  # noqa: ANN204
+        if not self.enabled:
+            return lambda n: None
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self._bar = Progress(
+            TextColumn("{task.description}"),
+            BarColumn(),
+            MofNCompleteColumn(),
+            TextColumn("runs"),
+            TimeRemainingColumn(),
+            console=err_console(),
+            transient=True,
+        )
+        self._bar.start()
+        task = self._bar.add_task(self.label, total=self.total)
+        return lambda n: self._bar.advance(task, n)
+
+    def __exit__(self, *exc: object) -> None:
+        if self._bar is not None:
+            self._bar.stop()
+
