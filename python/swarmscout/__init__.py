@@ -3,7 +3,8 @@ report it to a base station over multi-hop radio links.
 
 The names users reach for first are here: :func:`simulate` (Monte Carlo runs),
 :func:`summarize` (metrics with intervals), :func:`record` (one run frame by frame),
-:func:`sweep` (every combination of a sweep), :class:`Scenario` and its loaders, the error
+:func:`sweep` (every combination of a sweep), :class:`Mission` (one run, steppable),
+:class:`Scenario` and its loaders, the error
 classes and ``__version__``. The callables are loaded on first use, so that ``import
 swarmscout`` (and the command line) stays quick.
 
@@ -23,12 +24,14 @@ from .scenario import Scenario, load_scenario, make_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     from .metrics import summarize
+    from .mission import Mission
     from .recording import record
     from .simulation import simulate
     from .sweeps import sweep
 
 #: The callables exported here, and the modules that define them (loaded on first access).
 _LAZY = {
+    "Mission": "swarmscout.mission",
     "record": "swarmscout.recording",
     "simulate": "swarmscout.simulation",
     "summarize": "swarmscout.metrics",
@@ -37,6 +40,7 @@ _LAZY = {
 
 __all__ = [
     "EngineError",
+    "Mission",
     "ResultsError",
     "Scenario",
     "ScenarioError",

@@ -14,6 +14,7 @@ records, one row per run, with the columns :data:`RECORD_COLUMNS`.
 from __future__ import annotations
 
 import json
+from functools import cache
 from typing import Any
 
 import numpy as np
@@ -21,8 +22,10 @@ import pandas as pd
 
 from .errors import EngineError, SwarmscoutError
 
+# also RECORD_COLUMNS, the record's column names, read from the engine on first use
 __all__ = [
-    "RECORD_COLUMNS",
+    "EngineMission",
+    "record_schema",
     "contact_time",
     "engine_json",
     "first_hit",
@@ -34,23 +37,6 @@ __all__ = [
     "simulate",
     "simulate_py",
 ]
-
-RECORD_COLUMNS = [
-    "run",
-    "t_start",
-    "target_x",
-    "target_y",
-    "t_detect",
-    "detector",
-    "immediate",
-    "t_notify",
-    "hops",
-    # realism options (docs/realism.md): which target of the run (0 unless `targets` > 1), and
-    # the first false notification of the BS from t_start (s; NaN if none)
-    "target",
-    "t_false_notify",
-]
-
 
 def _core() -> Any:
     """The compiled engine module, or an :class:`EngineError` saying how to build it."""
@@ -72,26 +58,36 @@ def engine_json(scenario: Any) -> str:
     return json.dumps(scenario.to_engine())
 
 
+@cache
+def record_schema() -> tuple[tuple[str, str, str], ...]:
+    """The record's columns as the engine defines them: ``(name, kind, description)``, kind
+    ``int``, ``optional_int`` (missing where the engine says -1), ``float`` or ``bool``."""
+    return tuple(tuple(c) for c in _core().record_columns())
+
+
+def __getattr__(name: str) -> Any:
+    # RECORD_COLUMNS is read from the engine on first use
+    if name == "RECORD_COLUMNS":
+        return [c[0] for c in record_schema()]
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def _column(raw: bytes, kind: str) -> Any:
+    if kind == "int":
+        return np.frombuffer(raw, dtype="<i8").astype(np.int64)
+    if kind == "optional_int":
+        values = np.frombuffer(raw, dtype="<i8").astype(np.int64)
+        return pd.arrays.IntegerArray(values, values < 0)
+    if kind == "float":
+        return np.frombuffer(raw, dtype="<f8").copy()
+    if kind == "bool":
+        return np.frombuffer(raw, dtype=np.uint8).astype(bool)
+    raise EngineError(f"the engine describes a record column of unknown kind `{kind}`")
+
+
 def frame(raw: dict[str, bytes]) -> pd.DataFrame:
     """The per-run records (columns :data:`RECORD_COLUMNS`) from the engine's raw columns."""
-    df = pd.DataFrame(
-        {
-            "run": np.frombuffer(raw["run"], dtype="<i8").astype(np.int64),
-            "t_start": np.frombuffer(raw["t_start"], dtype="<f8"),
-            "target_x": np.frombuffer(raw["target_x"], dtype="<f8"),
-            "target_y": np.frombuffer(raw["target_y"], dtype="<f8"),
-            "t_detect": np.frombuffer(raw["t_detect"], dtype="<f8"),
-            "detector": pd.array(np.frombuffer(raw["detector"], dtype="<i8"), dtype="Int64"),
-            "immediate": np.frombuffer(raw["immediate"], dtype=np.uint8).astype(bool),
-            "t_notify": np.frombuffer(raw["t_notify"], dtype="<f8"),
-            "hops": pd.array(np.frombuffer(raw["hops"], dtype="<i8"), dtype="Int64"),
-            "target": np.frombuffer(raw["target"], dtype="<i8").astype(np.int64),
-            "t_false_notify": np.frombuffer(raw["t_false_notify"], dtype="<f8"),
-        }
-    )
-    for col in ("detector", "hops"):
-        df.loc[df[col] < 0, col] = pd.NA
-    return df
+    return pd.DataFrame({name: _column(raw[name], kind) for name, kind, _ in record_schema()})
 
 
 def simulate(
@@ -161,3 +157,60 @@ def first_hit(
 def contact_time(dp: tuple[float, float], dv: tuple[float, float], range: float) -> float:
     """The link expiration time for relative position ``dp`` and relative velocity ``dv``."""
     return _core().contact_time(dp, dv, range)
+
+
+class EngineMission:
+    """The engine's steppable mission (``swarmscout._core.Mission``), with refusals as
+    :class:`EngineError`; :class:`swarmscout.Mission` is the user-facing wrapper."""
+
+    def __init__(
+        self, config_json: str, seed: int, run: int, target: int, target_duration: float | None, until_end: bool
+    ) -> None:
+        try:
+            self._m = _core().Mission(config_json, seed, run, target, target_duration, until_end)
+        except ValueError as err:
+            raise EngineError(f"the engine refused the mission: {err}") from None
+
+    def _call(self, name: str, *args: Any) -> Any:
+        try:
+            return getattr(self._m, name)(*args)
+        except ValueError as err:
+            raise EngineError(str(err)) from None
+        except RuntimeError as err:
+            raise EngineError(str(err)) from None
+
+    def step_increments(self, k: int) -> int:
+        return self._call("step_increments", k)
+
+    def step_decisions(self, k: int) -> int:
+        return self._call("step_decisions", k)
+
+    def run(self) -> None:
+        self._call("run")
+
+    @property
+    def done(self) -> bool:
+        return self._m.done
+
+    @property
+    def time(self) -> float:
+        return self._m.time
+
+    @property
+    def at_decision(self) -> bool:
+        return self._m.at_decision
+
+    def observe(self) -> dict[str, Any]:
+        return self._call("observe")
+
+    def planned_headings(self) -> bytes:
+        return self._call("planned_headings")
+
+    def due(self) -> bytes:
+        return self._call("due")
+
+    def set_headings(self, headings: list[float]) -> None:
+        self._call("set_headings", headings)
+
+    def record(self) -> dict[str, bytes]:
+        return self._call("record")
