@@ -186,10 +186,7 @@ def test_python_random_direction_matches_its_rust_twin():
 def _worked_example() -> str:
     text = DOCS.read_text()
     section = text.split("### Worked example", 1)[1]
-    code = re.search(r"```python\n(.*?)```", section, re.DOTALL).group(1)
-    # simulate() moved from the module swarmscout.simulate to the package (swarmscout.simulate);
-    # the docs (owned elsewhere) may still show the old import until they are updated
-    return code.replace("from swarmscout.simulate import simulate", "from swarmscout import simulate")
+    return re.search(r"```python\n(.*?)```", section, re.DOTALL).group(1)
 
 
 def test_the_worked_example_of_the_docs_runs_and_matches_coverage():

@@ -15,12 +15,12 @@ from __future__ import annotations
 
 import json
 from functools import cache
-from typing import Any
-
-import numpy as np
-import pandas as pd
+from typing import TYPE_CHECKING, Any
 
 from .errors import EngineError, SwarmscoutError
+
+if TYPE_CHECKING:  # pragma: no cover
+    import pandas as pd
 
 # also RECORD_COLUMNS, the record's column names, read from the engine on first use
 __all__ = [
@@ -73,6 +73,9 @@ def __getattr__(name: str) -> Any:
 
 
 def _column(raw: bytes, kind: str) -> Any:
+    import numpy as np
+    import pandas as pd
+
     if kind == "int":
         return np.frombuffer(raw, dtype="<i8").astype(np.int64)
     if kind == "optional_int":
@@ -87,6 +90,8 @@ def _column(raw: bytes, kind: str) -> Any:
 
 def frame(raw: dict[str, bytes]) -> pd.DataFrame:
     """The per-run records (columns :data:`RECORD_COLUMNS`) from the engine's raw columns."""
+    import pandas as pd
+
     return pd.DataFrame({name: _column(raw[name], kind) for name, kind, _ in record_schema()})
 
 
@@ -130,14 +135,30 @@ def record(
         raise EngineError(f"the engine refused the scenario: {err}") from None
 
 
+@cache
+def defaults() -> dict[str, Any]:
+    """The engine's default scenario (the paper's): the one source of every field's default."""
+    return json.loads(_core().default_config())
+
+
+@cache
+def _planner_names() -> tuple[str, ...]:
+    return tuple(_core().planners())
+
+
 def planners() -> list[str]:
     """The names of the planners built into the engine."""
-    return _core().planners()
+    return list(_planner_names())
+
+
+@cache
+def _planner_info(name: str) -> tuple[tuple[str, Any], ...]:
+    return tuple(_core().planner_info(name).items())
 
 
 def planner_info(name: str) -> dict[str, Any]:
-    """What the engine says of a built-in planner (e.g. ``reacts_to_detection``)."""
-    return _core().planner_info(name)
+    """What the engine says of a built-in planner: ``reacts_to_detection`` and ``static``."""
+    return dict(_planner_info(name))
 
 
 def hops_to_bs(

@@ -26,22 +26,15 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
+from . import engine
 from .errors import ScenarioError
 
-PlannerName = Literal[
-    "coverage", "connectivity", "static", "hybrid", "detect_then_deliver", "random_direction", "lawnmower"
-]
+#: The engine's default scenario (the paper's): every field below that the engine reads takes
+#: its default from here, so that the defaults exist once, in the engine.
+_D = engine.defaults()
 
-#: Planners implemented in the Rust engine. Later planners register here too (docs/planners.md).
-PLANNERS: tuple[str, ...] = (
-    "coverage",
-    "connectivity",
-    "static",
-    "hybrid",
-    "detect_then_deliver",
-    "random_direction",
-    "lawnmower",
-)
+#: Planners implemented in the Rust engine, as the engine lists them (docs/planners.md).
+PLANNERS: tuple[str, ...] = tuple(engine.planners())
 
 #: The `planner` value of a scenario whose planner is written in Python: such a scenario runs
 #: only as ``simulate(scenario, ..., planner=obj)`` (see :mod:`swarmscout.planners`).
@@ -58,7 +51,7 @@ class Scenario(BaseModel):
 
     # --- world and team [paper] -------------------------------------------------
     planner: str = Field(
-        "coverage",
+        _D["planner"],
         description="Path planner run by every drone: `coverage` (paper Fig. 1), "
         "`connectivity` (paper Fig. 2), `static` (drones placed uniformly at random, not moving), "
         "`hybrid` (a weighted blend of the first two, see hybrid_weight), `detect_then_deliver` "
@@ -66,24 +59,24 @@ class Scenario(BaseModel):
         "(no interaction), `lawnmower` (a boustrophedon sweep of one strip per drone), or `python` "
         "(a planner written in Python, passed as simulate(..., planner=obj)). See docs/planners.md.",
     )
-    drones: int = Field(26, ge=1, le=1_000_000, description="Number of drones N_m (count).")
-    area_side: float = Field(4000.0, gt=0, description="Side L of the square search area (m).")
-    mission_time: float = Field(2500.0, gt=0, description="Mission (travel) time T (s).")
+    drones: int = Field(_D["drones"], ge=1, le=1_000_000, description="Number of drones N_m (count).")
+    area_side: float = Field(_D["area_side"], gt=0, description="Side L of the square search area (m).")
+    mission_time: float = Field(_D["mission_time"], gt=0, description="Mission (travel) time T (s).")
     speed: float = Field(
-        5.0,
+        _D["speed"],
         gt=0,
         description="Drone speed V (m/s); with a `uniform*` speed model, the maximum V_m.",
     )
-    sensing_range: float = Field(500.0, gt=0, description="Sensing disc radius r (m).")
-    comm_range: float = Field(1000.0, gt=0, description="Drone-to-drone transmission range r_c (m).")
+    sensing_range: float = Field(_D["sensing_range"], gt=0, description="Sensing disc radius r (m).")
+    comm_range: float = Field(_D["comm_range"], gt=0, description="Drone-to-drone transmission range r_c (m).")
     bs_range: float | None = Field(
         None,
         gt=0,
         description="Drone-to-base-station link range r_bs (m); unset means equal to comm_range. [chosen]",
     )
-    decision_period: float = Field(2.0, gt=0, description="Decision (sensing) period t_s (s).")
+    decision_period: float = Field(_D["decision_period"], gt=0, description="Decision (sensing) period t_s (s).")
     time_step: float = Field(
-        0.1, gt=0, description="Time increment t_i (s); decision_period must be a whole number of them. [chosen]"
+        _D["time_step"], gt=0, description="Time increment t_i (s); decision_period must be a whole number of them. [chosen]"
     )
     altitude: float = Field(
         0.0,
@@ -94,94 +87,94 @@ class Scenario(BaseModel):
 
     # --- readings the paper leaves open [chosen] --------------------------------
     speed_model: Literal["fixed", "uniform", "uniform_per_decision"] = Field(
-        "fixed",
+        _D["speed_model"],
         description="`fixed`: every drone flies at `speed`; `uniform`: each drone draws its speed once "
         "from U[0, speed]; `uniform_per_decision`: redrawn at every decision. [chosen]",
     )
     initial_heading: Literal["uniform", "spread"] = Field(
-        "uniform",
+        _D["initial_heading"],
         description="Launch headings: `uniform` i.i.d. in [0, 2pi), or `spread` evenly 2pi/N apart "
         "with one random offset. [chosen]",
     )
     launch: Literal["bs", "uniform"] = Field(
-        "bs",
+        _D["launch"],
         description="Where the drones start: above the base station (`bs`, the paper), or spread "
         "uniformly at random over the area (`uniform`, a pre-deployed swarm). [chosen]",
     )
     boundary_rule: Literal["resample", "reflect"] = Field(
-        "resample",
+        _D["boundary_rule"],
         description="When the next step would leave the area: `resample` a uniform heading that stays "
         "inside (paper: 'a random direction toward A'), or `reflect` specularly. [chosen]",
     )
     boundary_resets_timer: bool = Field(
-        False, description="Whether a boundary turn restarts the drone's decision timer. [chosen]"
+        _D["boundary_resets_timer"], description="Whether a boundary turn restarts the drone's decision timer. [chosen]"
     )
     decision_every: Literal["period", "increment"] = Field(
-        "period",
+        _D["decision_every"],
         description="Planner decisions every `period` (t_s) or at every `increment` (t_i). [chosen]",
     )
     coverage_neighbor_range: Literal["comm", "sensing"] = Field(
-        "comm",
+        _D["coverage_neighbor_range"],
         description="Coverage planner: neighbours are the drones within comm_range (`comm`) or "
         "within sensing_range (`sensing`). [chosen]",
     )
     repulsion_gain: float = Field(
-        1.0, ge=0, description="Coverage planner: constant of the 1/d repulsion between drones (1/m). [chosen]"
+        _D["repulsion_gain"], ge=0, description="Coverage planner: constant of the 1/d repulsion between drones (1/m). [chosen]"
     )
     predict_moves: Literal["all", "neighbors"] = Field(
-        "all",
+        _D["predict_moves"],
         description="Connectivity planner: the routing tables R+ and R_next move `all` drones "
         "forward, or only the deciding drone and its current `neighbors` (Table I). [chosen]",
     )
     predict_boundary: Literal["straight", "clip"] = Field(
-        "straight",
+        _D["predict_boundary"],
         description="Connectivity planner: predicted positions run on `straight` lines, or are "
         "`clip`ped to the area. [chosen]",
     )
     next_hop_tie: Literal["nearest", "lowest_index"] = Field(
-        "nearest",
+        _D["next_hop_tie"],
         description="Routing: among neighbours one hop closer to the BS, the next hop is the "
         "`nearest` one or the one with the `lowest_index`. [chosen]",
     )
     last_contact_point: Literal["link_break", "neighbor_position"] = Field(
-        "link_break",
+        _D["last_contact_point"],
         description="Connectivity planner: the pull points to where neighbour j will be when the "
         "link breaks (`link_break`), or to j's current position (`neighbor_position`). [chosen]",
     )
     info: Literal["sensed", "component"] = Field(
-        "sensed",
+        _D["info"],
         description="Who knows of the target: only drones that `sensed` it, or also every drone "
         "connected to one that knows (`component`, store-carry-forward). [chosen]",
     )
     target_start: Literal["zero", "fixed", "uniform"] = Field(
-        "zero",
+        _D["target_start"],
         description="When the target appears: at t = 0 (`zero`), at `target_start_time` "
         "(`fixed`), or uniformly in [0, T - t_d] (`uniform`). Times are measured from it. [chosen]",
     )
     target_start_time: float = Field(
-        0.0, ge=0, description="Appearance time of the target with target_start = `fixed` (s). [chosen]"
+        _D["target_start_time"], ge=0, description="Appearance time of the target with target_start = `fixed` (s). [chosen]"
     )
     detection: Literal["exact", "increment_end"] = Field(
-        "exact",
+        _D["detection"],
         description="Detection instant: `exact` first entry of the sensing disc within an increment, "
         "or rounded up to the `increment_end`. [chosen]",
     )
     immediate_check: Literal["instant", "increment_end"] = Field(
-        "instant",
+        _D["immediate_check"],
         description="Immediate notification: a route at the detection `instant` (positions "
         "interpolated), or at the end of the detection increment. [chosen]",
     )
 
     # --- parameters of the planners beyond the paper (docs/planners.md) ----------------
     hybrid_weight: float = Field(
-        0.5,
+        _D["hybrid_weight"],
         ge=0,
         le=1,
         description="`hybrid` planner: weight w in [0, 1] of the coverage heading against the "
         "connectivity heading (dimensionless); 1 is exactly `coverage`, 0 exactly `connectivity`.",
     )
     random_turn_probability: float = Field(
-        0.0,
+        _D["random_turn_probability"],
         ge=0,
         le=1,
         description="`random_direction` planner: probability (per drone and decision) of turning to "
@@ -190,93 +183,93 @@ class Scenario(BaseModel):
 
     # --- realism options beyond the paper (docs/realism.md); defaults are the paper's model ---
     drone_speeds: list[float] | None = Field(
-        None,
+        _D["drone_speeds"],
         description="Heterogeneous team: the speed of each drone (m/s, one per drone, > 0); with a "
         "`uniform*` speed model, each drone's maximum. Unset: every drone uses `speed`. [realism]",
     )
     drone_sensing_ranges: list[float] | None = Field(
-        None,
+        _D["drone_sensing_ranges"],
         description="Heterogeneous team: the sensing range of each drone (m, one per drone, > 0). "
         "Unset: every drone uses `sensing_range`. The planners still use `sensing_range`. [realism]",
     )
     drone_comm_ranges: list[float] | None = Field(
-        None,
+        _D["drone_comm_ranges"],
         description="Heterogeneous team: the radio range of each drone (m, one per drone, > 0); two "
         "drones link within the smaller of their two ranges, the BS link uses `bs_range`. The "
         "planners still predict with `comm_range`. [realism]",
     )
     detection_model: Literal["disc", "probabilistic"] = Field(
-        "disc",
+        _D["detection_model"],
         description="`disc`: a drone within its sensing range detects the target at once (the paper); "
         "`probabilistic`: one look per drone and increment while within range, succeeding with "
         "p(d) = detection_p0 * exp(-detection_falloff * (d / r)^2). [realism]",
     )
     detection_p0: float = Field(
-        1.0, gt=0, le=1, description="Probabilistic detection: success probability of a look at distance 0. [realism]"
+        _D["detection_p0"], gt=0, le=1, description="Probabilistic detection: success probability of a look at distance 0. [realism]"
     )
     detection_falloff: float = Field(
-        0.0,
+        _D["detection_falloff"],
         ge=0,
         description="Probabilistic detection: k in p(d) = p0 exp(-k (d/r)^2) (dimensionless); "
         "p(r) = p0 e^-k at the edge of the range. [realism]",
     )
     false_alarm_rate: float = Field(
-        0.0,
+        _D["false_alarm_rate"],
         ge=0,
         description="False alarms per drone per second while the target is present (1/s); a drone "
         "with a false alarm reports a false target over its routes (record column t_false_notify). [realism]",
     )
     radio: Literal["disc", "log_distance", "probabilistic"] = Field(
-        "disc",
+        _D["radio"],
         description="Links used for notification: `disc` within the ranges (the paper); "
         "`log_distance` path loss with shadowing and a power threshold; `probabilistic` with link "
         "probability 1 / (1 + exp((d - range) / link_width)). Planners always predict with the disc. [realism]",
     )
-    tx_power_dbm: float = Field(20.0, description="Log-distance radio: transmit power P_t (dBm). [realism]")
+    tx_power_dbm: float = Field(_D["tx_power_dbm"], description="Log-distance radio: transmit power P_t (dBm). [realism]")
     path_loss_ref_db: float = Field(
-        40.0, description="Log-distance radio: path loss PL0 at the reference distance d0 (dB). [realism]"
+        _D["path_loss_ref_db"], description="Log-distance radio: path loss PL0 at the reference distance d0 (dB). [realism]"
     )
     path_loss_ref_distance: float = Field(
-        1.0, gt=0, description="Log-distance radio: reference distance d0 (m). [realism]"
+        _D["path_loss_ref_distance"], gt=0, description="Log-distance radio: reference distance d0 (m). [realism]"
     )
     path_loss_exponent: float = Field(
-        3.0, gt=0, description="Log-distance radio: path-loss exponent n (dimensionless). [realism]"
+        _D["path_loss_exponent"], gt=0, description="Log-distance radio: path-loss exponent n (dimensionless). [realism]"
     )
     shadowing_sigma_db: float = Field(
-        0.0,
+        _D["shadowing_sigma_db"],
         ge=0,
         description="Log-distance radio: standard deviation of the log-normal shadowing (dB), drawn "
         "per link and increment, clipped at 6 sigma; 0 makes the radio a disc. [realism]",
     )
     rx_threshold_dbm: float = Field(
-        -110.0, description="Log-distance radio: received-power threshold P_th of a link (dBm). [realism]"
+        _D["rx_threshold_dbm"], description="Log-distance radio: received-power threshold P_th of a link (dBm). [realism]"
     )
     link_width: float = Field(
-        50.0,
+        _D["link_width"],
         gt=0,
         description="Probabilistic radio: width w of the fall of the link probability around the "
         "range (m). [realism]",
     )
     drone_join_times: list[float] | None = Field(
-        None,
+        _D["drone_join_times"],
         description="When each drone joins (s from the mission's start, one per drone, >= 0), "
         "rounded up to a decision instant; it launches from above the BS. Unset: all at 0. [realism]",
     )
     battery_time: float | None = Field(
-        None,
+        _D["battery_time"],
         gt=0,
         description="Flight time after which a drone leaves the mission (s; rounded up to a decision "
         "instant): it vanishes with what it knows. Unset: no limit. [realism]",
     )
     targets: int = Field(
-        1,
+        _D["targets"],
         ge=1,
         le=10_000,
         description="Targets per run (count): each is an independent uniform target met by the same "
         "swarm; one record per (run, target), column `target`. [realism]",
     )
     target_speed: float = Field(
-        0.0,
+        _D["target_speed"],
         ge=0,
         description="Target speed (m/s): a straight line with a uniform heading, reflected at the "
         "area's border; 0 is a stationary target. [realism]",
@@ -399,16 +392,20 @@ class Scenario(BaseModel):
                 )
 
     def _check_planner_support(self) -> None:
-        if self.planner == "static":
+        # what a planner can do is the engine's to say; a Python planner may react to detection
+        info = engine.planner_info(self.planner) if self.planner in PLANNERS else {"reacts_to_detection": True}
+        if info.get("static"):
             if self.drone_join_times is not None or self.battery_time is not None:
                 raise ValueError(
-                    "drone_join_times / battery_time: the static planner places drones once; they cannot join or leave"
+                    f"drone_join_times / battery_time: the `{self.planner}` planner places drones once; "
+                    "they cannot join or leave"
                 )
             if self.target_speed > 0 or self.detection_model != "disc" or self.false_alarm_rate > 0:
                 raise ValueError(
-                    "planner: `static` supports only a stationary target and disc detection without false alarms"
+                    f"planner: `{self.planner}` supports only a stationary target and disc detection without "
+                    "false alarms"
                 )
-        if self.targets > 1 and self.planner in ("detect_then_deliver", "python"):
+        if self.targets > 1 and info["reacts_to_detection"]:
             raise ValueError(
                 f"targets: the `{self.planner}` planner may react to detection, so the targets of a run "
                 "are not independent; use targets = 1"

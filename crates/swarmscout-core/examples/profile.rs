@@ -18,7 +18,15 @@ fn main() {
         cfg.target_start_time = 199.95;
     }
     let t = std::time::Instant::now();
-    let recs = run_batch(&cfg, 1, 0, runs, std::env::var("T").ok().and_then(|s| s.parse().ok()).unwrap_or(1), None).expect("runs");
+    let recs = run_batch(
+        &cfg,
+        1,
+        0,
+        runs,
+        std::env::var("T").ok().and_then(|s| s.parse().ok()).unwrap_or(1),
+        None,
+    )
+    .expect("runs");
     let notified = recs.iter().filter(|r| r.t_notify.is_finite()).count();
     let mean_t: f64 = recs
         .iter()

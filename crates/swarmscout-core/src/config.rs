@@ -1,9 +1,10 @@
 //! The engine's view of a scenario. Python validates the user's scenario first; the engine
-//! checks again what it relies on, so that a bad request is an error, never a panic.
+//! checks again what it relies on, so that a bad request is an error, never a panic. What
+//! depends on the planner is checked where both meet ([`crate::mission::check_request`]).
 
-use serde::Deserialize;
+use serde::{Deserialize, Serialize};
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum SpeedModel {
     Fixed,
@@ -11,77 +12,77 @@ pub enum SpeedModel {
     UniformPerDecision,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum InitialHeading {
     Uniform,
     Spread,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Launch {
     Bs,
     Uniform,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum BoundaryRule {
     Resample,
     Reflect,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum DecisionEvery {
     Period,
     Increment,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum NeighborRange {
     Comm,
     Sensing,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum PredictMoves {
     All,
     Neighbors,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum PredictBoundary {
     Straight,
     Clip,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum NextHopTie {
     Nearest,
     LowestIndex,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum LastContactPoint {
     LinkBreak,
     NeighborPosition,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Info {
     Sensed,
     Component,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum TargetStart {
     Zero,
@@ -89,21 +90,21 @@ pub enum TargetStart {
     Uniform,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Detection {
     Exact,
     IncrementEnd,
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum ImmediateCheck {
     Instant,
     IncrementEnd,
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum DetectionModel {
     /// Certain detection inside the sensing disc (the paper).
@@ -113,7 +114,7 @@ pub enum DetectionModel {
     Probabilistic,
 }
 
-#[derive(Clone, Copy, Debug, Default, Deserialize, PartialEq, Eq)]
+#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
 #[serde(rename_all = "snake_case")]
 pub enum Radio {
     /// A link within the range (the paper).
@@ -126,9 +127,11 @@ pub enum Radio {
 }
 
 /// Every parameter of a mission, as the engine uses it (ranges already on the ground).
-/// Field meanings and units are documented on the Python `Scenario`.
-#[derive(Clone, Debug, Deserialize)]
-#[serde(deny_unknown_fields)]
+/// Field meanings and units are documented on the Python `Scenario`. A field left out takes
+/// its value from [`Config::default`], the paper's scenario: the one source of the defaults,
+/// which the Python `Scenario` reads too.
+#[derive(Clone, Debug, Deserialize, Serialize)]
+#[serde(deny_unknown_fields, default)]
 pub struct Config {
     pub planner: String,
     pub drones: usize,
@@ -159,98 +162,51 @@ pub struct Config {
     pub detection: Detection,
     pub immediate_check: ImmediateCheck,
     /// `hybrid` planner: weight of the coverage heading in [0, 1] (1: coverage, 0: connectivity).
-    #[serde(default = "default_hybrid_weight")]
     pub hybrid_weight: f64,
     /// `random_direction` planner: probability of a new uniform heading at each decision.
-    #[serde(default)]
     pub random_turn_probability: f64,
 
     // --- realism options (docs/realism.md); every default is the paper's model ---------------
     /// Per-drone speed (m/s; the maximum under the `uniform*` speed models), or none.
-    #[serde(default)]
     pub drone_speeds: Option<Vec<f64>>,
     /// Per-drone sensing range on the ground (m), or none.
-    #[serde(default)]
     pub drone_sensing_ranges: Option<Vec<f64>>,
     /// Per-drone communication range (m); a pair links within the smaller of its two ranges.
-    #[serde(default)]
     pub drone_comm_ranges: Option<Vec<f64>>,
-    #[serde(default)]
     pub detection_model: DetectionModel,
     /// Probabilistic detection: look success probability at distance 0.
-    #[serde(default = "default_one")]
     pub detection_p0: f64,
     /// Probabilistic detection: k in p(d) = p0 exp(-k (d / r)^2).
-    #[serde(default)]
     pub detection_falloff: f64,
     /// False alarms per drone per second of target presence (1/s).
-    #[serde(default)]
     pub false_alarm_rate: f64,
-    #[serde(default)]
     pub radio: Radio,
     /// Log-distance radio: transmit power (dBm).
-    #[serde(default = "default_tx_power")]
     pub tx_power_dbm: f64,
     /// Log-distance radio: path loss at the reference distance (dB).
-    #[serde(default = "default_pl0")]
     pub path_loss_ref_db: f64,
     /// Log-distance radio: reference distance d0 (m).
-    #[serde(default = "default_one")]
     pub path_loss_ref_distance: f64,
     /// Log-distance radio: path-loss exponent n.
-    #[serde(default = "default_exponent")]
     pub path_loss_exponent: f64,
     /// Log-distance radio: shadowing standard deviation (dB), drawn per link per increment.
-    #[serde(default)]
     pub shadowing_sigma_db: f64,
     /// Log-distance radio: received-power threshold (dBm).
-    #[serde(default = "default_rx_threshold")]
     pub rx_threshold_dbm: f64,
     /// Probabilistic radio: width of the fall of the link probability (m).
-    #[serde(default = "default_link_width")]
     pub link_width: f64,
     /// Per-drone join time (s from the mission's start), or none (all at 0).
-    #[serde(default)]
     pub drone_join_times: Option<Vec<f64>>,
     /// Flight time after which a drone leaves the mission (s), or none.
-    #[serde(default)]
     pub battery_time: Option<f64>,
     /// Targets per run (one record per run and target).
-    #[serde(default = "default_targets")]
     pub targets: u32,
     /// Target speed (m/s), straight line with a uniform heading, reflecting at the border.
-    #[serde(default)]
     pub target_speed: f64,
-}
-
-fn default_one() -> f64 {
-    1.0
-}
-fn default_tx_power() -> f64 {
-    20.0
-}
-fn default_pl0() -> f64 {
-    40.0
-}
-fn default_exponent() -> f64 {
-    3.0
-}
-fn default_rx_threshold() -> f64 {
-    -110.0
-}
-fn default_link_width() -> f64 {
-    50.0
-}
-fn default_targets() -> u32 {
-    1
 }
 
 /// Largest probabilistic-radio distance, in `link_width`s beyond the range: p < 2.1e-9 there.
 pub const LINK_TAIL_WIDTHS: f64 = 20.0;
-
-fn default_hybrid_weight() -> f64 {
-    0.5
-}
 
 impl Config {
     /// Parse the JSON the Python layer sends, and check it.
@@ -316,7 +272,6 @@ impl Config {
         if self.speed * self.time_step >= self.area_side {
             return Err("speed: one step is longer than the area side".into());
         }
-        crate::planners::PlannerKind::from_name(&self.planner)?;
         self.validate_realism()?;
         Ok(())
     }
@@ -400,29 +355,6 @@ impl Config {
         if self.targets == 0 {
             return Err("targets: `0` must be at least 1".into());
         }
-        let is_static = self.planner == "static";
-        if is_static && (self.drone_join_times.is_some() || self.battery_time.is_some()) {
-            return Err(
-                "drone_join_times / battery_time: the static planner places drones once; they cannot join or leave"
-                    .into(),
-            );
-        }
-        if is_static
-            && (self.target_speed > 0.0 || self.detection_model != DetectionModel::Disc || self.false_alarm_rate > 0.0)
-        {
-            return Err(
-                "static planner: only a stationary target and disc detection without false alarms are supported".into(),
-            );
-        }
-        if self.targets > 1 {
-            let kind = crate::planners::PlannerKind::from_name(&self.planner)?;
-            if crate::planners::Planner::reacts_to_detection(&kind.build()) {
-                return Err(format!(
-                    "targets: the `{}` planner reacts to detection, so its targets are not independent; use targets = 1",
-                    self.planner
-                ));
-            }
-        }
         Ok(())
     }
 
@@ -450,7 +382,7 @@ impl Config {
         self.path_loss_ref_distance * 10f64.powf(margin / (10.0 * self.path_loss_exponent))
     }
 
-    /// Whether any realism option is on (otherwise the runner takes the paper's fast path).
+    /// Whether every realism option is off (a mission then takes the paper's fast path).
     pub fn is_paper_model(&self) -> bool {
         self.drone_speeds.is_none()
             && self.drone_sensing_ranges.is_none()
@@ -494,6 +426,18 @@ impl Config {
         Config {
             planner: planner.into(),
             drones,
+            ..Config::default()
+        }
+    }
+}
+
+impl Default for Config {
+    /// The paper's default scenario (Section IV): the coverage planner, 26 drones, r_c = 1000 m,
+    /// every reading at its default and every realism option off.
+    fn default() -> Self {
+        Config {
+            planner: "coverage".into(),
+            drones: 26,
             area_side: 4000.0,
             mission_time: 2500.0,
             speed: 5.0,
@@ -542,5 +486,23 @@ impl Config {
             targets: 1,
             target_speed: 0.0,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_missing_field_takes_the_default_and_the_defaults_round_trip() {
+        let text = serde_json::to_string(&Config::default()).unwrap();
+        let back = Config::from_json(&text).unwrap();
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
+        let cfg = Config::from_json("{\"drones\": 4}").unwrap();
+        assert_eq!(cfg.drones, 4);
+        assert_eq!(cfg.comm_range, Config::default().comm_range);
+        assert!(Config::from_json("{\"drone\": 4}")
+            .unwrap_err()
+            .contains("unknown field"));
     }
 }

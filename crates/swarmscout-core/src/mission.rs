@@ -117,6 +117,7 @@ pub struct Mission<P: Planner = AnyPlanner> {
 /// the run range.
 pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), String> {
     cfg.validate()?;
+    check_planner(cfg)?;
     if cfg.target_start == TargetStart::Uniform && target_duration.is_none() {
         return Err("target_start: `uniform` needs a target duration".into());
     }
@@ -126,6 +127,32 @@ pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: O
         }
     }
     first_run.checked_add(runs).ok_or("runs: first_run + runs overflows")?;
+    Ok(())
+}
+
+/// What the scenario asks of its planner that the planner cannot do.
+fn check_planner(cfg: &Config) -> Result<(), String> {
+    let planner = PlannerKind::from_name(&cfg.planner)?.build();
+    if planner.is_static() {
+        if cfg.drone_join_times.is_some() || cfg.battery_time.is_some() {
+            return Err(format!(
+                "drone_join_times / battery_time: the `{}` planner places drones once; they cannot join or leave",
+                cfg.planner
+            ));
+        }
+        if cfg.target_speed > 0.0 || cfg.detection_model != DetectionModel::Disc || cfg.false_alarm_rate > 0.0 {
+            return Err(format!(
+                "planner: `{}` supports only a stationary target and disc detection without false alarms",
+                cfg.planner
+            ));
+        }
+    }
+    if cfg.targets > 1 && planner.reacts_to_detection() {
+        return Err(format!(
+            "targets: the `{}` planner reacts to detection, so its targets are not independent; use targets = 1",
+            cfg.planner
+        ));
+    }
     Ok(())
 }
 

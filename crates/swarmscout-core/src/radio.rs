@@ -7,8 +7,9 @@
 //!   from counter-based keys of `(seed, run, increment, pair)`, so a link does not depend on the
 //!   order in which a search asks for it.
 //!
-//! A new radio model is one more arm in [`RadioLinks::pair`] (and its field in the
-//! configuration); the searches in [`crate::network`] need no change.
+//! A new radio model is a [`Radio`] variant with its parameters in [`Config`], one arm in
+//! [`RadioLinks::pair`] and one in [`RadioReach::of`] (its longest link), and the same option
+//! in the Python `Scenario`; the searches in [`crate::network`] need no change.
 
 use crate::config::{Config, Radio, LINK_TAIL_WIDTHS};
 use crate::rng::{key_uniform, Key};

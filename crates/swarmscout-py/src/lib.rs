@@ -103,6 +103,12 @@ fn record_columns() -> Vec<(&'static str, &'static str, &'static str)> {
         .collect()
 }
 
+/// The engine's default scenario (the paper's), as JSON: the one source of every default.
+#[pyfunction]
+fn default_config() -> PyResult<String> {
+    serde_json::to_string(&Config::default()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+}
+
 /// Simulate runs `first_run .. first_run + runs` of the scenario `config_json` (the dict of
 /// `Scenario.to_engine()`, as JSON). Returns column name -> little-endian bytes.
 #[pyfunction]
@@ -459,6 +465,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(record, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
     m.add_function(wrap_pyfunction!(record_columns, m)?)?;
+    m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(planner_info, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;

@@ -1,5 +1,5 @@
-//! The stages of one mission, one file each, in the order [`Mission::step`](crate::Mission)
-//! runs them:
+//! The stages of one mission, one file each, in the order a [`Mission`](crate::Mission) runs
+//! them ([`Mission::step_increment`](crate::Mission::step_increment)):
 //!
 //! | stage | file | when |
 //! | --- | --- | --- |

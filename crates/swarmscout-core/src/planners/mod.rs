@@ -1,6 +1,8 @@
-//! Path planners. Each planner is one file implementing [`Planner`]; [`PlannerKind`] gathers
-//! the built-in ones into one enum, so the hot loop has no dynamic dispatch. Adding a planner:
-//! one new file, one variant below, one name in [`PlannerKind::NAMES`].
+//! Path planners. Each planner is one file implementing [`Planner`]; the `planners!` registry
+//! below gathers the built-in ones into one enum, so the hot loop has no dynamic dispatch.
+//! Adding a planner: one new file, its `mod`/`pub use` lines, and one line in the registry
+//! (parameters it reads are scenario fields: one in [`Config`] and one in the Python
+//! `Scenario`).
 
 mod connectivity;
 mod coverage;
@@ -71,83 +73,62 @@ impl<P: Planner + ?Sized> Planner for &mut P {
     }
 }
 
-/// The built-in planners.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum PlannerKind {
-    Coverage,
-    Connectivity,
-    Static,
-    Hybrid,
-    DetectThenDeliver,
-    RandomDirection,
-    Lawnmower,
-}
-
-impl PlannerKind {
-    pub const NAMES: [&'static str; 7] = [
-        "coverage",
-        "connectivity",
-        "static",
-        "hybrid",
-        "detect_then_deliver",
-        "random_direction",
-        "lawnmower",
-    ];
-
-    pub fn from_name(name: &str) -> Result<Self, String> {
-        match name {
-            "coverage" => Ok(Self::Coverage),
-            "connectivity" => Ok(Self::Connectivity),
-            "static" => Ok(Self::Static),
-            "hybrid" => Ok(Self::Hybrid),
-            "detect_then_deliver" => Ok(Self::DetectThenDeliver),
-            "random_direction" => Ok(Self::RandomDirection),
-            "lawnmower" => Ok(Self::Lawnmower),
-            other => Err(format!(
-                "planner: unknown planner `{other}`; known: {}",
-                Self::NAMES.join(", ")
-            )),
+/// The registry of built-in planners: each line gives a planner's variant, its name in
+/// scenarios and its type, and defines [`PlannerKind`] (names, parsing, construction) and
+/// [`AnyPlanner`] (static dispatch, so the hot loop has no dynamic dispatch).
+macro_rules! planners {
+    ($($variant:ident => $name:literal, $ty:ty;)+) => {
+        /// The built-in planners.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq)]
+        pub enum PlannerKind {
+            $($variant,)+
         }
-    }
 
-    pub fn build(self) -> AnyPlanner {
-        match self {
-            Self::Coverage => AnyPlanner::Coverage(Coverage::default()),
-            Self::Connectivity => AnyPlanner::Connectivity(Connectivity::default()),
-            Self::Static => AnyPlanner::Static(StaticNet),
-            Self::Hybrid => AnyPlanner::Hybrid(Hybrid::default()),
-            Self::DetectThenDeliver => AnyPlanner::DetectThenDeliver(DetectThenDeliver::default()),
-            Self::RandomDirection => AnyPlanner::RandomDirection(RandomDirection),
-            Self::Lawnmower => AnyPlanner::Lawnmower(Lawnmower::default()),
+        impl PlannerKind {
+            pub const NAMES: &'static [&'static str] = &[$($name),+];
+
+            pub fn from_name(name: &str) -> Result<Self, String> {
+                match name {
+                    $($name => Ok(Self::$variant),)+
+                    other => Err(format!(
+                        "planner: unknown planner `{other}`; known: {}",
+                        Self::NAMES.join(", ")
+                    )),
+                }
+            }
+
+            pub fn build(self) -> AnyPlanner {
+                match self {
+                    $(Self::$variant => AnyPlanner::$variant(<$ty>::default()),)+
+                }
+            }
         }
-    }
-}
 
-/// Static dispatch over the built-in planners.
-// built once per worker thread (rayon map_init), so the size of the largest variant is harmless
-#[allow(clippy::large_enum_variant)]
-pub enum AnyPlanner {
-    Coverage(Coverage),
-    Connectivity(Connectivity),
-    Static(StaticNet),
-    Hybrid(Hybrid),
-    DetectThenDeliver(DetectThenDeliver),
-    RandomDirection(RandomDirection),
-    Lawnmower(Lawnmower),
-}
+        /// Static dispatch over the built-in planners.
+        // built once per worker thread (rayon map_init), so the size of the largest variant is harmless
+        #[allow(clippy::large_enum_variant)]
+        pub enum AnyPlanner {
+            $($variant($ty),)+
+        }
 
-macro_rules! dispatch {
-    ($self:ident, $p:ident => $e:expr) => {
-        match $self {
-            AnyPlanner::Coverage($p) => $e,
-            AnyPlanner::Connectivity($p) => $e,
-            AnyPlanner::Static($p) => $e,
-            AnyPlanner::Hybrid($p) => $e,
-            AnyPlanner::DetectThenDeliver($p) => $e,
-            AnyPlanner::RandomDirection($p) => $e,
-            AnyPlanner::Lawnmower($p) => $e,
+        macro_rules! dispatch {
+            ($self_:ident, $p:ident => $e:expr) => {
+                match $self_ {
+                    $(AnyPlanner::$variant($p) => $e,)+
+                }
+            };
         }
     };
+}
+
+planners! {
+    Coverage => "coverage", Coverage;
+    Connectivity => "connectivity", Connectivity;
+    Static => "static", StaticNet;
+    Hybrid => "hybrid", Hybrid;
+    DetectThenDeliver => "detect_then_deliver", DetectThenDeliver;
+    RandomDirection => "random_direction", RandomDirection;
+    Lawnmower => "lawnmower", Lawnmower;
 }
 
 impl Planner for AnyPlanner {
