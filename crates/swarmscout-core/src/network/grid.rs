@@ -29,6 +29,8 @@ pub struct Grid {
     pos: Vec<u32>,
     brute: bool,
     n: usize,
+    // after `rebind`: how far the points may have moved from where their buckets were filled
+    slack: f64,
 }
 
 impl Grid {
@@ -37,6 +39,7 @@ impl Grid {
     pub fn build(&mut self, xs: &[f64], ys: &[f64], cell: f64) {
         let n = xs.len();
         self.n = n;
+        self.slack = 0.0;
         self.brute = n < BRUTE_FORCE_BELOW;
         if self.brute {
             // a plain scan: no buckets, no copies
@@ -88,6 +91,25 @@ impl Grid {
         self.pos.resize(n, 0);
         for (k, &i) in self.items.iter().enumerate() {
             self.pos[i as usize] = k as u32;
+        }
+        self.end.clear();
+        self.end.extend_from_slice(&self.start[1..]);
+    }
+
+    /// Use these buckets, filled for the positions the grid was [`build`](Self::build)t on, for
+    /// positions `xs, ys` of the same points, each within `slack` of its build position (for
+    /// example the swarm predicted a short time ahead): queries widen their cell range by
+    /// `slack` and test the new positions, so they find exactly what a grid built on `xs, ys`
+    /// would, without a new bucket sort. Every point is untaken again.
+    pub fn rebind(&mut self, xs: &[f64], ys: &[f64], slack: f64) {
+        debug_assert_eq!(xs.len(), self.n);
+        self.slack = slack;
+        if self.brute {
+            return;
+        }
+        for (k, &i) in self.items.iter().enumerate() {
+            self.px[k] = xs[i as usize];
+            self.py[k] = ys[i as usize];
         }
         self.end.clear();
         self.end.extend_from_slice(&self.start[1..]);
@@ -181,6 +203,7 @@ impl Grid {
         if self.n == 0 {
             return None;
         }
+        let radius = radius + self.slack;
         let (cx0, cy0) = self.cell_coords(x - radius, y - radius);
         let (cx1, cy1) = self.cell_coords(x + radius, y + radius);
         let cx0 = cx0.max(0);

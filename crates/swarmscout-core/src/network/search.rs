@@ -86,6 +86,18 @@ impl Network {
     /// route. A drone linked to the BS is 1 hop away. Builds the grid at `xs, ys`.
     pub fn hops_to_bs<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L) -> &[i32] {
         self.grid.build(xs, ys, links.reach());
+        self.search_from_bs(xs, ys, links)
+    }
+
+    /// [`hops_to_bs`](Self::hops_to_bs) at positions `xs, ys` of the points the grid was last
+    /// built on, each within `slack` of its build position: the grid is rebound, not rebuilt
+    /// (see [`Grid::rebind`]). The result is the same.
+    pub fn hops_to_bs_near<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L, slack: f64) -> &[i32] {
+        self.grid.rebind(xs, ys, slack);
+        self.search_from_bs(xs, ys, links)
+    }
+
+    fn search_from_bs<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L) -> &[i32] {
         self.reset(xs.len());
         let (bx, by) = links.bs();
         if L::UNIFORM_DISC {
@@ -376,6 +388,43 @@ mod tests {
             let mut net = Network::default();
             let got = net.hops_to_bs(&xs, &ys, &l).to_vec();
             assert_eq!(got, brute_hops(&xs, &ys, &l), "n={n}");
+        }
+    }
+
+    #[test]
+    fn a_rebound_grid_finds_what_a_fresh_one_finds() {
+        for (n, rc, step) in [(20usize, 900.0, 30.0), (300, 400.0, 10.0), (2000, 150.0, 60.0)] {
+            let mut rng = Rng::stream(11, n as u64, Purpose::Swarm);
+            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let l = Disc {
+                bs: (2000.0, 2000.0),
+                comm_range: rc,
+                bs_range: rc,
+            };
+            let mut rebound = Network::default();
+            rebound.grid.build(&xs, &ys, rc);
+            for _ in 0..3 {
+                // every point moved by at most `step`
+                let (mut mx, mut my) = (xs.clone(), ys.clone());
+                for i in 0..n {
+                    let th = rng.angle();
+                    let d = rng.uniform() * step;
+                    mx[i] += d * th.cos();
+                    my[i] += d * th.sin();
+                }
+                let fresh = Network::default().hops_to_bs(&mx, &my, &l).to_vec();
+                assert_eq!(rebound.hops_to_bs_near(&mx, &my, &l, step).to_vec(), fresh, "n={n}");
+                for i in (0..n).step_by(7) {
+                    let mut a = Network::default();
+                    a.hops_to_bs(&mx, &my, &l);
+                    assert_eq!(
+                        rebound.next_hop(i, &mx, &my, rc, true),
+                        a.next_hop(i, &mx, &my, rc, true),
+                        "n={n} i={i}"
+                    );
+                }
+            }
         }
     }
 }

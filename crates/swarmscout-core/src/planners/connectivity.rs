@@ -23,24 +23,41 @@ pub enum Choice {
     Pull(f64, f64),
 }
 
+/// The planner's buffers. One neighbour grid per decision serves every query: it is built on
+/// the current positions and rebound ([`crate::network::Grid::rebind`]) to the predicted ones.
 #[derive(Clone, Debug, Default)]
 pub struct Connectivity {
-    next: Network,
-    plus: Network,
-    current: Network,
+    /// The grid of the current positions; after [`prepare`](Self::prepare) its hop counts are
+    /// those of R+.
+    net: Network,
+    /// Hop counts of R_next.
+    next_hops: Vec<i32>,
     nx: Vec<f64>,
     ny: Vec<f64>,
     px: Vec<f64>,
     py: Vec<f64>,
 }
 
-fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, only: Option<&[bool]>, ox: &mut Vec<f64>, oy: &mut Vec<f64>) {
+/// Every drone's position `dt` ahead flying straight (only the drones of `only`, if given),
+/// into `ox, oy`; returns a bound on how far any drone moved (m).
+fn predict(
+    s: &Swarm,
+    dt: f64,
+    side: f64,
+    clip: bool,
+    only: Option<&[bool]>,
+    ox: &mut Vec<f64>,
+    oy: &mut Vec<f64>,
+) -> f64 {
     ox.clear();
     oy.clear();
+    let mut far = 0.0f64;
     for i in 0..s.len() {
         let moves = only.is_none_or(|m| m[i]);
         let (mut x, mut y) = (s.x[i], s.y[i]);
         if moves {
+            // clipping into the area only shortens a move
+            far = far.max(s.speed[i] * dt);
             x += s.speed[i] * dt * s.ux[i];
             y += s.speed[i] * dt * s.uy[i];
             if clip {
@@ -51,6 +68,8 @@ fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, only: Option<&[bool]>, ox:
         ox.push(x);
         oy.push(y);
     }
+    // a margin far above rounding: a larger slack only widens the grid's cell ranges
+    far * (1.0 + 1e-6) + 1e-6
 }
 
 /// `angle(Theta_c + unit(p - P_i))`; the pull is dropped where `p = P_i`.
@@ -71,67 +90,53 @@ pub fn pull_heading(s: &Swarm, i: usize, p: (f64, f64)) -> f64 {
 }
 
 impl Connectivity {
-    /// Build R_next, R+ and the current neighbour grid for this snapshot (all drones moving).
+    /// Build the neighbour grid of this snapshot and, with every drone moving, R_next and R+.
     pub fn prepare(&mut self, view: &View) {
-        let cfg = view.cfg;
-        let links = Disc::of(cfg);
-        let clip = cfg.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
-        self.current.grid.build(&s.x, &s.y, cfg.comm_range);
-        if cfg.predict_moves == PredictMoves::All {
-            predict(
-                s,
-                cfg.decision_period,
-                cfg.area_side,
-                clip,
-                None,
-                &mut self.nx,
-                &mut self.ny,
-            );
-            self.next.hops_to_bs(&self.nx, &self.ny, &links);
-            predict(s, cfg.time_step, cfg.area_side, clip, None, &mut self.px, &mut self.py);
-            self.plus.hops_to_bs(&self.px, &self.py, &links);
+        self.net.grid.build(&s.x, &s.y, view.cfg.comm_range);
+        if view.cfg.predict_moves == PredictMoves::All {
+            self.predict_routes(view, None);
         }
     }
 
-    /// Table I reading: rebuild R_next and R+ for drone `i`, moving only `i` and its current
-    /// neighbours.
-    fn prepare_for(&mut self, view: &View, i: usize, moving: &mut Vec<bool>) {
+    /// R_next (hop counts in `next_hops`) and R+ (in `net.hops`, positions `px, py`), moving
+    /// the drones of `only` (all if `None`), on the grid of the current positions.
+    fn predict_routes(&mut self, view: &View, only: Option<&[bool]>) {
         let cfg = view.cfg;
-        let s = view.swarm;
         let links = Disc::of(cfg);
         let clip = cfg.predict_boundary == PredictBoundary::Clip;
-        moving.clear();
-        moving.resize(s.len(), false);
-        moving[i] = true;
-        let rc2 = cfg.comm_range * cfg.comm_range;
-        self.current
-            .grid
-            .for_each_candidate(s.x[i], s.y[i], cfg.comm_range, |j| {
-                if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
-                    moving[j] = true;
-                }
-            });
-        predict(
+        let s = view.swarm;
+        let far = predict(
             s,
             cfg.decision_period,
             cfg.area_side,
             clip,
-            Some(moving),
+            only,
             &mut self.nx,
             &mut self.ny,
         );
-        self.next.hops_to_bs(&self.nx, &self.ny, &links);
-        predict(
-            s,
-            cfg.time_step,
-            cfg.area_side,
-            clip,
-            Some(moving),
-            &mut self.px,
-            &mut self.py,
-        );
-        self.plus.hops_to_bs(&self.px, &self.py, &links);
+        let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, far);
+        self.next_hops.clear();
+        self.next_hops.extend_from_slice(hops);
+        let far = predict(s, cfg.time_step, cfg.area_side, clip, only, &mut self.px, &mut self.py);
+        self.net.hops_to_bs_near(&self.px, &self.py, &links, far);
+    }
+
+    /// Table I reading: R_next and R+ for drone `i`, moving only `i` and its current
+    /// neighbours.
+    fn prepare_for(&mut self, view: &View, i: usize, moving: &mut Vec<bool>) {
+        let cfg = view.cfg;
+        let s = view.swarm;
+        moving.clear();
+        moving.resize(s.len(), false);
+        moving[i] = true;
+        let rc2 = cfg.comm_range * cfg.comm_range;
+        self.net.grid.for_each_candidate(s.x[i], s.y[i], cfg.comm_range, |j| {
+            if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
+                moving[j] = true;
+            }
+        });
+        self.predict_routes(view, Some(moving));
     }
 
     /// The last contact point with drone `j`.
@@ -162,7 +167,7 @@ impl Connectivity {
         let rc = view.cfg.comm_range;
         let (vix, viy) = s.velocity(i);
         let mut best: Option<(f64, usize)> = None;
-        self.current.grid.for_each_candidate(s.x[i], s.y[i], rc, |j| {
+        self.net.grid.for_each_candidate(s.x[i], s.y[i], rc, |j| {
             if j == i || dist2(s.x[i], s.y[i], s.x[j], s.y[j]) > rc * rc {
                 return;
             }
@@ -183,7 +188,7 @@ impl Connectivity {
     pub fn choose(&self, view: &View, i: usize, rng: &mut Rng) -> Choice {
         let cfg = view.cfg;
         let s = view.swarm;
-        if self.next.hops[i] >= 0 {
+        if self.next_hops[i] >= 0 {
             return Choice::Keep;
         }
         let (bx, by) = view.bs;
@@ -199,9 +204,9 @@ impl Connectivity {
             }
             return Choice::Heading((by - s.y[i]).atan2(bx - s.x[i]));
         }
-        if self.plus.hops[i] >= 0 {
+        if self.net.hops[i] >= 0 {
             let nearest = cfg.next_hop_tie == NextHopTie::Nearest;
-            return match self.plus.next_hop(i, &self.px, &self.py, cfg.comm_range, nearest) {
+            return match self.net.next_hop(i, &self.px, &self.py, cfg.comm_range, nearest) {
                 Some(None) => Choice::Pull(bx, by),
                 Some(Some(j)) => {
                     let p = self.lcp(view, i, j);
