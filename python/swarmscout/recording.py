@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import json
 import math
-from collections import deque
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -257,9 +256,11 @@ def default_decision_frames(sc: Scenario, times: np.ndarray) -> np.ndarray:
 def links_and_hops(
     snapshots: np.ndarray, comm_range: float, bs_range: float, bs: np.ndarray
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """Links (i < j at distance <= comm_range) and BFS hop counts to the BS for each snapshot.
+    """Links (i < j within comm_range) and hop counts to the BS for each snapshot.
 
     ``snapshots`` is (D, N, 2). Returns ``hops`` (D, N), ``link_offsets`` (D+1,), ``links`` (E, 2).
+    The hop counts are the engine's own routing (its disc graph); links use the same test,
+    squared distance within the squared range.
     """
     d_count, n = snapshots.shape[:2]
     hops = np.full((d_count, n), -1, np.int32)
@@ -268,20 +269,11 @@ def links_and_hops(
     iu, ju = np.triu_indices(n, k=1)
     for d in range(d_count):
         p = snapshots[d]
-        dist = np.hypot(*(p[:, None, :] - p[None, :, :]).transpose(2, 0, 1))
-        adj = dist <= comm_range
-        np.fill_diagonal(adj, False)
-        mask = adj[iu, ju]
+        delta = p[iu] - p[ju]
+        mask = delta[:, 0] * delta[:, 0] + delta[:, 1] * delta[:, 1] <= comm_range * comm_range
         all_links.append(np.stack([iu[mask], ju[mask]], axis=1).astype(np.int32))
         offsets[d + 1] = offsets[d] + int(mask.sum())
-        first = np.flatnonzero(np.hypot(*(p - bs).T) <= bs_range)
-        hops[d, first] = 1
-        queue = deque(first.tolist())
-        while queue:
-            i = queue.popleft()
-            for j in np.flatnonzero(adj[i] & (hops[d] < 0)):
-                hops[d, j] = hops[d, i] + 1
-                queue.append(int(j))
+        hops[d] = engine.hops_to_bs(p[:, 0].tolist(), p[:, 1].tolist(), (float(bs[0]), float(bs[1])), comm_range, bs_range)
     links = np.concatenate(all_links) if all_links else np.zeros((0, 2), np.int32)
     return hops, offsets, links
 
