@@ -27,6 +27,7 @@ __all__ = [
     "EngineMission",
     "record_schema",
     "contact_time",
+    "config_json",
     "engine_json",
     "first_hit",
     "frame",
@@ -55,7 +56,21 @@ def engine_json(scenario: Any) -> str:
 
     (Typed ``Any``: the engine bridge sits below the scenario module and does not import it.)
     """
-    return json.dumps(scenario.to_engine())
+    return config_json(scenario.to_engine())
+
+
+def config_json(fields: dict[str, Any]) -> str:
+    """The engine's JSON configuration from flat engine fields (``Scenario.to_engine()``):
+    each field in the engine's group (see :func:`groups`)."""
+    where = groups()
+    nested: dict[str, Any] = {}
+    for name, value in fields.items():
+        group = where.get(name)
+        if group is None:
+            nested[name] = value
+        else:
+            nested.setdefault(group, {})[name] = value
+    return json.dumps(nested)
 
 
 @cache
@@ -136,9 +151,24 @@ def record(
 
 
 @cache
-def defaults() -> dict[str, Any]:
-    """The engine's default scenario (the paper's): the one source of every field's default."""
+def _default_config() -> dict[str, Any]:
     return json.loads(_core().default_config())
+
+
+def defaults() -> dict[str, Any]:
+    """The engine's default scenario (the paper's), flat: the one source of every field's
+    default."""
+    flat: dict[str, Any] = {}
+    for name, value in _default_config().items():
+        flat.update(value if isinstance(value, dict) else {name: value})
+    return flat
+
+
+@cache
+def groups() -> dict[str, str]:
+    """The engine's configuration groups: field name -> group (``world``, ``team``, ...);
+    top-level fields (the planner) are not listed."""
+    return {f: g for g, v in _default_config().items() if isinstance(v, dict) for f in v}
 
 
 @cache

@@ -50,7 +50,6 @@ fields apply as for any planner. A scenario with ``planner = "python"`` runs onl
 
 from __future__ import annotations
 
-import json
 from collections.abc import Callable
 from typing import TYPE_CHECKING, Any
 
@@ -309,4 +308,4 @@ def run_python_planner(
     # the engine's validation
     config["planner"] = "coverage"
     adapter = _EngineAdapter(planner, scenario, config, seed)
-    return engine.frame(engine.simulate_py(json.dumps(config), adapter, seed, first, count, td))
+    return engine.frame(engine.simulate_py(engine.config_json(config), adapter, seed, first, count, td))

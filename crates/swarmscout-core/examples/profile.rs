@@ -10,12 +10,12 @@ fn main() {
     let runs: u64 = args.get(3).and_then(|s| s.parse().ok()).unwrap_or(400);
     let mut cfg = Config::paper(planner, drones);
     if args.get(4).map(String::as_str) == Some("dense") {
-        cfg.area_side = 4000.0 * (drones as f64 / 26.0).sqrt();
-        cfg.bs_range = cfg.comm_range;
-        cfg.mission_time = 200.0;
-        cfg.launch = swarmscout_core::config::Launch::Uniform;
-        cfg.target_start = swarmscout_core::config::TargetStart::Fixed;
-        cfg.target_start_time = 199.95;
+        cfg.world.area_side = 4000.0 * (drones as f64 / 26.0).sqrt();
+        cfg.links.bs_range = cfg.links.comm_range;
+        cfg.world.mission_time = 200.0;
+        cfg.team.launch = swarmscout_core::config::Launch::Uniform;
+        cfg.target.target_start = swarmscout_core::config::TargetStart::Fixed;
+        cfg.target.target_start_time = 199.95;
     }
     let t = std::time::Instant::now();
     let recs = run_batch(

@@ -43,7 +43,7 @@ fn run_targets<P: Planner>(
     target_duration: Option<f64>,
     out: &mut Vec<RunRecord>,
 ) {
-    for k in 0..cfg.targets {
+    for k in 0..cfg.target.targets {
         let mut m = Mission::start(
             cfg.clone(),
             &mut *planner,
@@ -76,7 +76,7 @@ pub fn run_batch(
             .map_init(
                 || kind.build(),
                 |p, run| {
-                    let mut recs = Vec::with_capacity(cfg.targets as usize);
+                    let mut recs = Vec::with_capacity(cfg.target.targets as usize);
                     run_targets(&cfg, p, seed, run, target_duration, &mut recs);
                     recs
                 },

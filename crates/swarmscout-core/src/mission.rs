@@ -118,7 +118,7 @@ pub struct Mission<P: Planner = AnyPlanner> {
 pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), String> {
     cfg.validate()?;
     check_planner(cfg)?;
-    if cfg.target_start == TargetStart::Uniform && target_duration.is_none() {
+    if cfg.target.target_start == TargetStart::Uniform && target_duration.is_none() {
         return Err("target_start: `uniform` needs a target duration".into());
     }
     if let Some(td) = target_duration {
@@ -134,20 +134,23 @@ pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: O
 fn check_planner(cfg: &Config) -> Result<(), String> {
     let planner = PlannerKind::from_name(&cfg.planner)?.build();
     if planner.is_static() {
-        if cfg.drone_join_times.is_some() || cfg.battery_time.is_some() {
+        if cfg.team.drone_join_times.is_some() || cfg.team.battery_time.is_some() {
             return Err(format!(
                 "drone_join_times / battery_time: the `{}` planner places drones once; they cannot join or leave",
                 cfg.planner
             ));
         }
-        if cfg.target_speed > 0.0 || cfg.detection_model != DetectionModel::Disc || cfg.false_alarm_rate > 0.0 {
+        if cfg.target.target_speed > 0.0
+            || cfg.sensing.detection_model != DetectionModel::Disc
+            || cfg.sensing.false_alarm_rate > 0.0
+        {
             return Err(format!(
                 "planner: `{}` supports only a stationary target and disc detection without false alarms",
                 cfg.planner
             ));
         }
     }
-    if cfg.targets > 1 && planner.reacts_to_detection() {
+    if cfg.target.targets > 1 && planner.reacts_to_detection() {
         return Err(format!(
             "targets: the `{}` planner reacts to detection, so its targets are not independent; use targets = 1",
             cfg.planner
@@ -168,10 +171,10 @@ impl Mission<AnyPlanner> {
         opts: Options,
     ) -> Result<Self, String> {
         check_request(&cfg, run, 1, target_duration)?;
-        if target >= cfg.targets {
+        if target >= cfg.target.targets {
             return Err(format!(
                 "target: `{target}` is not a target of this scenario (it has {}; the first is 0)",
-                cfg.targets
+                cfg.target.targets
             ));
         }
         let planner = PlannerKind::from_name(&cfg.planner)?.build();
@@ -208,19 +211,19 @@ impl<P: Planner> Mission<P> {
         }
         let c = Setup {
             k: cfg.decision_steps(),
-            ti: cfg.time_step,
-            mission_time: cfg.mission_time,
+            ti: cfg.timing.time_step,
+            mission_time: cfg.world.mission_time,
             n_steps: cfg.n_steps(),
             // the largest drone speed plus the target's speed; the paper's model: the original
             // fast path, bit for bit
             max_step: if cfg.is_paper_model() {
-                cfg.speed * cfg.time_step
+                cfg.team.speed * cfg.timing.time_step
             } else {
-                (cfg.max_speed() + cfg.target_speed) * cfg.time_step
+                (cfg.max_speed() + cfg.target.target_speed) * cfg.timing.time_step
             },
             max_speed: cfg.max_speed(),
-            probabilistic: cfg.detection_model == DetectionModel::Probabilistic,
-            general: !(cfg.radio == Radio::Disc && cfg.drone_comm_ranges.is_none()) || roster.is_some(),
+            probabilistic: cfg.sensing.detection_model == DetectionModel::Probabilistic,
+            general: !(cfg.links.radio == Radio::Disc && cfg.links.drone_comm_ranges.is_none()) || roster.is_some(),
             disc: Disc::of(&cfg),
             radio,
             keys: Keys {
@@ -230,7 +233,7 @@ impl<P: Planner> Mission<P> {
             },
         };
         let p = Progress {
-            false_notified: cfg.false_alarm_rate <= 0.0,
+            false_notified: cfg.sensing.false_alarm_rate <= 0.0,
             next_event: roster.as_ref().map_or(u64::MAX, |r| r.next_event(0)),
             ..Progress::default()
         };

@@ -53,8 +53,8 @@ impl Disc {
     pub fn of(cfg: &Config) -> Self {
         Disc {
             bs: cfg.bs(),
-            comm_range: cfg.comm_range,
-            bs_range: cfg.bs_range,
+            comm_range: cfg.links.comm_range,
+            bs_range: cfg.links.bs_range,
         }
     }
 }
@@ -103,11 +103,11 @@ pub struct RadioReach {
 impl RadioReach {
     pub fn of(cfg: &Config) -> Self {
         let rmax = cfg.max_comm_range();
-        let reach = match cfg.radio {
+        let reach = match cfg.links.radio {
             Radio::Disc => rmax,
-            Radio::Probabilistic => rmax + LINK_TAIL_WIDTHS * cfg.link_width,
+            Radio::Probabilistic => rmax + LINK_TAIL_WIDTHS * cfg.links.link_width,
             Radio::LogDistance => {
-                let extra = SHADOWING_CLIP * cfg.shadowing_sigma_db / (10.0 * cfg.path_loss_exponent);
+                let extra = SHADOWING_CLIP * cfg.links.shadowing_sigma_db / (10.0 * cfg.links.path_loss_exponent);
                 cfg.log_distance_range() * 10f64.powf(extra) * (1.0 + 1e-12)
             }
         };
@@ -132,11 +132,11 @@ impl RadioLinks<'_> {
     #[inline]
     fn pair(&self, a: u64, b: u64, d2: f64, r: f64) -> bool {
         let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-        match self.cfg.radio {
+        match self.cfg.links.radio {
             Radio::Disc => d2 <= r * r,
             Radio::Probabilistic => {
                 let d = d2.sqrt();
-                let w = self.cfg.link_width;
+                let w = self.cfg.links.link_width;
                 if d > r + LINK_TAIL_WIDTHS * w {
                     return false;
                 }
@@ -149,16 +149,17 @@ impl RadioLinks<'_> {
                 if d > self.limits.reach {
                     return false;
                 }
-                let pl = c.path_loss_ref_db + 10.0 * c.path_loss_exponent * (d / c.path_loss_ref_distance).log10();
-                let shadow = if c.shadowing_sigma_db > 0.0 {
+                let pl = c.links.path_loss_ref_db
+                    + 10.0 * c.links.path_loss_exponent * (d / c.links.path_loss_ref_distance).log10();
+                let shadow = if c.links.shadowing_sigma_db > 0.0 {
                     let u1 = key_uniform(self.seed, self.run, Key::Link, self.inc, lo, hi);
                     let u2 = key_uniform(self.seed, self.run, Key::Link2, self.inc, lo, hi);
                     let z = (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
-                    c.shadowing_sigma_db * z.clamp(-SHADOWING_CLIP, SHADOWING_CLIP)
+                    c.links.shadowing_sigma_db * z.clamp(-SHADOWING_CLIP, SHADOWING_CLIP)
                 } else {
                     0.0
                 };
-                c.tx_power_dbm - pl - shadow >= c.rx_threshold_dbm
+                c.links.tx_power_dbm - pl - shadow >= c.links.rx_threshold_dbm
             }
         }
     }
@@ -182,16 +183,16 @@ impl Links for RadioLinks<'_> {
     }
     #[inline]
     fn bs_link(&self, i: usize, d2: f64) -> bool {
-        self.pair(i as u64, self.cfg.drones as u64, d2, self.cfg.bs_range)
+        self.pair(i as u64, self.cfg.team.drones as u64, d2, self.cfg.links.bs_range)
     }
     fn horizon_ranges(&self) -> Option<(f64, f64)> {
-        (self.cfg.radio == Radio::Disc).then_some((self.limits.rmax, self.cfg.bs_range))
+        (self.cfg.links.radio == Radio::Disc).then_some((self.limits.rmax, self.cfg.links.bs_range))
     }
     #[inline]
     fn pair_range(&self, i: usize, j: usize) -> f64 {
-        match self.cfg.drone_comm_ranges.as_deref() {
+        match self.cfg.links.drone_comm_ranges.as_deref() {
             Some(r) => r[i].min(r[j]),
-            None => self.cfg.comm_range,
+            None => self.cfg.links.comm_range,
         }
     }
 }
@@ -217,24 +218,24 @@ mod tests {
     #[test]
     fn a_link_needs_the_smaller_of_both_ranges() {
         let mut cfg = test_config();
-        cfg.drones = 3;
-        cfg.drone_comm_ranges = Some(vec![100.0, 300.0, 300.0]);
+        cfg.team.drones = 3;
+        cfg.links.drone_comm_ranges = Some(vec![100.0, 300.0, 300.0]);
         let alive = vec![true, true, false];
         let rule = links(&cfg, &alive, 1, 2, 0);
         assert!(rule.link(0, 1, 99.0 * 99.0) && rule.link(1, 0, 100.0 * 100.0));
         assert!(!rule.link(0, 1, 150.0 * 150.0));
         assert!(rule.link(1, 2, 250.0 * 250.0));
         assert!(!rule.active(2));
-        assert_eq!(rule.horizon_ranges(), Some((300.0, cfg.bs_range)));
+        assert_eq!(rule.horizon_ranges(), Some((300.0, cfg.links.bs_range)));
     }
 
     #[test]
     fn general_search_equals_the_disc_search_and_random_links_are_symmetric() {
         let mut cfg = test_config();
         for (n, rc) in [(12usize, 900.0), (80, 450.0)] {
-            cfg.drones = n;
-            cfg.comm_range = rc;
-            cfg.bs_range = rc;
+            cfg.team.drones = n;
+            cfg.links.comm_range = rc;
+            cfg.links.bs_range = rc;
             let alive = vec![true; n];
             for trial in 0..10u64 {
                 let mut rng = Rng::stream(3, trial, Purpose::Swarm);
@@ -242,7 +243,7 @@ mod tests {
                 let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
                 let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
                 let mut net = Network::default();
-                cfg.radio = Radio::Disc;
+                cfg.links.radio = Radio::Disc;
                 let a = net.route_or_horizon(&xs, &ys, &Disc::of(&cfg), &from, Some(5.0));
                 let b = net.route_or_horizon(&xs, &ys, &links(&cfg, &alive, 1, trial, 0), &from, Some(5.0));
                 match (a, b) {
@@ -255,7 +256,7 @@ mod tests {
                 let hops_disc = net.hops_to_bs(&xs, &ys, &Disc::of(&cfg)).to_vec();
                 let hops_general = net.hops_to_bs(&xs, &ys, &links(&cfg, &alive, 1, trial, 0)).to_vec();
                 assert_eq!(hops_disc, hops_general);
-                cfg.radio = Radio::Probabilistic;
+                cfg.links.radio = Radio::Probabilistic;
                 let rule = links(&cfg, &alive, 1, trial, 0);
                 for i in 0..n {
                     for j in 0..n {
@@ -275,9 +276,9 @@ mod tests {
     #[test]
     fn probabilistic_link_rate_follows_the_logistic() {
         let mut cfg = test_config();
-        cfg.radio = Radio::Probabilistic;
-        cfg.comm_range = 500.0;
-        cfg.link_width = 50.0;
+        cfg.links.radio = Radio::Probabilistic;
+        cfg.links.comm_range = 500.0;
+        cfg.links.link_width = 50.0;
         let alive = vec![true; 2];
         for (d, p) in [
             (500.0f64, 0.5f64),
@@ -300,7 +301,7 @@ mod tests {
     #[test]
     fn log_distance_without_shadowing_is_its_disc() {
         let mut cfg = test_config();
-        cfg.radio = Radio::LogDistance;
+        cfg.links.radio = Radio::LogDistance;
         let r = cfg.log_distance_range();
         assert!((r - 1000.0).abs() < 1e-9);
         let alive = vec![true; 2];

@@ -41,17 +41,17 @@ impl Target {
         } else {
             Rng::stream(key_hash(seed, run, Key::Target, k as u64, 0, 0), run, Purpose::Target)
         };
-        let x = rng.uniform() * cfg.area_side;
-        let y = rng.uniform() * cfg.area_side;
+        let x = rng.uniform() * cfg.world.area_side;
+        let y = rng.uniform() * cfg.world.area_side;
         let u = rng.uniform();
-        let start = match cfg.target_start {
+        let start = match cfg.target.target_start {
             TargetStart::Zero => 0.0,
-            TargetStart::Fixed => cfg.target_start_time,
-            TargetStart::Uniform => u * (cfg.mission_time - target_duration.unwrap_or(0.0)).max(0.0),
+            TargetStart::Fixed => cfg.target.target_start_time,
+            TargetStart::Uniform => u * (cfg.world.mission_time - target_duration.unwrap_or(0.0)).max(0.0),
         };
-        let (vx, vy) = if cfg.target_speed > 0.0 {
+        let (vx, vy) = if cfg.target.target_speed > 0.0 {
             let (sn, cs) = rng.angle().sin_cos();
-            (cfg.target_speed * cs, cfg.target_speed * sn)
+            (cfg.target.target_speed * cs, cfg.target.target_speed * sn)
         } else {
             (0.0, 0.0)
         };

@@ -4,9 +4,9 @@ use swarmscout_core::{run_batch, Config};
 
 fn config(planner: &str, drones: usize, mission: f64) -> Config {
     let mut cfg = Config::paper(planner, drones);
-    cfg.mission_time = mission;
-    cfg.speed_model = swarmscout_core::config::SpeedModel::Uniform;
-    cfg.info = swarmscout_core::config::Info::Component;
+    cfg.world.mission_time = mission;
+    cfg.team.speed_model = swarmscout_core::config::SpeedModel::Uniform;
+    cfg.notify.info = swarmscout_core::config::Info::Component;
     cfg
 }
 
@@ -32,10 +32,10 @@ fn bad_requests_are_errors_not_panics() {
     let err = run_batch(&cfg, 0, 0, 1, 1, None).unwrap_err();
     assert!(err.contains("unknown planner"), "{err}");
     let mut cfg = config("coverage", 5, 100.0);
-    cfg.time_step = f64::NAN;
+    cfg.timing.time_step = f64::NAN;
     assert!(run_batch(&cfg, 0, 0, 1, 1, None).is_err());
     let mut cfg = config("coverage", 5, 100.0);
-    cfg.drones = 0;
+    cfg.team.drones = 0;
     assert!(run_batch(&cfg, 0, 0, 1, 1, None).is_err());
     assert!(Config::from_json("{\"planner\": 3}").is_err());
 }

@@ -16,27 +16,27 @@ fn scenarios() -> Vec<Config> {
         "random_direction",
     ] {
         let mut c = Config::paper(planner, 12);
-        c.mission_time = 900.0;
+        c.world.mission_time = 900.0;
         out.push(c);
     }
     let mut c = Config::paper("connectivity", 20);
-    c.speed_model = SpeedModel::UniformPerDecision;
-    c.info = Info::Component;
-    c.boundary_rule = BoundaryRule::Reflect;
-    c.boundary_resets_timer = true;
-    c.mission_time = 700.0;
+    c.team.speed_model = SpeedModel::UniformPerDecision;
+    c.notify.info = Info::Component;
+    c.motion.boundary_rule = BoundaryRule::Reflect;
+    c.motion.boundary_resets_timer = true;
+    c.world.mission_time = 700.0;
     out.push(c);
     let mut c = Config::paper("coverage", 10);
-    c.radio = Radio::Probabilistic;
-    c.detection_model = DetectionModel::Probabilistic;
-    c.detection_p0 = 0.6;
-    c.false_alarm_rate = 1e-4;
-    c.drone_join_times = Some((0..10).map(|i| 30.0 * i as f64).collect());
-    c.battery_time = Some(500.0);
-    c.target_speed = 1.0;
-    c.target_start = TargetStart::Fixed;
-    c.target_start_time = 100.0;
-    c.mission_time = 800.0;
+    c.links.radio = Radio::Probabilistic;
+    c.sensing.detection_model = DetectionModel::Probabilistic;
+    c.sensing.detection_p0 = 0.6;
+    c.sensing.false_alarm_rate = 1e-4;
+    c.team.drone_join_times = Some((0..10).map(|i| 30.0 * i as f64).collect());
+    c.team.battery_time = Some(500.0);
+    c.target.target_speed = 1.0;
+    c.target.target_start = TargetStart::Fixed;
+    c.target.target_start_time = 100.0;
+    c.world.mission_time = 800.0;
     out.push(c);
     out
 }

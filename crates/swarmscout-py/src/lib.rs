@@ -231,7 +231,7 @@ impl PyMission {
         d.set_item("active", bool_bytes(py, self.m.active()))?;
         d.set_item("hops", i64_bytes(py, hops.into_iter().map(i64::from)))?;
         let t = self.m.target();
-        let (tx, ty) = t.at(self.m.time(), self.m.config().area_side);
+        let (tx, ty) = t.at(self.m.time(), self.m.config().world.area_side);
         d.set_item("target", (tx, ty))?;
         d.set_item("target_start", t.start)?;
         d.set_item("time", self.m.time())?;

@@ -14,11 +14,11 @@ const MAX_BOUNDARY_DRAWS: usize = 64;
 #[inline]
 pub(crate) fn keep_inside(cfg: &Config, s: &mut Swarm, i: usize, dt: f64, rng: &mut Rng) -> bool {
     let step = s.speed[i] * dt;
-    let side = cfg.area_side;
+    let side = cfg.world.area_side;
     if inside_square(s.x[i] + step * s.ux[i], s.y[i] + step * s.uy[i], side) {
         return false;
     }
-    match cfg.boundary_rule {
+    match cfg.motion.boundary_rule {
         BoundaryRule::Resample => {
             for _ in 0..MAX_BOUNDARY_DRAWS {
                 let th = rng.angle();
@@ -60,7 +60,7 @@ impl<P: Planner> Mission<P> {
             let i = w.active[a];
             if keep_inside(cfg, &mut self.s, i, dt, &mut self.rng) {
                 w.anchor(&self.s, i, ts);
-                if cfg.boundary_resets_timer {
+                if cfg.motion.boundary_resets_timer {
                     w.timer[i] = self.c.k;
                 }
             }

@@ -14,7 +14,7 @@ use crate::swarm::Swarm;
 #[inline]
 fn stays_inside(cfg: &Config, s: &Swarm, i: usize, duration: f64) -> bool {
     let d = s.speed[i] * duration;
-    let side = cfg.area_side;
+    let side = cfg.world.area_side;
     // a margin well above rounding, so that coasting never lands a hair outside
     let m = 1e-9 * side;
     let x = s.x[i] + d * s.ux[i];

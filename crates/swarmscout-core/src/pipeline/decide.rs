@@ -41,7 +41,7 @@ impl<P: Planner> Mission<P> {
                     s.set_heading(i, w.headings[i]);
                 }
                 w.timer[i] = self.c.k;
-                if self.cfg.speed_model == SpeedModel::UniformPerDecision {
+                if self.cfg.team.speed_model == SpeedModel::UniformPerDecision {
                     s.speed[i] = self.rng.uniform() * w.vmax[i];
                     if !w.alive[i] {
                         s.speed[i] = 0.0;

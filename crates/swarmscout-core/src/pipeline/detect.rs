@@ -78,7 +78,7 @@ impl Keys {
     #[inline]
     fn look(&self, cfg: &Config, inc: u64, i: usize, d: f64, r: f64) -> bool {
         let q = d / r;
-        let p = cfg.detection_p0 * (-cfg.detection_falloff * q * q).exp();
+        let p = cfg.sensing.detection_p0 * (-cfg.sensing.detection_falloff * q * q).exp();
         key_uniform(self.seed, self.run, Key::Look, inc, i as u64, self.target as u64) < p
     }
 
@@ -109,8 +109,8 @@ impl<P: Planner> Mission<P> {
         let t = &self.target;
         if t.moves() {
             TargetSpan {
-                t0: t.at(ts, self.cfg.area_side),
-                t1: t.at(te, self.cfg.area_side),
+                t0: t.at(ts, self.cfg.world.area_side),
+                t1: t.at(te, self.cfg.world.area_side),
                 moving: true,
             }
         } else {
@@ -155,13 +155,13 @@ impl<P: Planner> Mission<P> {
         }
         if best.is_finite() {
             self.p.detected = true;
-            let at_end = cfg.detection == Detection::IncrementEnd;
+            let at_end = cfg.sensing.detection == Detection::IncrementEnd;
             let t_star = if at_end { te } else { ts + best * dt };
             self.rec.t_detect = (t_star - self.target.start).max(0.0);
             self.rec.detector = w.hit.iter().position(|&h| h == best).unwrap_or(0) as i64;
             // the end-of-increment check is the immediate one; otherwise it is at the
             // detection instant, and drones that sense later in the increment know at its end
-            let check_at_end = at_end || cfg.immediate_check == ImmediateCheck::IncrementEnd;
+            let check_at_end = at_end || cfg.notify.immediate_check == ImmediateCheck::IncrementEnd;
             for i in 0..s.len() {
                 w.senders[i] = if check_at_end {
                     w.hit[i].is_finite()
@@ -181,7 +181,7 @@ impl<P: Planner> Mission<P> {
     /// False alarms in increment `inc` while the target is present; returns whether a drone
     /// raised a new one.
     pub(crate) fn false_alarms(&mut self, inc: u64, ts: f64, te: f64) -> bool {
-        let p = -(-self.cfg.false_alarm_rate * (te - ts.max(self.target.start))).exp_m1();
+        let p = -(-self.cfg.sensing.false_alarm_rate * (te - ts.max(self.target.start))).exp_m1();
         let w = &mut self.w;
         let mut new_false = false;
         for i in 0..self.s.len() {

@@ -7,16 +7,16 @@ use crate::swarm::Swarm;
 /// The launch state. `vmax[i]` is drone `i`'s speed (fixed model) or the top of its uniform
 /// speed draw.
 pub(crate) fn launch(cfg: &Config, rng: &mut Rng, vmax: &[f64]) -> Swarm {
-    let n = cfg.drones;
+    let n = cfg.team.drones;
     let (bx, by) = cfg.bs();
     let mut s = Swarm::at(n, bx, by);
     for i in 0..n {
-        s.speed[i] = match cfg.speed_model {
+        s.speed[i] = match cfg.team.speed_model {
             SpeedModel::Fixed => vmax[i],
             SpeedModel::Uniform | SpeedModel::UniformPerDecision => rng.uniform() * vmax[i],
         };
     }
-    match cfg.initial_heading {
+    match cfg.team.initial_heading {
         InitialHeading::Uniform => {
             for i in 0..n {
                 let th = rng.angle();
@@ -30,10 +30,10 @@ pub(crate) fn launch(cfg: &Config, rng: &mut Rng, vmax: &[f64]) -> Swarm {
             }
         }
     }
-    if cfg.launch == Launch::Uniform {
+    if cfg.team.launch == Launch::Uniform {
         for i in 0..n {
-            s.x[i] = rng.uniform() * cfg.area_side;
-            s.y[i] = rng.uniform() * cfg.area_side;
+            s.x[i] = rng.uniform() * cfg.world.area_side;
+            s.y[i] = rng.uniform() * cfg.world.area_side;
         }
     }
     s

@@ -75,7 +75,7 @@ pub(crate) struct Workspace {
 
 impl Workspace {
     pub fn new(cfg: &Config) -> Self {
-        let n = cfg.drones;
+        let n = cfg.team.drones;
         Workspace {
             ox: vec![0.0; n],
             oy: vec![0.0; n],
@@ -95,10 +95,11 @@ impl Workspace {
             at: vec![0.0; n],
             net: Network::default(),
             sr: cfg
+                .sensing
                 .drone_sensing_ranges
                 .clone()
-                .unwrap_or_else(|| vec![cfg.sensing_range; n]),
-            vmax: cfg.drone_speeds.clone().unwrap_or_else(|| vec![cfg.speed; n]),
+                .unwrap_or_else(|| vec![cfg.sensing.sensing_range; n]),
+            vmax: cfg.team.drone_speeds.clone().unwrap_or_else(|| vec![cfg.team.speed; n]),
             alive: vec![true; n],
             fknows: vec![false; n],
         }

@@ -97,7 +97,7 @@ impl<P: Planner> Mission<P> {
             return false;
         }
         self.w.positions_at(&self.s, te);
-        let spread = self.cfg.info == Info::Component;
+        let spread = self.cfg.notify.info == Info::Component;
         match self.check_route(inc, From::Knowers, spread, Some(self.c.max_speed)) {
             Ok(h) => {
                 self.rec.t_notify = te - self.target.start;
@@ -126,7 +126,7 @@ impl<P: Planner> Mission<P> {
             return;
         }
         self.w.positions_at(&self.s, te);
-        let spread = self.cfg.info == Info::Component;
+        let spread = self.cfg.notify.info == Info::Component;
         match self.check_route(inc, From::FalseAlarms, spread, Some(self.c.max_speed)) {
             Ok(_) => {
                 self.rec.t_false_notify = te - self.target.start;
@@ -138,7 +138,7 @@ impl<P: Planner> Mission<P> {
 
     /// A static swarm: nothing moves, so the run is decided when the target appears.
     pub(crate) fn settle_static(&mut self) {
-        if self.target.start > self.cfg.mission_time {
+        if self.target.start > self.cfg.world.mission_time {
             return;
         }
         let (s, w) = (&self.s, &mut self.w);
@@ -156,7 +156,7 @@ impl<P: Planner> Mission<P> {
         w.ix.copy_from_slice(&s.x);
         w.iy.copy_from_slice(&s.y);
         w.senders.copy_from_slice(&w.knows);
-        let inc = (self.target.start / self.cfg.time_step).floor() as u64;
+        let inc = (self.target.start / self.cfg.timing.time_step).floor() as u64;
         if let Ok(h) = self.check_route(inc, From::Senders, false, None) {
             self.rec.immediate = true;
             self.rec.t_notify = 0.0;

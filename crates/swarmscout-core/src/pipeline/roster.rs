@@ -21,26 +21,29 @@ impl Roster {
     /// The roster of a launched swarm, or `None` when every drone flies the whole mission.
     /// `reach` is the longest link of the radio.
     pub fn new(cfg: &Config, s: &Swarm, reach: f64) -> Option<Roster> {
-        if cfg.drone_join_times.is_none() && cfg.battery_time.is_none() {
+        if cfg.team.drone_join_times.is_none() && cfg.team.battery_time.is_none() {
             return None;
         }
-        let n = cfg.drones;
+        let n = cfg.team.drones;
         let k = cfg.decision_steps() as f64;
-        let tk = k * cfg.time_step;
+        let tk = k * cfg.timing.time_step;
         // the first decision instant at or after t, in increments
         let at_decision = |t: f64| -> u64 { ((t / tk - 1e-9).ceil().max(0.0) * k).min(u64::MAX as f64 / 2.0) as u64 };
         let join: Vec<u64> = (0..n)
-            .map(|i| cfg.drone_join_times.as_ref().map_or(0, |v| at_decision(v[i])))
+            .map(|i| cfg.team.drone_join_times.as_ref().map_or(0, |v| at_decision(v[i])))
             .collect();
         let leave: Vec<u64> = (0..n)
-            .map(|i| match cfg.battery_time {
-                Some(b) => at_decision(join[i] as f64 * cfg.time_step + b).max(join[i] + 1),
+            .map(|i| match cfg.team.battery_time {
+                Some(b) => at_decision(join[i] as f64 * cfg.timing.time_step + b).max(join[i] + 1),
                 None => u64::MAX,
             })
             .collect();
         // beyond every link and every planner's neighbour range from any point of the area
-        let far = reach.max(cfg.comm_range).max(cfg.sensing_range).max(cfg.bs_range);
-        let off = -(cfg.area_side + 4.0 * (far + cfg.area_side));
+        let far = reach
+            .max(cfg.links.comm_range)
+            .max(cfg.sensing.sensing_range)
+            .max(cfg.links.bs_range);
+        let off = -(cfg.world.area_side + 4.0 * (far + cfg.world.area_side));
         Some(Roster {
             join,
             leave,

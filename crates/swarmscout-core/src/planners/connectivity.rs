@@ -93,8 +93,8 @@ impl Connectivity {
     /// Build the neighbour grid of this snapshot and, with every drone moving, R_next and R+.
     pub fn prepare(&mut self, view: &View) {
         let s = view.swarm;
-        self.net.grid.build(&s.x, &s.y, view.cfg.comm_range);
-        if view.cfg.predict_moves == PredictMoves::All {
+        self.net.grid.build(&s.x, &s.y, view.cfg.links.comm_range);
+        if view.cfg.planners.predict_moves == PredictMoves::All {
             self.predict_routes(view, None);
         }
     }
@@ -104,12 +104,12 @@ impl Connectivity {
     fn predict_routes(&mut self, view: &View, only: Option<&[bool]>) {
         let cfg = view.cfg;
         let links = Disc::of(cfg);
-        let clip = cfg.predict_boundary == PredictBoundary::Clip;
+        let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
         let far = predict(
             s,
-            cfg.decision_period,
-            cfg.area_side,
+            cfg.timing.decision_period,
+            cfg.world.area_side,
             clip,
             only,
             &mut self.nx,
@@ -118,7 +118,15 @@ impl Connectivity {
         let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, far);
         self.next_hops.clear();
         self.next_hops.extend_from_slice(hops);
-        let far = predict(s, cfg.time_step, cfg.area_side, clip, only, &mut self.px, &mut self.py);
+        let far = predict(
+            s,
+            cfg.timing.time_step,
+            cfg.world.area_side,
+            clip,
+            only,
+            &mut self.px,
+            &mut self.py,
+        );
         self.net.hops_to_bs_near(&self.px, &self.py, &links, far);
     }
 
@@ -130,19 +138,21 @@ impl Connectivity {
         moving.clear();
         moving.resize(s.len(), false);
         moving[i] = true;
-        let rc2 = cfg.comm_range * cfg.comm_range;
-        self.net.grid.for_each_candidate(s.x[i], s.y[i], cfg.comm_range, |j| {
-            if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
-                moving[j] = true;
-            }
-        });
+        let rc2 = cfg.links.comm_range * cfg.links.comm_range;
+        self.net
+            .grid
+            .for_each_candidate(s.x[i], s.y[i], cfg.links.comm_range, |j| {
+                if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
+                    moving[j] = true;
+                }
+            });
         self.predict_routes(view, Some(moving));
     }
 
     /// The last contact point with drone `j`.
     fn lcp(&self, view: &View, i: usize, j: usize) -> (f64, f64) {
         let s = view.swarm;
-        if view.cfg.last_contact_point == LastContactPoint::NeighborPosition {
+        if view.cfg.planners.last_contact_point == LastContactPoint::NeighborPosition {
             return (s.x[j], s.y[j]);
         }
         let (vix, viy) = s.velocity(i);
@@ -152,7 +162,7 @@ impl Connectivity {
             s.y[j] - s.y[i],
             vjx - vix,
             vjy - viy,
-            view.cfg.comm_range,
+            view.cfg.links.comm_range,
         );
         if tc.is_finite() {
             (s.x[j] + vjx * tc, s.y[j] + vjy * tc)
@@ -164,7 +174,7 @@ impl Connectivity {
     /// `max_contact_id`: the current neighbour with the longest contact time (ties: lowest index).
     fn max_contact(&self, view: &View, i: usize) -> Option<usize> {
         let s = view.swarm;
-        let rc = view.cfg.comm_range;
+        let rc = view.cfg.links.comm_range;
         let (vix, viy) = s.velocity(i);
         let mut best: Option<(f64, usize)> = None;
         self.net.grid.for_each_candidate(s.x[i], s.y[i], rc, |j| {
@@ -192,9 +202,9 @@ impl Connectivity {
             return Choice::Keep;
         }
         let (bx, by) = view.bs;
-        let rb2 = cfg.bs_range * cfg.bs_range;
+        let rb2 = cfg.links.bs_range * cfg.links.bs_range;
         if dist2(s.x[i], s.y[i], bx, by) <= rb2 {
-            let reach = s.speed[i] * cfg.decision_period;
+            let reach = s.speed[i] * cfg.timing.decision_period;
             for _ in 0..MAX_DRAWS {
                 let th = rng.angle();
                 let (sn, cs) = th.sin_cos();
@@ -205,8 +215,8 @@ impl Connectivity {
             return Choice::Heading((by - s.y[i]).atan2(bx - s.x[i]));
         }
         if self.net.hops[i] >= 0 {
-            let nearest = cfg.next_hop_tie == NextHopTie::Nearest;
-            return match self.net.next_hop(i, &self.px, &self.py, cfg.comm_range, nearest) {
+            let nearest = cfg.planners.next_hop_tie == NextHopTie::Nearest;
+            return match self.net.next_hop(i, &self.px, &self.py, cfg.links.comm_range, nearest) {
                 Some(None) => Choice::Pull(bx, by),
                 Some(Some(j)) => {
                     let p = self.lcp(view, i, j);
@@ -226,7 +236,7 @@ impl Connectivity {
 
     /// Run the rule for every due drone, calling `apply(i, choice)`.
     pub fn for_each_choice(&mut self, view: &View, rng: &mut Rng, mut apply: impl FnMut(usize, Choice)) {
-        let per_drone = view.cfg.predict_moves == PredictMoves::Neighbors;
+        let per_drone = view.cfg.planners.predict_moves == PredictMoves::Neighbors;
         self.prepare(view);
         let mut moving = Vec::new();
         for i in 0..view.swarm.len() {

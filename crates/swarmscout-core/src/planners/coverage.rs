@@ -41,16 +41,16 @@ impl Coverage {
         if !any {
             return None;
         }
-        let g = cfg.repulsion_gain;
-        let inv_r = 1.0 / cfg.sensing_range;
+        let g = cfg.planners.repulsion_gain;
+        let inv_r = 1.0 / cfg.sensing.sensing_range;
         Some((s.ux[i] * inv_r + g * fx, s.uy[i] * inv_r + g * fy))
     }
 
     /// Prepare the neighbour grid for this snapshot; returns the neighbour range used.
     pub fn prepare(&mut self, view: &View) -> f64 {
-        let range = match view.cfg.coverage_neighbor_range {
-            NeighborRange::Comm => view.cfg.comm_range,
-            NeighborRange::Sensing => view.cfg.sensing_range,
+        let range = match view.cfg.planners.coverage_neighbor_range {
+            NeighborRange::Comm => view.cfg.links.comm_range,
+            NeighborRange::Sensing => view.cfg.sensing.sensing_range,
         };
         self.grid.build(&view.swarm.x, &view.swarm.y, range);
         range

@@ -32,20 +32,20 @@ impl Planner for DetectThenDeliver {
         if !self.knows.iter().any(|&k| k) {
             return self.coverage.decide(view, headings, rng);
         }
-        if cfg.info == Info::Component {
+        if cfg.notify.info == Info::Component {
             self.net.spread(&s.x, &s.y, &Disc::of(cfg), &mut self.knows);
         }
         let range = self.coverage.prepare(view);
         let links = Disc::of(cfg);
         self.net.hops_to_bs(&s.x, &s.y, &links);
-        let nearest = cfg.next_hop_tie == NextHopTie::Nearest;
+        let nearest = cfg.planners.next_hop_tie == NextHopTie::Nearest;
         let (bx, by) = view.bs;
         for i in 0..s.len() {
             if !view.due[i] {
                 continue;
             }
             if self.knows[i] {
-                let (gx, gy) = match self.net.next_hop(i, &s.x, &s.y, cfg.comm_range, nearest) {
+                let (gx, gy) = match self.net.next_hop(i, &s.x, &s.y, cfg.links.comm_range, nearest) {
                     Some(Some(j)) => (s.x[j], s.y[j]),
                     Some(None) | None => (bx, by),
                 };

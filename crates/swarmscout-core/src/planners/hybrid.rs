@@ -26,7 +26,7 @@ fn blend(w: f64, cov: (f64, f64), conn: (f64, f64)) -> Option<f64> {
 
 impl Planner for Hybrid {
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
-        let w = view.cfg.hybrid_weight;
+        let w = view.cfg.planners.hybrid_weight;
         if w >= 1.0 {
             return self.coverage.decide(view, headings, rng);
         }
@@ -82,8 +82,8 @@ mod tests {
         for (w, pure) in [(1.0, "coverage"), (0.0, "connectivity")] {
             let mut a = test_config();
             a.planner = "hybrid".into();
-            a.hybrid_weight = w;
-            a.mission_time = 600.0;
+            a.planners.hybrid_weight = w;
+            a.world.mission_time = 600.0;
             let mut b = a.clone();
             b.planner = pure.into();
             let ra = run_batch(&a, 3, 0, 12, 1, None).unwrap();

@@ -99,9 +99,9 @@ impl Lawnmower {
 
     /// Set up the plans of `n` drones (and forget any progress).
     pub fn reset(&mut self, cfg: &Config, n: usize) {
-        let margin = cfg.speed * cfg.decision_steps() as f64 * cfg.time_step;
+        let margin = cfg.team.speed * cfg.decision_steps() as f64 * cfg.timing.time_step;
         self.plans = (0..n)
-            .map(|i| plan(cfg.area_side, n, i, cfg.sensing_range, margin))
+            .map(|i| plan(cfg.world.area_side, n, i, cfg.sensing.sensing_range, margin))
             .collect();
         self.index = vec![0; n];
         self.forward = vec![true; n];
@@ -115,7 +115,7 @@ impl Planner for Lawnmower {
 
     fn decide(&mut self, view: &View, headings: &mut [f64], _rng: &mut Rng) {
         let s = view.swarm;
-        let dt = view.cfg.decision_steps() as f64 * view.cfg.time_step;
+        let dt = view.cfg.decision_steps() as f64 * view.cfg.timing.time_step;
         for (i, h) in headings.iter_mut().enumerate() {
             if !view.due[i] {
                 continue;
@@ -136,8 +136,8 @@ mod tests {
     #[test]
     fn plans_stay_inside_and_cover_the_strips() {
         let cfg = test_config();
-        let side = cfg.area_side;
-        let r = cfg.sensing_range;
+        let side = cfg.world.area_side;
+        let r = cfg.sensing.sensing_range;
         for n in [1usize, 3, 4, 6, 26] {
             let plans: Vec<_> = (0..n).map(|i| plan(side, n, i, r, 10.0)).collect();
             for p in &plans {

@@ -11,7 +11,7 @@ pub struct RandomDirection;
 
 impl Planner for RandomDirection {
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
-        let p = view.cfg.random_turn_probability;
+        let p = view.cfg.planners.random_turn_probability;
         if p <= 0.0 {
             return;
         }

@@ -16,8 +16,8 @@ impl Planner for StaticNet {
 
     fn init(&mut self, cfg: &Config, swarm: &mut Swarm, rng: &mut Rng) {
         for i in 0..swarm.len() {
-            swarm.x[i] = rng.uniform() * cfg.area_side;
-            swarm.y[i] = rng.uniform() * cfg.area_side;
+            swarm.x[i] = rng.uniform() * cfg.world.area_side;
+            swarm.y[i] = rng.uniform() * cfg.world.area_side;
             swarm.speed[i] = 0.0;
         }
     }
