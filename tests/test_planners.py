@@ -60,15 +60,15 @@ def test_new_fields_are_range_checked(field, value):
     cfg = Scenario().to_engine()
     cfg[field] = value
     with pytest.raises(ValueError, match=field):
-        engine._core().simulate(engine.config_json(cfg), 0, 0, 1)
+        engine._core().simulate(engine.grouped(cfg), 0, 0, 1)
 
 
 def test_engine_defaults_of_the_new_fields_match_the_scenario():
     cfg = Scenario(planner="hybrid", drones=5, mission_time=300.0).to_engine()
-    with_fields = engine.simulate(engine.config_json(cfg), 2, 0, 4, 0, None)
+    with_fields = engine.simulate(engine.grouped(cfg), 2, 0, 4, 0, None)
     for f in ("hybrid_weight", "random_turn_probability"):
         cfg.pop(f)
-    assert engine.simulate(engine.config_json(cfg), 2, 0, 4, 0, None) == with_fields
+    assert engine.simulate(engine.grouped(cfg), 2, 0, 4, 0, None) == with_fields
 
 
 # --- every new planner ---------------------------------------------------------------------------
@@ -79,7 +79,7 @@ def test_new_planner_smoke_runs_and_keeps_drones_inside(planner):
     sc = Scenario(planner=planner, drones=7, mission_time=800.0, random_turn_probability=0.05)
     df = simulate(sc, runs=6, seed=2)
     assert len(df) == 6 and df["t_detect"].notna().any()
-    raw = engine.record(engine.engine_json(sc), 2, 1, None, True)
+    raw = engine.record(engine.engine_config(sc), 2, 1, None, True)
     x = np.frombuffer(raw["x"], dtype="<f8")
     y = np.frombuffer(raw["y"], dtype="<f8")
     assert len(x) == 7 * len(np.frombuffer(raw["times"], dtype="<f8"))
@@ -116,7 +116,7 @@ def test_detect_then_deliver_notifies_sooner_than_coverage():
 
 def test_random_direction_without_turns_flies_straight_between_boundary_turns():
     sc = Scenario(planner="random_direction", drones=5, mission_time=1500.0)
-    raw = engine.record(engine.engine_json(sc), 4, 0, None, True)
+    raw = engine.record(engine.engine_config(sc), 4, 0, None, True)
     h = np.frombuffer(raw["heading"], dtype="<f8").reshape(-1, 5)
     x = np.frombuffer(raw["x"], dtype="<f8").reshape(-1, 5)
     y = np.frombuffer(raw["y"], dtype="<f8").reshape(-1, 5)

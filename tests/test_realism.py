@@ -11,7 +11,7 @@ import pandas as pd
 import pytest
 
 from swarmscout import Scenario, engine, simulate
-from swarmscout.engine import engine_json
+from swarmscout.engine import engine_config
 from swarmscout.errors import ScenarioError
 from swarmscout.metrics import summarize
 from swarmscout.scenario import make_scenario
@@ -107,7 +107,7 @@ def test_recorded_run_equals_simulated_run(name):
     sc = base(**OPTIONS[name])
     df = simulate(sc, runs=8, seed=5)
     for run in range(8):
-        raw = engine.record(engine_json(sc), 5, run, None, False)
+        raw = engine.record(engine_config(sc), 5, run, None, False)
         rec = engine.frame(raw).iloc[0]
         row = df.iloc[run]
         for col in ("t_detect", "t_notify", "t_false_notify"):
@@ -121,7 +121,7 @@ def test_recorded_run_equals_simulated_run(name):
 def test_drones_fly_at_their_own_speeds():
     speeds = [2.0, 4.0, 6.0, 8.0]
     sc = Scenario(drones=4, mission_time=300.0, drone_speeds=speeds)
-    rec = engine.record(engine_json(sc), 1, 0, None, True)
+    rec = engine.record(engine_config(sc), 1, 0, None, True)
     f = len(np.frombuffer(rec["times"], dtype="<f8"))
     x = np.frombuffer(rec["x"], dtype="<f8").reshape(f, 4)
     y = np.frombuffer(rec["y"], dtype="<f8").reshape(f, 4)

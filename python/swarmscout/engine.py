@@ -13,7 +13,6 @@ records, one row per run, with the columns :data:`RECORD_COLUMNS`.
 
 from __future__ import annotations
 
-import json
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
@@ -27,8 +26,8 @@ __all__ = [
     "EngineMission",
     "record_schema",
     "contact_time",
-    "config_json",
-    "engine_json",
+    "engine_config",
+    "grouped",
     "first_hit",
     "frame",
     "hops_to_bs",
@@ -51,17 +50,18 @@ def _core() -> Any:
     return core
 
 
-def engine_json(scenario: Any) -> str:
-    """A :class:`~swarmscout.scenario.Scenario` as the engine's JSON configuration.
+def engine_config(scenario: Any) -> dict[str, Any]:
+    """A :class:`~swarmscout.scenario.Scenario` as the engine's configuration (a dict of its
+    groups, which the engine deserialises into its typed configuration).
 
     (Typed ``Any``: the engine bridge sits below the scenario module and does not import it.)
     """
-    return config_json(scenario.to_engine())
+    return grouped(scenario.to_engine())
 
 
-def config_json(fields: dict[str, Any]) -> str:
-    """The engine's JSON configuration from flat engine fields (``Scenario.to_engine()``):
-    each field in the engine's group (see :func:`groups`)."""
+def grouped(fields: dict[str, Any]) -> dict[str, Any]:
+    """The engine's configuration from flat engine fields (``Scenario.to_engine()``): each
+    field in the engine's group (see :func:`groups`)."""
     where = groups()
     nested: dict[str, Any] = {}
     for name, value in fields.items():
@@ -70,7 +70,7 @@ def config_json(fields: dict[str, Any]) -> str:
             nested[name] = value
         else:
             nested.setdefault(group, {})[name] = value
-    return json.dumps(nested)
+    return nested
 
 
 @cache
@@ -111,12 +111,12 @@ def frame(raw: dict[str, bytes]) -> pd.DataFrame:
 
 
 def simulate(
-    config_json: str, seed: int, first_run: int, runs: int, threads: int, target_duration: float | None
+    config: dict[str, Any], seed: int, first_run: int, runs: int, threads: int, target_duration: float | None
 ) -> dict[str, bytes]:
     """Runs ``first_run .. first_run + runs - 1`` of a built-in planner: the raw columns."""
     core = _core()
     try:
-        return core.simulate(config_json, seed, first_run, runs, threads, target_duration)
+        return core.simulate(config, seed, first_run, runs, threads, target_duration)
     except ValueError as err:
         raise EngineError(f"the engine refused the scenario: {err}") from None
     except RuntimeError as err:
@@ -124,13 +124,13 @@ def simulate(
 
 
 def simulate_py(
-    config_json: str, planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None
+    config: dict[str, Any], planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None
 ) -> dict[str, bytes]:
     """Runs with a Python planner (``planner`` is the object the engine calls back), one after
     the other on this thread; a :class:`SwarmscoutError` raised by the planner passes through."""
     core = _core()
     try:
-        return core.simulate_py(config_json, planner, seed, first_run, runs, target_duration)
+        return core.simulate_py(config, planner, seed, first_run, runs, target_duration)
     except SwarmscoutError:
         raise
     except ValueError as err:
@@ -140,19 +140,19 @@ def simulate_py(
 
 
 def record(
-    config_json: str, seed: int, run: int, target_duration: float | None, full_mission: bool
+    config: dict[str, Any], seed: int, run: int, target_duration: float | None, full_mission: bool
 ) -> dict[str, bytes]:
     """Run ``run`` frame by frame: its record's raw columns plus the frames' columns."""
     core = _core()
     try:
-        return core.record(config_json, seed, run, target_duration, full_mission)
+        return core.record(config, seed, run, target_duration, full_mission)
     except ValueError as err:
         raise EngineError(f"the engine refused the scenario: {err}") from None
 
 
 @cache
 def _default_config() -> dict[str, Any]:
-    return json.loads(_core().default_config())
+    return _core().default_config()
 
 
 def defaults() -> dict[str, Any]:
@@ -215,10 +215,10 @@ class EngineMission:
     :class:`EngineError`; :class:`swarmscout.Mission` is the user-facing wrapper."""
 
     def __init__(
-        self, config_json: str, seed: int, run: int, target: int, target_duration: float | None, until_end: bool
+        self, config: dict[str, Any], seed: int, run: int, target: int, target_duration: float | None, until_end: bool
     ) -> None:
         try:
-            self._m = _core().Mission(config_json, seed, run, target, target_duration, until_end)
+            self._m = _core().Mission(config, seed, run, target, target_duration, until_end)
         except ValueError as err:
             raise EngineError(f"the engine refused the mission: {err}") from None
 

@@ -9,6 +9,7 @@ from typing import Any
 
 import pandas as pd
 
+from . import engine
 from ._version import __version__
 from .errors import SwarmscoutError
 
@@ -55,8 +56,9 @@ def read_records(path: str | Path) -> pd.DataFrame:
     try:
         if p.suffix.lower() == ".csv":
             df = pd.read_csv(p)
-            for col in ("detector", "hops"):
-                if col in df:
+            # the record's optional whole numbers (detector, hops), as the engine defines them
+            for col, kind, _ in engine.record_schema():
+                if kind == "optional_int" and col in df:
                     df[col] = df[col].astype("Int64")
             return df
         return pd.read_parquet(p)

@@ -113,7 +113,7 @@ class Mission:
         self.seed = check_seed(seed)
         self.run_index = check_seed(run)
         self._m = engine.EngineMission(
-            engine.engine_json(scenario), self.seed, self.run_index, target, target_duration, bool(until_end)
+            engine.engine_config(scenario), self.seed, self.run_index, target, target_duration, bool(until_end)
         )
 
     # --- stepping -------------------------------------------------------------------------

@@ -308,4 +308,4 @@ def run_python_planner(
     # the engine's validation
     config["planner"] = "coverage"
     adapter = _EngineAdapter(planner, scenario, config, seed)
-    return engine.frame(engine.simulate_py(engine.config_json(config), adapter, seed, first, count, td))
+    return engine.frame(engine.simulate_py(engine.grouped(config), adapter, seed, first, count, td))

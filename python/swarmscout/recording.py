@@ -356,7 +356,7 @@ def record(
     run = check_seed(run)
     if scenario.target_start == "uniform" and target_duration is None:
         raise ScenarioError("target_start: `uniform` needs target_duration to record a run")
-    raw = engine.record(engine.engine_json(scenario), seed, run, target_duration, full_mission)
+    raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, full_mission)
     rec = engine.frame(raw).iloc[0]
     times = np.frombuffer(raw["times"], dtype="<f8").copy()
     n = scenario.drones

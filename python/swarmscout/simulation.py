@@ -35,7 +35,7 @@ def default_threads() -> int:
 
 
 def _call(scenario: Scenario, seed: int, first: int, count: int, threads: int, td: float | None) -> pd.DataFrame:
-    return engine.frame(engine.simulate(engine.engine_json(scenario), seed, first, count, threads, td))
+    return engine.frame(engine.simulate(engine.engine_config(scenario), seed, first, count, threads, td))
 
 
 def _chunks(first: int, runs: int, size: int) -> list[tuple[int, int]]:

@@ -32,8 +32,13 @@ fn enter<T: Send>(py: Python<'_>, f: impl FnOnce() -> Result<T, String> + Send) 
     }
 }
 
-fn parse(config_json: &str) -> PyResult<Config> {
-    Config::from_json(config_json).map_err(PyValueError::new_err)
+/// The engine's configuration from the dict the Python bridge builds (its groups of fields,
+/// typed and checked by serde: an unknown or mistyped field is an error naming it), checked.
+fn parse(config: &Bound<'_, PyAny>) -> PyResult<Config> {
+    let cfg: Config =
+        pythonize::depythonize(config).map_err(|e| PyValueError::new_err(format!("engine configuration: {e}")))?;
+    cfg.validate().map_err(PyValueError::new_err)?;
+    Ok(cfg)
 }
 
 fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
@@ -103,26 +108,27 @@ fn record_columns() -> Vec<(&'static str, &'static str, &'static str)> {
         .collect()
 }
 
-/// The engine's default scenario (the paper's), as JSON: the one source of every default.
+/// The engine's default scenario (the paper's), as a dict of its groups: the one source of
+/// every default.
 #[pyfunction]
-fn default_config() -> PyResult<String> {
-    serde_json::to_string(&Config::default()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
+fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
+    pythonize::pythonize(py, &Config::default()).map_err(|e| PyRuntimeError::new_err(e.to_string()))
 }
 
-/// Simulate runs `first_run .. first_run + runs` of the scenario `config_json` (the dict of
-/// `Scenario.to_engine()`, as JSON). Returns column name -> little-endian bytes.
+/// Simulate runs `first_run .. first_run + runs` of the scenario `config` (the dict of
+/// `engine.engine_config`). Returns column name -> little-endian bytes.
 #[pyfunction]
-#[pyo3(signature = (config_json, seed, first_run, runs, threads=0, target_duration=None))]
+#[pyo3(signature = (config, seed, first_run, runs, threads=0, target_duration=None))]
 fn simulate<'py>(
     py: Python<'py>,
-    config_json: &str,
+    config: &Bound<'py, PyAny>,
     seed: u64,
     first_run: u64,
     runs: u64,
     threads: usize,
     target_duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = parse(config_json)?;
+    let cfg = parse(config)?;
     let recs = enter(py, move || {
         run_batch(&cfg, seed, first_run, runs, threads, target_duration)
     })?;
@@ -131,16 +137,16 @@ fn simulate<'py>(
 
 /// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end.
 #[pyfunction]
-#[pyo3(signature = (config_json, seed, run, target_duration=None, full_mission=true))]
+#[pyo3(signature = (config, seed, run, target_duration=None, full_mission=true))]
 fn record<'py>(
     py: Python<'py>,
-    config_json: &str,
+    config: &Bound<'py, PyAny>,
     seed: u64,
     run: u64,
     target_duration: Option<f64>,
     full_mission: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = parse(config_json)?;
+    let cfg = parse(config)?;
     let (rec, frames) = enter(py, move || record_run(&cfg, seed, run, target_duration, full_mission))?;
     let d = records_dict(py, &[rec])?;
     d.set_item("times", f64_bytes(py, frames.times.into_iter()))?;
@@ -161,16 +167,16 @@ struct PyMission {
 #[pymethods]
 impl PyMission {
     #[new]
-    #[pyo3(signature = (config_json, seed, run, target=0, target_duration=None, until_end=false))]
+    #[pyo3(signature = (config, seed, run, target=0, target_duration=None, until_end=false))]
     fn new(
-        config_json: &str,
+        config: &Bound<'_, PyAny>,
         seed: u64,
         run: u64,
         target: u32,
         target_duration: Option<f64>,
         until_end: bool,
     ) -> PyResult<Self> {
-        let cfg = Arc::new(parse(config_json)?);
+        let cfg = Arc::new(parse(config)?);
         let opts = Options {
             every_increment: false,
             until_end,
@@ -363,22 +369,22 @@ impl Planner for PyPlanner {
     }
 }
 
-/// Simulate runs `first_run .. first_run + runs` of `config_json` with a planner written in
+/// Simulate runs `first_run .. first_run + runs` of `config` with a planner written in
 /// Python (`planner`: the adapter of `swarmscout.planners`), one after the other on the calling
 /// thread, holding the GIL. The engine's own random stream is the same as for built-in
 /// planners; the `planner` field of the configuration is not used. Returns what `simulate` does.
 #[pyfunction]
-#[pyo3(signature = (config_json, planner, seed, first_run, runs, target_duration=None))]
+#[pyo3(signature = (config, planner, seed, first_run, runs, target_duration=None))]
 fn simulate_py<'py>(
     py: Python<'py>,
-    config_json: &str,
+    config: &Bound<'py, PyAny>,
     planner: Bound<'py, PyAny>,
     seed: u64,
     first_run: u64,
     runs: u64,
     target_duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
-    let cfg = parse(config_json)?;
+    let cfg = parse(config)?;
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
     let mut p = PyPlanner {
         adapter: planner.unbind(),
