@@ -287,25 +287,25 @@ impl<P: Planner> Mission<P> {
         self.plan_period(any_due)
     }
 
-    /// One increment of `period`: keep inside -> move -> detect (with false alarms) -> notify.
+    /// One increment of `period`: keep inside -> move -> detect -> notify (then false alarms
+    /// and their notification). Inlined into the stepping loops, like the stages it calls.
     /// Returns the period if it goes on.
-    #[inline]
+    #[inline(always)]
     fn tick(&mut self, mut period: Period) -> Option<Period> {
         let inc = period.start + period.done;
         let ts = self.c.time_at(inc);
         let te = self.c.time_at(inc + 1);
         let dt = te - ts;
-        self.keep_inside(ts, dt);
-        self.advance(te);
-        let present = te >= self.target.start;
-        let sensing = (present && !self.p.notified).then(|| self.detect(inc, ts, te, dt));
-        let new_false = present && !self.p.false_notified && self.false_alarms(inc, ts, te);
-        if let Some(sensing) = sensing {
-            let notified = self.notify(inc, te, sensing);
-            self.p.notified |= notified;
-        }
-        if present && !self.p.false_notified {
-            self.notify_false(inc, te, new_false);
+        self.advance(ts, te, dt);
+        if te >= self.target.start {
+            if !self.p.notified {
+                let sensing = self.detect(inc, ts, te, dt);
+                self.p.notified = self.notify(inc, te, sensing);
+            }
+            if !self.p.false_notified {
+                let new_false = self.false_alarms(inc, ts, te);
+                self.notify_false(inc, te, new_false);
+            }
         }
         period.done += 1;
         self.last_decided = period.decided && period.done == 1;

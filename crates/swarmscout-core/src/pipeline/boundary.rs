@@ -2,8 +2,6 @@
 
 use crate::config::{BoundaryRule, Config};
 use crate::geometry::inside_square;
-use crate::mission::Mission;
-use crate::planners::Planner;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
@@ -48,22 +46,4 @@ pub(crate) fn keep_inside(cfg: &Config, s: &mut Swarm, i: usize, dt: f64, rng: &
     let c = side / 2.0;
     s.set_heading(i, (c - s.y[i]).atan2(c - s.x[i]));
     true
-}
-
-impl<P: Planner> Mission<P> {
-    /// Turn every stepped drone that would leave the area in the increment starting at `ts`;
-    /// a turn starts a new straight flight (and, with `boundary_resets_timer`, a new period).
-    pub(crate) fn keep_inside(&mut self, ts: f64, dt: f64) {
-        let cfg = &*self.cfg;
-        let w = &mut self.w;
-        for a in 0..w.active.len() {
-            let i = w.active[a];
-            if keep_inside(cfg, &mut self.s, i, dt, &mut self.rng) {
-                w.anchor(&self.s, i, ts);
-                if cfg.motion.boundary_resets_timer {
-                    w.timer[i] = self.c.k;
-                }
-            }
-        }
-    }
 }

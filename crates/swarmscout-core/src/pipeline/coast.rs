@@ -66,14 +66,19 @@ impl<P: Planner> Mission<P> {
     pub(crate) fn coast(&mut self, period: &Period, steps: u64) {
         let t_last = self.c.time_at(period.start + steps);
         let (s, w) = (&mut self.s, &mut self.w);
-        for i in 0..s.len() {
-            if w.coasting[i] {
-                let d = s.speed[i] * (t_last - w.at[i]);
-                s.x[i] = w.ax[i] + d * s.ux[i];
-                s.y[i] = w.ay[i] + d * s.uy[i];
-                w.timer[i] -= steps as u32;
+        let n = s.len();
+        // slices of one length, so that the loop needs no bounds checks
+        let (x, y, speed, ux, uy) = (&mut s.x[..n], &mut s.y[..n], &s.speed[..n], &s.ux[..n], &s.uy[..n]);
+        let (ax, ay, at) = (&w.ax[..n], &w.ay[..n], &w.at[..n]);
+        let (coasting, timer, far) = (&w.coasting[..n], &mut w.timer[..n], &mut w.far[..n]);
+        for i in 0..n {
+            if coasting[i] {
+                let d = speed[i] * (t_last - at[i]);
+                x[i] = ax[i] + d * ux[i];
+                y[i] = ay[i] + d * uy[i];
+                timer[i] -= steps as u32;
                 if period.watching {
-                    w.far[i] = w.far[i].saturating_sub(steps as u32);
+                    far[i] = far[i].saturating_sub(steps as u32);
                 }
             }
         }

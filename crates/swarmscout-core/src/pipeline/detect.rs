@@ -125,6 +125,7 @@ impl<P: Planner> Mission<P> {
     /// Sensing in increment `inc` (`[ts, te]`, of length `dt`), while the target is present:
     /// the first detection (with the detection record and who knows at the immediate check),
     /// or the drones that newly know.
+    #[inline(always)]
     pub(crate) fn detect(&mut self, inc: u64, ts: f64, te: f64, dt: f64) -> Sensing {
         let s_min = ((self.target.start - ts) / dt).max(0.0);
         let tg = self.target_span(ts, te);

@@ -7,14 +7,15 @@
 //! | roster | [`roster`] | at each decision instant: drones join and leave |
 //! | decide | [`decide`] | at each decision instant: the planner (or the outside) sets headings |
 //! | plan the period | [`coast`] | after a decision: which drones can coast through the period |
-//! | keep inside | [`boundary`] | every increment: drones that would leave the area turn |
-//! | move | [`motion`] | every increment: drones fly straight on |
-//! | detect | [`detect`] | every increment: who senses the target, false alarms |
-//! | notify | [`notify`] | every increment: routes to the base station |
+//! | keep inside | [`boundary`] | every increment, per stepped drone: one that would leave the area turns |
+//! | move | [`motion`] | every increment, per stepped drone (after keeping it inside): it flies straight on |
+//! | detect | [`detect`] | every increment: who senses the target (then, after notify, false alarms) |
+//! | notify | [`notify`] | every increment: routes to the base station (then for false alarms) |
 //! | coast | [`coast`] | at the end of a period: coasting drones fly it in one move |
 //!
 //! Each stage is a method on [`Mission`](crate::Mission) that reads and writes the mission's
-//! state ([`Workspace`] holds the per-drone arrays).
+//! state ([`Workspace`] holds the per-drone arrays). The per-increment stages are inlined into
+//! the stepping loop: measured, that keeps the loop as fast as one hand-written function.
 
 pub(crate) mod boundary;
 pub(crate) mod coast;

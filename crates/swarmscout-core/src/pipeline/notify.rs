@@ -72,6 +72,7 @@ impl<P: Planner> Mission<P> {
 
     /// Notification checks of increment `inc` (ending at `te`) after the detect stage found
     /// `sensing`; returns whether the BS is notified now.
+    #[inline(always)]
     pub(crate) fn notify(&mut self, inc: u64, te: f64, sensing: Sensing) -> bool {
         let mut checked = false;
         if let Some(first) = sensing.first {

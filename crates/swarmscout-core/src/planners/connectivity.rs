@@ -39,25 +39,14 @@ pub struct Connectivity {
 }
 
 /// Every drone's position `dt` ahead flying straight (only the drones of `only`, if given),
-/// into `ox, oy`; returns a bound on how far any drone moved (m).
-fn predict(
-    s: &Swarm,
-    dt: f64,
-    side: f64,
-    clip: bool,
-    only: Option<&[bool]>,
-    ox: &mut Vec<f64>,
-    oy: &mut Vec<f64>,
-) -> f64 {
+/// into `ox, oy`.
+fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, only: Option<&[bool]>, ox: &mut Vec<f64>, oy: &mut Vec<f64>) {
     ox.clear();
     oy.clear();
-    let mut far = 0.0f64;
     for i in 0..s.len() {
         let moves = only.is_none_or(|m| m[i]);
         let (mut x, mut y) = (s.x[i], s.y[i]);
         if moves {
-            // clipping into the area only shortens a move
-            far = far.max(s.speed[i] * dt);
             x += s.speed[i] * dt * s.ux[i];
             y += s.speed[i] * dt * s.uy[i];
             if clip {
@@ -68,8 +57,6 @@ fn predict(
         ox.push(x);
         oy.push(y);
     }
-    // a margin far above rounding: a larger slack only widens the grid's cell ranges
-    far * (1.0 + 1e-6) + 1e-6
 }
 
 /// `angle(Theta_c + unit(p - P_i))`; the pull is dropped where `p = P_i`.
@@ -106,28 +93,18 @@ impl Connectivity {
         let links = Disc::of(cfg);
         let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
-        let far = predict(
-            s,
-            cfg.timing.decision_period,
-            cfg.world.area_side,
-            clip,
-            only,
-            &mut self.nx,
-            &mut self.ny,
-        );
-        let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, far);
+        let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
+        // no drone moves farther than the largest speed allows (clipping into the area only
+        // shortens a move), with a margin far above rounding: a larger slack only widens the
+        // grid's cell ranges
+        let v = cfg.max_speed();
+        let slack = |dt: f64| v * dt * (1.0 + 1e-6) + 1e-6;
+        predict(s, ts, side, clip, only, &mut self.nx, &mut self.ny);
+        let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, slack(ts));
         self.next_hops.clear();
         self.next_hops.extend_from_slice(hops);
-        let far = predict(
-            s,
-            cfg.timing.time_step,
-            cfg.world.area_side,
-            clip,
-            only,
-            &mut self.px,
-            &mut self.py,
-        );
-        self.net.hops_to_bs_near(&self.px, &self.py, &links, far);
+        predict(s, ti, side, clip, only, &mut self.px, &mut self.py);
+        self.net.hops_to_bs_near(&self.px, &self.py, &links, slack(ti));
     }
 
     /// Table I reading: R_next and R+ for drone `i`, moving only `i` and its current
