@@ -114,6 +114,27 @@ def test_observe_describes_the_swarm_now() -> None:
     bs = (sc.area_side / 2, sc.area_side / 2)
     ref = hops_to_bs(list(o.positions[:, 0]), list(o.positions[:, 1]), bs, sc.comm_range, sc.comm_range)
     assert list(o.hops) == ref
+    # the links are the pairs within r_c (same test as the engine: squared distances), and
+    # every drone with a route has a neighbour one hop closer (or is 1 hop from the BS)
+    i, j = np.triu_indices(5, k=1)
+    d = o.positions[i] - o.positions[j]
+    within = d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1] <= sc.comm_range**2
+    assert o.links.tolist() == np.stack([i[within], j[within]], axis=1).tolist()
+
+
+def test_observed_links_carry_the_routes() -> None:
+    sc = Scenario(planner="connectivity", drones=30, mission_time=600, comm_range=600)
+    m = Mission(sc, seed=4, until_end=True)
+    for _ in range(40):
+        m.step(increments=17)
+        o = m.observe()
+        neighbours: dict[int, set[int]] = {k: set() for k in range(sc.drones)}
+        for a, b in o.links:
+            neighbours[int(a)].add(int(b))
+            neighbours[int(b)].add(int(a))
+        for k in range(sc.drones):
+            if o.hops[k] > 1:
+                assert any(o.hops[v] == o.hops[k] - 1 for v in neighbours[k])
 
 
 def test_outside_headings_steer_the_due_drones() -> None:

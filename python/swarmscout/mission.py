@@ -58,6 +58,9 @@ class Observation:
     #: Shortest-hop count of each drone to the base station over the scenario's radio now;
     #: -1 where it has no route.
     hops: np.ndarray
+    #: The links now, shape (E, 2): each pair ``(i, j)``, ``i < j``, of active drones that the
+    #: scenario's radio links, in order.
+    links: np.ndarray
     #: Target position now (m), and its appearance time (s).
     target: tuple[float, float]
     target_start: float
@@ -162,6 +165,7 @@ class Mission:
             knows=np.frombuffer(raw["knows"], dtype=np.uint8).astype(bool),
             active=np.frombuffer(raw["active"], dtype=np.uint8).astype(bool),
             hops=np.frombuffer(raw["hops"], dtype="<i8").astype(np.int64),
+            links=np.frombuffer(raw["links"], dtype="<i8").astype(np.int64).reshape(-1, 2),
             target=(float(raw["target"][0]), float(raw["target"][1])),
             target_start=float(raw["target_start"]),
             detected=bool(raw["detected"]),

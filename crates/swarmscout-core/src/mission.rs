@@ -90,6 +90,36 @@ pub(crate) struct Period {
     pub watching: bool,
 }
 
+/// `$body` with `$net` (the mission's search buffers), `$xs, $ys` (every drone's position now)
+/// and `$links` (the mission's radio now, as its concrete [`crate::radio::Links`] type: a
+/// macro, since a closure cannot be generic over it).
+macro_rules! with_links {
+    ($m:expr, |$net:ident, $xs:ident, $ys:ident, $links:ident| $body:expr) => {{
+        let m = $m;
+        let (mut xs, mut ys) = (Vec::new(), Vec::new());
+        m.positions(&mut xs, &mut ys);
+        let ($xs, $ys) = (&xs[..], &ys[..]);
+        let inc = m.p.step + m.period.map_or(0, |p| p.done);
+        let w = &mut m.w;
+        if m.c.general {
+            let $links = &RadioLinks {
+                cfg: &m.cfg,
+                alive: &w.alive,
+                seed: m.seed,
+                run: m.run,
+                inc,
+                limits: m.c.radio,
+            };
+            let $net = &mut w.net;
+            $body
+        } else {
+            let $links = &m.c.disc;
+            let $net = &mut w.net;
+            $body
+        }
+    }};
+}
+
 /// One run of a scenario, as a value that can be stepped.
 pub struct Mission<P: Planner = AnyPlanner> {
     pub(crate) cfg: Arc<Config>,
@@ -496,21 +526,12 @@ impl<P: Planner> Mission<P> {
 
     /// Each drone's shortest-hop count to the BS now over the mission's radio (-1: no route).
     pub fn hops_to_bs(&mut self) -> Vec<i32> {
-        let (mut xs, mut ys) = (Vec::new(), Vec::new());
-        self.positions(&mut xs, &mut ys);
-        let w = &mut self.w;
-        if self.c.general {
-            let links = RadioLinks {
-                cfg: &self.cfg,
-                alive: &w.alive,
-                seed: self.seed,
-                run: self.run,
-                inc: self.p.step + self.period.map_or(0, |p| p.done),
-                limits: self.c.radio,
-            };
-            w.net.hops_to_bs(&xs, &ys, &links).to_vec()
-        } else {
-            w.net.hops_to_bs(&xs, &ys, &self.c.disc).to_vec()
-        }
+        with_links!(self, |net, xs, ys, links| net.hops_to_bs(xs, ys, links).to_vec())
+    }
+
+    /// The links now: every pair `(i, j)`, `i < j`, of active drones that the mission's radio
+    /// links (random links: the draws of the increment that starts now).
+    pub fn links(&mut self) -> Vec<(u32, u32)> {
+        with_links!(self, |net, xs, ys, links| net.links(xs, ys, links))
     }
 }

@@ -222,11 +222,12 @@ impl PyMission {
     }
 
     /// The state now: positions, headings, speeds, who knows, who is active, hop counts to
-    /// the BS (-1: none), and the target, as little-endian bytes and numbers.
+    /// the BS (-1: none), the links (pairs), and the target, as little-endian bytes and numbers.
     fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
         self.m.positions(&mut xs, &mut ys);
         let hops = self.m.hops_to_bs();
+        let links = self.m.links();
         let s = self.m.swarm();
         let d = PyDict::new(py);
         d.set_item("x", f64_bytes(py, xs.into_iter()))?;
@@ -236,6 +237,8 @@ impl PyMission {
         d.set_item("knows", bool_bytes(py, self.m.knows()))?;
         d.set_item("active", bool_bytes(py, self.m.active()))?;
         d.set_item("hops", i64_bytes(py, hops.into_iter().map(i64::from)))?;
+        let pairs = links.into_iter().flat_map(|(i, j)| [i64::from(i), i64::from(j)]);
+        d.set_item("links", i64_bytes(py, pairs))?;
         let t = self.m.target();
         let (tx, ty) = t.at(self.m.time(), self.m.config().world.area_side);
         d.set_item("target", (tx, ty))?;

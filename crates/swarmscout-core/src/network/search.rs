@@ -287,6 +287,27 @@ impl Network {
         }
     }
 
+    /// Every linked pair `(i, j)`, `i < j`, of active drones at positions `xs, ys`, in order.
+    /// Builds the grid.
+    pub fn links<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L) -> Vec<(u32, u32)> {
+        let reach = links.reach();
+        self.grid.build(xs, ys, reach);
+        let mut out = Vec::new();
+        for i in 0..xs.len() {
+            if !links.active(i) {
+                continue;
+            }
+            let (x, y) = (xs[i], ys[i]);
+            self.grid.for_each_near(xs, ys, x, y, reach, |j, xj, yj| {
+                if j > i && links.active(j) && links.link(i, j, dist2(xj, yj, x, y)) {
+                    out.push((i as u32, j as u32));
+                }
+            });
+        }
+        out.sort_unstable();
+        out
+    }
+
     /// The next hop of drone `i` after [`hops_to_bs`](Self::hops_to_bs) on the same positions
     /// (disc graph of range `comm_range`): `None` without a route, `Some(None)` for the BS
     /// itself, `Some(Some(j))` for drone `j`, the neighbour one hop closer (ties: nearest, or
