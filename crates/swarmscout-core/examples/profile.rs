@@ -1,6 +1,7 @@
 //! A fixed workload for profilers: `cargo run --release --example profile -- coverage 26 400`.
 //! With a fourth argument `dense`, the constant-density scaling scenario of `swarmscout bench`
 //! (area grown with the team, drones spread at launch, target in the last increment, 200 s).
+//! One thread unless the environment variable `T` gives another count (0: all cores).
 use swarmscout_core::{run_batch, Config};
 
 fn main() {
