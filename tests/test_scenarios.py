@@ -20,11 +20,25 @@ def test_bundled_scenario_runs(path):
     assert len(df) == 5 * sc.targets
 
 
-def test_engine_and_python_know_the_same_planners():
-    assert sorted(engine.planners()) == sorted(PLANNERS)
+def test_the_planner_field_describes_every_planner_the_engine_knows():
+    # the list comes from the engine; the description (what `swarmscout fields` prints) is
+    # written by hand and must keep up
+    assert list(PLANNERS) == engine.planners()
+    description = Scenario.model_fields["planner"].description
+    for name in PLANNERS:
+        assert f"`{name}`" in description, name
 
 
 @pytest.mark.parametrize("planner", PLANNERS)
 def test_every_planner_smoke_runs(planner):
     df = simulate(Scenario(planner=planner, drones=4, mission_time=200.0), runs=4, seed=1)
     assert len(df) == 4
+
+
+def test_the_defaults_and_groups_are_the_engines() -> None:
+    """Scenario's defaults are read from the engine, and each engine field sits in the engine's
+    group: the default scenario is exactly the engine's default configuration."""
+    assert Scenario().to_engine() == engine.defaults()
+    grouped = engine.engine_config(Scenario())
+    assert set(grouped) == {"planner", *set(engine.groups().values())}
+    assert engine._core().default_config() == grouped

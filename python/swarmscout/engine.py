@@ -24,19 +24,22 @@ if TYPE_CHECKING:  # pragma: no cover
 # also RECORD_COLUMNS, the record's column names, read from the engine on first use
 __all__ = [
     "EngineMission",
-    "record_schema",
     "contact_time",
+    "defaults",
     "engine_config",
-    "grouped",
     "first_hit",
     "frame",
+    "grouped",
+    "groups",
     "hops_to_bs",
     "planner_info",
     "planners",
     "record",
+    "record_schema",
     "simulate",
     "simulate_py",
 ]
+
 
 def _core() -> Any:
     """The compiled engine module, or an :class:`EngineError` saying how to build it."""
