@@ -214,8 +214,10 @@ def contact_time(dp: tuple[float, float], dv: tuple[float, float], range: float)
 
 
 class EngineMission:
-    """The engine's steppable mission (``swarmscout._core.Mission``), with refusals as
-    :class:`EngineError`; :class:`swarmscout.Mission` is the user-facing wrapper."""
+    """The engine's steppable mission (``swarmscout._core.Mission``: ``step_increments(k)``,
+    ``step_decisions(k)``, ``run()``, ``observe()``, ``planned_headings()``, ``due()``,
+    ``set_headings(h)``, ``record()``, and ``done``, ``time``, ``at_decision``), with its
+    refusals as :class:`EngineError`; :class:`swarmscout.Mission` is the user-facing wrapper."""
 
     def __init__(
         self, config: dict[str, Any], seed: int, run: int, target: int, target_duration: float | None, until_end: bool
@@ -225,46 +227,15 @@ class EngineMission:
         except ValueError as err:
             raise EngineError(f"the engine refused the mission: {err}") from None
 
-    def _call(self, name: str, *args: Any) -> Any:
-        try:
-            return getattr(self._m, name)(*args)
-        except ValueError as err:
-            raise EngineError(str(err)) from None
-        except RuntimeError as err:
-            raise EngineError(str(err)) from None
+    def __getattr__(self, name: str) -> Any:
+        attr = getattr(self._m, name)
+        if not callable(attr):
+            return attr
 
-    def step_increments(self, k: int) -> int:
-        return self._call("step_increments", k)
+        def call(*args: Any) -> Any:
+            try:
+                return attr(*args)
+            except (ValueError, RuntimeError) as err:
+                raise EngineError(str(err)) from None
 
-    def step_decisions(self, k: int) -> int:
-        return self._call("step_decisions", k)
-
-    def run(self) -> None:
-        self._call("run")
-
-    @property
-    def done(self) -> bool:
-        return self._m.done
-
-    @property
-    def time(self) -> float:
-        return self._m.time
-
-    @property
-    def at_decision(self) -> bool:
-        return self._m.at_decision
-
-    def observe(self) -> dict[str, Any]:
-        return self._call("observe")
-
-    def planned_headings(self) -> bytes:
-        return self._call("planned_headings")
-
-    def due(self) -> bytes:
-        return self._call("due")
-
-    def set_headings(self, headings: list[float]) -> None:
-        self._call("set_headings", headings)
-
-    def record(self) -> dict[str, bytes]:
-        return self._call("record")
+        return call

@@ -148,11 +148,6 @@ impl Network {
         &self.hops
     }
 
-    /// The shortest route from any drone with `from[i]` to the BS, in hops, or `None`.
-    pub fn route_from<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L, from: &[bool]) -> Option<i32> {
-        self.route_or_horizon(xs, ys, links, from, None).ok()
-    }
-
     /// The shortest route from any active drone with `from[i]` to the BS, in hops: a
     /// multi-source search outward from those drones, which stops at the first drone linked to
     /// the BS (cheap when the senders are isolated). Builds the grid.
@@ -387,7 +382,7 @@ mod tests {
                     bs_range: rc,
                 };
                 let mut net = Network::default();
-                let a = net.route_from(&xs, &ys, &l, &from);
+                let a = net.route_or_horizon(&xs, &ys, &l, &from, None).ok();
                 let hops = net.hops_to_bs(&xs, &ys, &l).to_vec();
                 let b = (0..n).filter(|&i| from[i] && hops[i] >= 0).map(|i| hops[i]).min();
                 assert_eq!(a, b, "n={n} trial={trial}");
