@@ -1,7 +1,13 @@
 //! A fixed workload for profilers: `cargo run --release --example profile -- coverage 26 400`.
 //! With a fourth argument `dense`, the constant-density scaling scenario of `swarmscout bench`
 //! (area grown with the team, drones spread at launch, target in the last increment, 200 s).
-//! One thread unless the environment variable `T` gives another count (0: all cores).
+//! With `best` instead, the readings of scenarios/paper_best_reading.toml (decisions at every
+//! 0.2 s increment, predictions moving only the neighbours, ...).
+//! One thread unless the environment variable `T` gives another count (0: all cores); `RC`
+//! sets r_c (m).
+use swarmscout_core::config::{
+    DecisionEvery, Detection, Info, InitialHeading, LastContactPoint, PredictBoundary, PredictMoves,
+};
 use swarmscout_core::{run_batch, Config};
 
 fn main() {
@@ -17,6 +23,23 @@ fn main() {
         cfg.team.launch = swarmscout_core::config::Launch::Uniform;
         cfg.target.target_start = swarmscout_core::config::TargetStart::Fixed;
         cfg.target.target_start_time = 199.95;
+    }
+    if args.get(4).map(String::as_str) == Some("best") {
+        cfg.timing.decision_every = DecisionEvery::Increment;
+        cfg.timing.time_step = 0.2;
+        cfg.timing.steps_per_decision = 10;
+        cfg.sensing.detection = Detection::IncrementEnd;
+        cfg.motion.boundary_resets_timer = true;
+        cfg.team.initial_heading = InitialHeading::Spread;
+        cfg.planners.repulsion_gain = 0.25;
+        cfg.planners.predict_moves = PredictMoves::Neighbors;
+        cfg.planners.predict_boundary = PredictBoundary::Clip;
+        cfg.planners.last_contact_point = LastContactPoint::NeighborPosition;
+        cfg.notify.info = Info::Component;
+    }
+    if let Some(rc) = std::env::var("RC").ok().and_then(|s| s.parse::<f64>().ok()) {
+        cfg.links.comm_range = rc;
+        cfg.links.bs_range = rc;
     }
     let t = std::time::Instant::now();
     let recs = run_batch(

@@ -36,27 +36,49 @@ pub struct Connectivity {
     ny: Vec<f64>,
     px: Vec<f64>,
     py: Vec<f64>,
+    /// Table I reading: the drones that move in the current drone's predictions (it and its
+    /// neighbours); every other entry of `nx, ny, px, py` is the drone's current position.
+    moving: Vec<usize>,
 }
 
-/// Every drone's position `dt` ahead flying straight (only the drones of `only`, if given),
-/// into `ox, oy`.
-fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, only: Option<&[bool]>, ox: &mut Vec<f64>, oy: &mut Vec<f64>) {
+/// Drone `i`'s position `dt` ahead flying straight (clipped to the area under the `clip`
+/// reading).
+#[inline(always)]
+fn ahead(s: &Swarm, i: usize, dt: f64, side: f64, clip: bool) -> (f64, f64) {
+    let mut x = s.x[i] + s.speed[i] * dt * s.ux[i];
+    let mut y = s.y[i] + s.speed[i] * dt * s.uy[i];
+    if clip {
+        x = x.clamp(0.0, side);
+        y = y.clamp(0.0, side);
+    }
+    (x, y)
+}
+
+/// Every drone's position `dt` ahead, into `ox, oy`.
+fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, ox: &mut Vec<f64>, oy: &mut Vec<f64>) {
     ox.clear();
     oy.clear();
     for i in 0..s.len() {
-        let moves = only.is_none_or(|m| m[i]);
-        let (mut x, mut y) = (s.x[i], s.y[i]);
-        if moves {
-            x += s.speed[i] * dt * s.ux[i];
-            y += s.speed[i] * dt * s.uy[i];
-            if clip {
-                x = x.clamp(0.0, side);
-                y = y.clamp(0.0, side);
-            }
-        }
+        let (x, y) = ahead(s, i, dt, side, clip);
         ox.push(x);
         oy.push(y);
     }
+}
+
+/// The positions `dt` ahead of the drones of `only`, written into `ox, oy` (which hold the
+/// others' positions).
+fn predict_some(s: &Swarm, dt: f64, cfg: &crate::config::Config, only: &[usize], ox: &mut [f64], oy: &mut [f64]) {
+    let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
+    for &i in only {
+        (ox[i], oy[i]) = ahead(s, i, dt, cfg.world.area_side, clip);
+    }
+}
+
+/// The grid's slack for positions `dt` ahead: no drone moves farther than the largest speed
+/// allows (clipping into the area only shortens a move), with a margin far above rounding (a
+/// larger slack only widens the grid's cell ranges).
+fn slack(cfg: &crate::config::Config, dt: f64) -> f64 {
+    cfg.max_speed() * dt * (1.0 + 1e-6) + 1e-6
 }
 
 /// `angle(Theta_c + unit(p - P_i))`; the pull is dropped where `p = P_i`.
@@ -82,48 +104,77 @@ impl Connectivity {
         let s = view.swarm;
         self.net.grid.build(&s.x, &s.y, view.cfg.links.comm_range);
         if view.cfg.planners.predict_moves == PredictMoves::All {
-            self.predict_routes(view, None);
+            self.predict_routes(view);
         }
     }
 
-    /// R_next (hop counts in `next_hops`) and R+ (in `net.hops`, positions `px, py`), moving
-    /// the drones of `only` (all if `None`), on the grid of the current positions.
-    fn predict_routes(&mut self, view: &View, only: Option<&[bool]>) {
+    /// R_next (hop counts in `next_hops`) and R+ (in `net.hops`, positions `px, py`), every
+    /// drone moving, on the grid of the current positions.
+    fn predict_routes(&mut self, view: &View) {
         let cfg = view.cfg;
         let links = Disc::of(cfg);
         let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
         let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
-        // no drone moves farther than the largest speed allows (clipping into the area only
-        // shortens a move), with a margin far above rounding: a larger slack only widens the
-        // grid's cell ranges
-        let v = cfg.max_speed();
-        let slack = |dt: f64| v * dt * (1.0 + 1e-6) + 1e-6;
-        predict(s, ts, side, clip, only, &mut self.nx, &mut self.ny);
-        let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, slack(ts));
+        predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
+        let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, slack(cfg, ts));
         self.next_hops.clear();
         self.next_hops.extend_from_slice(hops);
-        predict(s, ti, side, clip, only, &mut self.px, &mut self.py);
-        self.net.hops_to_bs_near(&self.px, &self.py, &links, slack(ti));
+        predict(s, ti, side, clip, &mut self.px, &mut self.py);
+        self.net.hops_to_bs_near(&self.px, &self.py, &links, slack(cfg, ti));
     }
 
-    /// Table I reading: R_next and R+ for drone `i`, moving only `i` and its current
-    /// neighbours.
-    fn prepare_for(&mut self, view: &View, i: usize, moving: &mut Vec<bool>) {
+    /// Table I reading, before the first drone: every prediction starts at the current
+    /// positions, and no drone has an R_next yet.
+    fn start_per_drone(&mut self, view: &View) {
+        let s = view.swarm;
+        for v in [&mut self.nx, &mut self.px] {
+            v.clear();
+            v.extend_from_slice(&s.x);
+        }
+        for v in [&mut self.ny, &mut self.py] {
+            v.clear();
+            v.extend_from_slice(&s.y);
+        }
+        self.next_hops.clear();
+        self.next_hops.resize(s.len(), -1);
+        self.moving.clear();
+    }
+
+    /// Table I reading: drone `i`'s hop count in R_next (into `next_hops[i]`), moving only `i`
+    /// and its current neighbours. Only the moving drones' predictions are written (and those
+    /// of the previous drone put back), and the search stops at `i`: the same count as a
+    /// search over every drone's prediction.
+    fn next_for(&mut self, view: &View, i: usize) {
         let cfg = view.cfg;
         let s = view.swarm;
-        moving.clear();
-        moving.resize(s.len(), false);
-        moving[i] = true;
+        for &j in &self.moving {
+            (self.nx[j], self.ny[j]) = (s.x[j], s.y[j]);
+            (self.px[j], self.py[j]) = (s.x[j], s.y[j]);
+        }
+        self.moving.clear();
+        self.moving.push(i);
         let rc2 = cfg.links.comm_range * cfg.links.comm_range;
+        let moving = &mut self.moving;
         self.net
             .grid
             .for_each_candidate(s.x[i], s.y[i], cfg.links.comm_range, |j| {
-                if dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
-                    moving[j] = true;
+                if j != i && dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc2 {
+                    moving.push(j);
                 }
             });
-        self.predict_routes(view, Some(moving));
+        let ts = cfg.timing.decision_period;
+        predict_some(s, ts, cfg, &self.moving, &mut self.nx, &mut self.ny);
+        self.next_hops[i] = self.net.hops_to_bs_near_until(&self.nx, &self.ny, &Disc::of(cfg), slack(cfg, ts), i);
+    }
+
+    /// Table I reading, after [`next_for`](Self::next_for)`(i)`: R+ for drone `i` (its hop
+    /// count and those of the drones nearer the BS, in `net.hops`; positions `px, py`).
+    fn plus_for(&mut self, view: &View, i: usize) {
+        let cfg = view.cfg;
+        let ti = cfg.timing.time_step;
+        predict_some(view.swarm, ti, cfg, &self.moving, &mut self.px, &mut self.py);
+        self.net.hops_to_bs_near_until(&self.px, &self.py, &Disc::of(cfg), slack(cfg, ti), i);
     }
 
     /// The last contact point with drone `j`.
@@ -171,8 +222,9 @@ impl Connectivity {
         best.map(|(_, j)| j)
     }
 
-    /// The connectivity rule for drone `i` (after [`prepare`](Self::prepare)).
-    pub fn choose(&self, view: &View, i: usize, rng: &mut Rng) -> Choice {
+    /// The connectivity rule for drone `i`, after [`prepare`](Self::prepare) (and, under the
+    /// Table I reading, [`next_for`](Self::next_for)`(i)`; R+ is then found only when needed).
+    fn choose(&mut self, view: &View, i: usize, rng: &mut Rng, per_drone: bool) -> Choice {
         let cfg = view.cfg;
         let s = view.swarm;
         if self.next_hops[i] >= 0 {
@@ -190,6 +242,9 @@ impl Connectivity {
                 }
             }
             return Choice::Heading((by - s.y[i]).atan2(bx - s.x[i]));
+        }
+        if per_drone {
+            self.plus_for(view, i);
         }
         if self.net.hops[i] >= 0 {
             let nearest = cfg.planners.next_hop_tie == NextHopTie::Nearest;
@@ -215,15 +270,17 @@ impl Connectivity {
     pub fn for_each_choice(&mut self, view: &View, rng: &mut Rng, mut apply: impl FnMut(usize, Choice)) {
         let per_drone = view.cfg.planners.predict_moves == PredictMoves::Neighbors;
         self.prepare(view);
-        let mut moving = Vec::new();
+        if per_drone {
+            self.start_per_drone(view);
+        }
         for i in 0..view.swarm.len() {
             if !view.due[i] {
                 continue;
             }
             if per_drone {
-                self.prepare_for(view, i, &mut moving);
+                self.next_for(view, i);
             }
-            apply(i, self.choose(view, i, rng));
+            apply(i, self.choose(view, i, rng, per_drone));
         }
     }
 }
