@@ -153,6 +153,15 @@ impl Connectivity {
             (self.px[j], self.py[j]) = (s.x[j], s.y[j]);
         }
         self.moving.clear();
+        let ts = cfg.timing.decision_period;
+        let links = Disc::of(cfg);
+        // within r_bs of the BS after t_s, the drone is one hop away whoever else moves: the
+        // search would stop at its first step
+        let (x, y) = ahead(s, i, ts, cfg.world.area_side, cfg.planners.predict_boundary == PredictBoundary::Clip);
+        if dist2(x, y, links.bs.0, links.bs.1) <= links.bs_range * links.bs_range {
+            self.next_hops[i] = 1;
+            return;
+        }
         self.moving.push(i);
         let rc2 = cfg.links.comm_range * cfg.links.comm_range;
         let moving = &mut self.moving;
@@ -163,9 +172,8 @@ impl Connectivity {
                     moving.push(j);
                 }
             });
-        let ts = cfg.timing.decision_period;
         predict_some(s, ts, cfg, &self.moving, &mut self.nx, &mut self.ny);
-        self.next_hops[i] = self.net.hops_to_bs_near_until(&self.nx, &self.ny, &Disc::of(cfg), slack(cfg, ts), i);
+        self.next_hops[i] = self.net.hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i);
     }
 
     /// Table I reading, after [`next_for`](Self::next_for)`(i)`: R+ for drone `i` (its hop
