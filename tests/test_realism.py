@@ -69,6 +69,34 @@ def test_default_records_are_unchanged(kw, expected):
     assert df["t_false_notify"].isna().all() and (df["target"] == 0).all()
 
 
+#: The readings of scenarios/paper_best_reading.toml (the connectivity planner's per-drone
+#: predictions, re-planned at every increment).
+BEST_READING = dict(decision_every="increment", time_step=0.2, detection="increment_end", boundary_resets_timer=True,
+                    initial_heading="spread", repulsion_gain=0.25, predict_moves="neighbors", predict_boundary="clip",
+                    last_contact_point="neighbor_position", info="component")
+
+
+@pytest.mark.parametrize(
+    "kw, expected",
+    [
+        # digests of the records (every column) of the engine before the per-drone predictions'
+        # route searches stopped at the drone: on a scan (n < 48) and on the grid, BS range
+        # = r_c or longer, a hybrid of both planners
+        (dict(BEST_READING, planner="connectivity", drones=26), "a665e09082cda5f7"),
+        (dict(BEST_READING, planner="connectivity", drones=50, comm_range=500.0), "69f06ef0fa6d0408"),
+        (dict(BEST_READING, planner="connectivity", drones=40, comm_range=2000.0), "efa18f8d1ff8708f"),
+        (dict(planner="connectivity", drones=30, predict_moves="neighbors", decision_every="increment", bs_range=2000.0),
+         "1b2995668da4cb8b"),
+        (dict(planner="hybrid", comm_range=600.0, predict_moves="neighbors", predict_boundary="clip",
+              next_hop_tie="lowest_index", last_contact_point="link_break", drones=9, mission_time=900.0),
+         "c5e5016b2fad2479"),
+    ],
+)
+def test_per_drone_prediction_records_are_unchanged(kw, expected):
+    df = simulate(Scenario(**kw), runs=30, seed=7, threads=2)
+    assert hashlib.sha256(df.to_csv(float_format="%.17g").encode()).hexdigest()[:16] == expected
+
+
 @pytest.mark.parametrize("planner", ["coverage", "connectivity"])
 def test_explicit_neutral_options_equal_the_default(planner):
     """The general code paths (per-drone lists, probabilistic looks with p = 1, a disc given as a

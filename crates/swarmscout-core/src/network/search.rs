@@ -101,7 +101,14 @@ impl Network {
     /// route), searching only until it is reached. `hops` then holds the exact hop count of
     /// every drone nearer the BS than `stop` (all of those one hop nearer, the candidates of
     /// [`next_hop`](Self::next_hop)`(stop, ..)`), and -1 for the drones it did not reach.
-    pub fn hops_to_bs_near_until<L: Links>(&mut self, xs: &[f64], ys: &[f64], links: &L, slack: f64, stop: usize) -> i32 {
+    pub fn hops_to_bs_near_until<L: Links>(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        links: &L,
+        slack: f64,
+        stop: usize,
+    ) -> i32 {
         self.grid.rebind(xs, ys, slack);
         self.search_from_bs::<L, true>(xs, ys, links, stop)[stop]
     }
@@ -109,7 +116,13 @@ impl Network {
     /// Hop counts from the BS; with `UNTIL`, the search ends as soon as drone `stop` has its
     /// count (a breadth-first search gives every drone its count when it first reaches it).
     /// A constant, so that the full search has no test in its loop (measured: 20% slower with one).
-    fn search_from_bs<L: Links, const UNTIL: bool>(&mut self, xs: &[f64], ys: &[f64], links: &L, stop: usize) -> &[i32] {
+    fn search_from_bs<L: Links, const UNTIL: bool>(
+        &mut self,
+        xs: &[f64],
+        ys: &[f64],
+        links: &L,
+        stop: usize,
+    ) -> &[i32] {
         self.reset(xs.len());
         let reached = |hops: &[i32]| UNTIL && hops[stop] >= 0;
         let (bx, by) = links.bs();
@@ -415,6 +428,44 @@ mod tests {
             let mut net = Network::default();
             let got = net.hops_to_bs(&xs, &ys, &l).to_vec();
             assert_eq!(got, brute_hops(&xs, &ys, &l), "n={n}");
+        }
+    }
+
+    #[test]
+    fn a_search_that_stops_at_a_drone_gives_its_route() {
+        // its hop count, and the same next hop as the whole search, on a scan (n < 48) and
+        // on the grid, for every drone, reachable or not
+        for (n, rc) in [(20usize, 900.0), (47, 700.0), (48, 700.0), (300, 300.0)] {
+            let mut rng = Rng::stream(13, n as u64, Purpose::Swarm);
+            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+            let l = Disc {
+                bs: (2000.0, 2000.0),
+                comm_range: rc,
+                bs_range: rc * 1.2,
+            };
+            let mut whole = Network::default();
+            let hops = whole.hops_to_bs(&xs, &ys, &l).to_vec();
+            assert!(
+                hops.iter().any(|&h| h > 2) && hops.contains(&-1),
+                "n={n}: no long route or no isolated drone"
+            );
+            let mut until = Network::default();
+            until.grid.build(&xs, &ys, rc);
+            for i in 0..n {
+                assert_eq!(
+                    until.hops_to_bs_near_until(&xs, &ys, &l, 0.0, i),
+                    hops[i],
+                    "n={n} i={i}"
+                );
+                for nearest in [true, false] {
+                    assert_eq!(
+                        until.next_hop(i, &xs, &ys, rc, nearest),
+                        whole.next_hop(i, &xs, &ys, rc, nearest),
+                        "n={n} i={i}"
+                    );
+                }
+            }
         }
     }
 

@@ -157,7 +157,13 @@ impl Connectivity {
         let links = Disc::of(cfg);
         // within r_bs of the BS after t_s, the drone is one hop away whoever else moves: the
         // search would stop at its first step
-        let (x, y) = ahead(s, i, ts, cfg.world.area_side, cfg.planners.predict_boundary == PredictBoundary::Clip);
+        let (x, y) = ahead(
+            s,
+            i,
+            ts,
+            cfg.world.area_side,
+            cfg.planners.predict_boundary == PredictBoundary::Clip,
+        );
         if dist2(x, y, links.bs.0, links.bs.1) <= links.bs_range * links.bs_range {
             self.next_hops[i] = 1;
             return;
@@ -173,7 +179,9 @@ impl Connectivity {
                 }
             });
         predict_some(s, ts, cfg, &self.moving, &mut self.nx, &mut self.ny);
-        self.next_hops[i] = self.net.hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i);
+        self.next_hops[i] = self
+            .net
+            .hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i);
     }
 
     /// Table I reading, after [`next_for`](Self::next_for)`(i)`: R+ for drone `i` (its hop
@@ -182,7 +190,8 @@ impl Connectivity {
         let cfg = view.cfg;
         let ti = cfg.timing.time_step;
         predict_some(view.swarm, ti, cfg, &self.moving, &mut self.px, &mut self.py);
-        self.net.hops_to_bs_near_until(&self.px, &self.py, &Disc::of(cfg), slack(cfg, ti), i);
+        self.net
+            .hops_to_bs_near_until(&self.px, &self.py, &Disc::of(cfg), slack(cfg, ti), i);
     }
 
     /// The last contact point with drone `j`.
