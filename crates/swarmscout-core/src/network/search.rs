@@ -366,6 +366,23 @@ mod tests {
     use crate::radio::Disc;
     use crate::rng::{Purpose, Rng};
 
+    /// `n` drones uniform over the 4000 m square (and the stream, for more draws).
+    fn scatter(seed: u64, stream: u64, n: usize) -> (Vec<f64>, Vec<f64>, Rng) {
+        let mut rng = Rng::stream(seed, stream, Purpose::Swarm);
+        let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+        let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+        (xs, ys, rng)
+    }
+
+    /// The disc links around a BS at the square's centre.
+    fn centred(comm_range: f64, bs_range: f64) -> Disc {
+        Disc {
+            bs: (2000.0, 2000.0),
+            comm_range,
+            bs_range,
+        }
+    }
+
     fn brute_hops(xs: &[f64], ys: &[f64], l: &Disc) -> Vec<i32> {
         let n = xs.len();
         let mut h = vec![-1; n];
@@ -396,15 +413,9 @@ mod tests {
     fn route_from_senders_equals_the_search_from_the_bs() {
         for (n, rc) in [(12usize, 900.0), (80, 450.0), (400, 250.0)] {
             for trial in 0..20u64 {
-                let mut rng = Rng::stream(9, trial * 1000 + n as u64, Purpose::Swarm);
-                let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-                let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
+                let (xs, ys, mut rng) = scatter(9, trial * 1000 + n as u64, n);
                 let from: Vec<bool> = (0..n).map(|_| rng.uniform() < 0.1).collect();
-                let l = Disc {
-                    bs: (2000.0, 2000.0),
-                    comm_range: rc,
-                    bs_range: rc,
-                };
+                let l = centred(rc, rc);
                 let mut net = Network::default();
                 let a = net.route_or_horizon(&xs, &ys, &l, &from, None).ok();
                 let hops = net.hops_to_bs(&xs, &ys, &l).to_vec();
@@ -417,14 +428,8 @@ mod tests {
     #[test]
     fn grid_bfs_matches_brute_force() {
         for (n, rc) in [(10usize, 900.0), (60, 500.0), (300, 300.0), (1000, 150.0)] {
-            let mut rng = Rng::stream(5, n as u64, Purpose::Swarm);
-            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let l = Disc {
-                bs: (2000.0, 2000.0),
-                comm_range: rc,
-                bs_range: rc * 1.5,
-            };
+            let (xs, ys, _) = scatter(5, n as u64, n);
+            let l = centred(rc, rc * 1.5);
             let mut net = Network::default();
             let got = net.hops_to_bs(&xs, &ys, &l).to_vec();
             assert_eq!(got, brute_hops(&xs, &ys, &l), "n={n}");
@@ -436,14 +441,8 @@ mod tests {
         // its hop count, and the same next hop as the whole search, on a scan (n < 48) and
         // on the grid, for every drone, reachable or not
         for (n, rc) in [(20usize, 900.0), (47, 700.0), (48, 700.0), (300, 300.0)] {
-            let mut rng = Rng::stream(13, n as u64, Purpose::Swarm);
-            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let l = Disc {
-                bs: (2000.0, 2000.0),
-                comm_range: rc,
-                bs_range: rc * 1.2,
-            };
+            let (xs, ys, _) = scatter(13, n as u64, n);
+            let l = centred(rc, rc * 1.2);
             let mut whole = Network::default();
             let hops = whole.hops_to_bs(&xs, &ys, &l).to_vec();
             assert!(
@@ -472,14 +471,8 @@ mod tests {
     #[test]
     fn a_rebound_grid_finds_what_a_fresh_one_finds() {
         for (n, rc, step) in [(20usize, 900.0, 30.0), (300, 400.0, 10.0), (2000, 150.0, 60.0)] {
-            let mut rng = Rng::stream(11, n as u64, Purpose::Swarm);
-            let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let ys: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
-            let l = Disc {
-                bs: (2000.0, 2000.0),
-                comm_range: rc,
-                bs_range: rc,
-            };
+            let (xs, ys, mut rng) = scatter(11, n as u64, n);
+            let l = centred(rc, rc);
             let mut rebound = Network::default();
             rebound.grid.build(&xs, &ys, rc);
             for _ in 0..3 {
