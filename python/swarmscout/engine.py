@@ -25,6 +25,8 @@ if TYPE_CHECKING:  # pragma: no cover
 __all__ = [
     "EngineMission",
     "arrays",
+    "check_config",
+    "check_request",
     "contact_time",
     "defaults",
     "engine_config",
@@ -38,6 +40,7 @@ __all__ = [
     "planners",
     "record",
     "record_schema",
+    "schema",
     "simulate",
     "simulate_py",
     "vec_missions",
@@ -135,6 +138,8 @@ def simulate(
     core = _core()
     try:
         return core.simulate(config, seed, first_run, runs, threads, target_duration)
+    except SwarmscoutError:
+        raise
     except ValueError as err:
         raise EngineError(f"the engine refused the scenario: {err}") from None
     except RuntimeError as err:
@@ -164,6 +169,8 @@ def record(
     core = _core()
     try:
         return core.record(config, seed, run, target_duration, full_mission)
+    except SwarmscoutError:
+        raise
     except ValueError as err:
         raise EngineError(f"the engine refused the scenario: {err}") from None
 
@@ -175,24 +182,46 @@ def interrupt() -> None:
 
 
 @cache
-def _default_config() -> dict[str, Any]:
-    return _core().default_config()
+def _schema() -> tuple[dict[str, Any], ...]:
+    return tuple(_core().schema())
+
+
+def schema() -> list[dict[str, Any]]:
+    """Every scenario field as the engine declares it, in order: dicts with ``name``,
+    ``group``, ``kind`` (``number``, ``integer``, ``bool``, ``choice``, ``optional_number``,
+    ``per_drone``, ``text``), ``choices``, ``unit``, ``min``, ``min_inclusive``, ``max``,
+    ``max_inclusive``, ``source`` (``paper``, ``chosen``, ``realism``, ``planner``), ``doc``,
+    ``allowed`` (in words) and ``default``: the one declaration of the scenario."""
+    return [dict(f) for f in _schema()]
 
 
 def defaults() -> dict[str, Any]:
     """The engine's default scenario (the paper's), flat: the one source of every field's
     default."""
-    flat: dict[str, Any] = {}
-    for name, value in _default_config().items():
-        flat.update(value if isinstance(value, dict) else {name: value})
-    return flat
+    return {f["name"]: f["default"] for f in _schema()}
 
 
 @cache
 def groups() -> dict[str, str]:
     """The engine's configuration groups: field name -> group (``world``, ``team``, ...);
     top-level fields (the planner) are not listed."""
-    return {f: g for g, v in _default_config().items() if isinstance(v, dict) for f in v}
+    return {f["name"]: f["group"] for f in _schema() if f["group"]}
+
+
+def check_config(config: dict[str, Any], external: bool = False) -> None:
+    """Check an engine configuration (:func:`grouped` fields) as every engine call does: each
+    field, the checks across fields and what it asks of its planner (``external``: a planner
+    written in Python). Raises :class:`~swarmscout.errors.ScenarioError` naming the field."""
+    _core().check_config(config, external)
+
+
+def check_request(
+    config: dict[str, Any], first_run: int, runs: int, target_durations: list[float | None], external: bool = False
+) -> None:
+    """Check a run request (the configuration, runs ``first_run .. first_run + runs - 1`` and
+    each target duration) before it starts, as the engine does. Raises
+    :class:`~swarmscout.errors.ScenarioError` naming the field."""
+    _core().check_request(config, first_run, runs, list(target_durations), external)
 
 
 @cache
@@ -245,6 +274,8 @@ class EngineMission:
     ) -> None:
         try:
             self._m = _core().Mission(config, seed, run, target, target_duration, until_end)
+        except SwarmscoutError:
+            raise
         except ValueError as err:
             raise EngineError(f"the engine refused the mission: {err}") from None
 
@@ -272,5 +303,7 @@ def vec_missions(config: dict[str, Any], num_envs: int, neighbours: int, rewards
     notify, detect, step = rewards
     try:
         return _core().VecMissions(config, num_envs, neighbours, notify, detect, step, autoreset, threads, target_duration)
+    except SwarmscoutError:
+        raise
     except ValueError as err:
         raise EngineError(f"the engine refused the environment: {err}") from None

@@ -22,7 +22,27 @@ class SwarmscoutError(Exception):
 
 
 class ScenarioError(SwarmscoutError, ValueError):
-    """A scenario (TOML file, ``--set`` override or API argument) is invalid."""
+    """A scenario (TOML file, ``--set`` override or API argument) or a run request is invalid.
+
+    Raised by the engine's checks with the fields at fault: ``field`` (the one the user most
+    likely set; None when not known), ``fields`` (all of them), ``value`` (as shown) and
+    ``allowed`` (what is allowed, in words); ``hint`` says what to do.
+    """
+
+    def __init__(
+        self,
+        message: str,
+        hint: str | None = None,
+        *,
+        fields: list[str] | tuple[str, ...] = (),
+        value: str | None = None,
+        allowed: str | None = None,
+    ) -> None:
+        super().__init__(message, hint)
+        self.fields = tuple(fields)
+        self.field = self.fields[0] if self.fields else None
+        self.value = value
+        self.allowed = allowed
 
 
 class ActionError(SwarmscoutError, ValueError):

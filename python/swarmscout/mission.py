@@ -21,7 +21,6 @@ True
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -30,7 +29,7 @@ import pandas as pd
 
 from . import engine
 from .errors import ScenarioError
-from .scenario import Scenario, check_seed, make_scenario
+from .scenario import RunRequest, Scenario, make_scenario
 
 __all__ = ["Mission", "Observation"]
 
@@ -103,18 +102,14 @@ class Mission:
                 f"target: `{target}` is not a target of this scenario",
                 f"targets are numbered 0 to {scenario.targets - 1}",
             )
-        if target_duration is not None and not (
-            isinstance(target_duration, (int, float)) and math.isfinite(target_duration) and target_duration > 0
-        ):
-            raise ScenarioError(f"target_duration: `{target_duration}` is not allowed", "t_d is in seconds, > 0")
-        if scenario.target_start == "uniform" and target_duration is None:
-            raise ScenarioError(
-                "target_start: `uniform` draws the start in [0, T - t_d], so target_duration is needed",
-                "pass Mission(..., target_duration=t_d)",
-            )
+        req = RunRequest.check(
+            scenario, 1, seed, first_run=run, run_name="run", duration_name="target_duration",
+            target_durations=None if target_duration is None else [target_duration],
+        )
+        target_duration = None if target_duration is None else float(target_duration)
         self.scenario = scenario
-        self.seed = check_seed(seed)
-        self.run_index = check_seed(run, "run")
+        self.seed = req.seed
+        self.run_index = req.first_run
         self._m = engine.EngineMission(
             engine.engine_config(scenario), self.seed, self.run_index, target, target_duration, bool(until_end)
         )

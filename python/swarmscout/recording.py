@@ -23,8 +23,8 @@ import numpy as np
 import pandas as pd
 
 from . import engine, limits
-from .errors import ScenarioError, SwarmscoutError, environment_error
-from .scenario import Scenario, check_seed, make_scenario
+from .errors import SwarmscoutError, environment_error
+from .scenario import RunRequest, Scenario, make_scenario
 
 _ARRAYS = (
     "times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links",
@@ -358,16 +358,12 @@ def record(
     """
     if not isinstance(scenario, Scenario):
         scenario = make_scenario(dict(scenario))
-    seed = check_seed(seed)
-    run = check_seed(run, "run")
-    if scenario.target_start == "uniform" and target_duration is None:
-        raise ScenarioError("target_start: `uniform` needs target_duration to record a run")
-    if scenario.target_start == "uniform" and target_duration is not None and target_duration > scenario.mission_time:
-        raise ScenarioError(
-            f"target_duration: `{target_duration}` s is longer than mission_time `{scenario.mission_time}` s, and "
-            "target_start = `uniform` draws the start in [0, T - t_d]",
-            "give a target duration up to mission_time",
-        )
+    req = RunRequest.check(
+        scenario, 1, seed, first_run=run, run_name="run", duration_name="target_duration",
+        target_durations=None if target_duration is None else [target_duration],
+    )
+    seed, run = req.seed, req.first_run
+    target_duration = None if target_duration is None else float(target_duration)
     limits.recording(scenario)
     raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, full_mission)
     rec = engine.frame(raw).iloc[0]

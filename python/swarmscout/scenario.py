@@ -21,17 +21,15 @@ import math
 import numbers
 import tomllib
 from collections.abc import Iterable
+from dataclasses import dataclass
+from functools import cache
 from pathlib import Path
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
 
 from . import engine
 from .errors import ScenarioError
-
-#: The engine's default scenario (the paper's): every field below that the engine reads takes
-#: its default from here, so that the defaults exist once, in the engine.
-_D = engine.defaults()
 
 #: Planners implemented in the Rust engine, as the engine lists them (docs/planners.md).
 PLANNERS: tuple[str, ...] = tuple(engine.planners())
@@ -40,240 +38,60 @@ PLANNERS: tuple[str, ...] = tuple(engine.planners())
 #: only as ``simulate(scenario, ..., planner=obj)`` (see :mod:`swarmscout.planners`).
 PYTHON_PLANNER = "python"
 
+#: The fields that are Python's own (not the engine's), with what they allow: the altitude,
+#: which the engine never sees (the ranges it gets are ground footprints).
+_OWN_ALLOWED = {"altitude": "a finite number >= 0, below sensing_range and the BS link range"}
 
-class Scenario(BaseModel):
-    """One mission: the world, the team, the planner and the model readings.
 
-    Lengths are in metres, times in seconds, speeds in metres per second.
-    """
+def _annotation(field: dict[str, Any]) -> Any:
+    """The Python type of a field of the engine's schema."""
+    kind = field["kind"]
+    if kind == "choice":
+        return Literal[tuple(field["choices"])]
+    return {
+        "number": float,
+        "integer": int,
+        "bool": bool,
+        "optional_number": float | None,
+        "per_drone": list[float] | None,
+        "text": str,
+    }[kind]
+
+
+def _description(field: dict[str, Any]) -> str:
+    doc = field["doc"]
+    if field["name"] == "planner":
+        doc += " `python`: a planner written in Python, passed as simulate(..., planner=obj)."
+    return f"{doc} [{field['source']}]"
+
+
+def _fields() -> dict[str, Any]:
+    """The pydantic fields of :class:`Scenario`, from the engine's schema, in its order; the
+    Python-own ``altitude`` after ``bs_range``, whose default here is unset (comm_range)."""
+    out: dict[str, Any] = {}
+    for f in engine.schema():
+        name = f["name"]
+        if name == "bs_range":
+            out[name] = (float | None, Field(None, description=_description(f)))
+            out["altitude"] = (
+                float,
+                Field(
+                    0.0,
+                    description="Flight altitude h (m). 0 ignores it (2-D distances); otherwise it shortens the "
+                    "ground footprint of the sensing disc and of the link to the ground base station. [chosen]",
+                ),
+            )
+            continue
+        out[name] = (_annotation(f), Field(f["default"], description=_description(f)))
+    return out
+
+
+class _ScenarioChecks(BaseModel):
+    """What :class:`Scenario` adds to the engine's fields: the derived values, the checks
+    (each field and every check across fields by the engine; the altitude's here), and the
+    engine's configuration."""
 
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
-
-    # --- world and team [paper] -------------------------------------------------
-    planner: str = Field(
-        _D["planner"],
-        description="Path planner run by every drone: `coverage` (paper Fig. 1), "
-        "`connectivity` (paper Fig. 2), `static` (drones placed uniformly at random, not moving), "
-        "`hybrid` (a weighted blend of the first two, see hybrid_weight), `detect_then_deliver` "
-        "(coverage until the drone knows of the target, then toward the BS), `random_direction` "
-        "(no interaction), `lawnmower` (a boustrophedon sweep of one strip per drone), or `python` "
-        "(a planner written in Python, passed as simulate(..., planner=obj)). See docs/planners.md.",
-    )
-    drones: int = Field(_D["drones"], ge=1, le=1_000_000, description="Number of drones N_m (count).")
-    area_side: float = Field(_D["area_side"], gt=0, description="Side L of the square search area (m).")
-    mission_time: float = Field(_D["mission_time"], gt=0, description="Mission (travel) time T (s).")
-    speed: float = Field(
-        _D["speed"],
-        gt=0,
-        description="Drone speed V (m/s); with a `uniform*` speed model, the maximum V_m.",
-    )
-    sensing_range: float = Field(_D["sensing_range"], gt=0, description="Sensing disc radius r (m).")
-    comm_range: float = Field(_D["comm_range"], gt=0, description="Drone-to-drone transmission range r_c (m).")
-    bs_range: float | None = Field(
-        None,
-        gt=0,
-        description="Drone-to-base-station link range r_bs (m); unset means equal to comm_range. [chosen]",
-    )
-    decision_period: float = Field(_D["decision_period"], gt=0, description="Decision (sensing) period t_s (s).")
-    time_step: float = Field(
-        _D["time_step"], gt=0, description="Time increment t_i (s); decision_period must be a whole number of them. [chosen]"
-    )
-    altitude: float = Field(
-        0.0,
-        ge=0,
-        description="Flight altitude h (m). 0 ignores it (2-D distances); otherwise it shortens the "
-        "ground footprint of the sensing disc and of the link to the ground base station. [chosen]",
-    )
-
-    # --- readings the paper leaves open [chosen] --------------------------------
-    speed_model: Literal["fixed", "uniform", "uniform_per_decision"] = Field(
-        _D["speed_model"],
-        description="`fixed`: every drone flies at `speed`; `uniform`: each drone draws its speed once "
-        "from U[0, speed]; `uniform_per_decision`: redrawn at every decision. [chosen]",
-    )
-    initial_heading: Literal["uniform", "spread"] = Field(
-        _D["initial_heading"],
-        description="Launch headings: `uniform` i.i.d. in [0, 2pi), or `spread` evenly 2pi/N apart "
-        "with one random offset. [chosen]",
-    )
-    launch: Literal["bs", "uniform"] = Field(
-        _D["launch"],
-        description="Where the drones start: above the base station (`bs`, the paper), or spread "
-        "uniformly at random over the area (`uniform`, a pre-deployed swarm). [chosen]",
-    )
-    boundary_rule: Literal["resample", "reflect"] = Field(
-        _D["boundary_rule"],
-        description="When the next step would leave the area: `resample` a uniform heading that stays "
-        "inside (paper: 'a random direction toward A'), or `reflect` specularly. [chosen]",
-    )
-    boundary_resets_timer: bool = Field(
-        _D["boundary_resets_timer"], description="Whether a boundary turn restarts the drone's decision timer. [chosen]"
-    )
-    decision_every: Literal["period", "increment"] = Field(
-        _D["decision_every"],
-        description="Planner decisions every `period` (t_s) or at every `increment` (t_i). [chosen]",
-    )
-    coverage_neighbor_range: Literal["comm", "sensing"] = Field(
-        _D["coverage_neighbor_range"],
-        description="Coverage planner: neighbours are the drones within comm_range (`comm`) or "
-        "within sensing_range (`sensing`). [chosen]",
-    )
-    repulsion_gain: float = Field(
-        _D["repulsion_gain"], ge=0, description="Coverage planner: constant of the 1/d repulsion between drones (1/m). [chosen]"
-    )
-    predict_moves: Literal["all", "neighbors"] = Field(
-        _D["predict_moves"],
-        description="Connectivity planner: the routing tables R+ and R_next move `all` drones "
-        "forward, or only the deciding drone and its current `neighbors` (Table I). [chosen]",
-    )
-    predict_boundary: Literal["straight", "clip"] = Field(
-        _D["predict_boundary"],
-        description="Connectivity planner: predicted positions run on `straight` lines, or are "
-        "`clip`ped to the area. [chosen]",
-    )
-    next_hop_tie: Literal["nearest", "lowest_index"] = Field(
-        _D["next_hop_tie"],
-        description="Routing: among neighbours one hop closer to the BS, the next hop is the "
-        "`nearest` one or the one with the `lowest_index`. [chosen]",
-    )
-    last_contact_point: Literal["link_break", "neighbor_position"] = Field(
-        _D["last_contact_point"],
-        description="Connectivity planner: the pull points to where neighbour j will be when the "
-        "link breaks (`link_break`), or to j's current position (`neighbor_position`). [chosen]",
-    )
-    info: Literal["sensed", "component"] = Field(
-        _D["info"],
-        description="Who knows of the target: only drones that `sensed` it, or also every drone "
-        "connected to one that knows (`component`, store-carry-forward). [chosen]",
-    )
-    target_start: Literal["zero", "fixed", "uniform"] = Field(
-        _D["target_start"],
-        description="When the target appears: at t = 0 (`zero`), at `target_start_time` "
-        "(`fixed`), or uniformly in [0, T - t_d] (`uniform`). Times are measured from it. [chosen]",
-    )
-    target_start_time: float = Field(
-        _D["target_start_time"], ge=0, description="Appearance time of the target with target_start = `fixed` (s). [chosen]"
-    )
-    detection: Literal["exact", "increment_end"] = Field(
-        _D["detection"],
-        description="Detection instant: `exact` first entry of the sensing disc within an increment, "
-        "or rounded up to the `increment_end`. [chosen]",
-    )
-    immediate_check: Literal["instant", "increment_end"] = Field(
-        _D["immediate_check"],
-        description="Immediate notification: a route at the detection `instant` (positions "
-        "interpolated), or at the end of the detection increment. [chosen]",
-    )
-
-    # --- parameters of the planners beyond the paper (docs/planners.md) ----------------
-    hybrid_weight: float = Field(
-        _D["hybrid_weight"],
-        ge=0,
-        le=1,
-        description="`hybrid` planner: weight w in [0, 1] of the coverage heading against the "
-        "connectivity heading (dimensionless); 1 is exactly `coverage`, 0 exactly `connectivity`.",
-    )
-    random_turn_probability: float = Field(
-        _D["random_turn_probability"],
-        ge=0,
-        le=1,
-        description="`random_direction` planner: probability (per drone and decision) of turning to "
-        "a new uniform heading; 0 flies straight, turned only by the boundary rule.",
-    )
-
-    # --- realism options beyond the paper (docs/realism.md); defaults are the paper's model ---
-    drone_speeds: list[float] | None = Field(
-        _D["drone_speeds"],
-        description="Heterogeneous team: the speed of each drone (m/s, one per drone, > 0); with a "
-        "`uniform*` speed model, each drone's maximum. Unset: every drone uses `speed`. [realism]",
-    )
-    drone_sensing_ranges: list[float] | None = Field(
-        _D["drone_sensing_ranges"],
-        description="Heterogeneous team: the sensing range of each drone (m, one per drone, > 0). "
-        "Unset: every drone uses `sensing_range`. The planners still use `sensing_range`. [realism]",
-    )
-    drone_comm_ranges: list[float] | None = Field(
-        _D["drone_comm_ranges"],
-        description="Heterogeneous team: the radio range of each drone (m, one per drone, > 0); two "
-        "drones link within the smaller of their two ranges, the BS link uses `bs_range`. The "
-        "planners still predict with `comm_range`. [realism]",
-    )
-    detection_model: Literal["disc", "probabilistic"] = Field(
-        _D["detection_model"],
-        description="`disc`: a drone within its sensing range detects the target at once (the paper); "
-        "`probabilistic`: one look per drone and increment while within range, succeeding with "
-        "p(d) = detection_p0 * exp(-detection_falloff * (d / r)^2). [realism]",
-    )
-    detection_p0: float = Field(
-        _D["detection_p0"], gt=0, le=1, description="Probabilistic detection: success probability of a look at distance 0. [realism]"
-    )
-    detection_falloff: float = Field(
-        _D["detection_falloff"],
-        ge=0,
-        description="Probabilistic detection: k in p(d) = p0 exp(-k (d/r)^2) (dimensionless); "
-        "p(r) = p0 e^-k at the edge of the range. [realism]",
-    )
-    false_alarm_rate: float = Field(
-        _D["false_alarm_rate"],
-        ge=0,
-        description="False alarms per drone per second while the target is present (1/s); a drone "
-        "with a false alarm reports a false target over its routes (record column t_false_notify). [realism]",
-    )
-    radio: Literal["disc", "log_distance", "probabilistic"] = Field(
-        _D["radio"],
-        description="Links used for notification: `disc` within the ranges (the paper); "
-        "`log_distance` path loss with shadowing and a power threshold; `probabilistic` with link "
-        "probability 1 / (1 + exp((d - range) / link_width)). Planners always predict with the disc. [realism]",
-    )
-    tx_power_dbm: float = Field(_D["tx_power_dbm"], description="Log-distance radio: transmit power P_t (dBm). [realism]")
-    path_loss_ref_db: float = Field(
-        _D["path_loss_ref_db"], description="Log-distance radio: path loss PL0 at the reference distance d0 (dB). [realism]"
-    )
-    path_loss_ref_distance: float = Field(
-        _D["path_loss_ref_distance"], gt=0, description="Log-distance radio: reference distance d0 (m). [realism]"
-    )
-    path_loss_exponent: float = Field(
-        _D["path_loss_exponent"], gt=0, description="Log-distance radio: path-loss exponent n (dimensionless). [realism]"
-    )
-    shadowing_sigma_db: float = Field(
-        _D["shadowing_sigma_db"],
-        ge=0,
-        description="Log-distance radio: standard deviation of the log-normal shadowing (dB), drawn "
-        "per link and increment, clipped at 6 sigma; 0 makes the radio a disc. [realism]",
-    )
-    rx_threshold_dbm: float = Field(
-        _D["rx_threshold_dbm"], description="Log-distance radio: received-power threshold P_th of a link (dBm). [realism]"
-    )
-    link_width: float = Field(
-        _D["link_width"],
-        gt=0,
-        description="Probabilistic radio: width w of the fall of the link probability around the "
-        "range (m). [realism]",
-    )
-    drone_join_times: list[float] | None = Field(
-        _D["drone_join_times"],
-        description="When each drone joins (s from the mission's start, one per drone, >= 0), "
-        "rounded up to a decision instant; it launches from above the BS. Unset: all at 0. [realism]",
-    )
-    battery_time: float | None = Field(
-        _D["battery_time"],
-        gt=0,
-        description="Flight time after which a drone leaves the mission (s; rounded up to a decision "
-        "instant): it vanishes with what it knows. Unset: no limit. [realism]",
-    )
-    targets: int = Field(
-        _D["targets"],
-        ge=1,
-        le=10_000,
-        description="Targets per run (count): each is an independent uniform target met by the same "
-        "swarm; one record per (run, target), column `target`. [realism]",
-    )
-    target_speed: float = Field(
-        _D["target_speed"],
-        ge=0,
-        description="Target speed (m/s): a straight line with a uniform heading, reflected at the "
-        "area's border; 0 is a stationary target. [realism]",
-    )
 
     # --- derived values -----------------------------------------------------------
     @property
@@ -296,130 +114,30 @@ class Scenario(BaseModel):
         return self.speed if self.speed_model == "fixed" else self.speed / 2.0
 
     @model_validator(mode="after")
-    def _check_consistency(self) -> "Scenario":
-        if self.planner not in PLANNERS and self.planner != PYTHON_PLANNER:
-            raise ValueError(
-                f"planner: unknown planner `{self.planner}`; known: {', '.join(PLANNERS)}, "
-                f"or `{PYTHON_PLANNER}` with simulate(..., planner=obj)"
-            )
-        self._check_decision_ratio()
-        if self.time_step > self.mission_time:
-            raise ValueError(
-                f"time_step: `{self.time_step}` s is longer than mission_time `{self.mission_time}` s"
-            )
-        if self.speed * self.time_step >= self.area_side:
-            raise ValueError(
-                f"speed: one step of `{self.speed}` m/s x time_step `{self.time_step}` s is longer than "
-                f"area_side `{self.area_side}` m; the boundary rule cannot keep a drone inside"
-            )
-        if self.sensing_range >= self.diagonal:
-            raise ValueError(
-                f"sensing_range: `{self.sensing_range}` m covers the whole area (area_side "
-                f"`{self.area_side}` m, diagonal {self.diagonal:.4g} m) from anywhere; use a sensing_range "
-                "below the diagonal, or a larger area_side"
-            )
-        for name in ("comm_range", "bs_range"):
-            value = getattr(self, name)
-            if value is not None and value > 1000.0 * self.diagonal:
-                raise ValueError(
-                    f"{name}: `{value}` m is more than 1000 times the area's diagonal "
-                    f"(area_side `{self.area_side}` m, diagonal {self.diagonal:.4g} m); any range above "
-                    "the diagonal already links every pair"
-                )
-        if self.altitude >= self.sensing_range or self.altitude >= self.effective_bs_range:
-            raise ValueError(
-                f"altitude: `{self.altitude}` m must be below sensing_range ({self.sensing_range} m) "
-                f"and the BS link range ({self.effective_bs_range} m), or nothing on the ground is reached"
-            )
-        if self.target_start == "fixed" and self.target_start_time >= self.mission_time:
-            raise ValueError(
-                f"target_start_time: `{self.target_start_time}` s is not before mission_time "
-                f"`{self.mission_time}` s"
-            )
+    def _check(self) -> "_ScenarioChecks":
+        # the engine checks every field and every rule across fields on the ranges as given
+        # (before the altitude shortens them), then the altitude rule, which is Python's own
+        engine.check_config(engine.grouped(self.to_engine(ground=False)), self.planner == PYTHON_PLANNER)
+        self._check_altitude()
         return self
 
-    def _check_decision_ratio(self) -> None:
-        ratio = self.decision_period / self.time_step
-        if ratio > 2**31:
-            raise ValueError(
-                f"decision_period: `{self.decision_period}` s is {ratio:.3g} time steps of `{self.time_step}` s; "
-                "at most 2^31 increments fit between two decisions"
+    def _check_altitude(self) -> None:
+        h = self.altitude
+        if not h >= 0:
+            raise ScenarioError(f"altitude: `{h}` must be a finite number >= 0", fields=["altitude"], value=str(h),
+                                allowed=_OWN_ALLOWED["altitude"])
+        if h >= self.sensing_range or h >= self.effective_bs_range:
+            raise ScenarioError(
+                f"altitude: `{h}` m must be below sensing_range ({self.sensing_range} m) "
+                f"and the BS link range ({self.effective_bs_range} m), or nothing on the ground is reached",
+                fields=["altitude", "sensing_range", "bs_range"], value=str(h), allowed=_OWN_ALLOWED["altitude"],
             )
-        if abs(ratio - round(ratio)) > 1e-9 * max(1.0, ratio) or round(ratio) < 1:
-            raise ValueError(
-                f"decision_period: `{self.decision_period}` s is not a whole number of time_step "
-                f"`{self.time_step}` s (ratio {ratio:.6g}); choose t_s = k * t_i with k >= 1"
-            )
-
-    @model_validator(mode="after")
-    def _check_realism(self) -> "Scenario":
-        self._check_per_drone_values()
-        self._check_radio()
-        self._check_planner_support()
-        return self
-
-    def _check_per_drone_values(self) -> None:
-        n = self.drones
-        for name, zero_ok in (
-            ("drone_speeds", False),
-            ("drone_sensing_ranges", False),
-            ("drone_comm_ranges", False),
-            ("drone_join_times", True),
-        ):
-            values = getattr(self, name)
-            if values is None:
-                continue
-            if len(values) != n:
-                raise ValueError(f"{name}: {len(values)} values for {n} drones; give one value per drone")
-            for v in values:
-                if not math.isfinite(v) or v < 0 or (v == 0 and not zero_ok):
-                    raise ValueError(f"{name}: `{v}` must be a finite number {'>= 0' if zero_ok else '> 0'}")
-        if self.drone_speeds is not None and max(self.drone_speeds) * self.time_step >= self.area_side:
-            raise ValueError(
-                f"drone_speeds: one step of `{max(self.drone_speeds)}` m/s x time_step `{self.time_step}` s is longer "
-                f"than area_side `{self.area_side}` m"
-            )
-        if self.drone_sensing_ranges is not None:
-            for v in self.drone_sensing_ranges:
-                if v >= self.diagonal or v <= self.altitude:
-                    raise ValueError(
-                        f"drone_sensing_ranges: `{v}` m must be above the altitude ({self.altitude} m) "
-                        f"and below the area's diagonal ({self.diagonal:.0f} m)"
-                    )
-
-    def _check_radio(self) -> None:
-        if self.radio == "log_distance":
-            if self.drone_comm_ranges is not None:
-                raise ValueError(
-                    "drone_comm_ranges: the log_distance radio derives the range from the link budget; "
-                    "use radio = `disc` or `probabilistic` with per-drone ranges"
+        for v in self.drone_sensing_ranges or ():
+            if v <= h:
+                raise ScenarioError(
+                    f"drone_sensing_ranges: `{v}` m must be above the altitude ({h} m)",
+                    fields=["drone_sensing_ranges", "altitude"], value=str(v), allowed="above the altitude",
                 )
-            r = self.log_distance_range
-            if not (math.isfinite(r) and 0 < r <= 1000.0 * self.area_side):
-                raise ValueError(
-                    f"radio: the log_distance link budget gives a median range of `{r:.3g}` m; adjust "
-                    "tx_power_dbm, rx_threshold_dbm or the path loss"
-                )
-
-    def _check_planner_support(self) -> None:
-        # what a planner can do is the engine's to say; a Python planner may react to detection
-        info = engine.planner_info(self.planner) if self.planner in PLANNERS else {"reacts_to_detection": True}
-        if info.get("static"):
-            if self.drone_join_times is not None or self.battery_time is not None:
-                raise ValueError(
-                    f"drone_join_times / battery_time: the `{self.planner}` planner places drones once; "
-                    "they cannot join or leave"
-                )
-            if self.target_speed > 0 or self.detection_model != "disc" or self.false_alarm_rate > 0:
-                raise ValueError(
-                    f"planner: `{self.planner}` supports only a stationary target and disc detection without "
-                    "false alarms"
-                )
-        if self.targets > 1 and info["reacts_to_detection"]:
-            raise ValueError(
-                f"targets: the `{self.planner}` planner may react to detection, so the targets of a run "
-                "are not independent; use targets = 1"
-            )
 
     @property
     def log_distance_range(self) -> float:
@@ -431,18 +149,32 @@ class Scenario(BaseModel):
         except OverflowError:
             return math.inf
 
-    def to_engine(self) -> dict[str, Any]:
-        """The plain dict the Rust engine reads (effective ranges resolved)."""
+    def to_engine(self, ground: bool = True) -> dict[str, Any]:
+        """The flat fields the Rust engine reads: bs_range resolved, and (``ground``) every
+        range the ground footprint that the altitude leaves of it."""
         d = self.model_dump()
-        # without altitude a range is its own ground footprint (also where r * r underflows)
-        ground = lambda rng: rng if self.altitude == 0 else math.sqrt(max(rng * rng - self.altitude * self.altitude, 0.0))  # noqa: E731
-        d["sensing_range"] = ground(self.sensing_range)
-        d["bs_range"] = ground(self.effective_bs_range)
-        d["steps_per_decision"] = self.steps_per_decision
-        if self.drone_sensing_ranges is not None:
-            d["drone_sensing_ranges"] = [ground(r) for r in self.drone_sensing_ranges]
-        d.pop("altitude")
+        h = d.pop("altitude")
+        d["bs_range"] = self.effective_bs_range
+        if ground and h != 0:
+            # without altitude a range is its own ground footprint (also where r * r underflows)
+            foot = lambda rng: math.sqrt(max(rng * rng - h * h, 0.0))  # noqa: E731
+            d["sensing_range"] = foot(self.sensing_range)
+            d["bs_range"] = foot(self.effective_bs_range)
+            if self.drone_sensing_ranges is not None:
+                d["drone_sensing_ranges"] = [foot(r) for r in self.drone_sensing_ranges]
         return d
+
+
+#: One mission: the world, the team, the planner and the model readings; lengths in metres,
+#: times in seconds, speeds in metres per second. Its fields are the engine's schema
+#: (``swarmscout fields``, docs/fields.md), built here from it.
+Scenario = create_model("Scenario", __base__=_ScenarioChecks, __module__=__name__, **_fields())
+Scenario.__doc__ = """One mission: the world, the team, the planner and the model readings.
+
+Lengths are in metres, times in seconds, speeds in metres per second. The fields, their
+defaults (the paper's), bounds and meanings are declared once, in the engine; see
+``swarmscout fields`` or docs/fields.md.
+"""
 
 
 # ------------------------------------------------------------------------------------
@@ -454,49 +186,57 @@ def field_names() -> list[str]:
     return list(Scenario.model_fields)
 
 
+@cache
+def _allowed_by_field() -> dict[str, str]:
+    out = {f["name"]: f["allowed"] for f in engine.schema()}
+    out["planner"] = "one of " + ", ".join(f"`{p}`" for p in (*PLANNERS, PYTHON_PLANNER))
+    out["bs_range"] = out["bs_range"].replace("a finite number", "a finite number (or unset: comm_range)")
+    return out | _OWN_ALLOWED
+
+
 def _allowed(field: str) -> str:
-    info = Scenario.model_fields.get(field)
-    if info is None:
-        return ""
-    ann = info.annotation
-    args = getattr(ann, "__args__", None)
-    if args and all(isinstance(a, str) for a in args):
-        return "one of " + ", ".join(f"`{a}`" for a in args)
-    if field == "planner":
-        return "one of " + ", ".join(f"`{p}`" for p in (*PLANNERS, PYTHON_PLANNER))
-    parts = []
-    for m in info.metadata:
-        for attr, sym in (("gt", ">"), ("ge", ">="), ("lt", "<"), ("le", "<=")):
-            v = getattr(m, attr, None)
-            if v is not None:
-                parts.append(f"{sym} {v}")
-    kind = getattr(ann, "__name__", str(ann))
-    return f"a finite {kind}" + (" " + " and ".join(parts) if parts else "")
+    """What ``field`` allows, in words, as the engine's schema says (empty if not a field)."""
+    return _allowed_by_field().get(field, "")
 
 
 def _explain(err: ValidationError, source: str) -> ScenarioError:
     lines = []
     hints = []
+    fields: list[str] = []
+    first: ScenarioError | None = None
     for e in err.errors():
         loc = ".".join(str(p) for p in e["loc"]) or "scenario"
         value = e.get("input")
-        msg = e["msg"]
-        if msg.startswith("Value error, "):
-            msg = msg[len("Value error, ") :]
-            lines.append(msg)
+        cause = (e.get("ctx") or {}).get("error")
+        if isinstance(cause, ScenarioError):  # the engine's check (or the altitude's)
+            lines.append(cause.message)
+            allowed = _allowed(cause.field or "") or cause.allowed
+            hints.append(cause.hint or (f"{cause.field} must be {allowed}" if allowed else ""))
+            fields.extend(cause.fields)
+            first = first or cause
             continue
+        fields.append(loc)
         if e["type"] == "extra_forbidden":
-            lines.append(f"{loc}: unknown field `{loc}` (value `{value}`)")
+            lines.append(f"{loc}: unknown field `{loc}` (value `{_shown(value)}`)")
             close = [f for f in field_names() if f.startswith(loc[:3])]
             hints.append("known fields: " + ", ".join(close or field_names()))
             continue
-        shown = value if not isinstance(value, dict) else "{...}"
-        lines.append(f"{loc}: `{shown}` is not allowed: {msg.lower()}")
+        msg = e["msg"].removeprefix("Value error, ")
+        lines.append(f"{loc}: `{_shown(value)}` is not allowed: {msg.lower()}")
         allowed = _allowed(loc)
         if allowed:
             hints.append(f"{loc} must be {allowed}")
     text = f"invalid scenario ({source}): " + "; ".join(lines)
-    return ScenarioError(text, "; ".join(hints) if hints else None)
+    hint = "; ".join(h for h in hints if h) or None
+    return ScenarioError(
+        text, hint, fields=fields, value=first.value if first else None, allowed=first.allowed if first else None
+    )
+
+
+def _shown(value: Any, limit: int = 60) -> str:
+    """A user's value as an error shows it: ``{...}`` for a table, cut to ``limit`` characters."""
+    text = "{...}" if isinstance(value, dict) else str(value)
+    return text if len(text) <= limit else text[:limit] + "..."
 
 
 def explain_validation(err: ValidationError, source: str) -> ScenarioError:
@@ -597,17 +337,75 @@ def check_runs(runs: Any, name: str = "runs") -> int:
     return int(runs)
 
 
-def check_durations(target_durations: Iterable[Any]) -> list[float]:
-    """The target durations t_d (s) as floats, each finite and > 0, at least one."""
+def check_durations(target_durations: Iterable[Any], name: str = "target durations") -> list[float]:
+    """The target durations t_d (s) as floats, each finite and > 0, at least one (``name``:
+    the argument's name in errors)."""
+    if isinstance(target_durations, (str, bytes)) or not isinstance(target_durations, Iterable):
+        raise ScenarioError(f"{name}: `{_shown(target_durations)}` is not a list of numbers",
+                            "give t_d values in seconds, e.g. [300, 1200]", fields=[name])
     out = []
     for td in target_durations:
-        try:
+        try:  # a number, or its text (the command line's --td)
+            if isinstance(td, bool) or not isinstance(td, (numbers.Real, str)):
+                raise TypeError
             v = float(td)
         except (TypeError, ValueError):
-            raise ScenarioError(f"target duration: `{td}` is not a number", "t_d is in seconds, > 0") from None
+            raise ScenarioError(f"target duration: `{_shown(td)}` is not a number", "t_d is in seconds, > 0", fields=[name]) from None
         if not math.isfinite(v) or v <= 0:
-            raise ScenarioError(f"target duration: `{td}` is not allowed", "t_d must be a finite number of seconds > 0")
+            raise ScenarioError(f"target duration: `{td}` is not allowed", "t_d must be a finite number of seconds > 0",
+                                fields=[name], value=str(td))
         out.append(v)
     if not out:
-        raise ScenarioError("target durations: the list is empty", "give at least one t_d, e.g. --td 300,1200,2400")
+        raise ScenarioError(f"{name}: the list is empty", "give at least one t_d, e.g. --td 300,1200,2400", fields=[name])
     return out
+
+
+@dataclass(frozen=True)
+class RunRequest:
+    """What a caller asks the engine to run, checked: runs ``first_run .. first_run + runs - 1``
+    of ``scenario`` with ``seed``, for each of ``target_durations`` (``(None,)`` when the
+    target's start does not depend on t_d: one pass serves every t_d), on ``threads`` threads
+    (0: all cores). Built by :meth:`check`, the one place where a run request is checked;
+    :mod:`swarmscout.limits` sizes it."""
+
+    scenario: Scenario
+    runs: int
+    seed: int
+    first_run: int
+    target_durations: tuple[float | None, ...]
+    threads: int = 0
+    #: Whether the planner is written in Python.
+    external: bool = False
+
+    @classmethod
+    def check(
+        cls,
+        scenario: Scenario,
+        runs: Any = 1,
+        seed: Any = 0,
+        *,
+        first_run: Any = 0,
+        target_durations: Iterable[Any] | None = None,
+        threads: int = 0,
+        external: bool = False,
+        run_name: str = "first_run",
+        duration_name: str = "target_durations",
+    ) -> RunRequest:
+        """Check every argument (types here, the rest by the engine) and return the request.
+        ``run_name`` and ``duration_name`` are the argument names the errors use."""
+        runs = check_runs(runs)
+        seed = check_seed(seed)
+        first_run = check_seed(first_run, run_name)
+        if first_run + runs - 1 > MAX_SEED:
+            raise ScenarioError(f"{run_name}: runs {first_run}..{first_run + runs - 1} go past {MAX_SEED}", "start lower",
+                                fields=[run_name, "runs"], value=str(first_run))
+        if scenario.target_start != "uniform":
+            durations: tuple[float | None, ...] = (None,)
+            if target_durations is not None:
+                check_durations(target_durations, duration_name)
+        elif target_durations is None:
+            durations = (None,)  # refused by the engine's check, which says what to give
+        else:
+            durations = tuple(check_durations(target_durations, duration_name))
+        engine.check_request(engine.engine_config(scenario), first_run, runs, list(durations), external)
+        return cls(scenario, runs, seed, first_run, durations, threads, external)

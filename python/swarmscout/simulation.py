@@ -17,7 +17,7 @@ from .console import err_console
 from .engine import RECORD_COLUMNS
 from .errors import ScenarioError
 from .planners import run_python_planner
-from .scenario import MAX_SEED, Scenario, check_durations, check_runs, check_seed, make_scenario
+from .scenario import RunRequest, Scenario, make_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
@@ -48,27 +48,6 @@ def _call(scenario: Scenario, seed: int, first: int, count: int, threads: int, t
 
 def _chunks(first: int, runs: int, size: int) -> list[tuple[int, int]]:
     return [(a, min(size, first + runs - a)) for a in range(first, first + runs, size)]
-
-
-def _durations(scenario: Scenario, target_durations: Sequence[float] | None) -> list[float | None]:
-    """The t_d values to run: each of ``target_durations`` when the target's start depends on
-    t_d (``target_start = "uniform"``), else one pass (None) that serves every t_d."""
-    if scenario.target_start != "uniform":
-        return [None]
-    if target_durations is None:
-        raise ScenarioError(
-            "target_start: `uniform` draws the start in [0, T - t_d], so the target durations are needed",
-            "pass target_durations=[...] (CLI: --td)",
-        )
-    out = list(check_durations(target_durations))
-    for td in out:
-        if td > scenario.mission_time:
-            raise ScenarioError(
-                f"target duration: `{td:g}` s is longer than mission_time `{scenario.mission_time:g}` s, and "
-                "target_start = `uniform` draws the start in [0, T - t_d]",
-                "give target durations up to mission_time (CLI: --td), or another target_start",
-            )
-    return out
 
 
 def simulate(
@@ -156,13 +135,12 @@ def _run(
             "planner: `python` names a planner written in Python, and none was given",
             "pass it as simulate(scenario, ..., planner=obj) (docs/planners.md)",
         )
-    runs = check_runs(runs)
-    seed = check_seed(seed)
-    first_run = check_seed(first_run, "first_run") if first_run else 0
     threads = limits.check_threads(default_threads() if threads is None else threads)
-    if first_run + runs - 1 > MAX_SEED:
-        raise ScenarioError(f"first_run: runs {first_run}..{first_run + runs - 1} go past {MAX_SEED}", "start lower")
-    durations = _durations(scenario, target_durations)
+    req = RunRequest.check(
+        scenario, runs, seed, first_run=first_run, target_durations=target_durations, threads=threads,
+        external=planner is not None,
+    )
+    runs, seed, first_run, durations = req.runs, req.seed, req.first_run, req.target_durations
     limits.batch(scenario, runs, len(durations), threads=1 if planner is not None else threads)
     if chunk_runs is None:
         chunk_runs = max(64, min(4096, runs // 50 + 1)) if progress else MAX_CHUNK_RUNS

@@ -27,7 +27,6 @@ fn main() {
     if args.get(4).map(String::as_str) == Some("best") {
         cfg.timing.decision_every = DecisionEvery::Increment;
         cfg.timing.time_step = 0.2;
-        cfg.timing.steps_per_decision = 10;
         cfg.sensing.detection = Detection::IncrementEnd;
         cfg.motion.boundary_resets_timer = true;
         cfg.team.initial_heading = InitialHeading::Spread;

@@ -189,7 +189,7 @@ pub fn run_sequential_until<P: Planner, E>(
     mut after_run: impl FnMut(&mut P) -> Result<(), E>,
     stop: &AtomicBool,
 ) -> Result<Vec<RunRecord>, Stopped<E>> {
-    check_request(cfg, first_run, runs, target_duration).map_err(Stopped::Invalid)?;
+    check_request(cfg, first_run, runs, target_duration).map_err(|e| Stopped::Invalid(e.into()))?;
     if cfg.target.targets > 1 && planner.reacts_to_detection() {
         return Err(Stopped::Invalid(format!(
             "targets: this planner reacts to detection, so the {} targets of a run are not independent; use targets = 1",

@@ -1,436 +1,442 @@
-//! The engine's view of a scenario. Python validates the user's scenario first; the engine
-//! checks again what it relies on, so that a bad request is an error, never a panic. What
-//! depends on the planner is checked where both meet ([`crate::mission::check_request`]).
+//! The scenario: every field declared once, and every check of a scenario.
+//!
+//! Each field is one line of [`scenario_fields!`](crate::scenario_fields) below: its group,
+//! Rust type, default (the paper's scenario, Section IV), unit, bounds, whether the paper
+//! states it, and what it means. The groups' structs and `Default`s, the table [`FIELDS`]
+//! (exported to Python, the command line and the docs), and the per-field checks come from it.
+//! The checks that involve several fields follow in [`Config::validate`]; what depends on the
+//! planner is checked where both meet ([`crate::mission::check_request`]).
 
-use serde::{Deserialize, Serialize};
+use crate::schema::{Bounds, ConfigError, FieldSpec, Kind, Source};
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum SpeedModel {
-    Fixed,
-    Uniform,
-    UniformPerDecision,
+crate::options! {
+    /// How fast each drone flies.
+    SpeedModel {
+        /// Every drone flies at `speed`.
+        Fixed = "fixed",
+        /// Each drone draws its speed once from U[0, speed].
+        Uniform = "uniform",
+        /// Redrawn at every decision.
+        UniformPerDecision = "uniform_per_decision",
+    }
+
+    /// The launch headings.
+    InitialHeading {
+        /// I.i.d. uniform in [0, 2 pi).
+        Uniform = "uniform",
+        /// Evenly 2 pi / N apart with one random offset.
+        Spread = "spread",
+    }
+
+    /// Where the drones start.
+    Launch {
+        /// Above the base station (the paper).
+        Bs = "bs",
+        /// Uniformly at random over the area (a pre-deployed swarm).
+        Uniform = "uniform",
+    }
+
+    /// What a drone whose next step would leave the area does.
+    BoundaryRule {
+        /// A uniform heading that stays inside.
+        Resample = "resample",
+        /// A specular reflection.
+        Reflect = "reflect",
+    }
+
+    /// How often the planners decide.
+    DecisionEvery {
+        /// Every decision period t_s.
+        Period = "period",
+        /// Every increment t_i.
+        Increment = "increment",
+    }
+
+    /// The coverage planner's neighbours.
+    NeighborRange {
+        /// Within comm_range.
+        Comm = "comm",
+        /// Within sensing_range.
+        Sensing = "sensing",
+    }
+
+    /// Which drones the connectivity planner's predicted routing tables move.
+    PredictMoves {
+        /// Every drone.
+        All = "all",
+        /// The deciding drone and its current neighbours (Table I).
+        Neighbors = "neighbors",
+    }
+
+    /// How predicted positions meet the area's border.
+    PredictBoundary {
+        /// Straight lines.
+        Straight = "straight",
+        /// Clipped to the area.
+        Clip = "clip",
+    }
+
+    /// The next hop among the neighbours one hop closer to the BS.
+    NextHopTie {
+        /// The nearest one.
+        Nearest = "nearest",
+        /// The one with the lowest index.
+        LowestIndex = "lowest_index",
+    }
+
+    /// Where the connectivity planner's pull points.
+    LastContactPoint {
+        /// Where the neighbour will be when the link breaks.
+        LinkBreak = "link_break",
+        /// The neighbour's current position.
+        NeighborPosition = "neighbor_position",
+    }
+
+    /// Who knows of the target.
+    Info {
+        /// Only the drones that sensed it.
+        Sensed = "sensed",
+        /// Also every drone connected to one that knows.
+        Component = "component",
+    }
+
+    /// When the target appears.
+    TargetStart {
+        /// At t = 0.
+        Zero = "zero",
+        /// At target_start_time.
+        Fixed = "fixed",
+        /// Uniformly in [0, T - t_d].
+        Uniform = "uniform",
+    }
+
+    /// The detection instant.
+    Detection {
+        /// The first entry of the sensing disc within an increment.
+        Exact = "exact",
+        /// Rounded up to the increment's end.
+        IncrementEnd = "increment_end",
+    }
+
+    /// When the immediate notification looks for a route.
+    ImmediateCheck {
+        /// At the detection instant (positions interpolated).
+        Instant = "instant",
+        /// At the end of the detection increment.
+        IncrementEnd = "increment_end",
+    }
+
+    /// How a drone within range detects the target.
+    DetectionModel {
+        /// Certain detection inside the sensing disc (the paper).
+        Disc = "disc",
+        /// One look per drone per increment inside the disc, succeeding with p(d).
+        Probabilistic = "probabilistic",
+    }
+
+    /// Which drones can talk, for notification.
+    Radio {
+        /// A link within the range (the paper).
+        Disc = "disc",
+        /// Log-distance path loss with log-normal shadowing and a received-power threshold.
+        LogDistance = "log_distance",
+        /// Link with probability 1 / (1 + exp((d - range) / width)).
+        Probabilistic = "probabilistic",
+    }
 }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum InitialHeading {
-    Uniform,
-    Spread,
-}
+/// The planner field: its choices are the engine's planners ([`crate::planners::PlannerKind`]).
+const PLANNER_FIELD: FieldSpec = FieldSpec {
+    name: "planner",
+    group: "",
+    kind: Kind::Text,
+    unit: "",
+    bounds: Bounds::NONE,
+    source: Source::Paper,
+    doc: "Path planner run by every drone: `coverage` (paper Fig. 1), `connectivity` (paper Fig. 2), \
+          `static` (drones placed uniformly at random, not moving), `hybrid` (a weighted blend of the first two, \
+          see hybrid_weight), `detect_then_deliver` (coverage until the drone knows of the target, then toward \
+          the BS), `random_direction` (no interaction), `lawnmower` (a boustrophedon sweep of one strip per \
+          drone). See docs/planners.md.",
+};
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum Launch {
-    Bs,
-    Uniform,
-}
+const POSITIVE: Bounds = Bounds::gt(0.0);
+const NONNEG: Bounds = Bounds::ge(0.0);
+const UNIT: Bounds = Bounds::closed(0.0, 1.0);
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum BoundaryRule {
-    Resample,
-    Reflect,
-}
+crate::scenario_fields! {
+    /// The search area and the mission's length.
+    world: World {
+        area_side: f64 = 4000.0, "m", POSITIVE, Paper, "Side L of the square search area (m); the BS is at its centre.";
+        mission_time: f64 = 2500.0, "s", POSITIVE, Paper, "Mission (travel) time T (s).";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum DecisionEvery {
-    Period,
-    Increment,
-}
+    /// The drones: how many, how fast, how they launch, when they join and leave.
+    team: Team {
+        drones: usize = 26, "count", Bounds::closed(1.0, 1_000_000.0), Paper, "Number of drones N_m.";
+        speed: f64 = 5.0, "m/s", POSITIVE, Paper, "Drone speed V (m/s); with a `uniform*` speed model, the maximum V_m.";
+        speed_model: SpeedModel = SpeedModel::Fixed, "", Bounds::NONE, Chosen,
+            "`fixed`: every drone flies at `speed`; `uniform`: each drone draws its speed once from U[0, speed]; `uniform_per_decision`: redrawn at every decision.";
+        initial_heading: InitialHeading = InitialHeading::Uniform, "", Bounds::NONE, Chosen,
+            "Launch headings: `uniform` i.i.d. in [0, 2pi), or `spread` evenly 2pi/N apart with one random offset.";
+        launch: Launch = Launch::Bs, "", Bounds::NONE, Chosen,
+            "Where the drones start: above the base station (`bs`, the paper), or spread uniformly at random over the area (`uniform`, a pre-deployed swarm).";
+        drone_speeds: Option<Vec<f64>> = None, "m/s", POSITIVE, Realism,
+            "Heterogeneous team: the speed of each drone (one per drone); with a `uniform*` speed model, each drone's maximum. Unset: every drone uses `speed`.";
+        drone_join_times: Option<Vec<f64>> = None, "s", NONNEG, Realism,
+            "When each drone joins (from the mission's start, one per drone), rounded up to a decision instant; it launches from above the BS. Unset: all at 0.";
+        battery_time: Option<f64> = None, "s", POSITIVE, Realism,
+            "Flight time after which a drone leaves the mission (rounded up to a decision instant): it vanishes with what it knows. Unset: no limit.";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum NeighborRange {
-    Comm,
-    Sensing,
-}
+    /// Decision periods and time increments.
+    timing: Timing {
+        decision_period: f64 = 2.0, "s", POSITIVE, Paper, "Decision (sensing) period t_s (s).";
+        time_step: f64 = 0.1, "s", POSITIVE, Chosen, "Time increment t_i (s); decision_period must be a whole number of them.";
+        decision_every: DecisionEvery = DecisionEvery::Period, "", Bounds::NONE, Chosen,
+            "Planner decisions every `period` (t_s) or at every `increment` (t_i).";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum PredictMoves {
-    All,
-    Neighbors,
-}
+    /// How drones stay inside the area.
+    motion: Motion {
+        boundary_rule: BoundaryRule = BoundaryRule::Resample, "", Bounds::NONE, Chosen,
+            "When the next step would leave the area: `resample` a uniform heading that stays inside (paper: 'a random direction toward A'), or `reflect` specularly.";
+        boundary_resets_timer: bool = false, "", Bounds::NONE, Chosen, "Whether a boundary turn restarts the drone's decision timer.";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum PredictBoundary {
-    Straight,
-    Clip,
-}
+    /// Detection of the target, and false alarms.
+    sensing: Sensing {
+        sensing_range: f64 = 500.0, "m", POSITIVE, Paper, "Sensing disc radius r (m), below the area's diagonal.";
+        drone_sensing_ranges: Option<Vec<f64>> = None, "m", POSITIVE, Realism,
+            "Heterogeneous team: the sensing range of each drone (one per drone). Unset: every drone uses `sensing_range`. The planners still use `sensing_range`.";
+        detection: Detection = Detection::Exact, "", Bounds::NONE, Chosen,
+            "Detection instant: `exact` first entry of the sensing disc within an increment, or rounded up to the `increment_end`.";
+        detection_model: DetectionModel = DetectionModel::Disc, "", Bounds::NONE, Realism,
+            "`disc`: a drone within its sensing range detects the target at once (the paper); `probabilistic`: one look per drone and increment while within range, succeeding with p(d) = detection_p0 * exp(-detection_falloff * (d / r)^2).";
+        detection_p0: f64 = 1.0, "", Bounds::open_closed(0.0, 1.0), Realism, "Probabilistic detection: success probability of a look at distance 0.";
+        detection_falloff: f64 = 0.0, "", NONNEG, Realism,
+            "Probabilistic detection: k in p(d) = p0 exp(-k (d/r)^2) (dimensionless); p(r) = p0 e^-k at the edge of the range.";
+        false_alarm_rate: f64 = 0.0, "1/s", NONNEG, Realism,
+            "False alarms per drone per second while the target is present; a drone with a false alarm reports a false target over its routes (record column t_false_notify).";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum NextHopTie {
-    Nearest,
-    LowestIndex,
-}
+    /// The radio: ranges and the link model.
+    links: LinkConfig {
+        comm_range: f64 = 1000.0, "m", POSITIVE, Paper, "Drone-to-drone transmission range r_c (m).";
+        bs_range: f64 = 1000.0, "m", POSITIVE, Chosen, "Drone-to-base-station link range r_bs (m); unset in a scenario means equal to comm_range.";
+        drone_comm_ranges: Option<Vec<f64>> = None, "m", POSITIVE, Realism,
+            "Heterogeneous team: the radio range of each drone (one per drone); two drones link within the smaller of their two ranges, the BS link uses `bs_range`. The planners still predict with `comm_range`.";
+        radio: Radio = Radio::Disc, "", Bounds::NONE, Realism,
+            "Links used for notification: `disc` within the ranges (the paper); `log_distance` path loss with shadowing and a power threshold; `probabilistic` with link probability 1 / (1 + exp((d - range) / link_width)). Planners always predict with the disc.";
+        tx_power_dbm: f64 = 20.0, "dBm", Bounds::ANY, Realism, "Log-distance radio: transmit power P_t.";
+        path_loss_ref_db: f64 = 40.0, "dB", Bounds::ANY, Realism, "Log-distance radio: path loss PL0 at the reference distance d0.";
+        path_loss_ref_distance: f64 = 1.0, "m", POSITIVE, Realism, "Log-distance radio: reference distance d0.";
+        path_loss_exponent: f64 = 3.0, "", POSITIVE, Realism, "Log-distance radio: path-loss exponent n (dimensionless).";
+        shadowing_sigma_db: f64 = 0.0, "dB", NONNEG, Realism,
+            "Log-distance radio: standard deviation of the log-normal shadowing, drawn per link and increment, clipped at 6 sigma; 0 makes the radio a disc.";
+        rx_threshold_dbm: f64 = -110.0, "dBm", Bounds::ANY, Realism, "Log-distance radio: received-power threshold P_th of a link.";
+        link_width: f64 = 50.0, "m", POSITIVE, Realism, "Probabilistic radio: width w of the fall of the link probability around the range.";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum LastContactPoint {
-    LinkBreak,
-    NeighborPosition,
-}
+    /// Who knows of the target, and when the BS is checked.
+    notify: Notify {
+        info: Info = Info::Sensed, "", Bounds::NONE, Chosen,
+            "Who knows of the target: only drones that `sensed` it, or also every drone connected to one that knows (`component`, store-carry-forward).";
+        immediate_check: ImmediateCheck = ImmediateCheck::Instant, "", Bounds::NONE, Chosen,
+            "Immediate notification: a route at the detection `instant` (positions interpolated), or at the end of the detection increment.";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum Info {
-    Sensed,
-    Component,
-}
+    /// The target: when it appears, how many, how it moves.
+    target: TargetConfig {
+        target_start: TargetStart = TargetStart::Zero, "", Bounds::NONE, Chosen,
+            "When the target appears: at t = 0 (`zero`), at `target_start_time` (`fixed`), or uniformly in [0, T - t_d] (`uniform`). Times are measured from it.";
+        target_start_time: f64 = 0.0, "s", NONNEG, Chosen, "Appearance time of the target with target_start = `fixed`, before mission_time.";
+        targets: u32 = 1, "count", Bounds::closed(1.0, 10_000.0), Realism,
+            "Targets per run: each is an independent uniform target met by the same swarm; one record per (run, target), column `target`.";
+        target_speed: f64 = 0.0, "m/s", NONNEG, Realism,
+            "Target speed: a straight line with a uniform heading, reflected at the area's border; 0 is a stationary target.";
+    }
 
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum TargetStart {
-    Zero,
-    Fixed,
-    Uniform,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum Detection {
-    Exact,
-    IncrementEnd,
-}
-
-#[derive(Clone, Copy, Debug, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum ImmediateCheck {
-    Instant,
-    IncrementEnd,
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum DetectionModel {
-    /// Certain detection inside the sensing disc (the paper).
-    #[default]
-    Disc,
-    /// One look per drone per increment inside the disc, succeeding with p(d).
-    Probabilistic,
-}
-
-#[derive(Clone, Copy, Debug, Default, Deserialize, Serialize, PartialEq, Eq)]
-#[serde(rename_all = "snake_case")]
-pub enum Radio {
-    /// A link within the range (the paper).
-    #[default]
-    Disc,
-    /// Log-distance path loss with log-normal shadowing and a received-power threshold.
-    LogDistance,
-    /// Link with probability 1 / (1 + exp((d - range) / width)).
-    Probabilistic,
-}
-
-/// Every parameter of a mission, as the engine uses it (ranges already on the ground), grouped
-/// by concern. Field meanings and units are documented on the Python `Scenario`, whose flat
-/// fields have the same names. A field left out takes its value from the group's `Default`:
-/// the paper's scenario, the one source of the defaults, which the Python `Scenario` reads too.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Config {
-    /// The path planner every drone runs (a name of [`crate::planners::PlannerKind`]).
-    pub planner: String,
-    pub world: World,
-    pub team: Team,
-    pub timing: Timing,
-    pub motion: Motion,
-    pub sensing: Sensing,
-    pub links: LinkConfig,
-    pub notify: Notify,
-    pub target: TargetConfig,
-    pub planners: PlannerParams,
-}
-
-/// The search area and the mission's length.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct World {
-    /// Side L of the square area (m); the BS is at its centre.
-    pub area_side: f64,
-    /// Mission time T (s).
-    pub mission_time: f64,
-}
-
-/// The drones: how many, how fast, how they launch, when they join and leave.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Team {
-    pub drones: usize,
-    /// Speed V (m/s); the maximum under the `uniform*` speed models.
-    pub speed: f64,
-    pub speed_model: SpeedModel,
-    pub initial_heading: InitialHeading,
-    pub launch: Launch,
-    /// Per-drone speed (m/s; the maximum under the `uniform*` speed models), or none.
-    pub drone_speeds: Option<Vec<f64>>,
-    /// Per-drone join time (s from the mission's start), or none (all at 0).
-    pub drone_join_times: Option<Vec<f64>>,
-    /// Flight time after which a drone leaves the mission (s), or none.
-    pub battery_time: Option<f64>,
-}
-
-/// Decision periods and time increments.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Timing {
-    /// Decision period t_s (s).
-    pub decision_period: f64,
-    /// Time increment t_i (s).
-    pub time_step: f64,
-    /// t_s / t_i.
-    pub steps_per_decision: u32,
-    pub decision_every: DecisionEvery,
-}
-
-/// How drones stay inside the area.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Motion {
-    pub boundary_rule: BoundaryRule,
-    pub boundary_resets_timer: bool,
-}
-
-/// Detection of the target, and false alarms.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Sensing {
-    /// Sensing radius r on the ground (m).
-    pub sensing_range: f64,
-    /// Per-drone sensing range on the ground (m), or none.
-    pub drone_sensing_ranges: Option<Vec<f64>>,
-    pub detection: Detection,
-    pub detection_model: DetectionModel,
-    /// Probabilistic detection: look success probability at distance 0.
-    pub detection_p0: f64,
-    /// Probabilistic detection: k in p(d) = p0 exp(-k (d / r)^2).
-    pub detection_falloff: f64,
-    /// False alarms per drone per second of target presence (1/s).
-    pub false_alarm_rate: f64,
-}
-
-/// The radio: ranges and the link model.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct LinkConfig {
-    /// Drone-drone range r_c (m).
-    pub comm_range: f64,
-    /// Drone-BS range on the ground (m).
-    pub bs_range: f64,
-    /// Per-drone communication range (m); a pair links within the smaller of its two ranges.
-    pub drone_comm_ranges: Option<Vec<f64>>,
-    pub radio: Radio,
-    /// Log-distance radio: transmit power (dBm).
-    pub tx_power_dbm: f64,
-    /// Log-distance radio: path loss at the reference distance (dB).
-    pub path_loss_ref_db: f64,
-    /// Log-distance radio: reference distance d0 (m).
-    pub path_loss_ref_distance: f64,
-    /// Log-distance radio: path-loss exponent n.
-    pub path_loss_exponent: f64,
-    /// Log-distance radio: shadowing standard deviation (dB), drawn per link per increment.
-    pub shadowing_sigma_db: f64,
-    /// Log-distance radio: received-power threshold (dBm).
-    pub rx_threshold_dbm: f64,
-    /// Probabilistic radio: width of the fall of the link probability (m).
-    pub link_width: f64,
-}
-
-/// Who knows of the target, and when the BS is checked.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct Notify {
-    pub info: Info,
-    pub immediate_check: ImmediateCheck,
-}
-
-/// The target: when it appears, how many, how it moves.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct TargetConfig {
-    pub target_start: TargetStart,
-    pub target_start_time: f64,
-    /// Targets per run (one record per run and target).
-    pub targets: u32,
-    /// Target speed (m/s), straight line with a uniform heading, reflecting at the border.
-    pub target_speed: f64,
-}
-
-/// The planners' parameters and readings.
-#[derive(Clone, Debug, Deserialize, Serialize)]
-#[serde(deny_unknown_fields, default)]
-pub struct PlannerParams {
-    pub coverage_neighbor_range: NeighborRange,
-    pub repulsion_gain: f64,
-    pub predict_moves: PredictMoves,
-    pub predict_boundary: PredictBoundary,
-    pub next_hop_tie: NextHopTie,
-    pub last_contact_point: LastContactPoint,
-    /// `hybrid` planner: weight of the coverage heading in [0, 1] (1: coverage, 0: connectivity).
-    pub hybrid_weight: f64,
-    /// `random_direction` planner: probability of a new uniform heading at each decision.
-    pub random_turn_probability: f64,
+    /// The planners' parameters and readings.
+    planners: PlannerParams {
+        coverage_neighbor_range: NeighborRange = NeighborRange::Comm, "", Bounds::NONE, Chosen,
+            "Coverage planner: neighbours are the drones within comm_range (`comm`) or within sensing_range (`sensing`).";
+        repulsion_gain: f64 = 1.0, "1/m", NONNEG, Chosen, "Coverage planner: constant of the 1/d repulsion between drones.";
+        predict_moves: PredictMoves = PredictMoves::All, "", Bounds::NONE, Chosen,
+            "Connectivity planner: the routing tables R+ and R_next move `all` drones forward, or only the deciding drone and its current `neighbors` (Table I).";
+        predict_boundary: PredictBoundary = PredictBoundary::Straight, "", Bounds::NONE, Chosen,
+            "Connectivity planner: predicted positions run on `straight` lines, or are `clip`ped to the area.";
+        next_hop_tie: NextHopTie = NextHopTie::Nearest, "", Bounds::NONE, Chosen,
+            "Routing: among neighbours one hop closer to the BS, the next hop is the `nearest` one or the one with the `lowest_index`.";
+        last_contact_point: LastContactPoint = LastContactPoint::LinkBreak, "", Bounds::NONE, Chosen,
+            "Connectivity planner: the pull points to where neighbour j will be when the link breaks (`link_break`), or to j's current position (`neighbor_position`).";
+        hybrid_weight: f64 = 0.5, "", UNIT, Planner,
+            "`hybrid` planner: weight w in [0, 1] of the coverage heading against the connectivity heading (dimensionless); 1 is exactly `coverage`, 0 exactly `connectivity`.";
+        random_turn_probability: f64 = 0.0, "", UNIT, Planner,
+            "`random_direction` planner: probability (per drone and decision) of turning to a new uniform heading; 0 flies straight, turned only by the boundary rule.";
+    }
 }
 
 /// Largest probabilistic-radio distance, in `link_width`s beyond the range: p < 2.1e-9 there.
 pub const LINK_TAIL_WIDTHS: f64 = 20.0;
 
+/// A range may be at most this many times the area's diagonal (any range above the diagonal
+/// already links every pair).
+pub const MAX_RANGE_DIAGONALS: f64 = 1000.0;
+
+/// At most this many increments fit between two decisions.
+pub const MAX_STEPS_PER_DECISION: f64 = 2_147_483_648.0;
+
+impl Default for Config {
+    /// The paper's default scenario (Section IV): the coverage planner, 26 drones, r_c = 1000 m,
+    /// every reading at its default and every realism option off.
+    fn default() -> Self {
+        Config {
+            planner: "coverage".into(),
+            world: World::default(),
+            team: Team::default(),
+            timing: Timing::default(),
+            motion: Motion::default(),
+            sensing: Sensing::default(),
+            links: LinkConfig::default(),
+            notify: Notify::default(),
+            target: TargetConfig::default(),
+            planners: PlannerParams::default(),
+        }
+    }
+}
+
+/// The declaration of field `name`.
+pub fn field(name: &str) -> Option<&'static FieldSpec> {
+    FIELDS.iter().find(|f| f.name == name)
+}
+
 impl Config {
-    /// Parse the JSON the Python layer sends, and check it.
-    pub fn from_json(text: &str) -> Result<Self, String> {
-        let cfg: Config = serde_json::from_str(text).map_err(|e| format!("engine configuration: {e}"))?;
+    /// Parse the JSON of a configuration (its groups of fields), and check it.
+    pub fn from_json(text: &str) -> Result<Self, ConfigError> {
+        let mut de = serde_json::Deserializer::from_str(text);
+        let cfg: Config =
+            serde_path_to_error::deserialize(&mut de).map_err(|e| parse_error(&e.path().to_string(), &e.inner().to_string()))?;
         cfg.validate()?;
         Ok(cfg)
     }
 
-    pub fn validate(&self) -> Result<(), String> {
-        let pos = [
-            ("area_side", self.world.area_side),
-            ("mission_time", self.world.mission_time),
-            ("speed", self.team.speed),
-            ("sensing_range", self.sensing.sensing_range),
-            ("comm_range", self.links.comm_range),
-            ("bs_range", self.links.bs_range),
-            ("decision_period", self.timing.decision_period),
-            ("time_step", self.timing.time_step),
-        ];
-        for (name, v) in pos {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name}: `{v}` must be a finite number > 0"));
-            }
-        }
-        if !(self.planners.repulsion_gain.is_finite() && self.planners.repulsion_gain >= 0.0) {
-            return Err(format!(
-                "repulsion_gain: `{}` must be finite and >= 0",
-                self.planners.repulsion_gain
-            ));
-        }
-        if !(self.target.target_start_time.is_finite() && self.target.target_start_time >= 0.0) {
-            return Err(format!(
-                "target_start_time: `{}` must be finite and >= 0",
-                self.target.target_start_time
-            ));
-        }
-        if !(self.planners.hybrid_weight.is_finite() && (0.0..=1.0).contains(&self.planners.hybrid_weight)) {
-            return Err(format!(
-                "hybrid_weight: `{}` must be a number in [0, 1]",
-                self.planners.hybrid_weight
-            ));
-        }
-        if !(self.planners.random_turn_probability.is_finite()
-            && (0.0..=1.0).contains(&self.planners.random_turn_probability))
-        {
-            return Err(format!(
-                "random_turn_probability: `{}` must be a probability in [0, 1]",
-                self.planners.random_turn_probability
-            ));
-        }
-        if self.team.drones == 0 {
-            return Err("drones: `0` must be at least 1".into());
-        }
-        if self.timing.steps_per_decision == 0 {
-            return Err("steps_per_decision: must be at least 1".into());
-        }
-        let k = self.timing.decision_period / self.timing.time_step;
-        if (k - self.timing.steps_per_decision as f64).abs() > 1e-6 * k.max(1.0) {
-            return Err(format!(
-                "decision_period: `{}` s is not {} x time_step `{}` s",
-                self.timing.decision_period, self.timing.steps_per_decision, self.timing.time_step
-            ));
-        }
-        if self.team.speed * self.timing.time_step >= self.world.area_side {
-            return Err("speed: one step is longer than the area side".into());
-        }
-        self.validate_realism()?;
-        Ok(())
-    }
-
-    fn validate_realism(&self) -> Result<(), String> {
+    /// Every check of the scenario: each field against its declaration, then the checks that
+    /// involve several fields.
+    pub fn validate(&self) -> Result<(), ConfigError> {
         let n = self.team.drones;
-        let lists = [
-            ("drone_speeds", &self.team.drone_speeds, true),
-            ("drone_sensing_ranges", &self.sensing.drone_sensing_ranges, false),
-            ("drone_comm_ranges", &self.links.drone_comm_ranges, false),
-            ("drone_join_times", &self.team.drone_join_times, true),
-        ];
-        for (name, list, zero_ok) in lists {
-            if let Some(v) = list {
-                if v.len() != n {
-                    return Err(format!("{name}: {} values for {n} drones", v.len()));
-                }
-                if let Some(x) = v
-                    .iter()
-                    .find(|x| !(x.is_finite() && (**x > 0.0 || (zero_ok && **x >= 0.0))))
-                {
-                    return Err(format!(
-                        "{name}: `{x}` must be a finite number {}",
-                        if zero_ok { ">= 0" } else { "> 0" }
-                    ));
-                }
-            }
+        for (spec, value) in self.field_values() {
+            value.check(spec, n)?;
         }
-        if self.max_speed() * self.timing.time_step >= self.world.area_side {
-            return Err("drone_speeds: one step is longer than the area side".into());
+        self.check_timing()?;
+        self.check_ranges()?;
+        self.check_radio()?;
+        Ok(())
+    }
+
+    fn check_timing(&self) -> Result<(), ConfigError> {
+        let (ts, ti, t) = (self.timing.decision_period, self.timing.time_step, self.world.mission_time);
+        let ratio = ts / ti;
+        if ratio > MAX_STEPS_PER_DECISION {
+            return Err(ConfigError::custom(
+                &["decision_period", "time_step"],
+                ts,
+                format!("decision_period: `{ts}` s is {ratio:.3e} time steps of `{ti}` s; at most 2^31 increments fit between two decisions"),
+                "decision_period / time_step at most 2^31",
+            ));
         }
-        let prob = [("detection_p0", self.sensing.detection_p0)];
-        for (name, v) in prob {
-            if !(v.is_finite() && v > 0.0 && v <= 1.0) {
-                return Err(format!("{name}: `{v}` must be a probability in (0, 1]"));
-            }
+        if (ratio - ratio.round()).abs() > 1e-9 * ratio.max(1.0) || ratio.round() < 1.0 {
+            return Err(ConfigError::custom(
+                &["decision_period", "time_step"],
+                ts,
+                format!("decision_period: `{ts}` s is not a whole number of time_step `{ti}` s (ratio {ratio:.6}); choose t_s = k * t_i with k >= 1"),
+                "a whole multiple of time_step",
+            ));
         }
-        let nonneg = [
-            ("detection_falloff", self.sensing.detection_falloff),
-            ("false_alarm_rate", self.sensing.false_alarm_rate),
-            ("shadowing_sigma_db", self.links.shadowing_sigma_db),
-            ("target_speed", self.target.target_speed),
-        ];
-        for (name, v) in nonneg {
-            if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("{name}: `{v}` must be a finite number >= 0"));
-            }
+        if ti > t {
+            return Err(ConfigError::custom(
+                &["time_step", "mission_time"],
+                ti,
+                format!("time_step: `{ti}` s is longer than mission_time `{t}` s"),
+                "time_step <= mission_time",
+            ));
         }
-        for (name, v) in [
-            ("tx_power_dbm", self.links.tx_power_dbm),
-            ("path_loss_ref_db", self.links.path_loss_ref_db),
-            ("rx_threshold_dbm", self.links.rx_threshold_dbm),
-        ] {
-            if !v.is_finite() {
-                return Err(format!("{name}: `{v}` must be a finite number"));
-            }
-        }
-        for (name, v) in [
-            ("path_loss_ref_distance", self.links.path_loss_ref_distance),
-            ("path_loss_exponent", self.links.path_loss_exponent),
-            ("link_width", self.links.link_width),
-        ] {
-            if !(v.is_finite() && v > 0.0) {
-                return Err(format!("{name}: `{v}` must be a finite number > 0"));
-            }
-        }
-        if self.links.radio == Radio::LogDistance {
-            if self.links.drone_comm_ranges.is_some() {
-                return Err("drone_comm_ranges: the log_distance radio derives the range from the link budget; use radio = `disc` or `probabilistic`".into());
-            }
-            let r = self.log_distance_range();
-            if !(r.is_finite() && r > 0.0) || r > 1e3 * self.world.area_side {
-                return Err(format!("radio: the log_distance link budget gives a median range of `{r}` m; adjust tx_power_dbm, rx_threshold_dbm or the path loss"));
-            }
-        }
-        if let Some(b) = self.team.battery_time {
-            if !(b.is_finite() && b > 0.0) {
-                return Err(format!("battery_time: `{b}` must be a finite number > 0"));
-            }
-        }
-        if self.target.targets == 0 {
-            return Err("targets: `0` must be at least 1".into());
+        if self.target.target_start == TargetStart::Fixed && self.target.target_start_time >= t {
+            let t0 = self.target.target_start_time;
+            return Err(ConfigError::custom(
+                &["target_start_time", "mission_time"],
+                t0,
+                format!("target_start_time: `{t0}` s is not before mission_time `{t}` s"),
+                "target_start_time < mission_time",
+            ));
         }
         Ok(())
     }
 
+    fn check_ranges(&self) -> Result<(), ConfigError> {
+        let (l, ti) = (self.world.area_side, self.timing.time_step);
+        let diagonal = l * std::f64::consts::SQRT_2;
+        let v = self.max_speed();
+        if v * ti >= l {
+            let name = if v > self.team.speed { "drone_speeds" } else { "speed" };
+            return Err(ConfigError::custom(
+                &[name, "time_step", "area_side"],
+                v,
+                format!("{name}: one step of `{v}` m/s x time_step `{ti}` s is longer than area_side `{l}` m; the boundary rule cannot keep a drone inside"),
+                "speed x time_step < area_side",
+            ));
+        }
+        let mut sensing = vec![("sensing_range", self.sensing.sensing_range)];
+        sensing.extend(self.sensing.drone_sensing_ranges.iter().flatten().map(|&r| ("drone_sensing_ranges", r)));
+        if let Some((name, r)) = sensing.into_iter().find(|(_, r)| *r >= diagonal) {
+            return Err(ConfigError::custom(
+                &[name, "area_side"],
+                r,
+                format!("{name}: `{r}` m covers the whole area (area_side `{l}` m, diagonal {diagonal:.4} m) from anywhere; use a sensing range below the diagonal, or a larger area_side"),
+                "below the area's diagonal",
+            ));
+        }
+        let mut radio = vec![("comm_range", self.links.comm_range), ("bs_range", self.links.bs_range)];
+        radio.extend(self.links.drone_comm_ranges.iter().flatten().map(|&r| ("drone_comm_ranges", r)));
+        if let Some((name, r)) = radio.into_iter().find(|(_, r)| *r > MAX_RANGE_DIAGONALS * diagonal) {
+            return Err(ConfigError::custom(
+                &[name, "area_side"],
+                r,
+                format!("{name}: `{r}` m is more than 1000 times the area's diagonal (area_side `{l}` m, diagonal {diagonal:.4} m); any range above the diagonal already links every pair"),
+                "at most 1000 x the area's diagonal",
+            ));
+        }
+        Ok(())
+    }
+
+    fn check_radio(&self) -> Result<(), ConfigError> {
+        if self.links.radio != Radio::LogDistance {
+            return Ok(());
+        }
+        if self.links.drone_comm_ranges.is_some() {
+            return Err(ConfigError::custom(
+                &["drone_comm_ranges", "radio"],
+                "a list",
+                "drone_comm_ranges: the log_distance radio derives the range from the link budget; use radio = `disc` or `probabilistic` with per-drone ranges",
+                "unset with radio = `log_distance`",
+            ));
+        }
+        let r = self.log_distance_range();
+        if !(r.is_finite() && r > 0.0) || r > 1e3 * self.world.area_side {
+            return Err(ConfigError::custom(
+                &["radio", "tx_power_dbm", "rx_threshold_dbm"],
+                format!("{r:.3e}"),
+                format!("radio: the log_distance link budget gives a median range of `{r:.3e}` m; adjust tx_power_dbm, rx_threshold_dbm or the path loss"),
+                "a median range in (0, 1000 x area_side]",
+            ));
+        }
+        Ok(())
+    }
+
+    /// Increments in a decision period: t_s / t_i, a whole number (checked by `validate`).
+    pub fn steps_per_decision(&self) -> u32 {
+        (self.timing.decision_period / self.timing.time_step).round() as u32
+    }
     /// The largest speed of any drone (m/s): the bound of every "cannot reach" argument.
     pub fn max_speed(&self) -> f64 {
         match &self.team.drone_speeds {
@@ -476,7 +482,7 @@ impl Config {
     /// Increments between two decisions.
     pub fn decision_steps(&self) -> u32 {
         match self.timing.decision_every {
-            DecisionEvery::Period => self.timing.steps_per_decision,
+            DecisionEvery::Period => self.steps_per_decision(),
             DecisionEvery::Increment => 1,
         }
     }
@@ -484,6 +490,22 @@ impl Config {
     /// Base station position: the centre of the area.
     pub fn bs(&self) -> (f64, f64) {
         (self.world.area_side / 2.0, self.world.area_side / 2.0)
+    }
+}
+
+
+/// A configuration that does not parse (`what`, the parser's message, at `path`, such as
+/// `team.drones`): the error names the field, with what it allows.
+pub fn parse_error(path: &str, what: &str) -> ConfigError {
+    let name = path.rsplit('.').next().unwrap_or(path);
+    match field(name) {
+        Some(spec) if name != "." && !what.starts_with("unknown field") => {
+            ConfigError::custom(&[name], "", format!("{name}: {what}; must be {}", spec.allowed()), spec.allowed())
+        }
+        _ => ConfigError::custom(&[name], "", format!("{path}: {what}"), "a scenario field").with_hint(format!(
+            "the fields are {}",
+            FIELDS.iter().map(|f| f.name).collect::<Vec<_>>().join(", ")
+        )),
     }
 }
 
@@ -502,154 +524,5 @@ impl Config {
         };
         cfg.team.drones = drones;
         cfg
-    }
-}
-
-impl Default for Config {
-    /// The paper's default scenario (Section IV): the coverage planner, 26 drones, r_c = 1000 m,
-    /// every reading at its default and every realism option off.
-    fn default() -> Self {
-        Config {
-            planner: "coverage".into(),
-            world: World::default(),
-            team: Team::default(),
-            timing: Timing::default(),
-            motion: Motion::default(),
-            sensing: Sensing::default(),
-            links: LinkConfig::default(),
-            notify: Notify::default(),
-            target: TargetConfig::default(),
-            planners: PlannerParams::default(),
-        }
-    }
-}
-
-impl Default for World {
-    fn default() -> Self {
-        World {
-            area_side: 4000.0,
-            mission_time: 2500.0,
-        }
-    }
-}
-
-impl Default for Team {
-    fn default() -> Self {
-        Team {
-            drones: 26,
-            speed: 5.0,
-            speed_model: SpeedModel::Fixed,
-            initial_heading: InitialHeading::Uniform,
-            launch: Launch::Bs,
-            drone_speeds: None,
-            drone_join_times: None,
-            battery_time: None,
-        }
-    }
-}
-
-impl Default for Timing {
-    fn default() -> Self {
-        Timing {
-            decision_period: 2.0,
-            time_step: 0.1,
-            steps_per_decision: 20,
-            decision_every: DecisionEvery::Period,
-        }
-    }
-}
-
-impl Default for Motion {
-    fn default() -> Self {
-        Motion {
-            boundary_rule: BoundaryRule::Resample,
-            boundary_resets_timer: false,
-        }
-    }
-}
-
-impl Default for Sensing {
-    fn default() -> Self {
-        Sensing {
-            sensing_range: 500.0,
-            drone_sensing_ranges: None,
-            detection: Detection::Exact,
-            detection_model: DetectionModel::Disc,
-            detection_p0: 1.0,
-            detection_falloff: 0.0,
-            false_alarm_rate: 0.0,
-        }
-    }
-}
-
-impl Default for LinkConfig {
-    fn default() -> Self {
-        LinkConfig {
-            comm_range: 1000.0,
-            bs_range: 1000.0,
-            drone_comm_ranges: None,
-            radio: Radio::Disc,
-            tx_power_dbm: 20.0,
-            path_loss_ref_db: 40.0,
-            path_loss_ref_distance: 1.0,
-            path_loss_exponent: 3.0,
-            shadowing_sigma_db: 0.0,
-            rx_threshold_dbm: -110.0,
-            link_width: 50.0,
-        }
-    }
-}
-
-impl Default for Notify {
-    fn default() -> Self {
-        Notify {
-            info: Info::Sensed,
-            immediate_check: ImmediateCheck::Instant,
-        }
-    }
-}
-
-impl Default for TargetConfig {
-    fn default() -> Self {
-        TargetConfig {
-            target_start: TargetStart::Zero,
-            target_start_time: 0.0,
-            targets: 1,
-            target_speed: 0.0,
-        }
-    }
-}
-
-impl Default for PlannerParams {
-    fn default() -> Self {
-        PlannerParams {
-            coverage_neighbor_range: NeighborRange::Comm,
-            repulsion_gain: 1.0,
-            predict_moves: PredictMoves::All,
-            predict_boundary: PredictBoundary::Straight,
-            next_hop_tie: NextHopTie::Nearest,
-            last_contact_point: LastContactPoint::LinkBreak,
-            hybrid_weight: 0.5,
-            random_turn_probability: 0.0,
-        }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn a_missing_field_takes_the_default_and_the_defaults_round_trip() {
-        let text = serde_json::to_string(&Config::default()).unwrap();
-        let back = Config::from_json(&text).unwrap();
-        assert_eq!(serde_json::to_string(&back).unwrap(), text);
-        let cfg = Config::from_json("{\"team\": {\"drones\": 4}}").unwrap();
-        assert_eq!(cfg.team.drones, 4);
-        assert_eq!(cfg.team.speed, Config::default().team.speed);
-        assert_eq!(cfg.links.comm_range, Config::default().links.comm_range);
-        for bad in ["{\"drones\": 4}", "{\"team\": {\"drone\": 4}}"] {
-            assert!(Config::from_json(bad).unwrap_err().contains("unknown field"), "{bad}");
-        }
     }
 }

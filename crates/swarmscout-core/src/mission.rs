@@ -11,6 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use crate::config::{Config, DetectionModel, Radio, TargetStart};
+use crate::schema::{quoted, ConfigError};
 use crate::pipeline::detect::Keys;
 use crate::pipeline::launch::launch;
 use crate::pipeline::roster::Roster;
@@ -147,47 +148,97 @@ pub struct Mission<P: Planner = AnyPlanner> {
     last_decided: bool,
 }
 
-/// Checks a request before any run starts: the scenario, the target duration it needs, and
-/// the run range.
-pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), String> {
-    cfg.validate()?;
-    check_planner(cfg)?;
-    if cfg.target.target_start == TargetStart::Uniform && target_duration.is_none() {
-        return Err("target_start: `uniform` needs a target duration".into());
-    }
-    if let Some(td) = target_duration {
-        if !(td.is_finite() && td > 0.0) {
-            return Err(format!("target duration: `{td}` must be a finite number > 0"));
-        }
-    }
-    first_run.checked_add(runs).ok_or("runs: first_run + runs overflows")?;
+/// Checks a request before any run starts: the scenario, what it asks of its planner, the
+/// target duration it needs, and the run range. The one check of a run request: every entry
+/// point (batches, recordings, missions, environments, and through the bindings Python)
+/// calls it.
+pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), ConfigError> {
+    check_scenario(cfg)?;
+    check_target_duration(cfg, target_duration)?;
+    first_run.checked_add(runs).ok_or_else(|| {
+        ConfigError::custom(
+            &["first_run", "runs"],
+            first_run,
+            format!("first_run: runs {first_run} + {runs} go past {}", u64::MAX),
+            format!("first_run + runs at most {}", u64::MAX),
+        )
+    })?;
     Ok(())
 }
 
-/// What the scenario asks of its planner that the planner cannot do.
-fn check_planner(cfg: &Config) -> Result<(), String> {
-    let planner = PlannerKind::from_name(&cfg.planner)?.build();
-    if planner.is_static() {
+/// Checks a scenario whose planner is built in: its fields ([`Config::validate`]) and what it
+/// asks of its planner ([`check_planner`]).
+pub fn check_scenario(cfg: &Config) -> Result<(), ConfigError> {
+    cfg.validate()?;
+    let planner = PlannerKind::from_name(&cfg.planner)
+        .map_err(|e| ConfigError::custom(&["planner"], &cfg.planner, e, format!("one of {}", quoted(PlannerKind::NAMES))))?
+        .build();
+    check_planner(cfg, planner.is_static(), planner.reacts_to_detection())
+}
+
+/// The target duration a run needs: required, and at most the mission time, when the target's
+/// start is drawn in [0, T - t_d]; otherwise optional; finite and > 0 when given.
+pub fn check_target_duration(cfg: &Config, target_duration: Option<f64>) -> Result<(), ConfigError> {
+    let uniform = cfg.target.target_start == TargetStart::Uniform;
+    let t = cfg.world.mission_time;
+    match target_duration {
+        None if uniform => Err(ConfigError::custom(
+            &["target_duration", "target_start"],
+            "none",
+            "target_start: `uniform` draws the start in [0, T - t_d], so the target duration t_d is needed",
+            "a target duration in (0, mission_time]",
+        )
+        .with_hint("give the target durations (CLI: --td; Python: target_durations=[...] or target_duration=t_d)")),
+        Some(td) if !(td.is_finite() && td > 0.0) => Err(ConfigError::custom(
+            &["target_duration"],
+            td,
+            format!("target duration: `{td}` s is not allowed; t_d must be a finite number of seconds > 0"),
+            "a finite number > 0",
+        )),
+        Some(td) if uniform && td > t => Err(ConfigError::custom(
+            &["target_duration", "mission_time"],
+            td,
+            format!("target duration: `{td}` s is longer than mission_time `{t}` s, and target_start = `uniform` draws the start in [0, T - t_d]"),
+            "a target duration up to mission_time",
+        )
+        .with_hint("give target durations up to mission_time (CLI: --td), or another target_start")),
+        _ => Ok(()),
+    }
+}
+
+/// What the scenario asks of its planner that the planner cannot do: a planner that places
+/// the drones once (`is_static`) has no joins, leaves, moving target or imperfect sensing; one
+/// that may react to detection cannot meet several targets in one run. Planners written in
+/// Python are checked as reacting to detection and not static.
+pub fn check_planner(cfg: &Config, is_static: bool, reacts_to_detection: bool) -> Result<(), ConfigError> {
+    let name = &cfg.planner;
+    if is_static {
         if cfg.team.drone_join_times.is_some() || cfg.team.battery_time.is_some() {
-            return Err(format!(
-                "drone_join_times / battery_time: the `{}` planner places drones once; they cannot join or leave",
-                cfg.planner
+            return Err(ConfigError::custom(
+                &["drone_join_times", "battery_time", "planner"],
+                name,
+                format!("drone_join_times / battery_time: the `{name}` planner places drones once; they cannot join or leave"),
+                "unset with a static planner",
             ));
         }
         if cfg.target.target_speed > 0.0
             || cfg.sensing.detection_model != DetectionModel::Disc
             || cfg.sensing.false_alarm_rate > 0.0
         {
-            return Err(format!(
-                "planner: `{}` supports only a stationary target and disc detection without false alarms",
-                cfg.planner
+            return Err(ConfigError::custom(
+                &["planner", "target_speed", "detection_model", "false_alarm_rate"],
+                name,
+                format!("planner: `{name}` supports only a stationary target and disc detection without false alarms"),
+                "target_speed = 0, detection_model = `disc`, false_alarm_rate = 0",
             ));
         }
     }
-    if cfg.target.targets > 1 && planner.reacts_to_detection() {
-        return Err(format!(
-            "targets: the `{}` planner reacts to detection, so its targets are not independent; use targets = 1",
-            cfg.planner
+    if cfg.target.targets > 1 && reacts_to_detection {
+        return Err(ConfigError::custom(
+            &["targets", "planner"],
+            cfg.target.targets,
+            format!("targets: the `{name}` planner may react to detection, so the targets of a run are not independent; use targets = 1"),
+            "targets = 1 with this planner",
         ));
     }
     Ok(())

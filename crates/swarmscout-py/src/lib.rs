@@ -18,7 +18,11 @@ use swarmscout_core::{
     record_run_until, run_batch_until, run_sequential_until, Config, Mission, Options, RunRecord, Stopped, COLUMNS,
 };
 
+mod schema;
 mod vector;
+
+pub(crate) use schema::parse;
+use schema::request;
 
 fn panic_message(panic: Box<dyn std::any::Any + Send>) -> PyErr {
     let what = panic
@@ -100,15 +104,6 @@ fn enter_interruptible<T: Send>(
 #[pyfunction]
 fn interrupt() {
     INTERRUPTS.fetch_add(1, Ordering::SeqCst);
-}
-
-/// The engine's configuration from the dict the Python bridge builds (its groups of fields,
-/// typed and checked by serde: an unknown or mistyped field is an error naming it), checked.
-fn parse(config: &Bound<'_, PyAny>) -> PyResult<Config> {
-    let cfg: Config =
-        pythonize::depythonize(config).map_err(|e| PyValueError::new_err(format!("engine configuration: {e}")))?;
-    cfg.validate().map_err(PyValueError::new_err)?;
-    Ok(cfg)
 }
 
 fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
@@ -199,6 +194,7 @@ fn simulate<'py>(
     target_duration: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cfg = parse(config)?;
+    request(py, &cfg, first_run, runs, target_duration)?;
     let recs = enter_interruptible(py, move |stop| {
         run_batch_until(&cfg, seed, first_run, runs, threads, target_duration, stop)
     })?;
@@ -217,6 +213,7 @@ fn record<'py>(
     full_mission: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cfg = parse(config)?;
+    request(py, &cfg, run, 1, target_duration)?;
     let (rec, frames) = enter_interruptible(py, move |stop| {
         record_run_until(&cfg, seed, run, target_duration, full_mission, stop)
     })?;
@@ -249,6 +246,7 @@ impl PyMission {
         until_end: bool,
     ) -> PyResult<Self> {
         let cfg = Arc::new(parse(config)?);
+        request(config.py(), &cfg, run, 1, target_duration)?;
         let opts = Options {
             every_increment: false,
             until_end,
@@ -559,6 +557,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(planner_info, m)?)?;
     m.add_function(wrap_pyfunction!(planners, m)?)?;
+    m.add_function(wrap_pyfunction!(schema::schema, m)?)?;
+    m.add_function(wrap_pyfunction!(schema::check_config, m)?)?;
+    m.add_function(wrap_pyfunction!(schema::check_request, m)?)?;
     m.add_function(wrap_pyfunction!(interrupt, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from .._version import __version__
 from ..errors import EngineError, Interrupted, ResultsError, ScenarioError
+from ..scenario import RunRequest
 from .backends import Executor, get_executor
 from .progress import SweepProgress
 from .spec import DEFAULT_TASK_RUNS, Sweep, as_sweep
@@ -222,16 +223,13 @@ def check_sweep_request(sw: "Sweep", task_runs: int, backend: Any, out: Path | N
     n = len(sw.points)
     passes = len(sw.target_durations)
     for p in sw.points:
-        uniform = passes if p.scenario.target_start == "uniform" else 1
-        if p.scenario.target_start == "uniform":
-            longest = max(sw.target_durations)
-            if longest > p.scenario.mission_time:
-                raise ScenarioError(
-                    f"sweep.target_durations: `{longest:g}` s is longer than mission_time `{p.scenario.mission_time:g}` s "
-                    f"of point {p.index} ({p.params}), and target_start = `uniform` draws the start in [0, T - t_d]",
-                    "give target durations up to every point's mission_time, or another target_start",
-                )
-        limits.batch(p.scenario, min(task_runs, sw.runs), uniform, option="--task-runs")
+        try:
+            req = RunRequest.check(p.scenario, sw.runs, sw.seed, target_durations=sw.target_durations,
+                                   duration_name="sweep.target_durations")
+        except ScenarioError as err:
+            raise ScenarioError(f"point {p.index} ({p.params}): {err.message}", err.hint, fields=err.fields,
+                                value=err.value, allowed=err.allowed) from None
+        limits.batch(p.scenario, min(task_runs, sw.runs), len(req.target_durations), option="--task-runs")
     records = sum(sw.runs * p.scenario.targets * (passes if p.scenario.target_start == "uniform" else 1) for p in sw.points)
     work = sum(
         sw.runs * p.scenario.targets * (passes if p.scenario.target_start == "uniform" else 1)
