@@ -64,6 +64,7 @@ nav:
   - Home: index.md
   - Chapters:
       - The model: model.md
+      - Scenario fields: fields.md
       - Architecture: architecture.md
       - Planners: planners.md
       - Realism: realism.md

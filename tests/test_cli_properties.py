@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import math
 import time
-import typing
 
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from swarmscout import engine
 from swarmscout.cli import main
 from swarmscout.scenario import Scenario
 
@@ -21,29 +21,38 @@ FIELDS = Scenario.model_fields
 SMALL = {"mission_time": 60.0, "drones": 3}
 
 
-def _literal_values(name: str) -> list[str] | None:
-    ann = FIELDS[name].annotation
-    args = typing.get_args(ann)
-    return list(args) if args and all(isinstance(a, str) for a in args) else None
+#: The engine's declaration of each field (kind, choices, bounds): the strategies read it.
+SCHEMA = {f["name"]: f for f in engine.schema()}
+
+
+def _number(field: dict) -> st.SearchStrategy[str]:
+    """Numbers for a declared numeric field: inside its bounds, and its bounds themselves."""
+    lo = -10.0 if field["min"] is None else field["min"]
+    hi = 5000.0 if field["max"] is None else min(field["max"], max(lo, 0.0) + 5000.0)
+    inside = st.integers(int(lo), int(hi)) if field["kind"] == "integer" else st.floats(lo, hi, allow_nan=False)
+    return st.one_of(inside, st.sampled_from([lo, hi])).map(lambda v: str(int(v)) if field["kind"] == "integer" else repr(float(v)))
 
 
 def _value(name: str) -> st.SearchStrategy[str]:
-    """A TOML value for ``name``: plausible for its type, or hostile."""
+    """A TOML value for ``name``: plausible for its declared kind, or hostile."""
     hostile = st.sampled_from(["nan", "inf", "-1", "0", "1e-300", "1e300", '"x"', "[]", "[1, 2]", "true", "{}", "-0.0"])
-    lits = _literal_values(name)
-    if lits:
-        good = st.sampled_from([f'"{v}"' for v in lits])
-    elif name == "planner":
-        good = st.sampled_from(['"coverage"', '"connectivity"', '"static"', '"random_direction"', '"bogus"'])
-    elif "list" in str(FIELDS[name].annotation):
+    field = SCHEMA.get(name)
+    if field is None:  # the Python-own fields (the altitude)
+        good = st.floats(0, 600, allow_nan=False).map(repr)
+    elif field["kind"] in ("choice", "text"):
+        good = st.sampled_from([f'"{v}"' for v in (*field["choices"], "bogus")])
+    elif field["kind"] == "per_drone":
         good = st.lists(st.floats(0, 100, allow_nan=False), min_size=3, max_size=3).map(lambda v: "[" + ", ".join(map(repr, v)) + "]")
-    elif FIELDS[name].annotation in (int,):
-        good = st.integers(-3, 30).map(str)
-    elif FIELDS[name].annotation is bool:
+    elif field["kind"] == "bool":
         good = st.sampled_from(["true", "false"])
     else:
-        good = st.floats(-10, 5000, allow_nan=False).map(repr)
+        good = _number(field)
     return st.one_of(good, hostile)
+
+
+def test_the_strategies_cover_every_field() -> None:
+    # every field of Scenario is the engine's, but for the Python-own altitude
+    assert set(FIELDS) - set(SCHEMA) == {"altitude"} and set(SCHEMA) <= set(FIELDS)
 
 
 assignment = st.sampled_from(sorted(FIELDS)).flatmap(lambda n: _value(n).map(lambda v: f"{n}={v}"))

@@ -187,9 +187,10 @@ def test_a_rust_panic_becomes_a_python_exception():
 
 
 def test_engine_errors_are_swarmscout_errors():
-    from swarmscout.errors import EngineError
+    from swarmscout.errors import ScenarioError, SwarmscoutError
     from swarmscout.simulation import _call
 
     bad = Scenario(drones=3).model_copy(update={"planner": "nope"})  # bypasses validation on purpose
-    with pytest.raises(EngineError, match="unknown planner"):
+    with pytest.raises(ScenarioError, match="unknown planner") as err:
         _call(bad, 0, 0, 1, 1, None)
+    assert isinstance(err.value, SwarmscoutError) and err.value.field == "planner" and err.value.value == "nope"

@@ -178,6 +178,63 @@ defaults (the paper's), bounds and meanings are declared once, in the engine; se
 
 
 # ------------------------------------------------------------------------------------
+# The field reference: `swarmscout fields` and docs/fields.md, from the engine's schema
+
+
+def field_reference() -> list[dict[str, Any]]:
+    """One row per scenario field, in :class:`Scenario`'s order: ``name``, ``group``, ``kind``,
+    ``unit``, ``default``, ``allowed``, ``source`` and ``doc``, as the engine declares them (the
+    altitude, Python's own, as this module does)."""
+    by_name = {f["name"]: f for f in engine.schema()}
+    rows = []
+    for name, info in Scenario.model_fields.items():
+        f = by_name.get(name)
+        if f is None:  # the altitude
+            f = {"name": name, "group": "python", "kind": "number", "unit": "m", "source": "chosen",
+                 "doc": (info.description or "").removesuffix(" [chosen]")}
+        rows.append({
+            "name": name, "group": f["group"] or "-", "kind": f["kind"], "unit": f["unit"],
+            "default": info.default, "allowed": _allowed(name), "source": f["source"], "doc": f["doc"],
+        })
+    return rows
+
+
+def _toml(value: Any) -> str:
+    if value is None:
+        return "unset"
+    if isinstance(value, bool):
+        return str(value).lower()
+    return f'"{value}"' if isinstance(value, str) else repr(value)
+
+
+def fields_markdown() -> str:
+    """The field reference as the Markdown page docs/fields.md (a test keeps that page current)."""
+    lines = [
+        "# Scenario fields",
+        "",
+        "Every field of a scenario: its TOML key (and `--set` name), its group in the engine, unit,",
+        "default (the paper's scenario), what it allows, and whether the paper states it (`paper`),",
+        "swarmscout chose the reading (`chosen`, see [model.md](model.md)), it is a realism option",
+        "beyond the paper (`realism`, see [realism.md](realism.md)) or a parameter of a planner",
+        "beyond the paper's two (`planner`, see [planners.md](planners.md)).",
+        "",
+        "This page is generated from the engine's declaration of the fields",
+        "(`crates/swarmscout-core/src/config.rs`) by `swarmscout fields --markdown`; a test fails",
+        "when it is stale.",
+        "",
+        "| field | group | unit | default | allowed | source | meaning |",
+        "| --- | --- | --- | --- | --- | --- | --- |",
+    ]
+    esc = lambda t: str(t).replace("|", "\\|")  # noqa: E731
+    for r in field_reference():
+        lines.append(
+            f"| `{r['name']}` | {r['group']} | {r['unit'] or '-'} | `{_toml(r['default'])}` | {esc(r['allowed'])} "
+            f"| {r['source']} | {esc(r['doc'])} |"
+        )
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------------------------
 # Building scenarios from user input, with errors a person can act on.
 
 

@@ -315,8 +315,8 @@ impl Config {
     /// Parse the JSON of a configuration (its groups of fields), and check it.
     pub fn from_json(text: &str) -> Result<Self, ConfigError> {
         let mut de = serde_json::Deserializer::from_str(text);
-        let cfg: Config =
-            serde_path_to_error::deserialize(&mut de).map_err(|e| parse_error(&e.path().to_string(), &e.inner().to_string()))?;
+        let cfg: Config = serde_path_to_error::deserialize(&mut de)
+            .map_err(|e| parse_error(&e.path().to_string(), &e.inner().to_string()))?;
         cfg.validate()?;
         Ok(cfg)
     }
@@ -335,7 +335,11 @@ impl Config {
     }
 
     fn check_timing(&self) -> Result<(), ConfigError> {
-        let (ts, ti, t) = (self.timing.decision_period, self.timing.time_step, self.world.mission_time);
+        let (ts, ti, t) = (
+            self.timing.decision_period,
+            self.timing.time_step,
+            self.world.mission_time,
+        );
         let ratio = ts / ti;
         if ratio > MAX_STEPS_PER_DECISION {
             return Err(ConfigError::custom(
@@ -387,7 +391,13 @@ impl Config {
             ));
         }
         let mut sensing = vec![("sensing_range", self.sensing.sensing_range)];
-        sensing.extend(self.sensing.drone_sensing_ranges.iter().flatten().map(|&r| ("drone_sensing_ranges", r)));
+        sensing.extend(
+            self.sensing
+                .drone_sensing_ranges
+                .iter()
+                .flatten()
+                .map(|&r| ("drone_sensing_ranges", r)),
+        );
         if let Some((name, r)) = sensing.into_iter().find(|(_, r)| *r >= diagonal) {
             return Err(ConfigError::custom(
                 &[name, "area_side"],
@@ -397,7 +407,13 @@ impl Config {
             ));
         }
         let mut radio = vec![("comm_range", self.links.comm_range), ("bs_range", self.links.bs_range)];
-        radio.extend(self.links.drone_comm_ranges.iter().flatten().map(|&r| ("drone_comm_ranges", r)));
+        radio.extend(
+            self.links
+                .drone_comm_ranges
+                .iter()
+                .flatten()
+                .map(|&r| ("drone_comm_ranges", r)),
+        );
         if let Some((name, r)) = radio.into_iter().find(|(_, r)| *r > MAX_RANGE_DIAGONALS * diagonal) {
             return Err(ConfigError::custom(
                 &[name, "area_side"],
@@ -493,15 +509,17 @@ impl Config {
     }
 }
 
-
 /// A configuration that does not parse (`what`, the parser's message, at `path`, such as
 /// `team.drones`): the error names the field, with what it allows.
 pub fn parse_error(path: &str, what: &str) -> ConfigError {
     let name = path.rsplit('.').next().unwrap_or(path);
     match field(name) {
-        Some(spec) if name != "." && !what.starts_with("unknown field") => {
-            ConfigError::custom(&[name], "", format!("{name}: {what}; must be {}", spec.allowed()), spec.allowed())
-        }
+        Some(spec) if name != "." && !what.starts_with("unknown field") => ConfigError::custom(
+            &[name],
+            "",
+            format!("{name}: {what}; must be {}", spec.allowed()),
+            spec.allowed(),
+        ),
         _ => ConfigError::custom(&[name], "", format!("{path}: {what}"), "a scenario field").with_hint(format!(
             "the fields are {}",
             FIELDS.iter().map(|f| f.name).collect::<Vec<_>>().join(", ")
@@ -524,5 +542,182 @@ impl Config {
         };
         cfg.team.drones = drones;
         cfg
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::mission::{check_request, check_scenario};
+
+    #[test]
+    fn a_missing_field_takes_the_default_and_the_defaults_round_trip() {
+        let text = serde_json::to_string(&Config::default()).unwrap();
+        let back = Config::from_json(&text).unwrap();
+        assert_eq!(serde_json::to_string(&back).unwrap(), text);
+        let cfg = Config::from_json("{\"team\": {\"drones\": 4}}").unwrap();
+        assert_eq!(cfg.team.drones, 4);
+        assert_eq!(cfg.team.speed, Config::default().team.speed);
+        assert_eq!(cfg.links.comm_range, Config::default().links.comm_range);
+        for bad in ["{\"drones\": 4}", "{\"team\": {\"drone\": 4}}"] {
+            assert!(
+                Config::from_json(bad).unwrap_err().message.contains("unknown field"),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_mistyped_field_is_named_with_what_it_allows() {
+        let err = Config::from_json("{\"team\": {\"drones\": \"many\"}}").unwrap_err();
+        assert_eq!(err.fields, ["drones"]);
+        assert!(
+            err.message.starts_with("drones: ") && err.message.contains("from 1 to 1000000"),
+            "{err}"
+        );
+        let err = Config::from_json("{\"links\": {\"radio\": \"laser\"}}").unwrap_err();
+        assert_eq!(err.fields, ["radio"]);
+        assert!(err.message.contains("`disc`, `log_distance`, `probabilistic`"), "{err}");
+    }
+
+    #[test]
+    fn every_field_is_declared_once_with_its_group_and_default() {
+        let names: Vec<_> = FIELDS.iter().map(|f| f.name).collect();
+        let mut unique = names.clone();
+        unique.sort_unstable();
+        unique.dedup();
+        assert_eq!(unique.len(), names.len(), "a field declared twice");
+        // the serialised configuration has exactly the declared fields, in their groups
+        let json = serde_json::to_value(Config::default()).unwrap();
+        let mut serialised = vec!["planner".to_string()];
+        for (group, fields) in json.as_object().unwrap() {
+            if let Some(fields) = fields.as_object() {
+                for name in fields.keys() {
+                    assert_eq!(field(name).map(|f| f.group), Some(group.as_str()), "{name}");
+                    serialised.push(name.clone());
+                }
+            }
+        }
+        assert_eq!(serialised.len(), FIELDS.len());
+        // each default as the schema shows it is the serialised default
+        for (spec, value) in Config::default().field_values() {
+            assert_eq!(json[spec.group][spec.name], value.json(), "{}", spec.name);
+        }
+    }
+
+    #[test]
+    fn each_bound_is_checked_at_its_edge() {
+        for spec in FIELDS.iter().filter(|f| matches!(f.kind, Kind::Number | Kind::Integer)) {
+            let b = spec.bounds;
+            for (edge, inclusive) in [(b.min, b.min_inclusive), (b.max, b.max_inclusive)] {
+                if !edge.is_finite() {
+                    continue;
+                }
+                let mut json = serde_json::to_value(Config::default()).unwrap();
+                json[spec.group][spec.name] = if spec.kind == Kind::Integer {
+                    serde_json::Value::from(edge as u64)
+                } else {
+                    serde_json::Value::from(edge)
+                };
+                let res = serde_json::from_value::<Config>(json)
+                    .unwrap()
+                    .field_values()
+                    .into_iter()
+                    .find(|(s, _)| s.name == spec.name)
+                    .map(|(s, v)| v.check(s, 26))
+                    .unwrap();
+                assert_eq!(res.is_ok(), inclusive, "{} at {edge}", spec.name);
+                if let Err(e) = res {
+                    assert_eq!(e.fields, [spec.name]);
+                    assert!(e.message.starts_with(spec.name), "{e}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_checks_across_fields_name_every_field_involved() {
+        let cases: Vec<(Box<dyn Fn(&mut Config)>, &[&str])> = vec![
+            (
+                Box::new(|c| c.timing.time_step = 3.0),
+                &["decision_period", "time_step"],
+            ),
+            (
+                Box::new(|c| c.world.mission_time = 0.05),
+                &["time_step", "mission_time"],
+            ),
+            (
+                Box::new(|c| c.world.area_side = 0.4),
+                &["speed", "time_step", "area_side"],
+            ),
+            (Box::new(|c| c.world.area_side = 300.0), &["sensing_range", "area_side"]),
+            (Box::new(|c| c.links.comm_range = 1e9), &["comm_range", "area_side"]),
+            (
+                Box::new(|c| c.team.drone_speeds = Some(vec![0.0; 26])),
+                &["drone_speeds"],
+            ),
+            (
+                Box::new(|c| c.team.drone_speeds = Some(vec![1.0; 3])),
+                &["drone_speeds", "drones"],
+            ),
+            (
+                Box::new(|c| {
+                    c.target.target_start = TargetStart::Fixed;
+                    c.target.target_start_time = 2500.0
+                }),
+                &["target_start_time", "mission_time"],
+            ),
+            (
+                Box::new(|c| {
+                    c.links.radio = Radio::LogDistance;
+                    c.links.tx_power_dbm = 500.0
+                }),
+                &["radio", "tx_power_dbm", "rx_threshold_dbm"],
+            ),
+        ];
+        for (change, fields) in cases {
+            let mut cfg = Config::default();
+            change(&mut cfg);
+            let err = cfg.validate().unwrap_err();
+            assert_eq!(err.fields, fields, "{err}");
+            assert!(err.message.starts_with(fields[0]), "{err}");
+        }
+    }
+
+    #[test]
+    fn the_run_request_is_checked_in_one_place() {
+        let mut cfg = Config::default();
+        assert!(check_request(&cfg, 0, 10, None).is_ok());
+        cfg.target.target_start = TargetStart::Uniform;
+        assert_eq!(
+            check_request(&cfg, 0, 10, None).unwrap_err().fields[0],
+            "target_duration"
+        );
+        assert_eq!(
+            check_request(&cfg, 0, 10, Some(1e9)).unwrap_err().fields,
+            ["target_duration", "mission_time"]
+        );
+        assert!(check_request(&cfg, 0, 10, Some(300.0)).is_ok());
+        assert_eq!(
+            check_request(&cfg, u64::MAX, 2, Some(300.0)).unwrap_err().fields,
+            ["first_run", "runs"]
+        );
+        for td in [0.0, -1.0, f64::NAN, f64::INFINITY] {
+            assert_eq!(
+                check_request(&cfg, 0, 1, Some(td)).unwrap_err().fields,
+                ["target_duration"]
+            );
+        }
+        let mut cfg = Config::paper("detect_then_deliver", 6);
+        cfg.target.targets = 3;
+        assert_eq!(check_scenario(&cfg).unwrap_err().fields, ["targets", "planner"]);
+        cfg.planner = "nope".into();
+        assert_eq!(check_scenario(&cfg).unwrap_err().fields, ["planner"]);
+    }
+
+    #[test]
+    fn a_long_value_is_shortened_in_the_message() {
+        let err = ConfigError::new(&["x"], "9".repeat(10_000), "is too long", "short");
+        assert!(err.message.len() < 120 && err.value.ends_with("..."), "{}", err.message);
     }
 }

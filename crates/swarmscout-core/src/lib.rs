@@ -31,7 +31,7 @@ pub mod vector;
 
 pub use batch::{run_batch, run_batch_until, run_sequential, run_sequential_until, Stopped};
 pub use config::Config;
-pub use schema::ConfigError;
 pub use mission::{check_request, Mission, Options};
 pub use record::{RunRecord, COLUMNS};
 pub use recorder::{record_run, record_run_until, Frames};
+pub use schema::ConfigError;

@@ -11,7 +11,6 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use crate::config::{Config, DetectionModel, Radio, TargetStart};
-use crate::schema::{quoted, ConfigError};
 use crate::pipeline::detect::Keys;
 use crate::pipeline::launch::launch;
 use crate::pipeline::roster::Roster;
@@ -20,6 +19,7 @@ use crate::planners::{AnyPlanner, Planner, PlannerKind};
 use crate::radio::{Disc, RadioLinks, RadioReach};
 use crate::record::RunRecord;
 use crate::rng::{Purpose, Rng};
+use crate::schema::{quoted, ConfigError};
 use crate::swarm::Swarm;
 use crate::target::Target;
 
@@ -171,7 +171,14 @@ pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: O
 pub fn check_scenario(cfg: &Config) -> Result<(), ConfigError> {
     cfg.validate()?;
     let planner = PlannerKind::from_name(&cfg.planner)
-        .map_err(|e| ConfigError::custom(&["planner"], &cfg.planner, e, format!("one of {}", quoted(PlannerKind::NAMES))))?
+        .map_err(|e| {
+            ConfigError::custom(
+                &["planner"],
+                &cfg.planner,
+                e,
+                format!("one of {}", quoted(PlannerKind::NAMES)),
+            )
+        })?
         .build();
     check_planner(cfg, planner.is_static(), planner.reacts_to_detection())
 }

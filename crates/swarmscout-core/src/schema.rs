@@ -94,10 +94,7 @@ impl Bounds {
 
     /// Greater than `min`.
     pub const fn gt(min: f64) -> Bounds {
-        Bounds {
-            min,
-            ..Bounds::ANY
-        }
+        Bounds { min, ..Bounds::ANY }
     }
 
     /// At least `min`.
@@ -131,8 +128,16 @@ impl Bounds {
 
     /// Whether `v` is finite and within the bounds.
     pub fn allows(&self, v: f64) -> bool {
-        let above = if self.min_inclusive { v >= self.min } else { v > self.min };
-        let below = if self.max_inclusive { v <= self.max } else { v < self.max };
+        let above = if self.min_inclusive {
+            v >= self.min
+        } else {
+            v > self.min
+        };
+        let below = if self.max_inclusive {
+            v <= self.max
+        } else {
+            v < self.max
+        };
         v.is_finite() && above && below
     }
 
@@ -226,7 +231,12 @@ pub struct ConfigError {
 
 impl ConfigError {
     /// `"{fields}: `{value}` {reason}"`.
-    pub fn new(fields: &[&str], value: impl fmt::Display, reason: impl fmt::Display, allowed: impl Into<String>) -> Self {
+    pub fn new(
+        fields: &[&str],
+        value: impl fmt::Display,
+        reason: impl fmt::Display,
+        allowed: impl Into<String>,
+    ) -> Self {
         let value = shorten(&value.to_string());
         ConfigError {
             fields: fields.iter().map(|f| f.to_string()).collect(),
@@ -238,7 +248,12 @@ impl ConfigError {
     }
 
     /// An error whose message is written out whole (cross-field checks).
-    pub fn custom(fields: &[&str], value: impl fmt::Display, message: impl Into<String>, allowed: impl Into<String>) -> Self {
+    pub fn custom(
+        fields: &[&str],
+        value: impl fmt::Display,
+        message: impl Into<String>,
+        allowed: impl Into<String>,
+    ) -> Self {
         ConfigError {
             fields: fields.iter().map(|f| f.to_string()).collect(),
             value: shorten(&value.to_string()),
@@ -371,7 +386,11 @@ impl FieldValue for Option<Vec<f64>> {
             return Err(ConfigError::custom(
                 &[spec.name, "drones"],
                 format!("{} values", values.len()),
-                format!("{}: {} values for {drones} drones; give one value per drone", spec.name, values.len()),
+                format!(
+                    "{}: {} values for {drones} drones; give one value per drone",
+                    spec.name,
+                    values.len()
+                ),
                 spec.allowed(),
             ));
         }

@@ -39,7 +39,10 @@ fn parse_unchecked(config: &Bound<'_, PyAny>) -> PyResult<Config> {
     let mut de = pythonize::Depythonizer::from_object(config);
     serde_path_to_error::deserialize(&mut de).map_err(|e| {
         let path = e.path().to_string();
-        config_error(config.py(), swarmscout_core::config::parse_error(&path, &e.inner().to_string()))
+        config_error(
+            config.py(),
+            swarmscout_core::config::parse_error(&path, &e.inner().to_string()),
+        )
     })
 }
 
@@ -78,7 +81,11 @@ pub fn schema(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
         d.set_item("source", f.source.name())?;
         d.set_item("doc", f.doc)?;
         d.set_item("allowed", f.allowed())?;
-        let default = if i == 0 { serde_json::Value::from(defaults.planner.clone()) } else { values.next().unwrap_or_default() };
+        let default = if i == 0 {
+            serde_json::Value::from(defaults.planner.clone())
+        } else {
+            values.next().unwrap_or_default()
+        };
         d.set_item("default", pythonize::pythonize(py, &default)?)?;
         out.append(d)?;
     }
@@ -118,7 +125,9 @@ pub fn check_request(
         if external {
             check_planner(&cfg, false, true).map_err(|e| config_error(py, e))?;
             check_target_duration(&cfg, td).map_err(|e| config_error(py, e))?;
-            first_run.checked_add(runs).ok_or_else(|| PyValueError::new_err("first_run + runs overflows"))?;
+            first_run
+                .checked_add(runs)
+                .ok_or_else(|| PyValueError::new_err("first_run + runs overflows"))?;
         } else {
             request(py, &cfg, first_run, runs, td)?;
         }

@@ -41,11 +41,14 @@ DEFAULT_TD = "300,1200,2400"
 
 
 def fields_help() -> str:
-    """Every scenario field with its default and description (for --help and `fields`)."""
+    """Every scenario field with its default, unit, what it allows and its meaning, as the
+    engine declares them (for --help and `fields`)."""
+    from ..scenario import field_reference
+
     lines = []
-    for name, info in Scenario.model_fields.items():
-        default = info.default
-        lines.append(f"  {name} (default {default!r}): {info.description}")
+    for r in field_reference():
+        unit = f", {r['unit']}" if r["unit"] and r["unit"] != "count" else ""
+        lines.append(f"  {r['name']} (default {r['default']!r}{unit}; {r['allowed']}): {r['doc']} [{r['source']}]")
     return "\n".join(lines)
 
 
@@ -158,9 +161,16 @@ def print_summary(summary: Any, title: str) -> None:
 
 
 @app.command()
-def fields() -> None:
-    """List every scenario field: TOML key / --set name, default, unit and meaning."""
-    print(fields_help())
+def fields(
+    markdown: bool = typer.Option(False, "--markdown", help="Print the reference as Markdown (docs/fields.md)."),
+) -> None:
+    """List every scenario field: TOML key / --set name, default, unit, what it allows and meaning."""
+    if markdown:
+        from ..scenario import fields_markdown
+
+        print(fields_markdown(), end="")
+    else:
+        print(fields_help())
 
 
 @app.command()

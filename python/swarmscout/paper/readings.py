@@ -47,6 +47,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
+from .. import engine
 from ..errors import SwarmscoutError
 from ..scenario import Scenario, make_scenario
 from .claims import HOLDS, PARTLY, UNCHECKED, Claim, check_claims
@@ -107,6 +108,14 @@ class Factor:
         return float(self.low + u * (self.high - self.low))
 
 
+def _option(name: str, what: str) -> Factor:
+    """A categorical factor over every value the engine's schema allows for the scenario field
+    ``name``: its default first, then the others in the order the engine declares them."""
+    (field,) = [f for f in engine.schema() if f["name"] == name]
+    values = (False, True) if field["kind"] == "bool" else tuple(field["choices"])
+    return Factor(name, what, levels=(field["default"], *(v for v in values if v != field["default"])))
+
+
 #: The factors of the search: every [chosen] option of the scenario that the paper's text leaves
 #: open (docs/model.md section 13), and the open continuous values. Left out: ``launch =
 #: "uniform"`` (the paper's drones leave from the BS); ``target_start`` (the paper explains Fig. 4,
@@ -116,29 +125,26 @@ class Factor:
 #: axis); ``altitude`` (the paper's model is planar); the decision period (2 s, given by the
 #: paper); ``time_step = 0.05`` (within noise of 0.1 s in the one-at-a-time table, twice the cost).
 FACTORS: tuple[Factor, ...] = (
-    Factor("speed_model", "speed model: fixed V, U[0, V_m] per drone, or redrawn per decision",
-           levels=("fixed", "uniform", "uniform_per_decision")),
+    _option("speed_model", "speed model: fixed V, U[0, V_m] per drone, or redrawn per decision"),
     Factor("v_max", "V_m of a uniform speed model (m/s); the fixed speed is the paper's 5 m/s",
            low=5.0, high=10.0, default=5.0, needs=("speed_model", ("uniform", "uniform_per_decision"))),
-    Factor("coverage_neighbor_range", "coverage neighbours within r_c or within r", levels=("comm", "sensing")),
+    _option("coverage_neighbor_range", "coverage neighbours within r_c or within r"),
     Factor("bs_range_rule", "BS range: r_bs = r_c, or one fixed r_bs for every r_c", levels=("comm", "fixed")),
     Factor("bs_range", "the fixed r_bs (m)", low=500.0, high=2500.0, default=1000.0,
            needs=("bs_range_rule", ("fixed",))),
-    Factor("decision_every", "decisions every t_s or every t_i", levels=("period", "increment")),
+    _option("decision_every", "decisions every t_s or every t_i"),
     Factor("repulsion_gain", "coverage repulsion constant (1/m)", low=0.25, high=4.0, log=True, default=1.0),
-    Factor("info", "who knows of the target: sensing drones or their component", levels=("sensed", "component")),
-    Factor("predict_moves", "connectivity predictions move all drones or the neighbours", levels=("all", "neighbors")),
-    Factor("predict_boundary", "predicted positions straight or clipped to the area", levels=("straight", "clip")),
-    Factor("last_contact_point", "pull toward the link-break point or the neighbour",
-           levels=("link_break", "neighbor_position")),
-    Factor("next_hop_tie", "next-hop ties to the nearest or the lowest index", levels=("nearest", "lowest_index")),
-    Factor("boundary_rule", "boundary turn: uniform redraw or reflection", levels=("resample", "reflect")),
-    Factor("boundary_resets_timer", "a boundary turn restarts the decision timer", levels=(False, True)),
-    Factor("initial_heading", "launch headings i.i.d. or evenly spread", levels=("uniform", "spread")),
+    _option("info", "who knows of the target: sensing drones or their component"),
+    _option("predict_moves", "connectivity predictions move all drones or the neighbours"),
+    _option("predict_boundary", "predicted positions straight or clipped to the area"),
+    _option("last_contact_point", "pull toward the link-break point or the neighbour"),
+    _option("next_hop_tie", "next-hop ties to the nearest or the lowest index"),
+    _option("boundary_rule", "boundary turn: uniform redraw or reflection"),
+    _option("boundary_resets_timer", "a boundary turn restarts the decision timer"),
+    _option("initial_heading", "launch headings i.i.d. or evenly spread"),
     Factor("time_step", "time increment t_i (s)", levels=(0.1, 0.2, 0.5)),
-    Factor("detection", "detection instant exact or at the increment's end", levels=("exact", "increment_end")),
-    Factor("immediate_check", "immediate route at the detection instant or the increment's end",
-           levels=("instant", "increment_end")),
+    _option("detection", "detection instant exact or at the increment's end"),
+    _option("immediate_check", "immediate route at the detection instant or the increment's end"),
 )
 FACTOR_NAMES: tuple[str, ...] = tuple(f.name for f in FACTORS)
 _BY_NAME = {f.name: f for f in FACTORS}
