@@ -390,9 +390,10 @@ def test_bad_options_are_refused(kw, match):
 
 
 def test_the_engine_refuses_what_python_refuses():
-    from swarmscout.errors import EngineError
+    from swarmscout.errors import ScenarioError
     from swarmscout.simulation import _call
 
     bad = Scenario(drones=2).model_copy(update={"drone_speeds": [5.0]})  # bypasses validation
-    with pytest.raises(EngineError, match="drone_speeds"):
+    with pytest.raises(ScenarioError, match="drone_speeds") as err:
         _call(bad, 0, 0, 1, 1, None)
+    assert err.value.fields == ("drone_speeds", "drones")

@@ -18,7 +18,7 @@ import pytest
 
 import swarmscout
 from swarmscout.cli import main
-from swarmscout.errors import EngineError, EnvironmentProblem, RequestTooLarge, ScenarioError, environment_error
+from swarmscout.errors import EnvironmentProblem, RequestTooLarge, ScenarioError, environment_error
 
 CLI = [sys.executable, "-m", "swarmscout.cli"]
 
@@ -113,8 +113,9 @@ def test_python_planner_with_several_targets_is_refused_not_truncated():
             return view.heading
 
     sc = swarmscout.Scenario(drones=4, mission_time=100, targets=3)  # planner field: coverage
-    with pytest.raises(EngineError, match="targets"):
+    with pytest.raises(ScenarioError, match="targets") as err:
         swarmscout.simulate(sc, 5, planner=Reacting())
+    assert err.value.fields == ("targets", "planner")
     # a planner that does not react keeps every target's records
     df = swarmscout.simulate(sc, 5, planner=lambda view: view.heading)
     assert len(df) == 15 and sorted(set(df["target"])) == [0, 1, 2]

@@ -208,19 +208,21 @@ def groups() -> dict[str, str]:
     return {f["name"]: f["group"] for f in _schema() if f["group"]}
 
 
-def check_config(config: dict[str, Any], external: bool = False) -> None:
+def check_config(config: dict[str, Any], external: bool | None = None) -> None:
     """Check an engine configuration (:func:`grouped` fields) as every engine call does: each
-    field, the checks across fields and what it asks of its planner (``external``: a planner
-    written in Python). Raises :class:`~swarmscout.errors.ScenarioError` naming the field."""
+    field, the checks across fields and what it asks of its planner: the built-in one it
+    names, or (``external`` not None) a planner written in Python, which reacts to detection if
+    ``external`` is true. Raises :class:`~swarmscout.errors.ScenarioError` naming the field."""
     _core().check_config(config, external)
 
 
 def check_request(
-    config: dict[str, Any], first_run: int, runs: int, target_durations: list[float | None], external: bool = False
+    config: dict[str, Any], first_run: int, runs: int, target_durations: list[float | None],
+    external: bool | None = None,
 ) -> None:
-    """Check a run request (the configuration, runs ``first_run .. first_run + runs - 1`` and
-    each target duration) before it starts, as the engine does. Raises
-    :class:`~swarmscout.errors.ScenarioError` naming the field."""
+    """Check a run request (the configuration and its planner, as :func:`check_config`; runs
+    ``first_run .. first_run + runs - 1``; each target duration) before it starts, as the
+    engine does. Raises :class:`~swarmscout.errors.ScenarioError` naming the field."""
     _core().check_request(config, first_run, runs, list(target_durations), external)
 
 

@@ -222,6 +222,12 @@ def as_planner(obj: Any) -> PythonPlanner:
     )
 
 
+def planner_reacts_to_detection(obj: Any) -> bool:
+    """Whether the planner ``obj`` (anything :func:`as_planner` takes) may react to detection:
+    the engine's checks of what a scenario asks of its planner read it."""
+    return bool(getattr(as_planner(obj), "reacts_to_detection", False))
+
+
 def _read(buf: bytes, dtype: str) -> np.ndarray:
     a = np.frombuffer(buf, dtype=dtype)
     if dtype == "u1":

@@ -117,7 +117,8 @@ class _ScenarioChecks(BaseModel):
     def _check(self) -> "_ScenarioChecks":
         # the engine checks every field and every rule across fields on the ranges as given
         # (before the altitude shortens them), then the altitude rule, which is Python's own
-        engine.check_config(engine.grouped(self.to_engine(ground=False)), self.planner == PYTHON_PLANNER)
+        # (a planner written in Python may react to detection: its own flag is checked by the run)
+        engine.check_config(engine.grouped(self.to_engine(ground=False)), True if self.planner == PYTHON_PLANNER else None)
         self._check_altitude()
         return self
 
@@ -431,8 +432,9 @@ class RunRequest:
     first_run: int
     target_durations: tuple[float | None, ...]
     threads: int = 0
-    #: Whether the planner is written in Python.
-    external: bool = False
+    #: For a planner written in Python, whether it reacts to detection; None for the
+    #: scenario's built-in planner.
+    external: bool | None = None
 
     @classmethod
     def check(
@@ -444,7 +446,7 @@ class RunRequest:
         first_run: Any = 0,
         target_durations: Iterable[Any] | None = None,
         threads: int = 0,
-        external: bool = False,
+        external: bool | None = None,
         run_name: str = "first_run",
         duration_name: str = "target_durations",
     ) -> RunRequest:

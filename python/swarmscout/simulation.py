@@ -16,7 +16,7 @@ from . import engine, limits
 from .console import err_console
 from .engine import RECORD_COLUMNS
 from .errors import ScenarioError
-from .planners import run_python_planner
+from .planners import planner_reacts_to_detection, run_python_planner
 from .scenario import RunRequest, Scenario, make_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -138,7 +138,7 @@ def _run(
     threads = limits.check_threads(default_threads() if threads is None else threads)
     req = RunRequest.check(
         scenario, runs, seed, first_run=first_run, target_durations=target_durations, threads=threads,
-        external=planner is not None,
+        external=None if planner is None else planner_reacts_to_detection(planner),
     )
     runs, seed, first_run, durations = req.runs, req.seed, req.first_run, req.target_durations
     limits.batch(scenario, runs, len(durations), threads=1 if planner is not None else threads)

@@ -637,7 +637,8 @@ mod tests {
 
     #[test]
     fn the_checks_across_fields_name_every_field_involved() {
-        let cases: Vec<(Box<dyn Fn(&mut Config)>, &[&str])> = vec![
+        type Change = Box<dyn Fn(&mut Config)>;
+        let cases: Vec<(Change, &[&str])> = vec![
             (
                 Box::new(|c| c.timing.time_step = 3.0),
                 &["decision_period", "time_step"],

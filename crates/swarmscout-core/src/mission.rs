@@ -155,15 +155,19 @@ pub struct Mission<P: Planner = AnyPlanner> {
 pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), ConfigError> {
     check_scenario(cfg)?;
     check_target_duration(cfg, target_duration)?;
-    first_run.checked_add(runs).ok_or_else(|| {
+    check_run_range(first_run, runs)
+}
+
+/// Runs `first_run .. first_run + runs` must have indices that fit in a `u64`.
+pub fn check_run_range(first_run: u64, runs: u64) -> Result<(), ConfigError> {
+    first_run.checked_add(runs).map(|_| ()).ok_or_else(|| {
         ConfigError::custom(
             &["first_run", "runs"],
             first_run,
             format!("first_run: runs {first_run} + {runs} go past {}", u64::MAX),
             format!("first_run + runs at most {}", u64::MAX),
         )
-    })?;
-    Ok(())
+    })
 }
 
 /// Checks a scenario whose planner is built in: its fields ([`Config::validate`]) and what it

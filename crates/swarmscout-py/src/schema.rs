@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use swarmscout_core::config::FIELDS;
-use swarmscout_core::mission::{check_planner, check_scenario, check_target_duration};
+use swarmscout_core::mission::{check_planner, check_run_range, check_scenario, check_target_duration};
 use swarmscout_core::planners::PlannerKind;
 use swarmscout_core::schema::{ConfigError, Kind};
 use swarmscout_core::{check_request as core_check_request, Config};
@@ -93,44 +93,43 @@ pub fn schema(py: Python<'_>) -> PyResult<Bound<'_, PyList>> {
 }
 
 /// Check a scenario's engine configuration: every field, the checks across fields, and what it
-/// asks of its planner (`external`: a planner written in Python, checked as one that may react
-/// to detection). Raises `ScenarioError`; returns nothing.
+/// asks of its planner: the built-in one it names, or (`external` given) a planner written in
+/// Python, not static, that reacts to detection if `external` is true. Raises
+/// `ScenarioError`; returns nothing.
 #[pyfunction]
-#[pyo3(signature = (config, external=false))]
-pub fn check_config(py: Python<'_>, config: &Bound<'_, PyAny>, external: bool) -> PyResult<()> {
+#[pyo3(signature = (config, external=None))]
+pub fn check_config(py: Python<'_>, config: &Bound<'_, PyAny>, external: Option<bool>) -> PyResult<()> {
     let cfg = parse(config)?;
-    let res = if external {
-        check_planner(&cfg, false, true)
-    } else {
-        check_scenario(&cfg)
+    let res = match external {
+        Some(reacts) => check_planner(&cfg, false, reacts),
+        None => check_scenario(&cfg),
     };
     res.map_err(|e| config_error(py, e))
 }
 
-/// Check a run request before it starts: the scenario's configuration, the run range
-/// `first_run .. first_run + runs`, and each target duration (None: the target's start does not
-/// depend on it). Raises `ScenarioError` naming the field; returns nothing.
+/// Check a run request before it starts: the scenario's configuration and planner (as
+/// [`check_config`]), the run range `first_run .. first_run + runs`, and each target duration
+/// (None: the target's start does not depend on it). Raises `ScenarioError` naming the field;
+/// returns nothing.
 #[pyfunction]
-#[pyo3(signature = (config, first_run, runs, target_durations, external=false))]
+#[pyo3(signature = (config, first_run, runs, target_durations, external=None))]
 pub fn check_request(
     py: Python<'_>,
     config: &Bound<'_, PyAny>,
     first_run: u64,
     runs: u64,
     target_durations: Vec<Option<f64>>,
-    external: bool,
+    external: Option<bool>,
 ) -> PyResult<()> {
     let cfg = parse(config)?;
     for td in target_durations {
-        if external {
-            check_planner(&cfg, false, true).map_err(|e| config_error(py, e))?;
-            check_target_duration(&cfg, td).map_err(|e| config_error(py, e))?;
-            first_run
-                .checked_add(runs)
-                .ok_or_else(|| PyValueError::new_err("first_run + runs overflows"))?;
-        } else {
-            request(py, &cfg, first_run, runs, td)?;
-        }
+        let res = match external {
+            Some(reacts) => check_planner(&cfg, false, reacts)
+                .and_then(|()| check_target_duration(&cfg, td))
+                .and_then(|()| check_run_range(first_run, runs)),
+            None => core_check_request(&cfg, first_run, runs, td),
+        };
+        res.map_err(|e| config_error(py, e))?;
     }
     Ok(())
 }
