@@ -5,6 +5,8 @@ from __future__ import annotations
 import doctest
 import json
 import math
+import statistics
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -55,6 +57,14 @@ def test_names() -> None:
         "time_mission",
     )
     assert PROBABILITIES == ("p_detect", "p_notify_immediate", "p_notify_later", "p_notify", "p_success")
+
+
+def test_one_95_percent_quantile() -> None:
+    """Every 95% interval of the package takes its z from metrics.Z95: the value is written once."""
+    assert metrics.Z95 == pytest.approx(statistics.NormalDist().inv_cdf(0.975), rel=1e-15)
+    package = Path(metrics.__file__).parent
+    holders = sorted(str(p.relative_to(package)) for p in package.rglob("*.py") if "1.95996" in p.read_text())
+    assert holders == ["metrics.py"]
 
 
 def test_wilson_known_values() -> None:

@@ -225,7 +225,8 @@ def test_missing_ns3_names_the_fix(monkeypatch, tmp_path, capsys):
 
 
 def test_summary_counts_detected_runs_only():
-    from swarmscout.ns3.summary import summarize, wilson
+    from swarmscout.metrics import mean_interval, wilson_interval
+    from swarmscout.ns3.summary import summarize
 
     nan = math.nan
     df = pd.DataFrame(dict(
@@ -237,6 +238,28 @@ def test_summary_counts_detected_runs_only():
     s = summarize(df).iloc[0]
     assert (s.runs, s.detected) == (4, 3)
     assert s.p_notify_engine == pytest.approx(2 / 3) and s.p_notify_ns3 == pytest.approx(1 / 3)
-    assert (s.p_notify_ns3_lo, s.p_notify_ns3_hi) == pytest.approx(wilson(1, 3)[1:])
-    assert s.delay_engine == 15.0 and s.delay_ns3 == 0.5 and s.extra_delay_ns3 == 0.5
+    # the intervals are swarmscout.metrics' (Wilson for fractions, normal for mean delays)
+    assert (s.p_notify_ns3_lo, s.p_notify_ns3_hi) == tuple(float(x) for x in wilson_interval(1, 3))
+    assert (s.p_notify_engine_lo, s.p_notify_engine_hi) == tuple(float(x) for x in wilson_interval(2, 3))
+    assert (s.delay_engine, s.delay_engine_lo, s.delay_engine_hi) == (15.0, 0.0, mean_interval([0.0, 30.0])[2])
+    assert s.delay_engine_lo == 0.0 and mean_interval([0.0, 30.0])[1] < 0  # cut at 0: a delay is >= 0
+    assert s.delay_ns3 == 0.5 and s.extra_delay_ns3 == 0.5
+    assert math.isnan(s.delay_ns3_lo) and math.isnan(s.delay_ns3_hi)  # one delivery: no interval
     assert (s.engine_only, s.ns3_only) == (1, 0) and s.p_immediate_engine == pytest.approx(1 / 3)
+
+
+def test_summary_intervals_reach_exactly_0_and_1():
+    from swarmscout.ns3.summary import summarize
+
+    df = pd.DataFrame(dict(
+        planner="coverage", drones=6, comm_range=500.0, routing="olsr", channel="disc", t_d=100.0,
+        detected=[True] * 5 + [False], engine_notified=[True] * 5 + [False], engine_immediate=False,
+        engine_delay=[1.0, 2.0, 3.0, 4.0, 5.0, math.nan], ns3_delivered=False, ns3_delay=math.nan,
+        packets_sent=1, wall_s=0.1))
+    s = summarize(df).iloc[0]
+    assert (s.p_notify_engine, s.p_notify_engine_hi) == (1.0, 1.0) and 0.5 < s.p_notify_engine_lo < 1.0
+    assert (s.p_notify_ns3, s.p_notify_ns3_lo) == (0.0, 0.0) and 0.0 < s.p_notify_ns3_hi < 0.5
+    assert math.isnan(s.delay_ns3) and math.isnan(s.delay_ns3_lo)
+    empty = summarize(df.assign(detected=False)).iloc[0]
+    assert empty.detected == 0 and all(math.isnan(empty[c]) for c in ("p_notify_engine", "p_notify_engine_lo",
+                                                                       "p_notify_engine_hi", "delay_engine"))

@@ -34,6 +34,7 @@ __all__ = [
     "METRICS",
     "PROBABILITIES",
     "TIMES",
+    "Z95",
     "mean_interval",
     "metrics_to_json",
     "summarize",
@@ -61,11 +62,13 @@ PROBABILITIES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("p_"))
 #: The mean times among :data:`METRICS` (s; normal intervals).
 TIMES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("time_"))
 
-_Z95 = 1.959963984540054
+#: The standard normal quantile of a two-sided 95% interval (``NormalDist().inv_cdf(0.975)``),
+#: the one every 95% interval of swarmscout uses.
+Z95 = 1.959963984540054
 
 
 def wilson_interval(
-    k: ArrayLike, n: ArrayLike, z: float = _Z95
+    k: ArrayLike, n: ArrayLike, z: float = Z95
 ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
     """Wilson score interval for a binomial proportion k / n.
 
@@ -98,7 +101,7 @@ def wilson_interval(
     return lo, hi
 
 
-def mean_interval(values: ArrayLike, z: float = _Z95) -> tuple[float, float, float, int]:
+def mean_interval(values: ArrayLike, z: float = Z95) -> tuple[float, float, float, int]:
     """Sample mean with a normal interval ``mean +- z s / sqrt(n)`` (s with ddof = 1).
 
     Non-finite values are dropped. ``n = 1`` gives ``[mean, mean]``; ``n = 0`` gives NaNs.

@@ -15,29 +15,24 @@ import math
 import numpy as np
 import pandas as pd
 
-__all__ = ["summarize", "wilson"]
+from ..metrics import mean_interval, wilson_interval
 
-Z = 1.959963984540054
-
-
-def wilson(k: int, n: int) -> tuple[float, float, float]:
-    """The fraction ``k / n`` and its Wilson score 95% interval (NaN when ``n = 0``)."""
-    if n == 0:
-        return math.nan, math.nan, math.nan
-    p = k / n
-    d = 1 + Z * Z / n
-    c = (p + Z * Z / (2 * n)) / d
-    h = Z * math.sqrt(p * (1 - p) / n + Z * Z / (4 * n * n)) / d
-    return p, c - h, c + h
+__all__ = ["summarize"]
 
 
-def _mean_ci(x: np.ndarray) -> tuple[float, float, float]:
-    x = x[np.isfinite(x)]
-    if not len(x):
-        return math.nan, math.nan, math.nan
-    m = float(x.mean())
-    h = Z * float(x.std(ddof=1)) / math.sqrt(len(x)) if len(x) > 1 else math.nan
-    return m, max(m - h, 0.0), m + h  # delays are >= 0
+def _fraction(k: int, n: int) -> tuple[float, float, float]:
+    """The fraction ``k / n`` and its Wilson 95% interval (NaN when ``n = 0``)."""
+    lo, hi = wilson_interval(k, n)
+    return (k / n if n else math.nan), float(lo), float(hi)
+
+
+def _delay(x: np.ndarray) -> tuple[float, float, float]:
+    """The mean of the finite delays (s) and its normal 95% interval, cut at 0 (delays are
+    >= 0); NaN where there is no delay, and no interval (NaN) from a single delay."""
+    mean, lo, hi, n = mean_interval(x)
+    if n < 2:
+        return mean, math.nan, math.nan
+    return mean, max(lo, 0.0), hi
 
 
 def summarize(df: pd.DataFrame) -> pd.DataFrame:
@@ -50,12 +45,12 @@ def summarize(df: pd.DataFrame) -> pd.DataFrame:
         row = dict(zip(keys, key if isinstance(key, tuple) else (key,)))
         row.update(runs=len(g), detected=n)
         for name, col in (("engine", "engine_notified"), ("ns3", "ns3_delivered")):
-            p, lo, hi = wilson(int(det[col].sum()), n)
+            p, lo, hi = _fraction(int(det[col].sum()), n)
             row.update({f"p_notify_{name}": p, f"p_notify_{name}_lo": lo, f"p_notify_{name}_hi": hi})
-        row["p_immediate_engine"] = wilson(int(det["engine_immediate"].sum()), n)[0]
-        row["p_within_1s_ns3"] = wilson(int((det["ns3_delivered"] & (det["ns3_delay"] <= 1.0)).sum()), n)[0]
+        row["p_immediate_engine"] = _fraction(int(det["engine_immediate"].sum()), n)[0]
+        row["p_within_1s_ns3"] = _fraction(int((det["ns3_delivered"] & (det["ns3_delay"] <= 1.0)).sum()), n)[0]
         for name, col, ok in (("engine", "engine_delay", "engine_notified"), ("ns3", "ns3_delay", "ns3_delivered")):
-            m, lo, hi = _mean_ci(det.loc[det[ok], col].to_numpy(float))
+            m, lo, hi = _delay(det.loc[det[ok], col].to_numpy(float))
             row.update({f"delay_{name}": m, f"delay_{name}_lo": lo, f"delay_{name}_hi": hi})
         both = det[det["engine_notified"] & det["ns3_delivered"]]
         row["extra_delay_ns3"] = float((both["ns3_delay"] - both["engine_delay"]).mean()) if len(both) else math.nan

@@ -17,7 +17,7 @@ from typing import Any, Sequence
 import numpy as np
 import pandas as pd
 
-from ..metrics import summarize
+from ..metrics import mean_interval, summarize
 from ..sweeps import sweep
 
 DRONES: tuple[int, ...] = (6, 10, 15, 26, 40)
@@ -25,7 +25,6 @@ COMM_RANGES: tuple[float, ...] = (500.0, 1000.0, 2000.0)
 WEIGHTS: tuple[float, ...] = (0.1, 0.2, 0.3, 0.4, 0.5, 0.6, 0.7, 0.8, 0.9)
 TARGET_DURATIONS: tuple[float, ...] = (300.0, 600.0, 1200.0, 2400.0)
 QUICK = dict(drones=(6, 15, 26), comm_ranges=(500.0, 1000.0), weights=(0.25, 0.5, 0.75), runs=200)
-Z = 1.959963984540054
 
 
 @dataclass
@@ -95,14 +94,8 @@ def summarize_labels(records: pd.DataFrame, target_durations: Sequence[float]) -
 
 def paired_difference(a: np.ndarray, b: np.ndarray) -> tuple[float, float, float]:
     """Mean of a - b over paired runs (booleans), with a 95% normal interval."""
-    d = a.astype(float) - b.astype(float)
-    n = len(d)
-    if n == 0:
-        return (math.nan, math.nan, math.nan)
-    m = d.mean()
-    s = d.std(ddof=1) if n > 1 else 0.0
-    h = Z * s / math.sqrt(n)
-    return (m, m - h, m + h)
+    mean, lo, hi, _ = mean_interval(a.astype(float) - b.astype(float))
+    return (mean, lo, hi)
 
 
 def compare(records: pd.DataFrame, target_durations: Sequence[float]) -> pd.DataFrame:
