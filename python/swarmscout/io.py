@@ -76,19 +76,38 @@ def _is_sidecar(path: Path) -> bool:
     return isinstance(data, dict) and "swarmscout.version" in data
 
 
+#: The pandas dtype of each kind of record column (``engine.record_schema()``), as
+#: ``simulate`` returns them: a .csv keeps only text, these dtypes are restored on reading.
+COLUMN_DTYPES: dict[str, str] = {"int": "int64", "optional_int": "Int64", "float": "float64", "bool": "bool"}
+
+READ_HINT = "give a .parquet (or .csv) of per-run records, as `swarmscout run --out` or a sweep writes"
+
+
 def read_records(path: str | Path) -> pd.DataFrame:
-    """Read records written by :func:`write_records` (or a sweep's runs.parquet)."""
+    """Read records written by :func:`write_records` (or a sweep's runs.parquet).
+
+    A .csv gives back the dtypes of the engine's columns (``engine.record_schema()``, and
+    ``t_d``): the optional whole numbers (detector, hops) as pandas ``Int64``, with ``<NA>``
+    where empty, the times as floats, ``immediate`` as bool; other columns are as pandas reads
+    them."""
     p = Path(path)
     if not p.is_file():
-        raise SwarmscoutError(f"records file `{p}` does not exist")
+        raise SwarmscoutError(f"records file `{p}` does not exist", READ_HINT)
     try:
         if p.suffix.lower() == ".csv":
-            df = pd.read_csv(p)
-            # the record's optional whole numbers (detector, hops), as the engine defines them
-            for col, kind, _ in engine.record_schema():
-                if kind == "optional_int" and col in df:
-                    df[col] = df[col].astype("Int64")
-            return df
+            return restore_dtypes(pd.read_csv(p))
         return pd.read_parquet(p)
     except Exception as err:  # pyarrow raises several types
-        raise SwarmscoutError(f"cannot read records `{p}`: {err}") from None
+        raise SwarmscoutError(f"cannot read records `{p}`: {err}", READ_HINT) from None
+
+
+def restore_dtypes(records: pd.DataFrame) -> pd.DataFrame:
+    """``records`` with the engine's columns (and ``t_d``) in the dtypes ``simulate`` gives them."""
+    # simulate adds the float t_d to the engine's columns when the target's start depends on it
+    columns = [(name, kind) for name, kind, _ in engine.record_schema()] + [("t_d", "float")]
+    kinds = {name: kind for name, kind in columns if name in records}
+    for col, kind in kinds.items():
+        # astype(bool) would read a blank (NaN) as True
+        if kind == "bool" and len(records) and records[col].dtype != bool:
+            raise SwarmscoutError(f"column `{col}` holds values other than True and False")
+    return records.astype({col: COLUMN_DTYPES[kind] for col, kind in kinds.items()})

@@ -37,17 +37,6 @@ def _load_recording(path: Path):
     return Recording.load(path)
 
 
-def _read_records(path: Path):
-    import pandas as pd
-
-    if not path.is_file():
-        raise SwarmscoutError(f"records file `{path}` does not exist", "give the records.parquet a sweep wrote")
-    try:
-        return pd.read_csv(path) if path.suffix.lower() == ".csv" else pd.read_parquet(path)
-    except Exception as err:  # pyarrow raises several types for a bad file
-        raise SwarmscoutError(f"cannot read records `{path}`: {err}", "give a .parquet (or .csv) of per-run records") from None
-
-
 def _say(msg: str) -> None:
     print(msg, file=sys.stderr)
 
@@ -135,7 +124,9 @@ def plot(
     else:
         if records is None:
             raise SwarmscoutError(f"`plot {kind}` needs --records", "for example --records results/records.parquet")
-        df = _read_records(records)
+        from ..io import read_records
+
+        df = read_records(records)
         if kind == "cdf":
             dg.cdf_plot(df, td=td, path=output)
         else:
