@@ -496,3 +496,24 @@ def load_sweep_text() -> str:
 
 def test_no_child_processes_left() -> None:
     assert os.getpid() > 0
+
+
+def test_the_default_engine_is_imported_not_named(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Without an engine, a task runs swarmscout.simulation.simulate, imported as code (so the
+    import contracts see it); a "module:function" string still overrides it, for workers."""
+    import grimp
+
+    import swarmscout.simulation
+    import swarmscout.sweeps.tasks as task
+    from swarmscout.errors import EngineError
+
+    assert task.resolve_engine(None) is swarmscout.simulation.simulate
+    assert grimp.build_graph("swarmscout").direct_import_exists(
+        importer="swarmscout.sweeps.tasks", imported="swarmscout.simulation")
+    named = task.resolve_engine("test_sweep:fake_simulate")  # this file, imported again by its name
+    assert (named.__module__, named.__name__) == ("test_sweep", "fake_simulate")
+    assert task.resolve_engine(fake_simulate) is fake_simulate
+    monkeypatch.setattr(task, "DEFAULT_ENGINE", "test_sweep:fake_simulate")
+    assert task.resolve_engine(None) is named
+    with pytest.raises(EngineError, match="`test_sweep:no_such_engine` cannot be loaded"):
+        task.resolve_engine("test_sweep:no_such_engine")

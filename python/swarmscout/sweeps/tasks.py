@@ -31,7 +31,9 @@ if TYPE_CHECKING:  # pragma: no cover
 
     from ..scenario import Scenario
 
-DEFAULT_ENGINE = "swarmscout.simulation:simulate"
+#: The engine of every task that names none, as ``"module:function"`` (for a worker to import);
+#: None: :func:`swarmscout.simulation.simulate`.
+DEFAULT_ENGINE: str | None = None
 METADATA_KEY = b"swarmscout"
 #: Version of the task file format (2: self-describing, with a checksum of the records).
 TASK_FORMAT = 2
@@ -112,16 +114,21 @@ class TaskOutput:
 
 
 def resolve_engine(engine: Callable[..., Any] | str | None) -> Callable[..., Any]:
-    """The simulate callable for ``engine`` (a callable, ``"module:function"`` or None)."""
+    """The simulate callable for ``engine``: a callable, ``"module:function"`` (imported where
+    the task runs), or None for :data:`DEFAULT_ENGINE`, by default swarmscout's ``simulate``."""
     if callable(engine):
         return engine
     spec = engine or DEFAULT_ENGINE
-    module, _, name = spec.partition(":")
     try:
+        if spec is None:
+            from ..simulation import simulate
+
+            return simulate
+        module, _, name = spec.partition(":")
         return getattr(importlib.import_module(module), name or "simulate")
     except (ImportError, AttributeError) as err:
         raise EngineError(
-            f"the simulation engine `{spec}` cannot be loaded: {err}",
+            f"the simulation engine `{spec or 'swarmscout.simulation:simulate'}` cannot be loaded: {err}",
             "build the Rust extension (cd <repo> && maturin develop --release) in the Python "
             "environment of every worker",
         ) from None
