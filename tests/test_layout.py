@@ -85,3 +85,36 @@ def test_no_test_or_script_imports_the_compiled_engine_directly():
     root = PACKAGE.parent.parent
     files = [*(root / "tests").glob("*.py"), *(root / "scripts").glob("*.py")]
     assert [str(p.relative_to(root)) for p in files if _imports_core(p)] == []
+
+
+def _package_modules() -> list[str]:
+    """Every Python module of the package, by its dotted name (the compiled engine, a .so, is
+    reached only through swarmscout.engine: see the tests above)."""
+    names = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        parts = path.relative_to(PACKAGE.parent).with_suffix("").parts
+        names.append(".".join(parts[:-1] if parts[-1] == "__init__" else parts))
+    return names
+
+
+def _layers_contract() -> dict:
+    import tomllib
+
+    config = tomllib.loads((PACKAGE.parent.parent / "pyproject.toml").read_text())
+    contracts = [c for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
+    assert len(contracts) == 1
+    return contracts[0]
+
+
+def test_every_module_of_the_package_is_in_a_layer():
+    contract = _layers_contract()
+    assert contract["containers"] == ["swarmscout"] and contract["exhaustive"] is True
+    layers = [{name.strip() for name in layer.replace(":", "|").split("|")} for layer in contract["layers"]]
+    declared = set().union(*layers)
+    modules = _package_modules()
+    assert "swarmscout.io" in modules and "swarmscout.cli.viz" in modules and "swarmscout.sweeps.backends.slurm" in modules
+    missing = [m for m in modules if m != "swarmscout" and m.split(".")[1] not in declared]
+    assert missing == [], f"modules in no layer of pyproject.toml's layers contract: {missing}"
+    # and no layer names a module that is gone
+    children = {m.split(".")[1] for m in modules if m != "swarmscout"}
+    assert declared == children
