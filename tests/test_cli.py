@@ -142,3 +142,70 @@ def test_version_option_of_the_installed_command():
 
     out = subprocess.run([sys.executable, "-m", "swarmscout.cli", "--version"], capture_output=True, text=True)
     assert (out.returncode, out.stdout) == (0, f"{__version__}\n")
+
+
+def test_every_command_is_a_function_of_its_module_registered_in_one_table():
+    import ast
+    from pathlib import Path
+
+    import typer
+
+    from swarmscout import cli
+
+    for c in cli.COMMANDS:
+        module = sys.modules[c.function.__module__]
+        assert module.__name__.startswith("swarmscout.cli."), c
+        assert c.function.__qualname__ == c.function.__name__ and getattr(module, c.function.__name__) is c.function, c
+    # the modules of the commands register nothing themselves
+    for path in sorted(Path(cli.__file__).parent.glob("*.py")):
+        if path.name in ("__init__.py", "__main__.py"):
+            continue
+        calls = [n.func.attr for n in ast.walk(ast.parse(path.read_text())) if isinstance(n, ast.Call)
+                 and isinstance(n.func, ast.Attribute)]
+        assert not {"command", "add_typer", "callback"} & set(calls), path.name
+    # what the command line has is the table: 11 commands, the 3 studies, the one renamed name
+    group = typer.main.get_command(cli.app)
+    top = {c.name for c in cli.COMMANDS if not c.group}
+    assert len(cli.COMMANDS) == 14 and set(group.commands) == top | {"study"} | set(cli.MOVED)
+    assert set(group.commands["study"].commands) == {"hybrid", "readings", "ns3"}
+
+
+def test_every_command_has_its_help(capsys):
+    from swarmscout.cli import COMMANDS
+
+    for c in COMMANDS:
+        path = [c.group, c.name] if c.group else [c.name]
+        code, out, err = run_cli(capsys, *path, "--help")
+        assert code == 0, (path, err)
+        assert f"{' '.join(path)} [OPTIONS]" in out, (path, out)
+    code, out, _ = run_cli(capsys, "--help")
+    assert code == 0 and "ns3-study" not in out and "study" in out
+
+
+@pytest.mark.parametrize("args", [["ns3-study", "--runs", "50", "--out", "results/my study"], ["ns3-study", "--help"]])
+def test_the_former_ns3_study_is_refused_with_its_new_name(args):
+    proc = subprocess.run([sys.executable, "-m", "swarmscout.cli", *args], capture_output=True, text=True)
+    assert proc.returncode == 2 and proc.stdout == ""
+    assert "`swarmscout ns3-study` is now `swarmscout study ns3`" in proc.stderr
+    assert f"swarmscout study ns3 {' '.join(args[1:])}" in proc.stderr.replace("'results/my study'", "results/my study")
+    assert "Traceback" not in proc.stderr
+
+
+def test_study_ns3_runs_the_ns3_study(capsys, tmp_path, monkeypatch):
+    import swarmscout.ns3.study as ns3_study
+
+    calls = []
+
+    def fake_study(out, runs, seed, first_run, jobs, say):
+        calls.append((out, runs, seed, first_run, jobs))
+        return pd.DataFrame({"planner": ["coverage"], "drones": [6], "comm_range": [500.0], "routing": ["olsr"],
+                             "detected": [3], "p_notify_engine": [1.0], "p_notify_ns3": [0.5],
+                             "delay_engine": [0.0], "delay_ns3": [1.5]})
+
+    monkeypatch.setattr(ns3_study, "run_study", fake_study)
+    monkeypatch.setattr(ns3_study, "write_figures", lambda summary, folder: [])
+    tmp_path.joinpath("o").mkdir()
+    code, out, err = run_cli(capsys, "study", "ns3", "--runs", "3", "--seed", "2", "--out", str(tmp_path / "o"))
+    assert code == 0, err
+    assert calls == [(tmp_path / "o", 3, 2, 0, None)]
+    assert "coverage" in out and len(pd.read_csv(tmp_path / "o" / "summary.csv")) == 1

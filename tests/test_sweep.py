@@ -453,17 +453,8 @@ def test_interrupted_write_leaves_no_task_file(tmp_path: Path, monkeypatch: pyte
 
 
 def _cli_app() -> Any:
-    import typer
+    from swarmscout.cli import app
 
-    from swarmscout.cli.sweep import register
-
-    app = typer.Typer()
-
-    @app.callback()
-    def main() -> None:
-        """swarmscout (test app)."""
-
-    register(app)
     return app
 
 

@@ -167,12 +167,10 @@ def test_ideal_coverage_is_eq1() -> None:
 @pytest.fixture
 def cli(monkeypatch, rec: Recording) -> typer.Typer:
     import swarmscout.recording
-    from swarmscout.cli.viz import register
+    from swarmscout.cli import app
 
     fake = lambda scenario, seed=0, run=0: synthetic_recording(n_drones=scenario.drones, seconds=30, seed=seed + run)
     monkeypatch.setattr(swarmscout.recording, "record", fake)
-    app = typer.Typer()
-    register(app)
     return app
 
 

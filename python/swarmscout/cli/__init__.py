@@ -2,16 +2,16 @@
 
 Data goes to stdout, messages and progress bars to stderr. Every error a user can cause is
 printed as one paragraph (`error: ...`, then `hint: ...`) with exit status 2, never a traceback.
+
+Each command is a function of its module (cli/run.py, cli/sweep.py, ...); :data:`COMMANDS`
+registers them all, here and nowhere else.
 """
 
 from __future__ import annotations
 
-import json
-import math
 import os
 import sys
-from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Callable, NamedTuple, Optional
 
 import typer
 
@@ -21,11 +21,9 @@ except ImportError:  # pragma: no cover - older typer on plain click
     from click import exceptions as _cx  # type: ignore[no-redef]
 
 from .._version import __version__
-from ..console import err_console, out_console
+from ..console import err_console
 from ..errors import Interrupted, SwarmscoutError, environment_error
-from ..scenario import Scenario, check_durations, load_scenario, make_scenario, parse_assignments
-from . import bench, reproduce, study, sweep, viz
-from . import ns3 as ns3_cli
+from . import bench, info, ns3, reproduce, run, study, sweep, viz
 
 app = typer.Typer(
     name="swarmscout",
@@ -36,37 +34,41 @@ app = typer.Typer(
     pretty_exceptions_enable=False,
     rich_markup_mode=None,
 )
+study_app = typer.Typer(help="Studies beyond the paper.", no_args_is_help=True)
 
-DEFAULT_TD = "300,1200,2400"
-
-
-def fields_help() -> str:
-    """Every scenario field with its default and description (for --help and `fields`)."""
-    lines = []
-    for name, info in Scenario.model_fields.items():
-        default = info.default
-        lines.append(f"  {name} (default {default!r}): {info.description}")
-    return "\n".join(lines)
+#: The command groups below `swarmscout` (`swarmscout study ...`), by name.
+GROUPS: dict[str, typer.Typer] = {"study": study_app}
 
 
-def parse_td(text: str) -> list[float]:
-    parts = [p for p in text.replace(" ", "").split(",") if p]
-    return check_durations(parts)
+class Command(NamedTuple):
+    """One command: ``swarmscout [GROUP] NAME``, run by ``function``."""
+
+    group: str  # "" for a command of `swarmscout` itself
+    name: str
+    function: Callable[..., Any]
+    settings: dict[str, Any] = {}  # more arguments of typer's command()
 
 
-def build_scenario(path: Optional[Path], sets: Optional[list[str]]) -> Scenario:
-    overrides = parse_assignments(sets)
-    if path is not None:
-        return load_scenario(path, **overrides)
-    return make_scenario({}, source="--set" if overrides else "defaults", **overrides)
+#: Every command of the CLI, in the order of `swarmscout --help`.
+COMMANDS: tuple[Command, ...] = (
+    Command("", "run", run.run, {"epilog": run.fields_epilog()}),
+    Command("", "fields", info.fields),
+    Command("", "planners", info.planners),
+    Command("", "version", info.version),
+    Command("", "sweep", sweep.sweep_command),
+    Command("", "animate", viz.animate),
+    Command("", "plot", viz.plot),
+    Command("", "reproduce", reproduce.reproduce_command),
+    Command("", "bench", bench.bench),
+    Command("", "export", ns3.export),
+    Command("", "ns3", ns3.ns3),
+    Command("study", "hybrid", study.hybrid),
+    Command("study", "readings", study.readings),
+    Command("study", "ns3", ns3.study),
+)
 
-
-SET_HELP = "Override a scenario field, FIELD=VALUE (repeatable); the names are those of the TOML file: see `swarmscout fields`."
-
-
-def _fields_epilog() -> str:
-    # \b keeps click from rewrapping the list
-    return "Scenario fields (TOML keys and --set names; lengths m, times s, speeds m/s):\n\n\b\n" + fields_help()
+#: Commands that were renamed: the old name is refused with the new one.
+MOVED: dict[str, str] = {"ns3-study": "study ns3"}
 
 
 def _print_version(value: bool) -> None:
@@ -84,103 +86,22 @@ def _options(
     pass
 
 
-@app.command(epilog=_fields_epilog())
-def run(
-    scenario: Optional[Path] = typer.Argument(None, help="Scenario TOML file; without it, the paper's default scenario."),
-    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-    runs: int = typer.Option(2000, "--runs", help="Monte Carlo runs (the paper uses 2000 per point)."),
-    seed: int = typer.Option(0, "--seed", help="Random seed (integer >= 0); run k uses the stream of (seed, k)."),
-    td: str = typer.Option(DEFAULT_TD, "--td", help="Target durations t_d in seconds, comma-separated."),
-    as_json: bool = typer.Option(False, "--json", help="Print one JSON object instead of the table."),
-    out: Optional[Path] = typer.Option(None, "--out", help="Also write the per-run records (.parquet or .csv)."),
-    threads: Optional[int] = typer.Option(None, "--threads", help="Worker threads (default: all cores)."),
-    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
-) -> None:
-    """Run Monte Carlo runs of one scenario and print the metrics per target duration."""
-    from ..metrics import metrics_to_json, summary_rows
-    from ..scenario import check_runs, check_seed
+def _moved(ctx: typer.Context) -> None:
+    """A renamed command: name the new one, with the arguments given."""
+    import shlex
 
-    runs = check_runs(runs)
-    seed = check_seed(seed)
-    durations = parse_td(td)
-    if out is not None and out.suffix.lower() not in (".parquet", ".csv"):
-        raise SwarmscoutError(f"--out: `{out}` has an unknown extension", "use a .parquet or .csv file name")
-    sc = build_scenario(scenario, set_)
-    kwargs = dict(threads=threads, progress=not quiet and not as_json, target_durations=durations)
-    if out is not None:  # a table to write: pandas
-        from ..io import write_records
-        from ..simulation import simulate
-
-        records = simulate(sc, runs, seed, **kwargs)
-        write_records(records, out, scenario=sc, seed=seed)
-    else:  # numpy arrays only: pandas is not imported, and the command starts quicker
-        from ..simulation import simulate_arrays
-
-        records = simulate_arrays(sc, runs, seed, **kwargs)
-    summary = summary_rows(records, durations)
-    if as_json:
-        doc = {
-            "scenario": sc.model_dump(),
-            "runs": runs,
-            "seed": seed,
-            "metrics": metrics_to_json(summary),
-        }
-        print(json.dumps(doc, indent=2, allow_nan=False))
-        return
-    print_summary(summary, title=f"{sc.planner}, {sc.drones} drones, r_c = {sc.comm_range:g} m, {runs} runs, seed {seed}")
-    if out is not None:
-        err_console().print(f"records written to {out}")
+    old = ctx.info_name or ""
+    new = f"swarmscout {MOVED[old]}"
+    raise SwarmscoutError(f"`swarmscout {old}` is now `{new}`", f"run `{shlex.join([*new.split(), *ctx.args])}`")
 
 
-def _fmt(v: float, lo: float, hi: float, prob: bool) -> str:
-    if not math.isfinite(v):
-        return "-"
-    if prob:
-        return f"{v:.3f} [{lo:.3f}, {hi:.3f}]"
-    return f"{v:.1f} [{lo:.1f}, {hi:.1f}]"
-
-
-def print_summary(summary: Any, title: str) -> None:
-    from rich.table import Table
-
-    from ..metrics import METRICS, summary_iter
-
-    rows = list(summary_iter(summary))
-    units = {m: "" if m.startswith("p_") else " (s)" for m in METRICS}
-    table = Table(title=title, title_justify="left")
-    table.add_column("metric [95% interval]")
-    for row in rows:
-        table.add_column(f"t_d = {row['t_d']:g} s", justify="right")
-    for m in METRICS:
-        cells = [_fmt(r[m], r[f"{m}_lo"], r[f"{m}_hi"], m.startswith("p_")) for r in rows]
-        table.add_row(m + units[m], *cells)
-    out_console().print(table)
-
-
-@app.command()
-def fields() -> None:
-    """List every scenario field: TOML key / --set name, default, unit and meaning."""
-    print(fields_help())
-
-
-@app.command()
-def planners() -> None:
-    """List the planners built into the engine."""
-    from ..engine import planners as engine_planners
-
-    for name in engine_planners():
-        print(name)
-
-
-@app.command()
-def version() -> None:
-    """Print the swarmscout version."""
-    print(__version__)
-
-
-for _feature in (sweep, viz, reproduce, bench, study):  # each module adds its commands
-    _feature.register(app)
-ns3_cli.register(app)
+for _command in COMMANDS:
+    (GROUPS[_command.group] if _command.group else app).command(_command.name, **_command.settings)(_command.function)
+for _group, _typer in GROUPS.items():
+    app.add_typer(_typer, name=_group)
+for _old in MOVED:
+    app.command(_old, hidden=True, add_help_option=False,
+                context_settings={"allow_extra_args": True, "ignore_unknown_options": True})(_moved)
 
 
 def _print_error(message: str) -> None:

@@ -34,60 +34,58 @@ def _check_planners(text: Optional[str], plist: tuple[str, ...], reference_budge
         raise SwarmscoutError(f"--reference-budget: `{reference_budget}` is not allowed", "a finite number of seconds >= 0")
 
 
-def register(app: typer.Typer) -> None:
-    @app.command()
-    def bench(
-        drones: str = typer.Option("6,26,100,1000", help="Team sizes for runs per second (paper's area, r_c = 1000 m)."),
-        runs: int = typer.Option(2000, help="Runs per measurement (a tenth above 100 drones)."),
-        repeats: int = typer.Option(3, help="Repeats per point; the median and the min-max are shown."),
-        reference_budget: float = typer.Option(15.0, help="Seconds of numpy-reference runs per point (0: skip)."),
-        scaling: str = typer.Option("10,100,1000,10000", help="Team sizes for the cost-per-drone scaling (constant density)."),
-        reproduce: bool = typer.Option(True, help="Also time `swarmscout reproduce --quick`."),
-        as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
-        planners: Optional[str] = typer.Option("coverage,connectivity", help="Planners to measure."),
-        plot: Optional[str] = typer.Option(None, help="Also measure growth with runs and mission time, and plot to this PNG."),
-    ) -> None:
-        """Measure the engine: runs/s per planner and team size, against the numpy reference."""
-        from rich.table import Table
+def bench(
+    drones: str = typer.Option("6,26,100,1000", help="Team sizes for runs per second (paper's area, r_c = 1000 m)."),
+    runs: int = typer.Option(2000, help="Runs per measurement (a tenth above 100 drones)."),
+    repeats: int = typer.Option(3, help="Repeats per point; the median and the min-max are shown."),
+    reference_budget: float = typer.Option(15.0, help="Seconds of numpy-reference runs per point (0: skip)."),
+    scaling: str = typer.Option("10,100,1000,10000", help="Team sizes for the cost-per-drone scaling (constant density)."),
+    reproduce: bool = typer.Option(True, help="Also time `swarmscout reproduce --quick`."),
+    as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
+    planners: Optional[str] = typer.Option("coverage,connectivity", help="Planners to measure."),
+    plot: Optional[str] = typer.Option(None, help="Also measure growth with runs and mission time, and plot to this PNG."),
+) -> None:
+    """Measure the engine: runs/s per planner and team size, against the numpy reference."""
+    from rich.table import Table
 
-        from ..bench import run_bench
+    from ..bench import run_bench
 
-        if runs < 1 or repeats < 1:
-            raise SwarmscoutError(f"runs `{runs}` and repeats `{repeats}` must be >= 1")
-        plist = tuple(p.strip() for p in (planners or "").split(",") if p.strip())
-        _check_planners(planners, plist, reference_budget)
-        err = err_console()
-        res = run_bench(
-            drones=_ints(drones, "--drones"), planners=plist, runs=runs, repeats=repeats,
-            reference_budget=reference_budget, scaling=_ints(scaling, "--scaling") if scaling else (),
-            reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"), with_growth=plot is not None,
-        )
-        if plot:
-            from ..bench import plot as draw
+    if runs < 1 or repeats < 1:
+        raise SwarmscoutError(f"runs `{runs}` and repeats `{repeats}` must be >= 1")
+    plist = tuple(p.strip() for p in (planners or "").split(",") if p.strip())
+    _check_planners(planners, plist, reference_budget)
+    err = err_console()
+    res = run_bench(
+        drones=_ints(drones, "--drones"), planners=plist, runs=runs, repeats=repeats,
+        reference_budget=reference_budget, scaling=_ints(scaling, "--scaling") if scaling else (),
+        reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"), with_growth=plot is not None,
+    )
+    if plot:
+        from ..bench import plot as draw
 
-            draw(res, plot)
-            err.print(f"plot written to {plot}")
-        if as_json:
-            print(json.dumps(res, indent=2, default=lambda x: None if isinstance(x, float) and math.isnan(x) else x))
-            return
-        out = out_console()
-        m = res["machine"]
-        out.print(f"machine: {m.get('cpu', '?')}, {m['cores']} cores, Python {m['python']}")
-        t = Table(title="runs per second (wall, all cores): median (min to max)", title_justify="left")
-        for col in ("planner", "drones", "runs", "engine runs/s", "reference runs/s", "speed-up"):
-            t.add_column(col, justify="right")
-        for r in res["rates"]:
-            t.add_row(r["planner"], str(r["drones"]), str(r["runs"]),
-                      f"{r['median']:.0f} ({r['min']:.0f} to {r['max']:.0f})",
-                      f"{r['reference']:.2f} ({r['reference_runs']} runs)" if r["reference_runs"] else "-",
-                      f"{r['speedup']:.0f}x" if r["reference_runs"] else "-")
-        out.print(t)
-        if res["scaling"]:
-            s = Table(title="cost per drone per increment, constant density, 1 thread", title_justify="left")
-            for col in ("planner", "drones", "area side (m)", "ns / drone / increment"):
-                s.add_column(col, justify="right")
-            for r in res["scaling"]:
-                s.add_row(r["planner"], str(r["drones"]), f"{r['area_side']:.0f}", f"{r['ns_per_drone_increment']:.1f}")
-            out.print(s)
-        q = res["reproduce_quick_s"]
-        out.print(f"reproduce --quick: {q:.1f} s" if q else "reproduce --quick: not available")
+        draw(res, plot)
+        err.print(f"plot written to {plot}")
+    if as_json:
+        print(json.dumps(res, indent=2, default=lambda x: None if isinstance(x, float) and math.isnan(x) else x))
+        return
+    out = out_console()
+    m = res["machine"]
+    out.print(f"machine: {m.get('cpu', '?')}, {m['cores']} cores, Python {m['python']}")
+    t = Table(title="runs per second (wall, all cores): median (min to max)", title_justify="left")
+    for col in ("planner", "drones", "runs", "engine runs/s", "reference runs/s", "speed-up"):
+        t.add_column(col, justify="right")
+    for r in res["rates"]:
+        t.add_row(r["planner"], str(r["drones"]), str(r["runs"]),
+                  f"{r['median']:.0f} ({r['min']:.0f} to {r['max']:.0f})",
+                  f"{r['reference']:.2f} ({r['reference_runs']} runs)" if r["reference_runs"] else "-",
+                  f"{r['speedup']:.0f}x" if r["reference_runs"] else "-")
+    out.print(t)
+    if res["scaling"]:
+        s = Table(title="cost per drone per increment, constant density, 1 thread", title_justify="left")
+        for col in ("planner", "drones", "area side (m)", "ns / drone / increment"):
+            s.add_column(col, justify="right")
+        for r in res["scaling"]:
+            s.add_row(r["planner"], str(r["drones"]), f"{r['area_side']:.0f}", f"{r['ns_per_drone_increment']:.1f}")
+        out.print(s)
+    q = res["reproduce_quick_s"]
+    out.print(f"reproduce --quick: {q:.1f} s" if q else "reproduce --quick: not available")

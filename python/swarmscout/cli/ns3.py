@@ -1,5 +1,5 @@
 """`swarmscout export` (a run's mobility and events for network simulators), `swarmscout ns3`
-(runs replayed in ns-3) and `swarmscout ns3-study` (the disc model against ns-3's routing)."""
+(runs replayed in ns-3) and `swarmscout study ns3` (the disc model against ns-3's routing)."""
 
 from __future__ import annotations
 
@@ -12,120 +12,107 @@ import typer
 from ..console import err_console, out_console
 from ..errors import SwarmscoutError
 from ..scenario import check_runs, check_seed
+from .run import build_scenario
 
 SET_HELP = "Override a scenario field, FIELD=VALUE (repeatable); see `swarmscout fields`."
 
 
-def _scenario(path: Optional[Path], sets: Optional[list[str]]):
-    from . import build_scenario
+def export(
+    scenario: Optional[Path] = typer.Argument(None, help="Scenario TOML file; without it, the paper's default scenario."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
+    seed: int = typer.Option(0, "--seed", help="Random seed."),
+    run: int = typer.Option(0, "--run", help="Which run of the seed (0, 1, ...)."),
+    fmt: str = typer.Option("ns2", "--format", help="ns2 (setdest trace), bonnmotion (movements) or csv."),
+    out: Path = typer.Option(..., "-o", "--out", help="Mobility file to write."),
+    events: Optional[Path] = typer.Option(
+        None, "--events", help="Events file (JSON) to write; default: the mobility file's name + .events.json."),
+    recording: Optional[Path] = typer.Option(
+        None, "--recording", help="Export this recording (.npz, from --save-recording) instead of running the scenario."),
+    target_duration: Optional[float] = typer.Option(
+        None, "--target-duration", help="t_d (s), needed with target_start = \"uniform\"."),
+) -> None:
+    """Write one run's mobility (exact waypoints: node i = drone i, the base station last) and its events."""
+    from ..ns3.mobility import FORMATS, write_events, write_mobility
+    from ..recording import Recording, record
 
-    return build_scenario(path, sets)
-
-
-def register(app: typer.Typer) -> None:
-    register_study(app)
-
-    @app.command("export")
-    def export(
-        scenario: Optional[Path] = typer.Argument(None, help="Scenario TOML file; without it, the paper's default scenario."),
-        set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-        seed: int = typer.Option(0, "--seed", help="Random seed."),
-        run: int = typer.Option(0, "--run", help="Which run of the seed (0, 1, ...)."),
-        fmt: str = typer.Option("ns2", "--format", help="ns2 (setdest trace), bonnmotion (movements) or csv."),
-        out: Path = typer.Option(..., "-o", "--out", help="Mobility file to write."),
-        events: Optional[Path] = typer.Option(
-            None, "--events", help="Events file (JSON) to write; default: the mobility file's name + .events.json."),
-        recording: Optional[Path] = typer.Option(
-            None, "--recording", help="Export this recording (.npz, from --save-recording) instead of running the scenario."),
-        target_duration: Optional[float] = typer.Option(
-            None, "--target-duration", help="t_d (s), needed with target_start = \"uniform\"."),
-    ) -> None:
-        """Write one run's mobility (exact waypoints: node i = drone i, the base station last) and its events."""
-        from ..ns3.mobility import FORMATS, write_events, write_mobility
-        from ..recording import Recording, record
-
-        if fmt not in FORMATS:
-            raise SwarmscoutError(f"--format: `{fmt}` is not a mobility format", f"choose one of {', '.join(FORMATS)}")
-        seed = check_seed(seed)
-        if isinstance(run, bool) or run < 0:
-            raise SwarmscoutError(f"--run: `{run}` is not a run", "runs are numbered 0, 1, 2, ...")
-        if recording is not None:
-            if scenario is not None or set_:
-                raise SwarmscoutError("--recording: a recording carries its scenario", "drop the SCENARIO argument and --set")
-            rec = Recording.load(recording)
-            if rec.run != run or rec.seed != seed:
-                raise SwarmscoutError(
-                    f"--run {run} --seed {seed}: `{recording}` holds run {rec.run} of seed {rec.seed} only",
-                    f"pass --seed {rec.seed} --run {rec.run}, or export from the scenario")
-        else:
-            rec = record(_scenario(scenario, set_), seed=seed, run=run, target_duration=target_duration)
-        ev = events or out.with_name(out.name + ".events.json")
-        write_mobility(rec, out, fmt)
-        write_events(rec, ev)
-        err_console().print(f"mobility ({fmt}): {out}\nevents: {ev}")
-
-    @app.command("ns3")
-    def ns3(
-        scenario: Optional[Path] = typer.Argument(None, help="Scenario TOML file; without it, the paper's default scenario."),
-        set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
-        runs: int = typer.Option(20, "--runs", help="Runs to replay."),
-        seed: int = typer.Option(0, "--seed", help="Random seed of the missions."),
-        first_run: int = typer.Option(0, "--first-run", help="Index of the first run."),
-        td: float = typer.Option(2400.0, "--td", help="Target duration t_d (s): delivered means by t_0 + t_d."),
-        routing: str = typer.Option("olsr", "--routing", help="olsr, aodv or dsdv."),
-        standard: str = typer.Option("80211a", "--wifi-standard", help="80211a, 80211b, 80211g or 80211n (lowest rate)."),
-        channel: str = typer.Option("disc", "--channel", help="disc (exactly r_c and r_bs) or log-distance."),
-        retry: str = typer.Option("interval", "--retry", help="interval (every --interval s), once, or backoff (doubling)."),
-        interval: Optional[float] = typer.Option(None, "--interval", help="Retry interval (s); default: the decision period t_s."),
-        senders: str = typer.Option("knowers", "--senders", help="knowers (every drone that senses the target) or detector."),
-        warmup: float = typer.Option(60.0, "--warmup", help="Routing warm-up simulated before the detection (s)."),
-        window: str = typer.Option("detection", "--window", help="Simulate from --warmup s before the detection, or before "
-                                   "the disc graph's first route from a knowing drone (route; disc channel only)."),
-        rng_run: int = typer.Option(1, "--rng-run", help="ns-3 RngRun of the first run (run k: this + k)."),
-        jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
-        out: Path = typer.Option(..., "--out", help="Folder for runs.parquet."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
-    ) -> None:
-        """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
-        from rich.progress import Progress
-
-        from ..ns3.replay import ReplayOptions, replay_runs, write_table
-        from ..ns3.summary import summarize
-
-        runs = check_runs(runs)
-        seed = check_seed(seed)
-        opts = ReplayOptions(routing=routing, standard=standard, channel=channel, retry=retry,  # type: ignore[arg-type]
-                             interval=interval, senders=senders, warmup=warmup, rng_run=rng_run,
-                             window=window).check()  # type: ignore[arg-type]
-        sc = _scenario(scenario, set_)
-        with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
-            task = bar.add_task(f"ns-3 {routing}", total=runs)
-            df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
-                             progress=lambda k: bar.advance(task, k))
-        path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
-        s = summarize(df)
-        out_console().print(s.to_string(index=False))
-        err_console().print(f"runs: {path}")
+    if fmt not in FORMATS:
+        raise SwarmscoutError(f"--format: `{fmt}` is not a mobility format", f"choose one of {', '.join(FORMATS)}")
+    seed = check_seed(seed)
+    if isinstance(run, bool) or run < 0:
+        raise SwarmscoutError(f"--run: `{run}` is not a run", "runs are numbered 0, 1, 2, ...")
+    if recording is not None:
+        if scenario is not None or set_:
+            raise SwarmscoutError("--recording: a recording carries its scenario", "drop the SCENARIO argument and --set")
+        rec = Recording.load(recording)
+        if rec.run != run or rec.seed != seed:
+            raise SwarmscoutError(
+                f"--run {run} --seed {seed}: `{recording}` holds run {rec.run} of seed {rec.seed} only",
+                f"pass --seed {rec.seed} --run {rec.run}, or export from the scenario")
+    else:
+        rec = record(build_scenario(scenario, set_), seed=seed, run=run, target_duration=target_duration)
+    ev = events or out.with_name(out.name + ".events.json")
+    write_mobility(rec, out, fmt)
+    write_events(rec, ev)
+    err_console().print(f"mobility ({fmt}): {out}\nevents: {ev}")
 
 
+def ns3(
+    scenario: Optional[Path] = typer.Argument(None, help="Scenario TOML file; without it, the paper's default scenario."),
+    set_: Optional[list[str]] = typer.Option(None, "--set", help=SET_HELP),
+    runs: int = typer.Option(20, "--runs", help="Runs to replay."),
+    seed: int = typer.Option(0, "--seed", help="Random seed of the missions."),
+    first_run: int = typer.Option(0, "--first-run", help="Index of the first run."),
+    td: float = typer.Option(2400.0, "--td", help="Target duration t_d (s): delivered means by t_0 + t_d."),
+    routing: str = typer.Option("olsr", "--routing", help="olsr, aodv or dsdv."),
+    standard: str = typer.Option("80211a", "--wifi-standard", help="80211a, 80211b, 80211g or 80211n (lowest rate)."),
+    channel: str = typer.Option("disc", "--channel", help="disc (exactly r_c and r_bs) or log-distance."),
+    retry: str = typer.Option("interval", "--retry", help="interval (every --interval s), once, or backoff (doubling)."),
+    interval: Optional[float] = typer.Option(None, "--interval", help="Retry interval (s); default: the decision period t_s."),
+    senders: str = typer.Option("knowers", "--senders", help="knowers (every drone that senses the target) or detector."),
+    warmup: float = typer.Option(60.0, "--warmup", help="Routing warm-up simulated before the detection (s)."),
+    window: str = typer.Option("detection", "--window", help="Simulate from --warmup s before the detection, or before "
+                               "the disc graph's first route from a knowing drone (route; disc channel only)."),
+    rng_run: int = typer.Option(1, "--rng-run", help="ns-3 RngRun of the first run (run k: this + k)."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
+    out: Path = typer.Option(..., "--out", help="Folder for runs.parquet."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+) -> None:
+    """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
+    from rich.progress import Progress
+
+    from ..ns3.replay import ReplayOptions, replay_runs, write_table
+    from ..ns3.summary import summarize
+
+    runs = check_runs(runs)
+    seed = check_seed(seed)
+    opts = ReplayOptions(routing=routing, standard=standard, channel=channel, retry=retry,  # type: ignore[arg-type]
+                         interval=interval, senders=senders, warmup=warmup, rng_run=rng_run,
+                         window=window).check()  # type: ignore[arg-type]
+    sc = build_scenario(scenario, set_)
+    with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
+        task = bar.add_task(f"ns-3 {routing}", total=runs)
+        df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
+                         progress=lambda k: bar.advance(task, k))
+    path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
+    s = summarize(df)
+    out_console().print(s.to_string(index=False))
+    err_console().print(f"runs: {path}")
 
 
-def register_study(app: typer.Typer) -> None:
-    @app.command("ns3-study")
-    def ns3_study(
-        runs: int = typer.Option(200, "--runs", help="Runs per point in this chunk."),
-        first_run: int = typer.Option(0, "--first-run", help="First run of this chunk (add chunks to extend a study)."),
-        seed: int = typer.Option(1, "--seed", help="Seed shared by every point."),
-        jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
-        out: Path = typer.Option(Path("results/ns3-study"), "--out", help="Results folder (resumable)."),
-    ) -> None:
-        """Coverage vs connectivity (6/15/26 drones, r_c 500/1000 m, t_d 2400 s): disc model against ns-3 OLSR and AODV."""
-        from ..ns3.study import run_study, write_figures
+def study(
+    runs: int = typer.Option(200, "--runs", help="Runs per point in this chunk."),
+    first_run: int = typer.Option(0, "--first-run", help="First run of this chunk (add chunks to extend a study)."),
+    seed: int = typer.Option(1, "--seed", help="Seed shared by every point."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
+    out: Path = typer.Option(Path("results/ns3-study"), "--out", help="Results folder (resumable)."),
+) -> None:
+    """Coverage vs connectivity (6/15/26 drones, r_c 500/1000 m, t_d 2400 s): disc model against ns-3 OLSR and AODV."""
+    from ..ns3.study import run_study, write_figures
 
-        summary = run_study(out, check_runs(runs), check_seed(seed), check_seed(first_run), jobs,
-                            say=lambda s: err_console().print(s, highlight=False))
-        summary.to_csv(out / "summary.csv", index=False)
-        for p in write_figures(summary, out / "figures"):
-            err_console().print(f"figure: {p}")
-        out_console().print(summary[["planner", "drones", "comm_range", "routing", "detected", "p_notify_engine",
-                                     "p_notify_ns3", "delay_engine", "delay_ns3"]].to_string(index=False))
+    summary = run_study(out, check_runs(runs), check_seed(seed), check_seed(first_run), jobs,
+                        say=lambda s: err_console().print(s, highlight=False))
+    summary.to_csv(out / "summary.csv", index=False)
+    for p in write_figures(summary, out / "figures"):
+        err_console().print(f"figure: {p}")
+    out_console().print(summary[["planner", "drones", "comm_range", "routing", "detected", "p_notify_engine",
+                                 "p_notify_ns3", "delay_engine", "delay_ns3"]].to_string(index=False))

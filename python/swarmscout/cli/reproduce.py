@@ -112,7 +112,3 @@ def _print_result(res: Any, wall: float) -> None:
             print(f"       - {k.statement}: {k.verdict}. {k.reason}")
     print(f"done in {wall:.1f} s")
 
-
-def register(app: typer.Typer) -> None:
-    """Add the ``reproduce`` command to the swarmscout CLI."""
-    app.command("reproduce")(reproduce_command)

@@ -44,80 +44,76 @@ def summary_table(aggregate: "pd.DataFrame", varied: list[str], max_rows: int = 
     return table
 
 
-def register(app: typer.Typer) -> None:
-    """Add the ``sweep`` command to the swarmscout CLI."""
+def sweep_command(
+    sweep_file: Path = typer.Argument(..., help="Sweep TOML file: [sweep] settings and a [scenario] with lists."),
+    runs: Optional[int] = typer.Option(None, "--runs", help="Runs per point (overrides the file)."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed, the same for every point (overrides the file)."),
+    out: Optional[Path] = typer.Option(
+        None, "--out", help="Results folder (resumable: rerun the same command to continue)."
+    ),
+    backend: str = typer.Option("local", "--backend", help="Where tasks run: local, dask, slurm (SLURM jobs via dask-jobqueue) or ray."),
+    workers: Optional[int] = typer.Option(
+        None, "--workers", help="Local threads (local) or local worker processes (dask)."
+    ),
+    scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Existing Dask scheduler, tcp://HOST:PORT."),
+    address: Optional[str] = typer.Option(None, "--address", help="Existing Ray cluster (auto or ray://HOST:PORT)."),
+    task_runs: Optional[int] = typer.Option(None, "--task-runs", help="Runs per task (default 250)."),
+    quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or messages on stderr."),
+    jobs: Optional[int] = typer.Option(None, "--jobs", help="slurm: batch jobs of Dask workers (default 1)."),
+    cores: Optional[int] = typer.Option(
+        None, "--cores", help="slurm: cores per job, one single-threaded worker each (default 1)."
+    ),
+    memory: Optional[str] = typer.Option(None, "--memory", help="slurm: memory per job, e.g. 4GB (default 2GB)."),
+    walltime: Optional[str] = typer.Option(None, "--walltime", help="slurm: time limit per job, HH:MM:SS."),
+    partition: Optional[str] = typer.Option(None, "--partition", help="slurm: partition (queue) to submit to."),
+    account: Optional[str] = typer.Option(None, "--account", help="slurm: account to charge."),
+    job_extra: Optional[list[str]] = typer.Option(
+        None, "--job-extra", help="slurm: another #SBATCH option, e.g. --job-extra=--qos=short (repeatable)."
+    ),
+    setup: Optional[list[str]] = typer.Option(
+        None, "--setup", help="slurm: shell line run in each job before the workers, e.g. "
+        "'source ~/venv/bin/activate' (repeatable)."
+    ),
+    python: Optional[str] = typer.Option(None, "--python", help="slurm: the nodes' Python (default: this one)."),
+    interface: Optional[str] = typer.Option(None, "--interface", help="slurm: network interface, e.g. ib0."),
+    log_directory: Optional[str] = typer.Option(None, "--log-directory", help="slurm: folder for the job logs."),
+) -> None:
+    """Run every combination of a sweep; write per-run and aggregate tables to --out."""
+    from rich.console import Console
 
-    @app.command("sweep")
-    def sweep_command(
-        sweep_file: Path = typer.Argument(..., help="Sweep TOML file: [sweep] settings and a [scenario] with lists."),
-        runs: Optional[int] = typer.Option(None, "--runs", help="Runs per point (overrides the file)."),
-        seed: Optional[int] = typer.Option(None, "--seed", help="Seed, the same for every point (overrides the file)."),
-        out: Optional[Path] = typer.Option(
-            None, "--out", help="Results folder (resumable: rerun the same command to continue)."
-        ),
-        backend: str = typer.Option("local", "--backend", help="Where tasks run: local, dask, slurm (SLURM jobs via dask-jobqueue) or ray."),
-        workers: Optional[int] = typer.Option(
-            None, "--workers", help="Local threads (local) or local worker processes (dask)."
-        ),
-        scheduler: Optional[str] = typer.Option(None, "--scheduler", help="Existing Dask scheduler, tcp://HOST:PORT."),
-        address: Optional[str] = typer.Option(None, "--address", help="Existing Ray cluster (auto or ray://HOST:PORT)."),
-        task_runs: Optional[int] = typer.Option(None, "--task-runs", help="Runs per task (default 250)."),
-        quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar or messages on stderr."),
-        jobs: Optional[int] = typer.Option(None, "--jobs", help="slurm: batch jobs of Dask workers (default 1)."),
-        cores: Optional[int] = typer.Option(
-            None, "--cores", help="slurm: cores per job, one single-threaded worker each (default 1)."
-        ),
-        memory: Optional[str] = typer.Option(None, "--memory", help="slurm: memory per job, e.g. 4GB (default 2GB)."),
-        walltime: Optional[str] = typer.Option(None, "--walltime", help="slurm: time limit per job, HH:MM:SS."),
-        partition: Optional[str] = typer.Option(None, "--partition", help="slurm: partition (queue) to submit to."),
-        account: Optional[str] = typer.Option(None, "--account", help="slurm: account to charge."),
-        job_extra: Optional[list[str]] = typer.Option(
-            None, "--job-extra", help="slurm: another #SBATCH option, e.g. --job-extra=--qos=short (repeatable)."
-        ),
-        setup: Optional[list[str]] = typer.Option(
-            None, "--setup", help="slurm: shell line run in each job before the workers, e.g. "
-            "'source ~/venv/bin/activate' (repeatable)."
-        ),
-        python: Optional[str] = typer.Option(None, "--python", help="slurm: the nodes' Python (default: this one)."),
-        interface: Optional[str] = typer.Option(None, "--interface", help="slurm: network interface, e.g. ib0."),
-        log_directory: Optional[str] = typer.Option(None, "--log-directory", help="slurm: folder for the job logs."),
-    ) -> None:
-        """Run every combination of a sweep; write per-run and aggregate tables to --out."""
-        from rich.console import Console
+    from ..sweeps import BACKENDS, sweep
 
-        from ..sweeps import BACKENDS, sweep
-
-        if backend not in BACKENDS:
-            raise SwarmscoutError(f"--backend `{backend}` is unknown", "use " + ", ".join(BACKENDS))
-        slurm = {"jobs": jobs, "cores": cores, "memory": memory, "walltime": walltime, "partition": partition,
-                 "account": account, "job_extra": job_extra, "setup": setup, "python": python,
-                 "interface": interface, "log_directory": log_directory}
-        slurm = {k: v for k, v in slurm.items() if v is not None}
-        if slurm and backend != "slurm":
-            names = ", ".join("--" + k.replace("_", "-") for k in slurm)
-            raise SwarmscoutError(f"{names}: options of the slurm backend, not of `{backend}`", "add --backend slurm")
-        res = sweep(
-            sweep_file,
-            runs=runs,
-            seed=seed,
-            out=out,
-            backend=backend,
-            task_runs=task_runs,
-            workers=workers,
-            scheduler=scheduler,
-            address=address,
-            progress=not quiet,
-            backend_options=slurm,
+    if backend not in BACKENDS:
+        raise SwarmscoutError(f"--backend `{backend}` is unknown", "use " + ", ".join(BACKENDS))
+    slurm = {"jobs": jobs, "cores": cores, "memory": memory, "walltime": walltime, "partition": partition,
+             "account": account, "job_extra": job_extra, "setup": setup, "python": python,
+             "interface": interface, "log_directory": log_directory}
+    slurm = {k: v for k, v in slurm.items() if v is not None}
+    if slurm and backend != "slurm":
+        names = ", ".join("--" + k.replace("_", "-") for k in slurm)
+        raise SwarmscoutError(f"{names}: options of the slurm backend, not of `{backend}`", "add --backend slurm")
+    res = sweep(
+        sweep_file,
+        runs=runs,
+        seed=seed,
+        out=out,
+        backend=backend,
+        task_runs=task_runs,
+        workers=workers,
+        scheduler=scheduler,
+        address=address,
+        progress=not quiet,
+        backend_options=slurm,
+    )
+    console = Console(file=sys.stdout, width=160)
+    if len(res.aggregate):
+        console.print(summary_table(res.aggregate, res.sweep.varied))
+        if len(res.aggregate) > MAX_ROWS:
+            console.print(f"... {len(res.aggregate) - MAX_ROWS} more rows" + (f" in {out}/aggregate.csv" if out else ""))
+    if not quiet:
+        where = f"; tables in {out}/ (runs.parquet, aggregate.parquet, aggregate.csv)" if out else ""
+        print(
+            f"{len(res.sweep.points)} points x {res.sweep.runs} runs: {res.tasks_run} tasks run, "
+            f"{res.tasks_skipped} resumed{where}",
+            file=sys.stderr,
         )
-        console = Console(file=sys.stdout, width=160)
-        if len(res.aggregate):
-            console.print(summary_table(res.aggregate, res.sweep.varied))
-            if len(res.aggregate) > MAX_ROWS:
-                console.print(f"... {len(res.aggregate) - MAX_ROWS} more rows" + (f" in {out}/aggregate.csv" if out else ""))
-        if not quiet:
-            where = f"; tables in {out}/ (runs.parquet, aggregate.parquet, aggregate.csv)" if out else ""
-            print(
-                f"{len(res.sweep.points)} points x {res.sweep.runs} runs: {res.tasks_run} tasks run, "
-                f"{res.tasks_skipped} resumed{where}",
-                file=sys.stderr,
-            )

@@ -1,4 +1,4 @@
-"""CLI commands `swarmscout animate` and `swarmscout plot` (registered by swarmscout.cli)."""
+"""`swarmscout animate` and `swarmscout plot`: one mission animated, diagnostic plots."""
 
 from __future__ import annotations
 
@@ -87,6 +87,7 @@ def animate(
     animate_recording(rec, output, fps=fps, max_frames=max_frames, trail=trail, dpi=dpi)
     _say(f"wrote {output}")
 
+
 def plot(
     kind: Annotated[str, typer.Argument(help="coverage | routes | cdf | missed")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Image file (.png, .pdf, .svg).")] = Path("plot.png"),
@@ -133,9 +134,3 @@ def plot(
             side = _scenario(scenario, set_).area_side if (scenario or set_) else Scenario().area_side
             dg.missed_heatmap(df, td=2400.0 if td is None else td, area_side=side, path=output)
     _say(f"wrote {output}")
-
-
-def register(app: typer.Typer) -> None:
-    """Add `animate` and `plot` to the swarmscout CLI."""
-    app.command()(animate)
-    app.command()(plot)

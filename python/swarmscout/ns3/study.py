@@ -1,6 +1,6 @@
 """The disc model against ns-3: the paper's coverage and connectivity planners, 6/15/26 drones,
 r_c 500/1000 m, t_d 2400 s, each run's notification in the engine and its delivery in ns-3
-with OLSR and with AODV (``swarmscout ns3-study``).
+with OLSR and with AODV (``swarmscout study ns3``).
 
 Runs are done in chunks (``first_run``, ``runs``), one Parquet file per point, routing and
 chunk under ``out/runs/``, so a study can be extended (more runs) or resumed; the summary and
@@ -39,7 +39,7 @@ def run_study(out: Path, runs: int, seed: int = 1, first_run: int = 0, jobs: int
     for planner in planners:
         for n in drones:
             for rc in comm_ranges:
-                sc = make_scenario({"planner": planner, "drones": n, "comm_range": rc}, source="ns3-study")
+                sc = make_scenario({"planner": planner, "drones": n, "comm_range": rc}, source="study ns3")
                 for routing in routings:
                     path = _chunk_path(out, planner, n, rc, routing, first_run, runs)
                     if path.exists():
@@ -144,7 +144,7 @@ def explain(runs: pd.DataFrame, late: float = 10.0) -> pd.DataFrame:
                & (~runs["ns3_delivered"] | (runs["ns3_delay"] > runs["engine_delay"] + late))]
     rows = []
     for (planner, n, rc, seed, run), g in bad.groupby(["planner", "drones", "comm_range", "seed", "run"]):
-        sc = make_scenario({"planner": planner, "drones": int(n), "comm_range": float(rc)}, source="ns3-study")
+        sc = make_scenario({"planner": planner, "drones": int(n), "comm_range": float(rc)}, source="study ns3")
         first, total = route_availability(record(sc, seed=int(seed), run=int(run)), TD)
         rows.append(dict(planner=planner, drones=n, comm_range=rc, run=run, routings=",".join(sorted(g["routing"])),
                          missed=",".join(sorted(g.loc[~g["ns3_delivered"], "routing"])),

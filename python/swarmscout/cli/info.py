@@ -1,0 +1,24 @@
+"""`swarmscout fields`, `swarmscout planners` and `swarmscout version`: what is built in."""
+
+from __future__ import annotations
+
+from .._version import __version__
+from .run import fields_help
+
+
+def fields() -> None:
+    """List every scenario field: TOML key / --set name, default, unit and meaning."""
+    print(fields_help())
+
+
+def planners() -> None:
+    """List the planners built into the engine."""
+    from ..engine import planners as engine_planners
+
+    for name in engine_planners():
+        print(name)
+
+
+def version() -> None:
+    """Print the swarmscout version."""
+    print(__version__)
