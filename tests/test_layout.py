@@ -118,3 +118,18 @@ def test_every_module_of_the_package_is_in_a_layer():
     # and no layer names a module that is gone
     children = {m.split(".")[1] for m in modules if m != "swarmscout"}
     assert declared == children
+
+
+#: The longest a function of the package may be (lines, from `def` to its last line).
+MAX_FUNCTION_LINES = 80
+
+
+def test_no_function_of_the_package_is_longer_than_80_lines():
+    long = []
+    for path in sorted(PACKAGE.rglob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text(), str(path))):
+            if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)):
+                lines = node.end_lineno - node.lineno + 1
+                if lines > MAX_FUNCTION_LINES:
+                    long.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {node.name} ({lines} lines)")
+    assert long == []
