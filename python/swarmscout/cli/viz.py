@@ -1,4 +1,4 @@
-"""CLI commands `swarmscout animate` and `swarmscout plot` (registered by swarmscout.cli)."""
+"""`swarmscout animate` and `swarmscout plot`: one mission animated, diagnostic plots."""
 
 from __future__ import annotations
 
@@ -35,17 +35,6 @@ def _load_recording(path: Path):
     from ..recording import Recording
 
     return Recording.load(path)
-
-
-def _read_records(path: Path):
-    import pandas as pd
-
-    if not path.is_file():
-        raise SwarmscoutError(f"records file `{path}` does not exist", "give the records.parquet a sweep wrote")
-    try:
-        return pd.read_csv(path) if path.suffix.lower() == ".csv" else pd.read_parquet(path)
-    except Exception as err:  # pyarrow raises several types for a bad file
-        raise SwarmscoutError(f"cannot read records `{path}`: {err}", "give a .parquet (or .csv) of per-run records") from None
 
 
 def _say(msg: str) -> None:
@@ -98,6 +87,7 @@ def animate(
     animate_recording(rec, output, fps=fps, max_frames=max_frames, trail=trail, dpi=dpi)
     _say(f"wrote {output}")
 
+
 def plot(
     kind: Annotated[str, typer.Argument(help="coverage | routes | cdf | missed")],
     output: Annotated[Path, typer.Option("-o", "--output", help="Image file (.png, .pdf, .svg).")] = Path("plot.png"),
@@ -135,16 +125,12 @@ def plot(
     else:
         if records is None:
             raise SwarmscoutError(f"`plot {kind}` needs --records", "for example --records results/records.parquet")
-        df = _read_records(records)
+        from ..io import read_records
+
+        df = read_records(records)
         if kind == "cdf":
             dg.cdf_plot(df, td=td, path=output)
         else:
             side = _scenario(scenario, set_).area_side if (scenario or set_) else Scenario().area_side
             dg.missed_heatmap(df, td=2400.0 if td is None else td, area_side=side, path=output)
     _say(f"wrote {output}")
-
-
-def register(app: typer.Typer) -> None:
-    """Add `animate` and `plot` to the swarmscout CLI."""
-    app.command()(animate)
-    app.command()(plot)
