@@ -271,6 +271,14 @@ def batch(scenario: object, runs: int, passes: int = 1, *, threads: int = 0, opt
     return check(Request(what, work, memory, option, threads, also))
 
 
+def run_request(req: object, *, option: str = "runs") -> Request:
+    """The request of a checked :class:`~swarmscout.scenario.RunRequest` (its runs of its
+    scenario, one pass per target duration, on its threads), checked; a planner written in
+    Python runs on one thread."""
+    threads = 1 if getattr(req, "external", None) is not None else int(req.threads)  # type: ignore[attr-defined]
+    return batch(req.scenario, req.runs, len(req.target_durations), threads=threads, option=option)  # type: ignore[attr-defined]
+
+
 def recording(scenario: object, recordings: int = 1, *, option: str = "the recording") -> Request:
     """The request of ``recordings`` frame-by-frame recordings of ``scenario``, checked."""
     drones = int(scenario.drones)  # type: ignore[attr-defined]

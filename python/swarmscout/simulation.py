@@ -141,7 +141,7 @@ def _run(
         external=None if planner is None else planner_reacts_to_detection(planner),
     )
     runs, seed, first_run, durations = req.runs, req.seed, req.first_run, req.target_durations
-    limits.batch(scenario, runs, len(durations), threads=1 if planner is not None else threads)
+    limits.run_request(req)
     if chunk_runs is None:
         chunk_runs = max(64, min(4096, runs // 50 + 1)) if progress else MAX_CHUNK_RUNS
     chunks = _chunks(first_run, runs, max(1, min(int(chunk_runs), MAX_CHUNK_RUNS)))
