@@ -26,6 +26,10 @@ def test_every_engine_field_is_a_scenario_field_with_the_engine_default():
         assert f["source"] in ("paper", "chosen", "realism", "planner") and f["doc"], f["name"]
         if f["kind"] == "choice":
             assert f["default"] in f["choices"], f["name"]
+    # the JSON schema that editors of scenario files read carries the engine's bounds and units
+    props = Scenario.model_json_schema()["properties"]
+    assert props["drones"]["minimum"] == 1 and props["drones"]["maximum"] == 1_000_000
+    assert props["speed"]["exclusiveMinimum"] == 0 and props["speed"]["unit"] == "m/s"
 
 
 def test_the_field_reference_page_is_current():

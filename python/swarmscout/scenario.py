@@ -82,7 +82,19 @@ def _fields() -> dict[str, Any]:
                 ),
             )
             continue
-        out[name] = (_annotation(f), Field(f["default"], description=_description(f)))
+        out[name] = (_annotation(f), Field(f["default"], description=_description(f), json_schema_extra=_json_bounds(f)))
+    return out
+
+
+def _json_bounds(field: dict[str, Any]) -> dict[str, Any]:
+    """The field's unit and bounds for ``Scenario.model_json_schema()`` (editors of scenario
+    files read them); the engine checks them, so pydantic is not given them to check."""
+    out: dict[str, Any] = {"unit": field["unit"]} if field["unit"] else {}
+    if field["kind"] in ("number", "integer", "optional_number"):
+        if field["min"] is not None:
+            out["minimum" if field["min_inclusive"] else "exclusiveMinimum"] = field["min"]
+        if field["max"] is not None:
+            out["maximum" if field["max_inclusive"] else "exclusiveMaximum"] = field["max"]
     return out
 
 
