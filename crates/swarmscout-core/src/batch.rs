@@ -138,7 +138,7 @@ pub fn run_batch_until(
     Ok(if stop.load(Ordering::Relaxed) { None } else { Some(out) })
 }
 
-/// Why [`run_sequential`] stopped.
+/// Why [`run_sequential_until`] stopped.
 #[derive(Debug)]
 pub enum Stopped<E> {
     /// The request was refused before any run (the message names the field).
@@ -148,35 +148,10 @@ pub enum Stopped<E> {
 }
 
 /// Runs `first_run .. first_run + runs` one after the other on this thread with `planner`
-/// (planners that cannot cross threads, such as one written in Python). `before_run(planner,
-/// run)` is called before each run; `after_run(planner)` after it, and may stop the batch by
-/// returning an error.
-pub fn run_sequential<P: Planner, E>(
-    cfg: &Config,
-    planner: &mut P,
-    seed: u64,
-    first_run: u64,
-    runs: u64,
-    target_duration: Option<f64>,
-    before_run: impl FnMut(&mut P, u64),
-    after_run: impl FnMut(&mut P) -> Result<(), E>,
-) -> Result<Vec<RunRecord>, Stopped<E>> {
-    let never = AtomicBool::new(false);
-    run_sequential_until(
-        cfg,
-        planner,
-        seed,
-        first_run,
-        runs,
-        target_duration,
-        before_run,
-        after_run,
-        &never,
-    )
-}
-
-/// [`run_sequential`], whose runs also stop soon after `stop` is set (by the planner, say, when
-/// it fails mid-run): `after_run` is then called at once, and should return the reason.
+/// (planners that cannot cross threads, such as one written in Python), stopped soon after
+/// `stop` is set (by the planner, say, when it fails mid-run). `before_run(planner, run)` is
+/// called before each run; `after_run(planner)` after it (at once when `stop` was set), and
+/// may stop the batch by returning an error (then it should return the reason).
 #[allow(clippy::too_many_arguments)]
 pub fn run_sequential_until<P: Planner, E>(
     cfg: &Config,
