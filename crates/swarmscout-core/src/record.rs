@@ -3,55 +3,113 @@
 
 use crate::target::Target;
 
-/// What happened in one run. Times are measured from the target's appearance; NaN (or -1 for
-/// the integer fields) where a thing never happened within the mission.
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RunRecord {
-    pub run: u64,
-    pub t_start: f64,
-    pub target_x: f64,
-    pub target_y: f64,
-    pub t_detect: f64,
-    pub detector: i64,
-    pub immediate: bool,
-    pub t_notify: f64,
-    pub hops: i64,
-    /// Which target of the run this record describes (0 unless `targets` > 1).
-    pub target: u32,
-    /// First false notification of the BS, from the target's appearance (s); NaN if none.
-    pub t_false_notify: f64,
+/// The record's struct, its constructor, [`RunRecord::same_bits`], [`COLUMNS`] and
+/// [`RunRecord::values`], from one list of fields: `name: type = initial value, kind, doc;`
+/// (the initial values may use the constructor's arguments, named in `fn new(run, target)`).
+macro_rules! record {
+    (
+        $(#[$meta:meta])*
+        pub struct $record:ident, fn new($run:ident: u64, $target:ident: &Target) {
+            $($name:ident: $ty:ty = $init:expr, $kind:ident, $doc:literal;)*
+        }
+    ) => {
+        $(#[$meta])*
+        pub struct $record {
+            $(#[doc = $doc] pub $name: $ty,)*
+        }
+
+        /// Every column of a record, in order: the one definition of the record's schema.
+        pub const COLUMNS: [Column; $record::N] = [$(col(stringify!($name), ColumnType::$kind, $doc)),*];
+
+        impl $record {
+            /// How many fields (columns) a record has.
+            pub const N: usize = [$(stringify!($name)),*].len();
+
+            /// The record of run `run` against `target` before anything happened.
+            pub fn new($run: u64, $target: &Target) -> Self {
+                $record { $($name: $init,)* }
+            }
+
+            /// Bitwise equality (NaN == NaN), for determinism checks.
+            pub fn same_bits(&self, other: &Self) -> bool {
+                true $(&& Field::bits(self.$name) == Field::bits(other.$name))*
+            }
+
+            /// The record's values, in the order of [`COLUMNS`].
+            pub fn values(&self) -> [Value; $record::N] {
+                [$(Field::value(self.$name)),*]
+            }
+        }
+    };
 }
 
-impl RunRecord {
-    pub fn new(run: u64, target: &Target) -> Self {
-        RunRecord {
-            run,
-            t_start: target.start,
-            target_x: target.x,
-            target_y: target.y,
-            t_detect: f64::NAN,
-            detector: -1,
-            immediate: false,
-            t_notify: f64::NAN,
-            hops: -1,
-            target: 0,
-            t_false_notify: f64::NAN,
-        }
+record! {
+    /// What happened in one run. Times are measured from the target's appearance; NaN (or -1
+    /// for the integer fields) where a thing never happened within the mission.
+    #[derive(Clone, Copy, Debug, PartialEq)]
+    pub struct RunRecord, fn new(run: u64, target: &Target) {
+        run: u64 = run, Int, "Monte Carlo run index";
+        t_start: f64 = target.start, Float, "Target appearance time (s from mission start)";
+        target_x: f64 = target.x, Float, "Target x at its appearance (m)";
+        target_y: f64 = target.y, Float, "Target y at its appearance (m)";
+        t_detect: f64 = f64::NAN, Float, "Detection time (s from t_start); NaN if never";
+        detector: i64 = -1, OptionalInt, "The drone that detected first; missing if none";
+        immediate: bool = false, Bool, "Whether the BS was notified at the detection instant";
+        t_notify: f64 = f64::NAN, Float, "BS notification time (s from t_start); NaN if never";
+        hops: i64 = -1, OptionalInt, "Hops of the notifying route; missing if none";
+        target: u32 = 0, Int, "Which target of the run (0 unless targets > 1)";
+        t_false_notify: f64 = f64::NAN, Float, "First false notification of the BS (s from t_start); NaN if none";
     }
+}
 
-    /// Bitwise equality (NaN == NaN), for determinism checks.
-    pub fn same_bits(&self, other: &Self) -> bool {
-        self.run == other.run
-            && self.t_start.to_bits() == other.t_start.to_bits()
-            && self.target_x.to_bits() == other.target_x.to_bits()
-            && self.target_y.to_bits() == other.target_y.to_bits()
-            && self.t_detect.to_bits() == other.t_detect.to_bits()
-            && self.detector == other.detector
-            && self.immediate == other.immediate
-            && self.t_notify.to_bits() == other.t_notify.to_bits()
-            && self.hops == other.hops
-            && self.target == other.target
-            && self.t_false_notify.to_bits() == other.t_false_notify.to_bits()
+/// A type a record field can have: its bits (for [`RunRecord::same_bits`]) and its value.
+trait Field: Copy {
+    fn bits(self) -> u64;
+    fn value(self) -> Value;
+}
+
+impl Field for u64 {
+    fn bits(self) -> u64 {
+        self
+    }
+    fn value(self) -> Value {
+        Value::Int(self as i64)
+    }
+}
+
+impl Field for u32 {
+    fn bits(self) -> u64 {
+        u64::from(self)
+    }
+    fn value(self) -> Value {
+        Value::Int(i64::from(self))
+    }
+}
+
+impl Field for i64 {
+    fn bits(self) -> u64 {
+        self as u64
+    }
+    fn value(self) -> Value {
+        Value::Int(self)
+    }
+}
+
+impl Field for f64 {
+    fn bits(self) -> u64 {
+        self.to_bits()
+    }
+    fn value(self) -> Value {
+        Value::Float(self)
+    }
+}
+
+impl Field for bool {
+    fn bits(self) -> u64 {
+        u64::from(self)
+    }
+    fn value(self) -> Value {
+        Value::Bool(self)
     }
 }
 
@@ -87,72 +145,6 @@ const fn col(name: &'static str, kind: ColumnType, doc: &'static str) -> Column 
     Column { name, kind, doc }
 }
 
-/// Every column of a record, in order: the one definition of the record's schema.
-pub const COLUMNS: [Column; 11] = [
-    col("run", ColumnType::Int, "Monte Carlo run index"),
-    col(
-        "t_start",
-        ColumnType::Float,
-        "Target appearance time (s from mission start)",
-    ),
-    col("target_x", ColumnType::Float, "Target x at its appearance (m)"),
-    col("target_y", ColumnType::Float, "Target y at its appearance (m)"),
-    col(
-        "t_detect",
-        ColumnType::Float,
-        "Detection time (s from t_start); NaN if never",
-    ),
-    col(
-        "detector",
-        ColumnType::OptionalInt,
-        "The drone that detected first; missing if none",
-    ),
-    col(
-        "immediate",
-        ColumnType::Bool,
-        "Whether the BS was notified at the detection instant",
-    ),
-    col(
-        "t_notify",
-        ColumnType::Float,
-        "BS notification time (s from t_start); NaN if never",
-    ),
-    col(
-        "hops",
-        ColumnType::OptionalInt,
-        "Hops of the notifying route; missing if none",
-    ),
-    col(
-        "target",
-        ColumnType::Int,
-        "Which target of the run (0 unless targets > 1)",
-    ),
-    col(
-        "t_false_notify",
-        ColumnType::Float,
-        "First false notification of the BS (s from t_start); NaN if none",
-    ),
-];
-
-impl RunRecord {
-    /// The record's values, in the order of [`COLUMNS`].
-    pub fn values(&self) -> [Value; 11] {
-        [
-            Value::Int(self.run as i64),
-            Value::Float(self.t_start),
-            Value::Float(self.target_x),
-            Value::Float(self.target_y),
-            Value::Float(self.t_detect),
-            Value::Int(self.detector),
-            Value::Bool(self.immediate),
-            Value::Float(self.t_notify),
-            Value::Int(self.hops),
-            Value::Int(self.target as i64),
-            Value::Float(self.t_false_notify),
-        ]
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -177,5 +169,32 @@ mod tests {
             assert!(ok, "{}: {v:?}", c.name);
         }
         assert_eq!(r.values()[0], Value::Int(7));
+        assert_eq!(COLUMNS.len(), RunRecord::N);
+    }
+
+    #[test]
+    fn same_bits_reads_every_field() {
+        let t = Target {
+            x: 1.0,
+            y: 2.0,
+            start: 3.0,
+            vx: 0.0,
+            vy: 0.0,
+        };
+        let r = RunRecord::new(7, &t);
+        assert!(r.same_bits(&r.clone()), "NaN equals NaN");
+        let changed = [
+            RunRecord {
+                t_false_notify: 1.0,
+                ..r
+            },
+            RunRecord { target: 1, ..r },
+            RunRecord { immediate: true, ..r },
+            RunRecord { run: 8, ..r },
+            RunRecord { hops: 2, ..r },
+        ];
+        for c in changed {
+            assert!(!r.same_bits(&c), "{c:?}");
+        }
     }
 }
