@@ -103,21 +103,21 @@ macro_rules! with_links {
         let (mut xs, mut ys) = (Vec::new(), Vec::new());
         m.positions(&mut xs, &mut ys);
         let ($xs, $ys) = (&xs[..], &ys[..]);
-        let inc = m.p.step + m.period.map_or(0, |p| p.done);
-        let w = &mut m.w;
-        if m.c.general {
+        let inc = m.progress.step + m.period.map_or(0, |p| p.done);
+        let w = &mut m.work;
+        if m.setup.general {
             let $links = &RadioLinks {
                 cfg: &m.cfg,
-                alive: &w.alive,
+                active: &w.active,
                 seed: m.seed,
                 run: m.run,
                 inc,
-                limits: m.c.radio,
+                limits: m.setup.radio,
             };
             let $net = &mut w.net;
             $body
         } else {
-            let $links = &m.c.disc;
+            let $links = &m.setup.disc;
             let $net = &mut w.net;
             $body
         }
@@ -133,10 +133,10 @@ pub struct Mission<P: Planner = AnyPlanner> {
     pub(crate) target: Target,
     pub(crate) rec: RunRecord,
     pub(crate) rng: Rng,
-    pub(crate) s: Swarm,
-    pub(crate) w: Workspace,
-    pub(crate) c: Setup,
-    pub(crate) p: Progress,
+    pub(crate) swarm: Swarm,
+    pub(crate) work: Workspace,
+    pub(crate) setup: Setup,
+    pub(crate) progress: Progress,
     pub(crate) roster: Option<Roster>,
     pub(crate) opts: Options,
     /// The current period, between its first and last increment.
@@ -231,19 +231,19 @@ impl<P: Planner> Mission<P> {
         let mut rec = RunRecord::new(run, &target);
         rec.target = k_target;
         let mut rng = Rng::stream(seed, run, Purpose::Swarm);
-        let mut w = Workspace::new(&cfg);
-        let mut s = launch(&cfg, &mut rng, &w.vmax);
-        planner.init(&cfg, &mut s, &mut rng);
+        let mut work = Workspace::new(&cfg);
+        let mut swarm = launch(&cfg, &mut rng, &work.vmax);
+        planner.init(&cfg, &mut swarm, &mut rng);
         let radio = RadioReach::of(&cfg);
-        let roster = Roster::new(&cfg, &s, radio.reach);
+        let roster = Roster::new(&cfg, &swarm, radio.reach);
         if let Some(ro) = &roster {
-            for i in 0..s.len() {
+            for i in 0..swarm.len() {
                 if ro.join[i] > 0 {
-                    ro.park(&mut s, &mut w, i);
+                    ro.park(&mut swarm, &mut work, i);
                 }
             }
         }
-        let c = Setup {
+        let setup = Setup {
             k: cfg.decision_steps(),
             ti: cfg.timing.time_step,
             mission_time: cfg.world.mission_time,
@@ -266,7 +266,7 @@ impl<P: Planner> Mission<P> {
                 target: k_target,
             },
         };
-        let p = Progress {
+        let progress = Progress {
             false_notified: cfg.sensing.false_alarm_rate <= 0.0,
             next_event: roster.as_ref().map_or(u64::MAX, |r| r.next_event(0)),
             ..Progress::default()
@@ -279,10 +279,10 @@ impl<P: Planner> Mission<P> {
             target,
             rec,
             rng,
-            s,
-            w,
-            c,
-            p,
+            swarm,
+            work,
+            setup,
+            progress,
             roster,
             opts,
             period: None,
@@ -293,12 +293,12 @@ impl<P: Planner> Mission<P> {
 
     /// Whether the mission cannot be stepped (over, or a static swarm, decided at once).
     fn over(&mut self) -> bool {
-        if !self.p.finished && self.planner.is_static() {
+        if !self.progress.finished && self.planner.is_static() {
             // nothing moves: the run is decided when the target appears, without increments
             self.settle_static();
-            self.p.finished = true;
+            self.progress.finished = true;
         }
-        self.p.finished
+        self.progress.finished
     }
 
     // --- stepping ---------------------------------------------------------------------------
@@ -327,16 +327,16 @@ impl<P: Planner> Mission<P> {
     #[inline(always)]
     fn tick(&mut self, mut period: Period) -> Option<Period> {
         let inc = period.start + period.done;
-        let ts = self.c.time_at(inc);
-        let te = self.c.time_at(inc + 1);
+        let ts = self.setup.time_at(inc);
+        let te = self.setup.time_at(inc + 1);
         let dt = te - ts;
         self.advance(ts, te, dt);
         if te >= self.target.start {
-            if !self.p.notified {
+            if !self.progress.notified {
                 let sensing = self.detect(inc, ts, te, dt);
-                self.p.notified = self.notify(inc, te, sensing);
+                self.progress.notified = self.notify(inc, te, sensing);
             }
-            if !self.p.false_notified {
+            if !self.progress.false_notified {
                 let new_false = self.false_alarms(inc, ts, te);
                 self.notify_false(inc, te, new_false);
             }
@@ -344,13 +344,13 @@ impl<P: Planner> Mission<P> {
         period.done += 1;
         self.last_decided = period.decided && period.done == 1;
         // once the BS is notified no metric can change, whatever the planner does next
-        let stop = self.p.notified && self.p.false_notified && !self.opts.until_end;
+        let stop = self.progress.notified && self.progress.false_notified && !self.opts.until_end;
         if !stop && period.done < period.len {
             return Some(period);
         }
         self.coast(&period, period.done);
-        self.p.step += period.done;
-        self.p.finished = stop || self.p.step >= self.c.n_steps;
+        self.progress.step += period.done;
+        self.progress.finished = stop || self.progress.step >= self.setup.n_steps;
         None
     }
 
@@ -445,17 +445,17 @@ impl<P: Planner> Mission<P> {
         if self.pending.is_none() {
             let any_due = self.prepare_decision();
             if !any_due {
-                self.w.headings.copy_from_slice(&self.s.heading);
+                self.work.headings.copy_from_slice(&self.swarm.heading);
             }
             self.pending = Some(any_due);
         }
-        Ok(&self.w.headings)
+        Ok(&self.work.headings)
     }
 
     /// Which drones decide at the decision that starts now.
     pub fn due(&mut self) -> Result<&[bool], String> {
         self.planned_headings()?;
-        Ok(&self.w.due)
+        Ok(&self.work.due)
     }
 
     /// The decision that starts now uses `headings` (rad, one per drone; only due drones
@@ -463,7 +463,7 @@ impl<P: Planner> Mission<P> {
     /// draw is what it would be: headings equal to [`planned_headings`](Self::planned_headings)
     /// give the planner's mission, bit for bit.
     pub fn set_headings(&mut self, headings: &[f64]) -> Result<(), String> {
-        let n = self.s.len();
+        let n = self.swarm.len();
         if headings.len() != n {
             return Err(format!("headings: {} values for {n} drones", headings.len()));
         }
@@ -475,8 +475,8 @@ impl<P: Planner> Mission<P> {
         }
         self.planned_headings()?;
         for i in 0..n {
-            if self.w.due[i] {
-                self.w.headings[i] = headings[i];
+            if self.work.due[i] {
+                self.work.headings[i] = headings[i];
             }
         }
         Ok(())
@@ -486,12 +486,13 @@ impl<P: Planner> Mission<P> {
 
     /// Mission time (s).
     pub fn time(&self) -> f64 {
-        self.c.time_at(self.p.step + self.period.map_or(0, |p| p.done))
+        self.setup
+            .time_at(self.progress.step + self.period.map_or(0, |p| p.done))
     }
 
     /// Whether the mission is over (its end, or the BS notified without `until_end`).
     pub fn is_done(&self) -> bool {
-        self.p.finished
+        self.progress.finished
     }
 
     /// The run's record so far (final once the mission is over).
@@ -511,18 +512,18 @@ impl<P: Planner> Mission<P> {
     /// after every increment with [`Options::every_increment`]; mid-period, coasting drones
     /// are where their period started (use [`positions`](Self::positions)).
     pub fn swarm(&self) -> &Swarm {
-        &self.s
+        &self.swarm
     }
 
     /// Every drone's position now (m), into `xs, ys`.
     pub fn positions(&self, xs: &mut Vec<f64>, ys: &mut Vec<f64>) {
         xs.clear();
         ys.clear();
-        xs.extend_from_slice(&self.s.x);
-        ys.extend_from_slice(&self.s.y);
+        xs.extend_from_slice(&self.swarm.x);
+        ys.extend_from_slice(&self.swarm.y);
         if self.period.is_some() {
             let t = self.time();
-            let (s, w) = (&self.s, &self.w);
+            let (s, w) = (&self.swarm, &self.work);
             for i in 0..s.len() {
                 if w.coasting[i] {
                     let d = s.speed[i] * (t - w.at[i]);
@@ -535,12 +536,12 @@ impl<P: Planner> Mission<P> {
 
     /// Who knows of the target.
     pub fn knows(&self) -> &[bool] {
-        &self.w.knows
+        &self.work.knows
     }
 
     /// Who takes part now (joined and not left).
     pub fn active(&self) -> &[bool] {
-        &self.w.alive
+        &self.work.active
     }
 
     /// Whether the last increment began with a decision.
@@ -549,11 +550,11 @@ impl<P: Planner> Mission<P> {
     }
 
     pub fn detected(&self) -> bool {
-        self.p.detected
+        self.progress.detected
     }
 
     pub fn notified(&self) -> bool {
-        self.p.notified
+        self.progress.notified
     }
 
     /// Each drone's shortest-hop count to the BS now over the mission's radio (-1: no route).

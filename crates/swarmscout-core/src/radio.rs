@@ -118,7 +118,7 @@ impl RadioReach {
 /// The links of every radio model, over the active drones, in one increment.
 pub struct RadioLinks<'a> {
     pub cfg: &'a Config,
-    pub alive: &'a [bool],
+    pub active: &'a [bool],
     pub seed: u64,
     pub run: u64,
     /// The increment whose link draws are used.
@@ -175,7 +175,7 @@ impl Links for RadioLinks<'_> {
     }
     #[inline]
     fn active(&self, i: usize) -> bool {
-        self.alive[i]
+        self.active[i]
     }
     #[inline]
     fn link(&self, i: usize, j: usize, d2: f64) -> bool {
@@ -204,10 +204,10 @@ mod tests {
     use crate::network::Network;
     use crate::rng::{Purpose, Rng};
 
-    fn links<'a>(cfg: &'a Config, alive: &'a [bool], seed: u64, run: u64, inc: u64) -> RadioLinks<'a> {
+    fn links<'a>(cfg: &'a Config, active: &'a [bool], seed: u64, run: u64, inc: u64) -> RadioLinks<'a> {
         RadioLinks {
             cfg,
-            alive,
+            active,
             seed,
             run,
             inc,
@@ -220,8 +220,8 @@ mod tests {
         let mut cfg = test_config();
         cfg.team.drones = 3;
         cfg.links.drone_comm_ranges = Some(vec![100.0, 300.0, 300.0]);
-        let alive = vec![true, true, false];
-        let rule = links(&cfg, &alive, 1, 2, 0);
+        let active = vec![true, true, false];
+        let rule = links(&cfg, &active, 1, 2, 0);
         assert!(rule.link(0, 1, 99.0 * 99.0) && rule.link(1, 0, 100.0 * 100.0));
         assert!(!rule.link(0, 1, 150.0 * 150.0));
         assert!(rule.link(1, 2, 250.0 * 250.0));
@@ -236,7 +236,7 @@ mod tests {
             cfg.team.drones = n;
             cfg.links.comm_range = rc;
             cfg.links.bs_range = rc;
-            let alive = vec![true; n];
+            let active = vec![true; n];
             for trial in 0..10u64 {
                 let mut rng = Rng::stream(3, trial, Purpose::Swarm);
                 let xs: Vec<f64> = (0..n).map(|_| rng.uniform() * 4000.0).collect();
@@ -245,7 +245,7 @@ mod tests {
                 let mut net = Network::default();
                 cfg.links.radio = Radio::Disc;
                 let a = net.route_or_horizon(&xs, &ys, &Disc::of(&cfg), &from, Some(5.0));
-                let b = net.route_or_horizon(&xs, &ys, &links(&cfg, &alive, 1, trial, 0), &from, Some(5.0));
+                let b = net.route_or_horizon(&xs, &ys, &links(&cfg, &active, 1, trial, 0), &from, Some(5.0));
                 match (a, b) {
                     (Ok(x), Ok(y)) => assert_eq!(x, y),
                     (Err(x), Err(y)) => {
@@ -254,10 +254,10 @@ mod tests {
                     other => panic!("{other:?}"),
                 }
                 let hops_disc = net.hops_to_bs(&xs, &ys, &Disc::of(&cfg)).to_vec();
-                let hops_general = net.hops_to_bs(&xs, &ys, &links(&cfg, &alive, 1, trial, 0)).to_vec();
+                let hops_general = net.hops_to_bs(&xs, &ys, &links(&cfg, &active, 1, trial, 0)).to_vec();
                 assert_eq!(hops_disc, hops_general);
                 cfg.links.radio = Radio::Probabilistic;
-                let rule = links(&cfg, &alive, 1, trial, 0);
+                let rule = links(&cfg, &active, 1, trial, 0);
                 for i in 0..n {
                     for j in 0..n {
                         let d2 = (xs[i] - xs[j]).powi(2) + (ys[i] - ys[j]).powi(2);
@@ -279,7 +279,7 @@ mod tests {
         cfg.links.radio = Radio::Probabilistic;
         cfg.links.comm_range = 500.0;
         cfg.links.link_width = 50.0;
-        let alive = vec![true; 2];
+        let active = vec![true; 2];
         for (d, p) in [
             (500.0f64, 0.5f64),
             (550.0, 1.0 / (1.0 + 1f64.exp())),
@@ -287,7 +287,7 @@ mod tests {
         ] {
             let m = 40_000u64;
             let k: u64 = (0..m)
-                .map(|inc| links(&cfg, &alive, 9, 0, inc).link(0, 1, d * d) as u64)
+                .map(|inc| links(&cfg, &active, 9, 0, inc).link(0, 1, d * d) as u64)
                 .sum();
             let sd = (p * (1.0 - p) / m as f64).sqrt();
             assert!(
@@ -304,8 +304,8 @@ mod tests {
         cfg.links.radio = Radio::LogDistance;
         let r = cfg.log_distance_range();
         assert!((r - 1000.0).abs() < 1e-9);
-        let alive = vec![true; 2];
-        let rule = links(&cfg, &alive, 0, 0, 0);
+        let active = vec![true; 2];
+        let rule = links(&cfg, &active, 0, 0, 0);
         assert!(rule.link(0, 1, (r * (1.0 - 1e-9)).powi(2)));
         assert!(!rule.link(0, 1, (r * (1.0 + 1e-9)).powi(2)));
     }

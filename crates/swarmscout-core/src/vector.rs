@@ -382,7 +382,7 @@ impl Slot {
         let Some(m) = self.m.as_mut() else { return };
         self.hops = m.hops_to_bs();
         if m.is_done() {
-            for (p, &h) in planned.iter_mut().zip(&m.s.heading) {
+            for (p, &h) in planned.iter_mut().zip(&m.swarm.heading) {
                 *p = wrap_angle(h);
             }
         } else if let Ok(h) = m.planned_headings() {
@@ -390,7 +390,7 @@ impl Slot {
                 *p = wrap_angle(h);
             }
         }
-        let (cfg, s) = (&m.cfg, &m.s);
+        let (cfg, s) = (&m.cfg, &m.swarm);
         let n = s.len();
         let d = OWN_FEATURES + NEIGHBOUR_FEATURES * opts.neighbours;
         let side = cfg.world.area_side;
@@ -406,8 +406,8 @@ impl Slot {
                 0.0
             }
         };
-        let alive = &m.w.alive;
-        let knows = &m.w.knows;
+        let active = &m.work.active;
+        let knows = &m.work.knows;
         let hops = &self.hops;
         if opts.neighbours > 0 {
             self.grid.build(&s.x, &s.y, rc);
@@ -425,13 +425,13 @@ impl Slot {
             row[7] = (hops[i] >= 0) as u8 as f32;
             row[8] = hop_of(hops[i]);
             row[9] = left;
-            row[10] = alive[i] as u8 as f32;
+            row[10] = active[i] as u8 as f32;
             let slots = &mut row[OWN_FEATURES..];
             slots.fill(0.0);
-            if opts.neighbours == 0 || !alive[i] {
+            if opts.neighbours == 0 || !active[i] {
                 continue;
             }
-            nearest(&self.grid, &s.x, &s.y, alive, i, rc, opts.neighbours, &mut self.near);
+            nearest(&self.grid, &s.x, &s.y, active, i, rc, opts.neighbours, &mut self.near);
             for (k, &key) in self.near.iter().enumerate() {
                 let j = (key & 0xffff_ffff) as usize;
                 let f = &mut slots[k * NEIGHBOUR_FEATURES..(k + 1) * NEIGHBOUR_FEATURES];
@@ -450,14 +450,14 @@ impl Slot {
 /// The `k` nearest active drones other than `i` within `rc` of it, nearest first (ties by
 /// index), into `near` as keys `(squared distance bits << 32) | index`: distances are finite and
 /// >= 0, so their bits order as the distances do, and one integer comparison orders the pairs.
-fn nearest(grid: &Grid, xs: &[f64], ys: &[f64], alive: &[bool], i: usize, rc: f64, k: usize, near: &mut Vec<u128>) {
+fn nearest(grid: &Grid, xs: &[f64], ys: &[f64], active: &[bool], i: usize, rc: f64, k: usize, near: &mut Vec<u128>) {
     near.clear();
     let (x, y) = (xs[i], ys[i]);
     let r2 = rc * rc;
     let mut worst = u128::MAX;
     grid.for_each_near(xs, ys, x, y, rc, |j, xj, yj| {
         let d2 = (xj - x) * (xj - x) + (yj - y) * (yj - y);
-        if d2 > r2 || j == i || !alive[j] {
+        if d2 > r2 || j == i || !active[j] {
             return;
         }
         let key = (u128::from(d2.to_bits()) << 32) | j as u128;

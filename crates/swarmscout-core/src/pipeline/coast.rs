@@ -27,20 +27,20 @@ impl<P: Planner> Mission<P> {
     /// leave (a boundary turn only ever delays a decision). Splits the drones into stepped
     /// and coasting ones and anchors every drone's flight here.
     pub(crate) fn plan_period(&mut self, decided: bool) -> Period {
-        let step = self.p.step;
-        let t = self.c.time_at(step);
-        let w = &mut self.w;
-        let s = &self.s;
-        let mut len = (w.timer.iter().copied().min().unwrap_or(1).max(1) as u64).min(self.c.n_steps - step);
-        if self.p.next_event != u64::MAX {
-            len = len.min(self.p.next_event - step);
+        let step = self.progress.step;
+        let t = self.setup.time_at(step);
+        let w = &mut self.work;
+        let s = &self.swarm;
+        let mut len = (w.timer.iter().copied().min().unwrap_or(1).max(1) as u64).min(self.setup.n_steps - step);
+        if self.progress.next_event != u64::MAX {
+            len = len.min(self.progress.next_event - step);
         }
-        let t_end = self.c.time_at(step + len);
-        let watching = t_end >= self.target.start && !self.p.notified;
+        let t_end = self.setup.time_at(step + len);
+        let watching = t_end >= self.target.start && !self.progress.notified;
         let appears_inside = watching && self.target.start > t;
-        w.active.clear();
+        w.stepped.clear();
         for i in 0..s.len() {
-            let stepped = w.alive[i]
+            let stepped = w.active[i]
                 && (self.opts.every_increment
                     || len == 1
                     || appears_inside
@@ -50,7 +50,7 @@ impl<P: Planner> Mission<P> {
             w.hit[i] = f64::INFINITY;
             w.anchor(s, i, t);
             if stepped {
-                w.active.push(i);
+                w.stepped.push(i);
             }
         }
         Period {
@@ -64,8 +64,8 @@ impl<P: Planner> Mission<P> {
 
     /// The period ends after `steps` increments: coasting drones fly them in one move.
     pub(crate) fn coast(&mut self, period: &Period, steps: u64) {
-        let t_last = self.c.time_at(period.start + steps);
-        let (s, w) = (&mut self.s, &mut self.w);
+        let t_last = self.setup.time_at(period.start + steps);
+        let (s, w) = (&mut self.swarm, &mut self.work);
         let n = s.len();
         // slices of one length, so that the loop needs no bounds checks
         let (x, y, speed, ux, uy) = (&mut s.x[..n], &mut s.y[..n], &s.speed[..n], &s.ux[..n], &s.uy[..n]);

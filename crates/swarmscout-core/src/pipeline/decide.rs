@@ -9,19 +9,19 @@ impl<P: Planner> Mission<P> {
     /// Which drones are due, and the planner's headings for them (into `w.headings`).
     /// Returns whether any drone is due.
     pub(crate) fn plan_headings(&mut self) -> bool {
-        let n = self.s.len();
-        let w = &mut self.w;
+        let n = self.swarm.len();
+        let w = &mut self.work;
         let mut any_due = false;
         for i in 0..n {
             w.due[i] = w.timer[i] == 0;
             any_due |= w.due[i];
         }
         if any_due {
-            w.headings.copy_from_slice(&self.s.heading);
+            w.headings.copy_from_slice(&self.swarm.heading);
             let view = View {
                 cfg: &self.cfg,
-                t: self.c.time_at(self.p.step),
-                swarm: &self.s,
+                t: self.setup.time_at(self.progress.step),
+                swarm: &self.swarm,
                 due: &w.due,
                 knows: &w.knows,
                 bs: self.cfg.bs(),
@@ -34,16 +34,16 @@ impl<P: Planner> Mission<P> {
     /// Every due drone takes its heading in `w.headings`, restarts its timer and (under the
     /// `uniform_per_decision` speed model) draws a new speed.
     pub(crate) fn apply_headings(&mut self) {
-        let (s, w) = (&mut self.s, &mut self.w);
+        let (s, w) = (&mut self.swarm, &mut self.work);
         for i in 0..s.len() {
             if w.due[i] {
                 if w.headings[i] != s.heading[i] {
                     s.set_heading(i, w.headings[i]);
                 }
-                w.timer[i] = self.c.k;
+                w.timer[i] = self.setup.k;
                 if self.cfg.team.speed_model == SpeedModel::UniformPerDecision {
                     s.speed[i] = self.rng.uniform() * w.vmax[i];
-                    if !w.alive[i] {
+                    if !w.active[i] {
                         s.speed[i] = 0.0;
                     }
                 }

@@ -129,11 +129,11 @@ impl<P: Planner> Mission<P> {
     pub(crate) fn detect(&mut self, inc: u64, ts: f64, te: f64, dt: f64) -> Sensing {
         let s_min = ((self.target.start - ts) / dt).max(0.0);
         let tg = self.target_span(ts, te);
-        let (cfg, s, w, c) = (&*self.cfg, &self.s, &mut self.w, &self.c);
+        let (cfg, s, w, c) = (&*self.cfg, &self.swarm, &mut self.work, &self.setup);
         let mut out = Sensing::default();
-        if self.p.detected {
-            for a in 0..w.active.len() {
-                let i = w.active[a];
+        if self.progress.detected {
+            for a in 0..w.stepped.len() {
+                let i = w.stepped[a];
                 if !w.knows[i] {
                     let h = sense(w, s, i, &tg, s_min, c.max_step);
                     if h.is_finite() && (!c.probabilistic || look(cfg, &c.keys, w, s, i, &tg, h, inc)) {
@@ -145,8 +145,8 @@ impl<P: Planner> Mission<P> {
             return out;
         }
         let mut best = f64::INFINITY;
-        for a in 0..w.active.len() {
-            let i = w.active[a];
+        for a in 0..w.stepped.len() {
+            let i = w.stepped[a];
             let mut h = sense(w, s, i, &tg, s_min, c.max_step);
             if c.probabilistic && h.is_finite() && !look(cfg, &c.keys, w, s, i, &tg, h, inc) {
                 h = f64::INFINITY;
@@ -155,7 +155,7 @@ impl<P: Planner> Mission<P> {
             best = best.min(h);
         }
         if best.is_finite() {
-            self.p.detected = true;
+            self.progress.detected = true;
             let at_end = cfg.sensing.detection == Detection::IncrementEnd;
             let t_star = if at_end { te } else { ts + best * dt };
             self.rec.t_detect = (t_star - self.target.start).max(0.0);
@@ -183,11 +183,11 @@ impl<P: Planner> Mission<P> {
     /// raised a new one.
     pub(crate) fn false_alarms(&mut self, inc: u64, ts: f64, te: f64) -> bool {
         let p = -(-self.cfg.sensing.false_alarm_rate * (te - ts.max(self.target.start))).exp_m1();
-        let w = &mut self.w;
+        let w = &mut self.work;
         let mut new_false = false;
-        for i in 0..self.s.len() {
-            if w.alive[i] && !w.fknows[i] && self.c.keys.false_alarm(inc, i, p) {
-                w.fknows[i] = true;
+        for i in 0..self.swarm.len() {
+            if w.active[i] && !w.false_alarm[i] && self.setup.keys.false_alarm(inc, i, p) {
+                w.false_alarm[i] = true;
                 new_false = true;
             }
         }

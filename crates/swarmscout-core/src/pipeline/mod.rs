@@ -56,7 +56,7 @@ pub(crate) struct Workspace {
     /// Drones that fly the current period in one move (see [`coast`]).
     pub coasting: Vec<bool>,
     /// The other drones, stepped every increment.
-    pub active: Vec<usize>,
+    pub stepped: Vec<usize>,
     /// Anchor of each drone's straight flight: position and time of the period's start or of
     /// its last turn. Positions are always anchor + v (t - t_anchor), so that a drone moved
     /// once per period and one moved every increment land on the same bits.
@@ -69,9 +69,9 @@ pub(crate) struct Workspace {
     /// Speed, or top of the uniform speed draw, of each drone (m/s).
     pub vmax: Vec<f64>,
     /// Whether the drone takes part in the mission now (joined and not left).
-    pub alive: Vec<bool>,
+    pub active: Vec<bool>,
     /// Whether the drone holds a false alarm.
-    pub fknows: Vec<bool>,
+    pub false_alarm: Vec<bool>,
 }
 
 impl Workspace {
@@ -90,7 +90,7 @@ impl Workspace {
             timer: vec![0; n],
             headings: vec![0.0; n],
             coasting: vec![false; n],
-            active: Vec::with_capacity(n),
+            stepped: Vec::with_capacity(n),
             ax: vec![0.0; n],
             ay: vec![0.0; n],
             at: vec![0.0; n],
@@ -101,8 +101,8 @@ impl Workspace {
                 .clone()
                 .unwrap_or_else(|| vec![cfg.sensing.sensing_range; n]),
             vmax: cfg.team.drone_speeds.clone().unwrap_or_else(|| vec![cfg.team.speed; n]),
-            alive: vec![true; n],
-            fknows: vec![false; n],
+            active: vec![true; n],
+            false_alarm: vec![false; n],
         }
     }
 

@@ -13,13 +13,13 @@ impl<P: Planner> Mission<P> {
     #[inline(always)]
     pub(crate) fn advance(&mut self, ts: f64, te: f64, dt: f64) {
         let cfg = &*self.cfg;
-        let (s, w) = (&mut self.s, &mut self.w);
-        for a in 0..w.active.len() {
-            let i = w.active[a];
+        let (s, w) = (&mut self.swarm, &mut self.work);
+        for a in 0..w.stepped.len() {
+            let i = w.stepped[a];
             if keep_inside(cfg, s, i, dt, &mut self.rng) {
                 w.anchor(s, i, ts);
                 if cfg.motion.boundary_resets_timer {
-                    w.timer[i] = self.c.k;
+                    w.timer[i] = self.setup.k;
                 }
             }
             w.ox[i] = s.x[i];

@@ -12,7 +12,7 @@ use crate::radio::{Links, RadioLinks};
 
 /// Which drones a route check starts from.
 #[derive(Clone, Copy)]
-enum From {
+enum RouteFrom {
     /// Who knew at the instant of the immediate check.
     Senders,
     /// Who knows of the target (shared over links first under `info = "component"`).
@@ -48,25 +48,25 @@ impl<P: Planner> Mission<P> {
     /// A route from `from` to the BS at the positions `w.ix, w.iy` over the links of
     /// increment `inc`, or the horizon before which none can appear (see
     /// [`Network::route_or_horizon`]). Knowledge is shared over links first when `spread`.
-    fn check_route(&mut self, inc: u64, from: From, spread: bool, max_speed: Option<f64>) -> Result<i32, f64> {
-        let w = &mut self.w;
+    fn check_route(&mut self, inc: u64, from: RouteFrom, spread: bool, max_speed: Option<f64>) -> Result<i32, f64> {
+        let w = &mut self.work;
         let marks = match from {
-            From::Senders => &mut w.senders,
-            From::Knowers => &mut w.knows,
-            From::FalseAlarms => &mut w.fknows,
+            RouteFrom::Senders => &mut w.senders,
+            RouteFrom::Knowers => &mut w.knows,
+            RouteFrom::FalseAlarms => &mut w.false_alarm,
         };
-        if self.c.general {
+        if self.setup.general {
             let links = RadioLinks {
                 cfg: &self.cfg,
-                alive: &w.alive,
+                active: &w.active,
                 seed: self.seed,
                 run: self.run,
                 inc,
-                limits: self.c.radio,
+                limits: self.setup.radio,
             };
             route_check(&mut w.net, &w.ix, &w.iy, &links, marks, spread, max_speed)
         } else {
-            route_check(&mut w.net, &w.ix, &w.iy, &self.c.disc, marks, spread, max_speed)
+            route_check(&mut w.net, &w.ix, &w.iy, &self.setup.disc, marks, spread, max_speed)
         }
     }
 
@@ -76,30 +76,30 @@ impl<P: Planner> Mission<P> {
     pub(crate) fn notify(&mut self, inc: u64, te: f64, sensing: Sensing) -> bool {
         let mut checked = false;
         if let Some(first) = sensing.first {
-            self.w.positions_at(&self.s, first.t_check);
-            if let Ok(h) = self.check_route(inc, From::Senders, false, None) {
+            self.work.positions_at(&self.swarm, first.t_check);
+            if let Ok(h) = self.check_route(inc, RouteFrom::Senders, false, None) {
                 self.rec.immediate = true;
                 self.rec.t_notify = self.rec.t_detect;
                 self.rec.hops = h as i64;
                 return true;
             }
-            self.p.route_wait = 0;
+            self.progress.route_wait = 0;
             checked = first.at_end;
         }
-        if !self.p.detected || checked {
+        if !self.progress.detected || checked {
             return false;
         }
         if sensing.new_knowers {
-            self.p.route_wait = 0;
+            self.progress.route_wait = 0;
         }
-        if self.p.route_wait > 0 {
+        if self.progress.route_wait > 0 {
             // no route can have appeared yet
-            self.p.route_wait -= 1;
+            self.progress.route_wait -= 1;
             return false;
         }
-        self.w.positions_at(&self.s, te);
+        self.work.positions_at(&self.swarm, te);
         let spread = self.cfg.notify.info == Info::Component;
-        match self.check_route(inc, From::Knowers, spread, Some(self.c.max_speed)) {
+        match self.check_route(inc, RouteFrom::Knowers, spread, Some(self.setup.max_speed)) {
             Ok(h) => {
                 self.rec.t_notify = te - self.target.start;
                 self.rec.hops = h as i64;
@@ -107,7 +107,7 @@ impl<P: Planner> Mission<P> {
             }
             Err(horizon) => {
                 // increments that end strictly before the horizon cannot notify
-                self.p.route_wait = wait_for(horizon, self.c.ti);
+                self.progress.route_wait = wait_for(horizon, self.setup.ti);
                 false
             }
         }
@@ -117,23 +117,23 @@ impl<P: Planner> Mission<P> {
     /// (ending at `te`); `new_false` says whether a drone raised one in it.
     pub(crate) fn notify_false(&mut self, inc: u64, te: f64, new_false: bool) {
         if new_false {
-            self.p.false_wait = 0;
+            self.progress.false_wait = 0;
         }
-        if !self.w.fknows.iter().any(|&f| f) {
+        if !self.work.false_alarm.iter().any(|&f| f) {
             return;
         }
-        if self.p.false_wait > 0 {
-            self.p.false_wait -= 1;
+        if self.progress.false_wait > 0 {
+            self.progress.false_wait -= 1;
             return;
         }
-        self.w.positions_at(&self.s, te);
+        self.work.positions_at(&self.swarm, te);
         let spread = self.cfg.notify.info == Info::Component;
-        match self.check_route(inc, From::FalseAlarms, spread, Some(self.c.max_speed)) {
+        match self.check_route(inc, RouteFrom::FalseAlarms, spread, Some(self.setup.max_speed)) {
             Ok(_) => {
                 self.rec.t_false_notify = te - self.target.start;
-                self.p.false_notified = true;
+                self.progress.false_notified = true;
             }
-            Err(horizon) => self.p.false_wait = wait_for(horizon, self.c.ti),
+            Err(horizon) => self.progress.false_wait = wait_for(horizon, self.setup.ti),
         }
     }
 
@@ -142,7 +142,7 @@ impl<P: Planner> Mission<P> {
         if self.target.start > self.cfg.world.mission_time {
             return;
         }
-        let (s, w) = (&self.s, &mut self.w);
+        let (s, w) = (&self.swarm, &mut self.work);
         let (tx, ty) = (self.target.x, self.target.y);
         for i in 0..s.len() {
             if first_hit(s.x[i], s.y[i], 0.0, 0.0, tx, ty, w.sr[i], 0.0).is_some() {
@@ -158,7 +158,7 @@ impl<P: Planner> Mission<P> {
         w.iy.copy_from_slice(&s.y);
         w.senders.copy_from_slice(&w.knows);
         let inc = (self.target.start / self.cfg.timing.time_step).floor() as u64;
-        if let Ok(h) = self.check_route(inc, From::Senders, false, None) {
+        if let Ok(h) = self.check_route(inc, RouteFrom::Senders, false, None) {
             self.rec.immediate = true;
             self.rec.t_notify = 0.0;
             self.rec.hops = h as i64;

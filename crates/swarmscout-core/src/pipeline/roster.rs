@@ -68,24 +68,24 @@ impl Roster {
         s.x[i] = self.park.0;
         s.y[i] = self.park.1;
         s.speed[i] = 0.0;
-        w.alive[i] = false;
+        w.active[i] = false;
         w.knows[i] = false;
-        w.fknows[i] = false;
+        w.false_alarm[i] = false;
     }
 
     /// Apply the joins and leaves of increment `step`; returns whether a drone joined.
     fn apply(&self, step: u64, cfg: &Config, s: &mut Swarm, w: &mut Workspace) -> bool {
         let mut joined = false;
         for i in 0..s.len() {
-            if self.leave[i] == step && w.alive[i] {
+            if self.leave[i] == step && w.active[i] {
                 self.park(s, w, i);
-            } else if self.join[i] == step && step < self.leave[i] && !w.alive[i] {
+            } else if self.join[i] == step && step < self.leave[i] && !w.active[i] {
                 let (bx, by) = cfg.bs();
                 s.x[i] = bx;
                 s.y[i] = by;
                 s.speed[i] = self.launch_speed[i];
                 s.set_heading(i, self.launch_heading[i]);
-                w.alive[i] = true;
+                w.active[i] = true;
                 w.timer[i] = 0;
                 w.far[i] = 0;
                 joined = true;
@@ -98,15 +98,15 @@ impl Roster {
 impl<P: Planner> Mission<P> {
     /// Drones join and leave at this decision instant; a new drone can make a route at once.
     pub(crate) fn update_roster(&mut self) {
-        let step = self.p.step;
+        let step = self.progress.step;
         if let Some(ro) = &self.roster {
             if (ro.join.contains(&step) || ro.leave.contains(&step))
-                && ro.apply(step, &self.cfg, &mut self.s, &mut self.w)
+                && ro.apply(step, &self.cfg, &mut self.swarm, &mut self.work)
             {
-                self.p.route_wait = 0;
-                self.p.false_wait = 0;
+                self.progress.route_wait = 0;
+                self.progress.false_wait = 0;
             }
-            self.p.next_event = ro.next_event(step);
+            self.progress.next_event = ro.next_event(step);
         }
     }
 }
