@@ -16,7 +16,7 @@ use crate::pipeline::launch::launch;
 use crate::pipeline::roster::Roster;
 use crate::pipeline::Workspace;
 use crate::planners::{AnyPlanner, Planner, PlannerKind};
-use crate::radio::{Disc, RadioLinks, RadioReach};
+use crate::radio::{Disc, RadioReach};
 use crate::record::RunRecord;
 use crate::rng::{Purpose, Rng};
 use crate::swarm::Swarm;
@@ -94,9 +94,33 @@ pub(crate) struct Period {
     pub watching: bool,
 }
 
+/// `$body` with `$links` the radio of mission `$m` in increment `$inc`, over the drones
+/// `$active`, as its concrete [`crate::radio::Links`] type: the general model ([`RadioLinks`])
+/// or the disc graph, as [`Setup::general`] says. The one place that chooses (a macro, since a
+/// closure cannot be generic over the links' type); it reads only `$m`'s `cfg`, `seed`, `run`
+/// and `setup`, so `$body` may borrow the workspace mutably.
+macro_rules! radio_links {
+    ($m:expr, $active:expr, $inc:expr, |$links:ident| $body:expr) => {
+        if $m.setup.general {
+            let $links = &$crate::radio::RadioLinks {
+                cfg: &$m.cfg,
+                active: $active,
+                seed: $m.seed,
+                run: $m.run,
+                inc: $inc,
+                limits: $m.setup.radio,
+            };
+            $body
+        } else {
+            let $links = &$m.setup.disc;
+            $body
+        }
+    };
+}
+pub(crate) use radio_links;
+
 /// `$body` with `$net` (the mission's search buffers), `$xs, $ys` (every drone's position now)
-/// and `$links` (the mission's radio now, as its concrete [`crate::radio::Links`] type: a
-/// macro, since a closure cannot be generic over it).
+/// and `$links` (the mission's radio now, see [`radio_links`]).
 macro_rules! with_links {
     ($m:expr, |$net:ident, $xs:ident, $ys:ident, $links:ident| $body:expr) => {{
         let m = $m;
@@ -105,22 +129,10 @@ macro_rules! with_links {
         let ($xs, $ys) = (&xs[..], &ys[..]);
         let inc = m.progress.step + m.period.map_or(0, |p| p.done);
         let w = &mut m.work;
-        if m.setup.general {
-            let $links = &RadioLinks {
-                cfg: &m.cfg,
-                active: &w.active,
-                seed: m.seed,
-                run: m.run,
-                inc,
-                limits: m.setup.radio,
-            };
+        radio_links!(m, &w.active, inc, |$links| {
             let $net = &mut w.net;
             $body
-        } else {
-            let $links = &m.setup.disc;
-            let $net = &mut w.net;
-            $body
-        }
+        })
     }};
 }
 

@@ -5,10 +5,10 @@
 use super::detect::Sensing;
 use crate::config::Info;
 use crate::geometry::first_hit;
-use crate::mission::Mission;
+use crate::mission::{radio_links, Mission};
 use crate::network::Network;
 use crate::planners::Planner;
-use crate::radio::{Links, RadioLinks};
+use crate::radio::Links;
 
 /// Which drones a route check starts from.
 #[derive(Clone, Copy)]
@@ -55,19 +55,9 @@ impl<P: Planner> Mission<P> {
             RouteFrom::Knowers => &mut w.knows,
             RouteFrom::FalseAlarms => &mut w.false_alarm,
         };
-        if self.setup.general {
-            let links = RadioLinks {
-                cfg: &self.cfg,
-                active: &w.active,
-                seed: self.seed,
-                run: self.run,
-                inc,
-                limits: self.setup.radio,
-            };
-            route_check(&mut w.net, &w.ix, &w.iy, &links, marks, spread, max_speed)
-        } else {
-            route_check(&mut w.net, &w.ix, &w.iy, &self.setup.disc, marks, spread, max_speed)
-        }
+        radio_links!(self, &w.active, inc, |links| {
+            route_check(&mut w.net, &w.ix, &w.iy, links, marks, spread, max_speed)
+        })
     }
 
     /// Notification checks of increment `inc` (ending at `te`) after the detect stage found
