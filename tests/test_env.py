@@ -143,8 +143,8 @@ def test_neighbour_slots_are_the_nearest_within_range():
     for step in range(60):
         obs = env._m.obs[0]
         snap = env._m.v.snapshot(0)
-        p = np.stack([np.frombuffer(snap["x"], "<f8"), np.frombuffer(snap["y"], "<f8")], -1)
-        hops = np.frombuffer(snap["hops"], "<i8")
+        p = np.stack([snap["x"], snap["y"]], -1)
+        hops = snap["hops"]
         n = len(p)
         for i in range(n):
             d = np.hypot(*(p - p[i]).T)

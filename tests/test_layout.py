@@ -85,3 +85,10 @@ def test_no_test_or_script_imports_the_compiled_engine_directly():
     root = PACKAGE.parent.parent
     files = [*(root / "tests").glob("*.py"), *(root / "scripts").glob("*.py")]
     assert [str(p.relative_to(root)) for p in files if _imports_core(p)] == []
+
+
+def test_only_the_engine_module_decodes_the_engine_s_arrays():
+    # the engine hands over numpy arrays of their own type and shape; a module that decodes
+    # bytes itself (np.frombuffer with a dtype of its own) would drift from the engine's layout
+    decoders = sorted(str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py") if "frombuffer" in p.read_text())
+    assert [d for d in decoders if d != "engine.py"] == []

@@ -68,7 +68,8 @@ def test_engine_defaults_of_the_new_fields_match_the_scenario():
     with_fields = engine.simulate(engine.grouped(cfg), 2, 0, 4, 0, None)
     for f in ("hybrid_weight", "random_turn_probability"):
         cfg.pop(f)
-    assert engine.simulate(engine.grouped(cfg), 2, 0, 4, 0, None) == with_fields
+    without = engine.simulate(engine.grouped(cfg), 2, 0, 4, 0, None)
+    assert engine.frame(without).equals(engine.frame(with_fields))
 
 
 # --- every new planner ---------------------------------------------------------------------------
@@ -80,9 +81,8 @@ def test_new_planner_smoke_runs_and_keeps_drones_inside(planner):
     df = simulate(sc, runs=6, seed=2)
     assert len(df) == 6 and df["t_detect"].notna().any()
     raw = engine.record(engine.engine_config(sc), 2, 1, None, True)
-    x = np.frombuffer(raw["x"], dtype="<f8")
-    y = np.frombuffer(raw["y"], dtype="<f8")
-    assert len(x) == 7 * len(np.frombuffer(raw["times"], dtype="<f8"))
+    x, y = raw["x"], raw["y"]
+    assert x.shape == (len(raw["times"]), 7)
     assert np.all((x >= 0) & (x <= sc.area_side) & (y >= 0) & (y <= sc.area_side))
 
 
@@ -117,9 +117,7 @@ def test_detect_then_deliver_notifies_sooner_than_coverage():
 def test_random_direction_without_turns_flies_straight_between_boundary_turns():
     sc = Scenario(planner="random_direction", drones=5, mission_time=1500.0)
     raw = engine.record(engine.engine_config(sc), 4, 0, None, True)
-    h = np.frombuffer(raw["heading"], dtype="<f8").reshape(-1, 5)
-    x = np.frombuffer(raw["x"], dtype="<f8").reshape(-1, 5)
-    y = np.frombuffer(raw["y"], dtype="<f8").reshape(-1, 5)
+    h, x, y = raw["heading"], raw["x"], raw["y"]
     turned = np.argwhere(h[1:] != h[:-1])
     assert len(turned) > 0  # they do reach the border in 1500 s
     step = sc.speed * sc.time_step

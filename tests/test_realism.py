@@ -150,9 +150,8 @@ def test_drones_fly_at_their_own_speeds():
     speeds = [2.0, 4.0, 6.0, 8.0]
     sc = Scenario(drones=4, mission_time=300.0, drone_speeds=speeds)
     rec = engine.record(engine_config(sc), 1, 0, None, True)
-    f = len(np.frombuffer(rec["times"], dtype="<f8"))
-    x = np.frombuffer(rec["x"], dtype="<f8").reshape(f, 4)
-    y = np.frombuffer(rec["y"], dtype="<f8").reshape(f, 4)
+    x, y = rec["x"], rec["y"]
+    assert x.shape == (len(rec["times"]), 4)
     v = np.hypot(np.diff(x, axis=0), np.diff(y, axis=0)) / sc.time_step
     assert np.allclose(v, np.asarray(speeds)[None, :], rtol=1e-6)
 

@@ -7,8 +7,10 @@ is the one to edit. The wrappers turn the engine's refusals (``ValueError``) and
 the geometric helpers (``hops_to_bs``, ``first_hit``, ``contact_time``) and the planner
 listings pass the engine's answer (and errors) through unchanged.
 
-:func:`frame` turns the columns the engine returns (raw little-endian bytes) into the per-run
-records, one row per run, with the columns :data:`RECORD_COLUMNS`.
+:func:`frame` turns the columns the engine returns (numpy arrays of the types the engine
+declares, :func:`record_schema`) into the per-run records, one row per run, with the columns
+:data:`RECORD_COLUMNS`. Every array crosses from the engine as a numpy array of its own type
+and shape (records, frames, observations, planner views): no module decodes bytes.
 """
 
 from __future__ import annotations
@@ -99,26 +101,25 @@ def __getattr__(name: str) -> Any:
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
 
 
-def _array(raw: bytes, kind: str) -> Any:
+_DTYPES = {"int": "int64", "optional_int": "int64", "float": "float64", "bool": "bool"}
+
+
+def _array(values: Any, kind: str) -> Any:
     import numpy as np
 
-    if kind in ("int", "optional_int"):
-        return np.frombuffer(raw, dtype="<i8").astype(np.int64)
-    if kind == "float":
-        return np.frombuffer(raw, dtype="<f8").copy()
-    if kind == "bool":
-        return np.frombuffer(raw, dtype=np.uint8).astype(bool)
-    raise EngineError(f"the engine describes a record column of unknown kind `{kind}`")
+    if kind not in _DTYPES:
+        raise EngineError(f"the engine describes a record column of unknown kind `{kind}`")
+    return np.asarray(values, dtype=_DTYPES[kind])
 
 
-def arrays(raw: dict[str, bytes]) -> dict[str, Any]:
+def arrays(raw: dict[str, Any]) -> dict[str, Any]:
     """The per-run records as numpy arrays by column name, without pandas (``optional_int``
     columns keep the engine's -1 for missing)."""
     return {name: _array(raw[name], kind) for name, kind, _ in record_schema()}
 
 
-def frame(raw: dict[str, bytes]) -> pd.DataFrame:
-    """The per-run records (columns :data:`RECORD_COLUMNS`) from the engine's raw columns."""
+def frame(raw: dict[str, Any]) -> pd.DataFrame:
+    """The per-run records (columns :data:`RECORD_COLUMNS`) from the engine's columns."""
     import pandas as pd
 
     columns = {}
@@ -130,8 +131,8 @@ def frame(raw: dict[str, bytes]) -> pd.DataFrame:
 
 def simulate(
     config: dict[str, Any], seed: int, first_run: int, runs: int, threads: int, target_duration: float | None
-) -> dict[str, bytes]:
-    """Runs ``first_run .. first_run + runs - 1`` of a built-in planner: the raw columns."""
+) -> dict[str, Any]:
+    """Runs ``first_run .. first_run + runs - 1`` of a built-in planner: the columns (arrays)."""
     core = _core()
     try:
         return core.simulate(config, seed, first_run, runs, threads, target_duration)
@@ -143,7 +144,7 @@ def simulate(
 
 def simulate_py(
     config: dict[str, Any], planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None
-) -> dict[str, bytes]:
+) -> dict[str, Any]:
     """Runs with a Python planner (``planner`` is the object the engine calls back), one after
     the other on this thread; a :class:`SwarmscoutError` raised by the planner passes through."""
     core = _core()
@@ -159,8 +160,9 @@ def simulate_py(
 
 def record(
     config: dict[str, Any], seed: int, run: int, target_duration: float | None, full_mission: bool
-) -> dict[str, bytes]:
-    """Run ``run`` frame by frame: its record's raw columns plus the frames' columns."""
+) -> dict[str, Any]:
+    """Run ``run`` frame by frame: its record's columns plus the frames' (``times``, ``decided``
+    one per frame; ``x``, ``y``, ``heading``, ``knows`` of shape (frames, drones))."""
     core = _core()
     try:
         return core.record(config, seed, run, target_duration, full_mission)

@@ -155,17 +155,15 @@ class Mission:
     def observe(self) -> Observation:
         """The state now (see :class:`Observation`)."""
         raw = self._m.observe()
-        x = np.frombuffer(raw["x"], dtype="<f8")
-        y = np.frombuffer(raw["y"], dtype="<f8")
         return Observation(
             time=float(raw["time"]),
-            positions=np.stack([x, y], axis=-1),
-            headings=np.frombuffer(raw["heading"], dtype="<f8").copy(),
-            speeds=np.frombuffer(raw["speed"], dtype="<f8").copy(),
-            knows=np.frombuffer(raw["knows"], dtype=np.uint8).astype(bool),
-            active=np.frombuffer(raw["active"], dtype=np.uint8).astype(bool),
-            hops=np.frombuffer(raw["hops"], dtype="<i8").astype(np.int64),
-            links=np.frombuffer(raw["links"], dtype="<i8").astype(np.int64).reshape(-1, 2),
+            positions=np.stack([raw["x"], raw["y"]], axis=-1),
+            headings=raw["heading"],
+            speeds=raw["speed"],
+            knows=raw["knows"],
+            active=raw["active"],
+            hops=raw["hops"],
+            links=raw["links"],
             target=(float(raw["target"][0]), float(raw["target"][1])),
             target_start=float(raw["target_start"]),
             detected=bool(raw["detected"]),
@@ -176,12 +174,12 @@ class Mission:
         """The headings (rad, one per drone) the scenario's planner sets at the decision that
         starts now; drones that are not due (:meth:`due`) keep their heading. Only at a
         decision instant (:attr:`at_decision`)."""
-        return np.frombuffer(self._m.planned_headings(), dtype="<f8").copy()
+        return self._m.planned_headings()
 
     def due(self) -> np.ndarray:
         """Which drones decide at the decision that starts now (all of them, unless boundary
         turns reset some timers)."""
-        return np.frombuffer(self._m.due(), dtype=np.uint8).astype(bool)
+        return self._m.due()
 
     def set_headings(self, headings: Any) -> None:
         """The decision that starts now gives each due drone its heading in ``headings``

@@ -222,11 +222,8 @@ def as_planner(obj: Any) -> PythonPlanner:
     )
 
 
-def _read(buf: bytes, dtype: str) -> np.ndarray:
-    a = np.frombuffer(buf, dtype=dtype)
-    if dtype == "u1":
-        a = a.astype(bool)
-        a.setflags(write=False)
+def _frozen(a: np.ndarray) -> np.ndarray:
+    a.setflags(write=False)
     return a
 
 
@@ -242,17 +239,18 @@ class _EngineAdapter:
         self.run = 0
         self.rng = rng_for_run(seed, 0)
 
-    def _view(self, t: float, x: bytes, y: bytes, h: bytes, v: bytes, due: np.ndarray, knows: np.ndarray) -> PlannerView:
+    def _view(self, t: float, x: np.ndarray, y: np.ndarray, h: np.ndarray, v: np.ndarray, due: np.ndarray,
+              knows: np.ndarray) -> PlannerView:
         return PlannerView(
             self.scenario,
             self.engine,
             t,
-            _read(x, "<f8"),
-            _read(y, "<f8"),
-            _read(h, "<f8"),
-            _read(v, "<f8"),
-            due,
-            knows,
+            _frozen(x),
+            _frozen(y),
+            _frozen(h),
+            _frozen(v),
+            _frozen(due),
+            _frozen(knows),
             self.run,
             self.rng,
         )
@@ -261,23 +259,22 @@ class _EngineAdapter:
         name = type(self.planner).__name__
         return PlannerError(f"the Python planner `{name}` failed in {what} of run {self.run}: {type(err).__name__}: {err}")
 
-    def begin(self, run: int, x: bytes, y: bytes, heading: bytes, speed: bytes) -> None:
+    def begin(self, run: int, x: np.ndarray, y: np.ndarray, heading: np.ndarray, speed: np.ndarray) -> None:
         self.run = int(run)
         self.rng = rng_for_run(self.seed, run)
         init = getattr(self.planner, "init", None)
         if init is None:
             return
-        n = len(x) // 8
-        none = np.zeros(n, dtype=bool)
-        none.setflags(write=False)
+        none = np.zeros(len(x), dtype=bool)
         view = self._view(0.0, x, y, heading, speed, none, none)
         try:
             init(view, self.rng)
         except Exception as err:
             raise self._fail("init", err) from err
 
-    def decide(self, t: float, x: bytes, y: bytes, heading: bytes, speed: bytes, due: bytes, knows: bytes) -> bytes:
-        view = self._view(t, x, y, heading, speed, _read(due, "u1"), _read(knows, "u1"))
+    def decide(self, t: float, x: np.ndarray, y: np.ndarray, heading: np.ndarray, speed: np.ndarray, due: np.ndarray,
+               knows: np.ndarray) -> bytes:
+        view = self._view(t, x, y, heading, speed, due, knows)
         try:
             out = self.planner.decide(view)
         except Exception as err:

@@ -371,16 +371,11 @@ def record(
     limits.recording(scenario)
     raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, full_mission)
     rec = engine.frame(raw).iloc[0]
-    times = np.frombuffer(raw["times"], dtype="<f8").copy()
-    n = scenario.drones
-    f = len(times)
-    pos = np.stack(
-        [np.frombuffer(raw["x"], dtype="<f8").reshape(f, n), np.frombuffer(raw["y"], dtype="<f8").reshape(f, n)],
-        axis=-1,
-    )
-    headings = np.frombuffer(raw["heading"], dtype="<f8").reshape(f, n).copy()
-    knowers = np.frombuffer(raw["knows"], dtype=np.uint8).reshape(f, n).astype(bool)
-    decided = np.frombuffer(raw["decided"], dtype=np.uint8).astype(bool)
+    times = raw["times"]
+    pos = np.stack([raw["x"], raw["y"]], axis=-1)
+    headings = raw["heading"]
+    knowers = raw["knows"]
+    decided = raw["decided"]
     # a decision happens at the start of the increment that ends at frame k, i.e. at frame k-1
     decision_frames = np.flatnonzero(decided) - 1
     decision_frames = decision_frames[decision_frames >= 0]

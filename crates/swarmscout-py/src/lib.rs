@@ -7,9 +7,10 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
 use std::time::Duration;
 
+use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::{PyBytes, PyDict};
+use pyo3::types::PyDict;
 
 use swarmscout_core::planners::{Planner, PlannerKind};
 use swarmscout_core::record::{ColumnType, Value};
@@ -111,52 +112,98 @@ fn parse(config: &Bound<'_, PyAny>) -> PyResult<Config> {
     Ok(cfg)
 }
 
-fn f64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = f64>) -> Bound<'py, PyBytes> {
-    let buf: Vec<u8> = v.flat_map(|x| x.to_le_bytes()).collect();
-    PyBytes::new(py, &buf)
+// The engine's arrays cross to Python as numpy arrays of their own type (float64, int64 or
+// bool), shaped where they are tables: the Python package decodes no bytes.
+
+fn f64_array<'py>(py: Python<'py>, v: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, v)
 }
 
-fn i64_bytes<'py>(py: Python<'py>, v: impl Iterator<Item = i64>) -> Bound<'py, PyBytes> {
-    let buf: Vec<u8> = v.flat_map(|x| x.to_le_bytes()).collect();
-    PyBytes::new(py, &buf)
+fn i64_array<'py>(py: Python<'py>, v: impl IntoIterator<Item = i64>) -> Bound<'py, PyArray1<i64>> {
+    PyArray1::from_iter(py, v)
 }
 
-fn bool_bytes<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyBytes> {
-    let buf: Vec<u8> = v.iter().map(|&b| b as u8).collect();
-    PyBytes::new(py, &buf)
+fn bool_array<'py>(py: Python<'py>, v: &[bool]) -> Bound<'py, PyArray1<bool>> {
+    PyArray1::from_slice(py, v)
 }
 
-/// The records as column name -> little-endian bytes (`<i8`, `<f8` or `u1`), in the order and
-/// with the types of the core's `COLUMNS`.
+/// `v` as a table of `width` columns (a recording's frames by drone, the links' pairs).
+fn table<'py, T: numpy::Element + Copy>(py: Python<'py>, v: &[T], width: usize) -> PyResult<Bound<'py, PyAny>> {
+    let rows = v.len() / width.max(1);
+    Ok(PyArray1::from_slice(py, v).reshape([rows, width])?.into_any())
+}
+
+/// One record column's values as an array of its type.
+fn column<'py>(py: Python<'py>, rows: &[[Value; RunRecord::N]], k: usize, kind: ColumnType) -> Bound<'py, PyAny> {
+    let name = COLUMNS[k].name;
+    match kind {
+        ColumnType::Int | ColumnType::OptionalInt => i64_array(
+            py,
+            rows.iter().map(|r| match r[k] {
+                Value::Int(v) => v,
+                _ => unreachable!("column {name} is an integer"),
+            }),
+        )
+        .into_any(),
+        ColumnType::Float => PyArray1::from_iter(
+            py,
+            rows.iter().map(|r| match r[k] {
+                Value::Float(v) => v,
+                _ => unreachable!("column {name} is a float"),
+            }),
+        )
+        .into_any(),
+        ColumnType::Bool => PyArray1::from_iter(
+            py,
+            rows.iter().map(|r| match r[k] {
+                Value::Bool(v) => v,
+                _ => unreachable!("column {name} is a bool"),
+            }),
+        )
+        .into_any(),
+    }
+}
+
+/// The records as column name -> numpy array (int64, float64 or bool), in the order and with
+/// the types of the core's `COLUMNS`.
 fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
     let rows: Vec<_> = recs.iter().map(RunRecord::values).collect();
     for (k, col) in COLUMNS.iter().enumerate() {
-        let buf: Vec<u8> = match col.kind {
-            ColumnType::Int | ColumnType::OptionalInt => rows
-                .iter()
-                .flat_map(|r| match r[k] {
-                    Value::Int(v) => v.to_le_bytes(),
-                    _ => unreachable!("column {} is an integer", col.name),
-                })
-                .collect(),
-            ColumnType::Float => rows
-                .iter()
-                .flat_map(|r| match r[k] {
-                    Value::Float(v) => v.to_le_bytes(),
-                    _ => unreachable!("column {} is a float", col.name),
-                })
-                .collect(),
-            ColumnType::Bool => rows
-                .iter()
-                .map(|r| match r[k] {
-                    Value::Bool(v) => v as u8,
-                    _ => unreachable!("column {} is a bool", col.name),
-                })
-                .collect(),
-        };
-        d.set_item(col.name, PyBytes::new(py, &buf))?;
+        d.set_item(col.name, column(py, &rows, k, col.kind))?;
     }
+    Ok(d)
+}
+
+/// The state of mission `m` now, as `Mission.observe` and `VecMissions.snapshot` give it:
+/// positions, headings, speeds, who knows, who is active, hop counts to the BS (-1: none),
+/// the links (pairs, one row each) as numpy arrays, and the target and time as numbers.
+fn observation<'py>(py: Python<'py>, m: &mut Mission) -> PyResult<Bound<'py, PyDict>> {
+    let (mut xs, mut ys) = (Vec::new(), Vec::new());
+    m.positions(&mut xs, &mut ys);
+    let hops = m.hops_to_bs();
+    let links = m.links();
+    let s = m.swarm();
+    let d = PyDict::new(py);
+    d.set_item("x", f64_array(py, &xs))?;
+    d.set_item("y", f64_array(py, &ys))?;
+    d.set_item("heading", f64_array(py, &s.heading))?;
+    d.set_item("speed", f64_array(py, &s.speed))?;
+    d.set_item("knows", bool_array(py, m.knows()))?;
+    d.set_item("active", bool_array(py, m.active()))?;
+    d.set_item("hops", i64_array(py, hops.into_iter().map(i64::from)))?;
+    let pairs: Vec<i64> = links
+        .into_iter()
+        .flat_map(|(i, j)| [i64::from(i), i64::from(j)])
+        .collect();
+    d.set_item("links", table(py, &pairs, 2)?)?;
+    let t = m.target();
+    let (tx, ty) = t.at(m.time(), m.config().world.area_side);
+    d.set_item("target", (tx, ty))?;
+    d.set_item("target_start", t.start)?;
+    d.set_item("time", m.time())?;
+    d.set_item("detected", m.detected())?;
+    d.set_item("notified", m.notified())?;
     Ok(d)
 }
 
@@ -186,7 +233,7 @@ fn default_config(py: Python<'_>) -> PyResult<Bound<'_, PyAny>> {
 }
 
 /// Simulate runs `first_run .. first_run + runs` of the scenario `config` (the dict of
-/// `engine.engine_config`). Returns column name -> little-endian bytes.
+/// `engine.engine_config`). Returns column name -> numpy array.
 #[pyfunction]
 #[pyo3(signature = (config, seed, first_run, runs, threads=0, target_duration=None))]
 fn simulate<'py>(
@@ -205,7 +252,8 @@ fn simulate<'py>(
     records_dict(py, &recs)
 }
 
-/// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end.
+/// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end,
+/// as (frames, drones) arrays.
 #[pyfunction]
 #[pyo3(signature = (config, seed, run, target_duration=None, full_mission=true))]
 fn record<'py>(
@@ -217,16 +265,17 @@ fn record<'py>(
     full_mission: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cfg = parse(config)?;
+    let n = cfg.team.drones;
     let (rec, frames) = enter_interruptible(py, move |stop| {
         record_run_until(&cfg, seed, run, target_duration, full_mission, stop)
     })?;
     let d = records_dict(py, &[rec])?;
-    d.set_item("times", f64_bytes(py, frames.times.into_iter()))?;
-    d.set_item("x", f64_bytes(py, frames.x.into_iter()))?;
-    d.set_item("y", f64_bytes(py, frames.y.into_iter()))?;
-    d.set_item("heading", f64_bytes(py, frames.heading.into_iter()))?;
-    d.set_item("knows", bool_bytes(py, &frames.knows))?;
-    d.set_item("decided", bool_bytes(py, &frames.decided))?;
+    d.set_item("times", f64_array(py, &frames.times))?;
+    d.set_item("x", table(py, &frames.x, n)?)?;
+    d.set_item("y", table(py, &frames.y, n)?)?;
+    d.set_item("heading", table(py, &frames.heading, n)?)?;
+    d.set_item("knows", table(py, &frames.knows, n)?)?;
+    d.set_item("decided", bool_array(py, &frames.decided))?;
     Ok(d)
 }
 
@@ -290,44 +339,21 @@ impl PyMission {
         self.m.at_decision()
     }
 
-    /// The state now: positions, headings, speeds, who knows, who is active, hop counts to
-    /// the BS (-1: none), the links (pairs), and the target, as little-endian bytes and numbers.
+    /// The state now (see `observation`).
     fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        let (mut xs, mut ys) = (Vec::new(), Vec::new());
-        self.m.positions(&mut xs, &mut ys);
-        let hops = self.m.hops_to_bs();
-        let links = self.m.links();
-        let s = self.m.swarm();
-        let d = PyDict::new(py);
-        d.set_item("x", f64_bytes(py, xs.into_iter()))?;
-        d.set_item("y", f64_bytes(py, ys.into_iter()))?;
-        d.set_item("heading", f64_bytes(py, s.heading.iter().copied()))?;
-        d.set_item("speed", f64_bytes(py, s.speed.iter().copied()))?;
-        d.set_item("knows", bool_bytes(py, self.m.knows()))?;
-        d.set_item("active", bool_bytes(py, self.m.active()))?;
-        d.set_item("hops", i64_bytes(py, hops.into_iter().map(i64::from)))?;
-        let pairs = links.into_iter().flat_map(|(i, j)| [i64::from(i), i64::from(j)]);
-        d.set_item("links", i64_bytes(py, pairs))?;
-        let t = self.m.target();
-        let (tx, ty) = t.at(self.m.time(), self.m.config().world.area_side);
-        d.set_item("target", (tx, ty))?;
-        d.set_item("target_start", t.start)?;
-        d.set_item("time", self.m.time())?;
-        d.set_item("detected", self.m.detected())?;
-        d.set_item("notified", self.m.notified())?;
-        Ok(d)
+        observation(py, &mut self.m)
     }
 
     /// The headings (rad, every drone) the planner sets at the decision that starts now.
-    fn planned_headings<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+    fn planned_headings<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let h = self.m.planned_headings().map_err(PyValueError::new_err)?;
-        Ok(f64_bytes(py, h.iter().copied()))
+        Ok(f64_array(py, h))
     }
 
     /// Which drones decide at the decision that starts now.
-    fn due<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyBytes>> {
+    fn due<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
         let d = self.m.due().map_err(PyValueError::new_err)?;
-        Ok(bool_bytes(py, d))
+        Ok(bool_array(py, d))
     }
 
     /// The decision that starts now uses these headings for its due drones.
@@ -343,8 +369,8 @@ impl PyMission {
 
 /// A planner written in Python: the core `Planner` trait, calling back into the adapter
 /// object of `swarmscout.planners` (`begin(run, x, y, heading, speed)` at each run's start,
-/// `decide(t, x, y, heading, speed, due, knows) -> bytes` at each decision; arrays travel as
-/// little-endian bytes). Runs hold the GIL throughout (they run one after the other on the
+/// `decide(t, x, y, heading, speed, due, knows) -> bytes` at each decision; arrays go as numpy
+/// arrays, the headings come back as little-endian float64 bytes). Runs hold the GIL throughout (they run one after the other on the
 /// calling thread), so `Python::attach` only re-enters it. The first Python error is kept,
 /// the rest of that run goes on without calling Python, and the error is raised afterwards.
 struct PyPlanner {
@@ -379,10 +405,10 @@ impl Planner for PyPlanner {
                 "begin",
                 (
                     run,
-                    f64_bytes(py, s.x.iter().copied()),
-                    f64_bytes(py, s.y.iter().copied()),
-                    f64_bytes(py, s.heading.iter().copied()),
-                    f64_bytes(py, s.speed.iter().copied()),
+                    f64_array(py, &s.x),
+                    f64_array(py, &s.y),
+                    f64_array(py, &s.heading),
+                    f64_array(py, &s.speed),
                 ),
             )?;
             Ok(())
@@ -408,12 +434,12 @@ impl Planner for PyPlanner {
                 "decide",
                 (
                     view.t,
-                    f64_bytes(py, s.x.iter().copied()),
-                    f64_bytes(py, s.y.iter().copied()),
-                    f64_bytes(py, s.heading.iter().copied()),
-                    f64_bytes(py, s.speed.iter().copied()),
-                    bool_bytes(py, view.due),
-                    bool_bytes(py, view.knows),
+                    f64_array(py, &s.x),
+                    f64_array(py, &s.y),
+                    f64_array(py, &s.heading),
+                    f64_array(py, &s.speed),
+                    bool_array(py, view.due),
+                    bool_array(py, view.knows),
                 ),
             )?;
             out.extract::<Vec<u8>>()

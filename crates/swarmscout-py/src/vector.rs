@@ -6,11 +6,13 @@ use pyo3::buffer::{Element, PyBuffer};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
-use swarmscout_core::vector::{EnvOptions, Rewards, VecMissions, NEIGHBOUR_FEATURES, OWN_FEATURES};
+use swarmscout_core::vector::{
+    EnvOptions, Feature, Rewards, VecMissions, NEIGHBOUR, NEIGHBOUR_FEATURES, OWN, OWN_FEATURES,
+};
 
 use pyo3::types::PyDict;
 
-use crate::{bool_bytes, enter, f64_bytes, i64_bytes, parse, records_dict};
+use crate::{enter, observation, parse, records_dict};
 
 /// The engine's buffers of one step, copied to the caller's arrays afterwards.
 #[derive(Default)]
@@ -151,32 +153,9 @@ impl PyVecMissions {
         self.v.episodes()
     }
 
-    /// Mission `e` in full, as `_core.Mission.observe` gives it (positions, headings, who
-    /// knows, who is active, hops, links, target, time, detected, notified).
+    /// Mission `e` in full, as `_core.Mission.observe` gives it.
     fn snapshot<'py>(&mut self, py: Python<'py>, e: usize) -> PyResult<Bound<'py, PyDict>> {
-        let m = self.mission(e)?;
-        let (mut xs, mut ys) = (Vec::new(), Vec::new());
-        m.positions(&mut xs, &mut ys);
-        let hops = m.hops_to_bs();
-        let links = m.links();
-        let s = m.swarm();
-        let d = PyDict::new(py);
-        d.set_item("x", f64_bytes(py, xs.into_iter()))?;
-        d.set_item("y", f64_bytes(py, ys.into_iter()))?;
-        d.set_item("heading", f64_bytes(py, s.heading.iter().copied()))?;
-        d.set_item("knows", bool_bytes(py, m.knows()))?;
-        d.set_item("active", bool_bytes(py, m.active()))?;
-        d.set_item("hops", i64_bytes(py, hops.into_iter().map(i64::from)))?;
-        let pairs = links.into_iter().flat_map(|(i, j)| [i64::from(i), i64::from(j)]);
-        d.set_item("links", i64_bytes(py, pairs))?;
-        let t = m.target();
-        let (tx, ty) = t.at(m.time(), m.config().world.area_side);
-        d.set_item("target", (tx, ty))?;
-        d.set_item("target_start", t.start)?;
-        d.set_item("time", m.time())?;
-        d.set_item("detected", m.detected())?;
-        d.set_item("notified", m.notified())?;
-        Ok(d)
+        observation(py, self.mission(e)?)
     }
 
     /// The record of mission `e`'s episode so far (final once it ended), as `simulate`

@@ -26,28 +26,28 @@ class History:
 
     def recording(self) -> Recording:
         s = self.snaps
-        links = [np.frombuffer(x["links"], "<i8").reshape(-1, 2) for x in s]
+        links = [x["links"] for x in s]
         offsets = np.r_[0, np.cumsum([len(x) for x in links])]
         rec = self.record
-        t_detect = float(np.frombuffer(rec["t_detect"], "<f8")[0])
-        t_notify = float(np.frombuffer(rec["t_notify"], "<f8")[0])
+        t_detect = float(rec["t_detect"][0])
+        t_notify = float(rec["t_notify"][0])
         start = s[-1]["target_start"]
         return Recording(
             scenario=self.scenario, seed=self.seed, run=self.run,
             times=np.array([x["time"] for x in s]),
-            positions=np.stack([np.stack([np.frombuffer(x["x"], "<f8"), np.frombuffer(x["y"], "<f8")], -1) for x in s]),
-            headings=np.stack([np.frombuffer(x["heading"], "<f8") for x in s]),
+            positions=np.stack([np.stack([x["x"], x["y"]], -1) for x in s]),
+            headings=np.stack([x["heading"] for x in s]),
             decision_frames=np.arange(len(s)),
-            hops=np.stack([np.frombuffer(x["hops"], "<i8") for x in s]).astype(np.int32),
+            hops=np.stack([x["hops"] for x in s]).astype(np.int32),
             link_offsets=offsets,
             links=np.concatenate(links) if links else np.zeros((0, 2), np.int64),
             target=np.array(s[-1]["target"]),
             target_start=start,
             t_detect=start + t_detect if math.isfinite(t_detect) else math.nan,
-            detector=int(np.frombuffer(rec["detector"], "<i8")[0]),
+            detector=int(rec["detector"][0]),
             t_notify=start + t_notify if math.isfinite(t_notify) else math.nan,
             immediate=bool(rec["immediate"][0]),
-            knowers=np.stack([np.frombuffer(x["knows"], np.uint8).astype(bool) for x in s]),
+            knowers=np.stack([x["knows"] for x in s]),
         )
 
 

@@ -84,8 +84,8 @@ class SearchVectorEnv(VectorEnv):
             tn = np.full(self.num_envs, np.nan)
             for e in np.flatnonzero(ended):
                 rec = self._m.v.record(int(e))
-                td[e] = np.frombuffer(rec["t_detect"], "<f8")[0]
-                tn[e] = np.frombuffer(rec["t_notify"], "<f8")[0]
+                td[e] = rec["t_detect"][0]
+                tn[e] = rec["t_notify"][0]
             infos.update(t_detect=td, _t_detect=ended, t_notify=tn, _t_notify=ended.copy())
         return infos
 
