@@ -15,6 +15,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import swarmscout
 import swarmscout.env as senv
+from swarmscout import engine
 from swarmscout.errors import ActionError, EngineError, ScenarioError
 
 SMALL = dict(drones=5, mission_time=120)
@@ -278,5 +279,11 @@ def test_vector_infos_on_episode_end():
 
 def test_documented_layout_is_the_engines():
     env = senv.vector_env(2, drones=3, neighbours=2)
+    assert (senv.OWN_FEATURES, senv.NEIGHBOUR_FEATURES) == engine.observation_features()
+    assert senv.DEFAULT_REWARDS == engine.default_rewards()
     assert env._m.v.layout() == (len(senv.OWN_FEATURES), len(senv.NEIGHBOUR_FEATURES))
+    features = senv.OWN_FEATURES + senv.NEIGHBOUR_FEATURES * 2
+    space = env.single_observation_space
+    assert (space.low == np.array([f[2] for f in features], np.float32)).all()
+    assert (space.high == np.array([f[3] for f in features], np.float32)).all()
     assert len(senv.feature_names(2)) == env._m.v.obs_dim == env.single_observation_space.shape[1] == 11 + 2 * 7

@@ -28,6 +28,7 @@ __all__ = [
     "EngineMission",
     "arrays",
     "contact_time",
+    "default_rewards",
     "defaults",
     "engine_config",
     "first_hit",
@@ -36,6 +37,7 @@ __all__ = [
     "groups",
     "hops_to_bs",
     "interrupt",
+    "observation_features",
     "planner_info",
     "planners",
     "record",
@@ -262,6 +264,20 @@ class EngineMission:
                 raise EngineError(str(err)) from None
 
         return call
+
+
+@cache
+def observation_features() -> tuple[tuple[tuple[str, str, float, float], ...], tuple[tuple[str, str, float, float], ...]]:
+    """The observation of the learning environments as the engine writes it: ``(own, per
+    neighbour slot)``, each feature ``(name, description, low, high)``."""
+    own, neighbour = _core().observation_features()
+    return tuple(tuple(f) for f in own), tuple(tuple(f) for f in neighbour)
+
+
+def default_rewards() -> dict[str, float]:
+    """The learning environments' default team rewards (``notify``, ``detect``, ``step``), as
+    the engine defines them."""
+    return dict(_core().default_rewards())
 
 
 def vec_missions(config: dict[str, Any], num_envs: int, neighbours: int, rewards: tuple[float, float, float],

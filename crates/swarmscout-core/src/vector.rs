@@ -9,24 +9,11 @@
 //! observations. With autoreset a mission that ended is replaced, at the next step, by the
 //! next run of its seed (its actions are then ignored and its reward is 0).
 //!
-//! Observations, per drone, `f32` ([`OWN_FEATURES`] then [`NEIGHBOUR_FEATURES`] per neighbour
-//! slot); `L` the area side, `T` the mission time, `N` the number of drones, `r_c` the
-//! communication range (`comm_range`):
-//!
-//! | index | feature | bounds |
-//! | --- | --- | --- |
-//! | 0, 1 | position `x / L`, `y / L` (clipped) | [0, 1] |
-//! | 2, 3 | heading `cos h`, `sin h` | [-1, 1] |
-//! | 4, 5 | vector to the base station `(x_bs - x) / L`, `(y_bs - y) / L` (clipped) | [-1, 1] |
-//! | 6 | knows of the target | {0, 1} |
-//! | 7 | has a route to the base station | {0, 1} |
-//! | 8 | hop count to the base station `/ N` (0 without a route) | [0, 1] |
-//! | 9 | time left `(T - t) / T` | [0, 1] |
-//! | 10 | takes part now (joined and not left) | {0, 1} |
-//!
-//! then for each of the `K` nearest other active drones within `r_c` (nearest first, ties by
-//! index; missing slots all zero): mask (1), relative position `(x_j - x) / r_c`,
-//! `(y_j - y) / r_c` (in [-1, 1]), heading `cos`, `sin`, route (0/1), hops `/ N`.
+//! Observations, per drone, `f32`: the features [`OWN`] (the drone's own state) then
+//! [`NEIGHBOUR`] for each of the `K` nearest other active drones within the communication
+//! range (nearest first, ties by index; missing slots all zero). Their names, meanings and
+//! bounds are declared there, once: the bindings export them with the default [`Rewards`], and
+//! the Python environments build their observation spaces from them.
 
 use std::f64::consts::{PI, TAU};
 use std::sync::Arc;
@@ -38,12 +25,70 @@ use crate::mission::{check_request, Mission, Options};
 use crate::network::Grid;
 use crate::planners::{Planner, PlannerKind};
 
-/// Features of a drone's own state.
-pub const OWN_FEATURES: usize = 11;
-/// Features of one neighbour slot.
-pub const NEIGHBOUR_FEATURES: usize = 7;
+/// One feature of a drone's observation: its name, its meaning (`L` the area side, `T` the
+/// mission time, `N` the number of drones, `r_c` the communication range `comm_range`) and its
+/// bounds (every value written lies in `[low, high]`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Feature {
+    pub name: &'static str,
+    pub doc: &'static str,
+    pub low: f32,
+    pub high: f32,
+}
 
-/// The team reward of one decision period (every drone gets the same).
+const fn feature(name: &'static str, doc: &'static str, low: f32, high: f32) -> Feature {
+    Feature { name, doc, low, high }
+}
+
+/// The features of a drone's own state, in the order [`Slot::observe`] writes them.
+pub const OWN: [Feature; 11] = [
+    feature("x", "position x / L (area side)", 0.0, 1.0),
+    feature("y", "position y / L", 0.0, 1.0),
+    feature("cos_heading", "cos of the heading", -1.0, 1.0),
+    feature("sin_heading", "sin of the heading", -1.0, 1.0),
+    feature("bs_dx", "(x_bs - x) / L: vector to the base station", -1.0, 1.0),
+    feature("bs_dy", "(y_bs - y) / L", -1.0, 1.0),
+    feature("knows", "1 if the drone knows of the target", 0.0, 1.0),
+    feature("route", "1 if the drone has a route to the base station", 0.0, 1.0),
+    feature(
+        "hops",
+        "hop count to the base station / N (0 without a route)",
+        0.0,
+        1.0,
+    ),
+    feature("time_left", "(T - t) / T, T the mission time", 0.0, 1.0),
+    feature(
+        "active",
+        "1 if the drone takes part now (joined and not left)",
+        0.0,
+        1.0,
+    ),
+];
+
+/// The features of one neighbour slot (the k-th nearest other active drone within r_c), in
+/// the order [`Slot::observe`] writes them.
+pub const NEIGHBOUR: [Feature; 7] = [
+    feature(
+        "mask",
+        "1 if the slot holds a neighbour (all features 0 otherwise)",
+        0.0,
+        1.0,
+    ),
+    feature("dx", "(x_j - x) / r_c", -1.0, 1.0),
+    feature("dy", "(y_j - y) / r_c", -1.0, 1.0),
+    feature("cos_heading", "cos of its heading", -1.0, 1.0),
+    feature("sin_heading", "sin of its heading", -1.0, 1.0),
+    feature("route", "1 if it has a route to the base station", 0.0, 1.0),
+    feature("hops", "its hop count / N (0 without a route)", 0.0, 1.0),
+];
+
+/// Features of a drone's own state.
+pub const OWN_FEATURES: usize = OWN.len();
+/// Features of one neighbour slot.
+pub const NEIGHBOUR_FEATURES: usize = NEIGHBOUR.len();
+
+/// The team reward of one decision period (every drone gets the same); its default is the
+/// environments' default.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Rewards {
     /// When the base station is notified.
@@ -539,6 +584,47 @@ mod tests {
         for e in 0..ne {
             let mut m = Mission::new(cfg.clone(), seeds[e], 3, 0, None, Options::default()).unwrap();
             assert!(got[e].unwrap().same_bits(&m.run()), "mission {e}");
+        }
+    }
+
+    /// Every value observed lies within its feature's bounds (drones that join and leave,
+    /// neighbour slots filled and empty).
+    #[test]
+    fn observations_lie_within_the_features_bounds() {
+        let mut cfg = Config::paper("connectivity", 10);
+        cfg.team.drone_join_times = Some((0..10).map(|i| if i < 5 { 0.0 } else { 100.0 }).collect());
+        cfg.team.battery_time = Some(400.0);
+        cfg.world.mission_time = 600.0;
+        let ne = 3;
+        let mut v = VecMissions::new(
+            cfg,
+            ne,
+            None,
+            EnvOptions {
+                autoreset: true,
+                ..opts(1)
+            },
+        )
+        .unwrap();
+        let (n, d) = (v.drones(), v.obs_dim());
+        let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
+        let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
+        v.reset(&[1, 2, 3], &[0; 3], &mut obs, &mut planned).unwrap();
+        let features: Vec<Feature> = OWN
+            .iter()
+            .chain(NEIGHBOUR.iter().cycle().take(3 * NEIGHBOUR_FEATURES))
+            .copied()
+            .collect();
+        assert_eq!(features.len(), d);
+        for _ in 0..400 {
+            for row in obs.chunks(d) {
+                for (f, &x) in features.iter().zip(row) {
+                    assert!(f.low <= x && x <= f.high, "{}: {x}", f.name);
+                }
+            }
+            let actions = planned.clone();
+            v.step(&actions, &mut obs, &mut planned, &mut r, &mut te, &mut tr)
+                .unwrap();
         }
     }
 

@@ -592,6 +592,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(contact_time, m)?)?;
     m.add_class::<PyMission>()?;
     m.add_class::<vector::PyVecMissions>()?;
+    m.add_function(wrap_pyfunction!(vector::observation_features, m)?)?;
+    m.add_function(wrap_pyfunction!(vector::default_rewards, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

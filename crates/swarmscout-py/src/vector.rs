@@ -14,6 +14,28 @@ use pyo3::types::PyDict;
 
 use crate::{enter, observation, parse, records_dict};
 
+/// The observation's features, as the engine writes them: `(own, per neighbour slot)`, each
+/// `[(name, description, low, high)]`.
+#[pyfunction]
+pub fn observation_features() -> ObservationFeatures {
+    let rows = |fs: &[Feature]| fs.iter().map(|f| (f.name, f.doc, f.low, f.high)).collect();
+    (rows(&OWN), rows(&NEIGHBOUR))
+}
+
+type ObservationFeatures = (Vec<FeatureRow>, Vec<FeatureRow>);
+type FeatureRow = (&'static str, &'static str, f32, f32);
+
+/// The environments' default team rewards: `{"notify", "detect", "step"}`.
+#[pyfunction]
+pub fn default_rewards(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
+    let r = Rewards::default();
+    let d = PyDict::new(py);
+    d.set_item("notify", r.notify)?;
+    d.set_item("detect", r.detect)?;
+    d.set_item("step", r.step)?;
+    Ok(d)
+}
+
 /// The engine's buffers of one step, copied to the caller's arrays afterwards.
 #[derive(Default)]
 struct Buffers {

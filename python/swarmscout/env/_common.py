@@ -15,34 +15,14 @@ from .. import engine
 from ..errors import ActionError, ScenarioError
 from ..scenario import Scenario, load_scenario, make_scenario
 
-#: The default team reward of one decision period (every drone gets the same).
-DEFAULT_REWARDS = {"notify": 1.0, "detect": 0.1, "step": -1e-4}
+#: The default team reward of one decision period (every drone gets the same), as the engine
+#: defines it.
+DEFAULT_REWARDS = engine.default_rewards()
 
-#: The features of a drone's own state, in order: (name, unit and meaning, low, high).
-OWN_FEATURES = (
-    ("x", "position x / L (area side)", 0.0, 1.0),
-    ("y", "position y / L", 0.0, 1.0),
-    ("cos_heading", "cos of the heading", -1.0, 1.0),
-    ("sin_heading", "sin of the heading", -1.0, 1.0),
-    ("bs_dx", "(x_bs - x) / L: vector to the base station", -1.0, 1.0),
-    ("bs_dy", "(y_bs - y) / L", -1.0, 1.0),
-    ("knows", "1 if the drone knows of the target", 0.0, 1.0),
-    ("route", "1 if the drone has a route to the base station", 0.0, 1.0),
-    ("hops", "hop count to the base station / N (0 without a route)", 0.0, 1.0),
-    ("time_left", "(T - t) / T, T the mission time", 0.0, 1.0),
-    ("active", "1 if the drone takes part now (joined and not left)", 0.0, 1.0),
-)
-
-#: The features of one neighbour slot (the k-th nearest other active drone within r_c).
-NEIGHBOUR_FEATURES = (
-    ("mask", "1 if the slot holds a neighbour (all features 0 otherwise)", 0.0, 1.0),
-    ("dx", "(x_j - x) / r_c", -1.0, 1.0),
-    ("dy", "(y_j - y) / r_c", -1.0, 1.0),
-    ("cos_heading", "cos of its heading", -1.0, 1.0),
-    ("sin_heading", "sin of its heading", -1.0, 1.0),
-    ("route", "1 if it has a route to the base station", 0.0, 1.0),
-    ("hops", "its hop count / N (0 without a route)", 0.0, 1.0),
-)
+#: The features of a drone's own state, in order: (name, unit and meaning, low, high); and
+#: those of one neighbour slot (the k-th nearest other active drone within r_c). Both are the
+#: engine's, which writes the observations (crates/swarmscout-core/src/vector.rs).
+OWN_FEATURES, NEIGHBOUR_FEATURES = engine.observation_features()
 
 ACTIONS = ("continuous", "discrete")
 
