@@ -143,7 +143,16 @@ def test_time_grid_cut_at_mission_end():
     assert len(rec.times) == 102
     assert rec.times[-1] == pytest.approx(10.05)
     assert rec.times[-1] - rec.times[-2] == pytest.approx(0.05)
-    assert len(record(sc, seed=0, run=0, full_mission=False).times) <= 102
+    assert len(record(sc, seed=0, run=0, until_end=False).times) <= 102
+
+
+def test_record_takes_its_former_keyword_full_mission():
+    sc = Scenario(drones=6, mission_time=600.0, comm_range=6000.0)  # run 1 notifies at t = 25 s
+    short = record(sc, seed=1, run=1, until_end=False)
+    with pytest.warns(DeprecationWarning, match="until_end"):
+        old = record(sc, seed=1, run=1, full_mission=False)
+    assert np.array_equal(old.times, short.times) and np.array_equal(old.positions, short.positions)
+    assert len(short.times) < len(record(sc, seed=1, run=1).times)
 
 
 # --- determinism ---------------------------------------------------------------------

@@ -11,7 +11,7 @@ def simulate(
     config: dict[str, Any], seed: int, first_run: int, runs: int, threads: int = 0, target_duration: float | None = None
 ) -> dict[str, np.ndarray]: ...
 def record(
-    config: dict[str, Any], seed: int, run: int, target_duration: float | None = None, full_mission: bool = True
+    config: dict[str, Any], seed: int, run: int, target_duration: float | None = None, until_end: bool = True
 ) -> dict[str, np.ndarray]: ...
 def simulate_py(
     config: dict[str, Any], planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None = None

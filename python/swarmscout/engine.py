@@ -161,13 +161,13 @@ def simulate_py(
 
 
 def record(
-    config: dict[str, Any], seed: int, run: int, target_duration: float | None, full_mission: bool
+    config: dict[str, Any], seed: int, run: int, target_duration: float | None, until_end: bool
 ) -> dict[str, Any]:
     """Run ``run`` frame by frame: its record's columns plus the frames' (``times``, ``decided``
     one per frame; ``x``, ``y``, ``heading``, ``knows`` of shape (frames, drones))."""
     core = _core()
     try:
-        return core.record(config, seed, run, target_duration, full_mission)
+        return core.record(config, seed, run, target_duration, until_end)
     except ValueError as err:
         raise EngineError(f"the engine refused the scenario: {err}") from None
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import math
+import warnings
 import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -348,14 +349,21 @@ def record(
     seed: int = 0,
     run: int = 0,
     target_duration: float | None = None,
-    full_mission: bool = True,
+    until_end: bool = True,
+    *,
+    full_mission: bool | None = None,
 ) -> Recording:
     """Record run ``run`` of ``scenario`` frame by frame (a :class:`Recording`).
 
     The run is the same as run ``run`` of :func:`simulate` with the same seed. With
-    ``full_mission`` (the default) the recording goes on to the mission's end after the BS is
-    notified; otherwise it stops there, as Monte Carlo runs do.
+    ``until_end`` (the default) the recording goes on to the mission's end after the BS is
+    notified; otherwise it stops there, as Monte Carlo runs do (the flag of
+    :class:`swarmscout.Mission`, by the same name). ``full_mission`` is its former name,
+    still accepted (with a DeprecationWarning).
     """
+    if full_mission is not None:
+        warnings.warn("record(full_mission=...) is now record(until_end=...)", DeprecationWarning, stacklevel=2)
+        until_end = full_mission
     if not isinstance(scenario, Scenario):
         scenario = make_scenario(dict(scenario))
     seed = check_seed(seed)
@@ -369,7 +377,7 @@ def record(
             "give a target duration up to mission_time",
         )
     limits.recording(scenario)
-    raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, full_mission)
+    raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, until_end)
     rec = engine.frame(raw).iloc[0]
     times = raw["times"]
     pos = np.stack([raw["x"], raw["y"]], axis=-1)

@@ -255,19 +255,19 @@ fn simulate<'py>(
 /// Record one run: frames (positions, headings, who knows) at t = 0 and every increment end,
 /// as (frames, drones) arrays.
 #[pyfunction]
-#[pyo3(signature = (config, seed, run, target_duration=None, full_mission=true))]
+#[pyo3(signature = (config, seed, run, target_duration=None, until_end=true))]
 fn record<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyAny>,
     seed: u64,
     run: u64,
     target_duration: Option<f64>,
-    full_mission: bool,
+    until_end: bool,
 ) -> PyResult<Bound<'py, PyDict>> {
     let cfg = parse(config)?;
     let n = cfg.team.drones;
     let (rec, frames) = enter_interruptible(py, move |stop| {
-        record_run_until(&cfg, seed, run, target_duration, full_mission, stop)
+        record_run_until(&cfg, seed, run, target_duration, until_end, stop)
     })?;
     let d = records_dict(py, &[rec])?;
     d.set_item("times", f64_array(py, &frames.times))?;
