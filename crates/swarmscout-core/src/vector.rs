@@ -40,7 +40,7 @@ const fn feature(name: &'static str, doc: &'static str, low: f32, high: f32) -> 
     Feature { name, doc, low, high }
 }
 
-/// The features of a drone's own state, in the order [`Slot::observe`] writes them.
+/// The features of a drone's own state, in the order the observations hold them.
 pub const OWN: [Feature; 11] = [
     feature("x", "position x / L (area side)", 0.0, 1.0),
     feature("y", "position y / L", 0.0, 1.0),
@@ -66,7 +66,7 @@ pub const OWN: [Feature; 11] = [
 ];
 
 /// The features of one neighbour slot (the k-th nearest other active drone within r_c), in
-/// the order [`Slot::observe`] writes them.
+/// the order the observations hold them.
 pub const NEIGHBOUR: [Feature; 7] = [
     feature(
         "mask",
@@ -421,8 +421,9 @@ impl Slot {
         self.observe(opts, o.obs, o.planned);
     }
 
-    /// The observations now, and the planner's headings for the decision that starts now (the
-    /// current headings once the mission is over).
+    /// The observations now (the features of [`OWN`], then of [`NEIGHBOUR`] per slot), and the
+    /// planner's headings for the decision that starts now (the current headings once the
+    /// mission is over).
     fn observe(&mut self, opts: &EnvOptions, obs: &mut [f32], planned: &mut [f64]) {
         let Some(m) = self.m.as_mut() else { return };
         self.hops = m.hops_to_bs();
