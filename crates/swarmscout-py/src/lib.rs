@@ -133,10 +133,10 @@ fn table<'py, T: numpy::Element + Copy>(py: Python<'py>, v: &[T], width: usize) 
     Ok(PyArray1::from_slice(py, v).reshape([rows, width])?.into_any())
 }
 
-/// One record column's values as an array of its type.
-fn column<'py>(py: Python<'py>, rows: &[[Value; RunRecord::N]], k: usize, kind: ColumnType) -> Bound<'py, PyAny> {
+/// Record column `k`'s values as an array of its type.
+fn column<'py>(py: Python<'py>, rows: &[[Value; RunRecord::N]], k: usize) -> Bound<'py, PyAny> {
     let name = COLUMNS[k].name;
-    match kind {
+    match COLUMNS[k].kind {
         ColumnType::Int | ColumnType::OptionalInt => i64_array(
             py,
             rows.iter().map(|r| match r[k] {
@@ -170,7 +170,7 @@ fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py,
     let d = PyDict::new(py);
     let rows: Vec<_> = recs.iter().map(RunRecord::values).collect();
     for (k, col) in COLUMNS.iter().enumerate() {
-        d.set_item(col.name, column(py, &rows, k, col.kind))?;
+        d.set_item(col.name, column(py, &rows, k))?;
     }
     Ok(d)
 }
@@ -369,10 +369,11 @@ impl PyMission {
 
 /// A planner written in Python: the core `Planner` trait, calling back into the adapter
 /// object of `swarmscout.planners` (`begin(run, x, y, heading, speed)` at each run's start,
-/// `decide(t, x, y, heading, speed, due, knows) -> bytes` at each decision; arrays go as numpy
-/// arrays, the headings come back as little-endian float64 bytes). Runs hold the GIL throughout (they run one after the other on the
-/// calling thread), so `Python::attach` only re-enters it. The first Python error is kept,
-/// the rest of that run goes on without calling Python, and the error is raised afterwards.
+/// `decide(t, x, y, heading, speed, due, knows) -> bytes` at each decision; the arrays go as
+/// numpy arrays, the headings come back as little-endian float64 bytes). Runs hold the GIL
+/// throughout (they run one after the other on the calling thread), so `Python::attach` only
+/// re-enters it. The first Python error is kept, the rest of that run goes on without calling
+/// Python, and the error is raised afterwards.
 struct PyPlanner {
     adapter: Py<PyAny>,
     reacts: bool,
