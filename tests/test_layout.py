@@ -133,3 +133,10 @@ def test_no_function_of_the_package_is_longer_than_80_lines():
                 if lines > MAX_FUNCTION_LINES:
                     long.append(f"{path.relative_to(PACKAGE)}:{node.lineno} {node.name} ({lines} lines)")
     assert long == []
+
+
+def test_only_the_engine_module_decodes_the_engine_s_arrays():
+    # the engine hands over numpy arrays of their own type and shape; a module that decodes
+    # bytes itself (np.frombuffer with a dtype of its own) would drift from the engine's layout
+    decoders = sorted(str(p.relative_to(PACKAGE)) for p in PACKAGE.rglob("*.py") if "frombuffer" in p.read_text())
+    assert [d for d in decoders if d != "engine.py"] == []
