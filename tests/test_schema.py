@@ -85,7 +85,22 @@ def test_a_check_names_the_same_field_through_every_entry_point(fields, named):
         assert err.value.field == named and named in err.value.fields
         assert err.value.allowed and err.value.message.startswith(named)
         messages.append(err.value.message)
-    # the engine's message is the one the Python scenario shows
+    # the user-facing entry points, given the fields as a dict
+    from swarmscout.env import parallel_env, vector_env
+
+    given = {"drones": 3, "mission_time": 100.0, **fields}
+    for call in (
+        lambda: swarmscout.simulate(given, runs=1),
+        lambda: swarmscout.Mission(given),
+        lambda: swarmscout.record(given),
+        lambda: vector_env(2, **given),
+        lambda: parallel_env(**given),
+    ):
+        with pytest.raises(ScenarioError) as err:
+            call()
+        assert err.value.field == named
+        messages.append(err.value.message)
+    # the engine's message is the one every entry point shows
     assert all(m.endswith(messages[1]) for m in messages), messages
 
 
