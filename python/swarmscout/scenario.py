@@ -1,9 +1,13 @@
 """The scenario: every parameter of one simulated mission, validated.
 
-Defaults are the paper's (Section IV). Every reading that the paper leaves open
-is a named field here (see ``docs/model.md``); the defaults are the reference
-readings. A scenario is built once in Python, checked here, then handed to the
-Rust engine, which runs it for many seeds.
+The fields are declared once, in the engine (``crates/swarmscout-core/src/config.rs``), and
+:class:`Scenario` is built from that declaration (:func:`swarmscout.engine.schema`): names,
+types, defaults (the paper's, Section IV), units and descriptions. Every reading that the paper
+leaves open is a named field (see ``docs/model.md``; the defaults are the reference readings).
+Every check is the engine's too, so a scenario is refused with the same message however it
+reaches the engine; this module keeps what is Python's own: TOML files and ``--set``
+overrides, the altitude and its ground footprints, ``bs_range`` unset meaning ``comm_range``,
+errors explained for a person, and the run request (:class:`RunRequest`).
 
 >>> s = Scenario(drones=6, comm_range=500)
 >>> s.effective_bs_range
