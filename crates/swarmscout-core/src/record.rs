@@ -149,16 +149,19 @@ const fn col(name: &'static str, kind: ColumnType, doc: &'static str) -> Column 
 mod tests {
     use super::*;
 
-    #[test]
-    fn values_follow_the_columns_types() {
-        let t = Target {
+    fn target() -> Target {
+        Target {
             x: 1.0,
             y: 2.0,
             start: 3.0,
             vx: 0.0,
             vy: 0.0,
-        };
-        let r = RunRecord::new(7, &t);
+        }
+    }
+
+    #[test]
+    fn values_follow_the_columns_types() {
+        let r = RunRecord::new(7, &target());
         for (c, v) in COLUMNS.iter().zip(r.values()) {
             let ok = matches!(
                 (c.kind, v),
@@ -174,14 +177,7 @@ mod tests {
 
     #[test]
     fn same_bits_reads_every_field() {
-        let t = Target {
-            x: 1.0,
-            y: 2.0,
-            start: 3.0,
-            vx: 0.0,
-            vy: 0.0,
-        };
-        let r = RunRecord::new(7, &t);
+        let r = RunRecord::new(7, &target());
         assert!(r.same_bits(&r.clone()), "NaN equals NaN");
         let changed = [
             RunRecord {
