@@ -183,17 +183,19 @@ def test_resume_after_the_client_is_killed(slurm_cluster: str, tmp_path: Path,
     finally:
         os.killpg(proc.pid, signal.SIGKILL)  # the client and its scheduler: the jobs are left behind
         proc.wait()
-    done = len(list(out.glob("tasks/*.parquet")))
-    assert 3 <= done < 4 * 6 and not (out / "runs.parquet").exists()
     assert len(orphans) == 2
-    res = sweep(small_sweep(runs=12), out=out, task_runs=2, progress=False, engine=real_or_fake_simulate,
-                backend="slurm", backend_options=options)
-    assert res.tasks_skipped == done and res.tasks_run == 4 * 6 - done
-    _equal(res, reference)
     deadline = time.time() + 60  # the orphaned workers exit death_timeout (5 s) after losing the scheduler
     while set(orphans) & set(_squeue("-o", "%i")) and time.time() < deadline:
         time.sleep(0.5)
     assert not set(orphans) & set(_squeue("-o", "%i"))
+    # counted once the orphans are gone: a task they had in hand when the client died may still
+    # have been written after the kill
+    done = len(list(out.glob("tasks/*.parquet")))
+    assert 3 <= done < 4 * 6 and not (out / "runs.parquet").exists()
+    res = sweep(small_sweep(runs=12), out=out, task_runs=2, progress=False, engine=real_or_fake_simulate,
+                backend="slurm", backend_options=options)
+    assert res.tasks_skipped == done and res.tasks_run == 4 * 6 - done
+    _equal(res, reference)
 
 
 @pytest.mark.parametrize("setup, timeout, match", [
