@@ -102,11 +102,7 @@ class Mission:
                 f"target: `{target}` is not a target of this scenario",
                 f"targets are numbered 0 to {scenario.targets - 1}",
             )
-        req = RunRequest.check(
-            scenario, 1, seed, first_run=run, run_name="run", duration_name="target_duration",
-            target_durations=None if target_duration is None else [target_duration],
-        )
-        target_duration = None if target_duration is None else float(target_duration)
+        req, target_duration = RunRequest.one_run(scenario, seed, run, target_duration)
         self.scenario = scenario
         self.seed = req.seed
         self.run_index = req.first_run

@@ -309,9 +309,6 @@ def run_python_planner(
 ) -> pd.DataFrame:
     """Runs ``first .. first + count - 1`` of ``scenario`` with a Python planner, one after the
     other on this thread, holding the GIL (what ``simulate(..., planner=obj)`` calls)."""
-    config = scenario.to_engine()
-    # the engine runs the Python planner instead of the named one; the name only has to pass
-    # the engine's validation
-    config["planner"] = "coverage"
+    config = scenario.to_engine()  # the engine runs the Python planner, whatever the name says
     adapter = _EngineAdapter(planner, scenario, config, seed)
     return engine.frame(engine.simulate_py(engine.grouped(config), adapter, seed, first, count, td))

@@ -366,12 +366,8 @@ def record(
         until_end = full_mission
     if not isinstance(scenario, Scenario):
         scenario = make_scenario(dict(scenario))
-    req = RunRequest.check(
-        scenario, 1, seed, first_run=run, run_name="run", duration_name="target_duration",
-        target_durations=None if target_duration is None else [target_duration],
-    )
+    req, target_duration = RunRequest.one_run(scenario, seed, run, target_duration)
     seed, run = req.seed, req.first_run
-    target_duration = None if target_duration is None else float(target_duration)
     limits.recording(scenario)
     raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, until_end)
     rec = engine.frame(raw).iloc[0]

@@ -471,9 +471,6 @@ class RunRequest:
         runs = check_runs(runs)
         seed = check_seed(seed)
         first_run = check_seed(first_run, run_name)
-        if first_run + runs - 1 > MAX_SEED:
-            raise ScenarioError(f"{run_name}: runs {first_run}..{first_run + runs - 1} go past {MAX_SEED}", "start lower",
-                                fields=[run_name, "runs"], value=str(first_run))
         if scenario.target_start != "uniform":
             durations: tuple[float | None, ...] = (None,)
             if target_durations is not None:
@@ -484,3 +481,12 @@ class RunRequest:
             durations = tuple(check_durations(target_durations, duration_name))
         engine.check_request(engine.engine_config(scenario), first_run, runs, list(durations), external)
         return cls(scenario, runs, seed, first_run, durations, threads, external)
+
+    @classmethod
+    def one_run(cls, scenario: Scenario, seed: Any, run: Any, target_duration: Any) -> tuple[RunRequest, float | None]:
+        """The request of run ``run`` alone (a :class:`~swarmscout.Mission`, a recording), checked
+        with the argument names ``run`` and ``target_duration``; and that duration as a float
+        (None if not given)."""
+        req = cls.check(scenario, 1, seed, first_run=run, run_name="run", duration_name="target_duration",
+                        target_durations=None if target_duration is None else [target_duration])
+        return req, None if target_duration is None else float(target_duration)

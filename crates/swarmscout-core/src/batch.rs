@@ -6,7 +6,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::config::Config;
-use crate::mission::{check_request, Mission, Options};
+use crate::mission::{check_request, check_request_with, Mission, Options};
 use crate::planners::{Planner, PlannerKind};
 use crate::record::RunRecord;
 
@@ -164,13 +164,16 @@ pub fn run_sequential_until<P: Planner, E>(
     mut after_run: impl FnMut(&mut P) -> Result<(), E>,
     stop: &AtomicBool,
 ) -> Result<Vec<RunRecord>, Stopped<E>> {
-    check_request(cfg, first_run, runs, target_duration).map_err(|e| Stopped::Invalid(e.into()))?;
-    if cfg.target.targets > 1 && planner.reacts_to_detection() {
-        return Err(Stopped::Invalid(format!(
-            "targets: this planner reacts to detection, so the {} targets of a run are not independent; use targets = 1",
-            cfg.target.targets
-        )));
-    }
+    // the planner given, not the scenario's named one, says what it can do
+    check_request_with(
+        cfg,
+        planner.is_static(),
+        planner.reacts_to_detection(),
+        first_run,
+        runs,
+        target_duration,
+    )
+    .map_err(|e| Stopped::Invalid(e.into()))?;
     let mut recs = reserve_records(cfg, runs).map_err(Stopped::Invalid)?;
     let cfg = Arc::new(cfg.clone());
     for run in first_run..first_run + runs {

@@ -160,18 +160,40 @@ pub struct Mission<P: Planner = AnyPlanner> {
     last_decided: bool,
 }
 
-/// Checks a request before any run starts: the scenario, what it asks of its planner, the
-/// target duration it needs, and the run range. The one check of a run request: every entry
-/// point (batches, recordings, missions, environments, and through the bindings Python)
-/// calls it.
+/// Checks a request before any run starts: the scenario, what it asks of its built-in planner,
+/// the target duration it needs, and the run range. The one check of a run request: every
+/// entry point (batches, recordings, missions, environments, and through the bindings Python)
+/// calls it, or [`check_request_with`] for a planner from outside the engine.
 pub fn check_request(cfg: &Config, first_run: u64, runs: u64, target_duration: Option<f64>) -> Result<(), ConfigError> {
-    check_scenario(cfg)?;
+    let planner = built_in_planner(cfg)?;
+    check_request_with(
+        cfg,
+        planner.is_static(),
+        planner.reacts_to_detection(),
+        first_run,
+        runs,
+        target_duration,
+    )
+}
+
+/// [`check_request`] for a planner that is not the scenario's built-in one (a planner written in
+/// Python): what it can do is said by `is_static` and `reacts_to_detection`.
+pub fn check_request_with(
+    cfg: &Config,
+    is_static: bool,
+    reacts_to_detection: bool,
+    first_run: u64,
+    runs: u64,
+    target_duration: Option<f64>,
+) -> Result<(), ConfigError> {
+    cfg.validate()?;
+    check_planner(cfg, is_static, reacts_to_detection)?;
     check_target_duration(cfg, target_duration)?;
     check_run_range(first_run, runs)
 }
 
 /// Runs `first_run .. first_run + runs` must have indices that fit in a `u64`.
-pub fn check_run_range(first_run: u64, runs: u64) -> Result<(), ConfigError> {
+fn check_run_range(first_run: u64, runs: u64) -> Result<(), ConfigError> {
     first_run.checked_add(runs).map(|_| ()).ok_or_else(|| {
         ConfigError::custom(
             &["first_run", "runs"],
@@ -182,26 +204,30 @@ pub fn check_run_range(first_run: u64, runs: u64) -> Result<(), ConfigError> {
     })
 }
 
+/// The scenario's built-in planner, or an error naming the planner field.
+fn built_in_planner(cfg: &Config) -> Result<AnyPlanner, ConfigError> {
+    let kind = PlannerKind::from_name(&cfg.planner).map_err(|e| {
+        ConfigError::custom(
+            &["planner"],
+            &cfg.planner,
+            e,
+            format!("one of {}", quoted(PlannerKind::NAMES)),
+        )
+    })?;
+    Ok(kind.build())
+}
+
 /// Checks a scenario whose planner is built in: its fields ([`Config::validate`]) and what it
 /// asks of its planner ([`check_planner`]).
 pub fn check_scenario(cfg: &Config) -> Result<(), ConfigError> {
     cfg.validate()?;
-    let planner = PlannerKind::from_name(&cfg.planner)
-        .map_err(|e| {
-            ConfigError::custom(
-                &["planner"],
-                &cfg.planner,
-                e,
-                format!("one of {}", quoted(PlannerKind::NAMES)),
-            )
-        })?
-        .build();
+    let planner = built_in_planner(cfg)?;
     check_planner(cfg, planner.is_static(), planner.reacts_to_detection())
 }
 
 /// The target duration a run needs: required, and at most the mission time, when the target's
 /// start is drawn in [0, T - t_d]; otherwise optional; finite and > 0 when given.
-pub fn check_target_duration(cfg: &Config, target_duration: Option<f64>) -> Result<(), ConfigError> {
+fn check_target_duration(cfg: &Config, target_duration: Option<f64>) -> Result<(), ConfigError> {
     let uniform = cfg.target.target_start == TargetStart::Uniform;
     let t = cfg.world.mission_time;
     match target_duration {
@@ -231,8 +257,7 @@ pub fn check_target_duration(cfg: &Config, target_duration: Option<f64>) -> Resu
 
 /// What the scenario asks of its planner that the planner cannot do: a planner that places
 /// the drones once (`is_static`) has no joins, leaves, moving target or imperfect sensing; one
-/// that may react to detection cannot meet several targets in one run. Planners written in
-/// Python are checked as reacting to detection and not static.
+/// that may react to detection cannot meet several targets in one run.
 pub fn check_planner(cfg: &Config, is_static: bool, reacts_to_detection: bool) -> Result<(), ConfigError> {
     let name = &cfg.planner;
     if is_static {

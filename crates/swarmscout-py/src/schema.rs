@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 
 use swarmscout_core::config::FIELDS;
-use swarmscout_core::mission::{check_planner, check_run_range, check_scenario, check_target_duration};
+use swarmscout_core::mission::{check_planner, check_request_with, check_scenario};
 use swarmscout_core::planners::PlannerKind;
 use swarmscout_core::schema::{ConfigError, Kind};
 use swarmscout_core::{check_request as core_check_request, Config};
@@ -124,9 +124,7 @@ pub fn check_request(
     let cfg = parse(config)?;
     for td in target_durations {
         let res = match external {
-            Some(reacts) => check_planner(&cfg, false, reacts)
-                .and_then(|()| check_target_duration(&cfg, td))
-                .and_then(|()| check_run_range(first_run, runs)),
+            Some(reacts) => check_request_with(&cfg, false, reacts, first_run, runs, td),
             None => core_check_request(&cfg, first_run, runs, td),
         };
         res.map_err(|e| config_error(py, e))?;
