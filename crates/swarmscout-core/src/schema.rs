@@ -395,7 +395,15 @@ impl FieldValue for Option<Vec<f64>> {
             ));
         }
         match values.iter().find(|v| !spec.bounds.allows(**v)) {
-            Some(v) => Err(spec.refuse(v)),
+            Some(v) => {
+                let each = format!("a finite number {}", spec.bounds.describe(false));
+                Err(ConfigError::new(
+                    &[spec.name],
+                    v,
+                    format!("must be {each} (each of the per-drone values)"),
+                    spec.allowed(),
+                ))
+            }
             None => Ok(()),
         }
     }
