@@ -21,16 +21,35 @@ COLORS = {
     "detect": "#1f77b4",
     "notify": "#d62728",
 }
-HOP_CMAP = "viridis"  # hop 1 dark blue-purple ... far hops green; cut before yellow
+#: The hop-count palette: Okabe and Ito's colour-blind-safe qualitative colours (Color Universal
+#: Design, 2008), one per hop count, ``(name, hex)``; black and yellow, the two hardest to see as
+#: thin lines on white, come last. Hop counts beyond the palette share its last colour.
+HOP_PALETTE = (
+    ("blue", "#0072b2"),
+    ("orange", "#e69f00"),
+    ("bluish green", "#009e73"),
+    ("reddish purple", "#cc79a7"),
+    ("sky blue", "#56b4e9"),
+    ("vermilion", "#d55e00"),
+    ("black", "#000000"),
+    ("yellow", "#f0e442"),
+)
+
+
+def hop_colors(levels: int) -> list[tuple[str, str]]:
+    """``(name, hex)`` of hop counts 1 to ``levels`` (at most the palette's length: the last
+    colour stands for that many hops or more)."""
+    return list(HOP_PALETTE[: max(1, min(levels, len(HOP_PALETTE)))])
 
 
 def hop_cmap(levels: int):
-    """A discrete colour map of ``levels`` hop counts (1 = linked to the BS)."""
+    """A discrete colour map of ``levels`` hop counts (1 = linked to the BS), one
+    ``HOP_PALETTE`` colour each (used with a ``BoundaryNorm`` of ``levels`` bins); the counts
+    beyond the palette share its last colour."""
     from matplotlib import colors
-    from matplotlib import pyplot as plt
 
-    base = plt.get_cmap(HOP_CMAP)
-    return colors.ListedColormap(base(np.linspace(0.0, 0.85, max(levels, 1))), name="hops")
+    hexes = [h for _, h in HOP_PALETTE]
+    return colors.ListedColormap([hexes[min(k, len(hexes) - 1)] for k in range(max(levels, 1))], name="hops")
 
 
 def select_frames(rec: Recording, max_frames: int = 300, every: int | None = None) -> np.ndarray:

@@ -15,7 +15,7 @@ TEMPLATE = r"""<!DOCTYPE html>
   #events { min-height: 3em; white-space: pre-line; margin: 6px 0; }
   .row { margin: 8px 0; }
   .sw { display: inline-block; width: 14px; height: 10px; margin-right: 4px; vertical-align: middle; }
-  .sw.scale { width: 60px; }
+  #frameinfo, #hash-note { color: #555; font-size: 13px; }
   label { margin-right: 8px; display: inline-block; }
   #scrubber { width: 720px; max-width: 95vw; }
   button { font-size: 15px; min-width: 70px; }
@@ -30,6 +30,8 @@ TEMPLATE = r"""<!DOCTYPE html>
   </div>
   <div id="panel">
     <div id="clock">t = 0.0 s</div>
+    <div id="frameinfo"></div>
+    <div id="hash-note"></div>
     <div class="row"><button id="play">Play</button>
       speed <select id="speed"></select> (simulated s per s)</div>
     <div class="row" id="layers">
@@ -55,6 +57,7 @@ TEMPLATE = r"""<!DOCTYPE html>
   const X = (x) => M + x * S, Y = (y) => W - M - y * S;
   const scrub = document.getElementById("scrubber"), clock = document.getElementById("clock");
   const playBtn = document.getElementById("play"), speedSel = document.getElementById("speed");
+  const frameinfo = document.getElementById("frameinfo"), hashNote = document.getElementById("hash-note");
   const layer = (k) => document.getElementById("layer-" + k).checked;
   let frame = 0, playing = false, simTime = 0, last = null;
 
@@ -69,11 +72,13 @@ TEMPLATE = r"""<!DOCTYPE html>
   const item = (color, text) => { const d = document.createElement("div");
     const sw = document.createElement("span"); sw.className = "sw"; sw.style.background = color;
     d.appendChild(sw); d.appendChild(document.createTextNode(text)); legend.appendChild(d); };
-  // one swatch for the hop scale (dark: 1 hop ... light: the most hops of this mission)
+  // one swatch per hop count, named (the last one also stands for more hops, if the mission has more)
   const L = D.palette.length;
-  item(L > 1 ? "linear-gradient(to right, " + D.palette.join(", ") + ")" : D.palette[0],
-       L > 1 ? "hops to the BS: 1 (left) to " + L + " (right)" : "1 hop to the BS");
-  legend.lastChild.firstChild.classList.add("scale");
+  for (let h = 1; h <= L; h++) {
+    const more = h === L && D.levels > L;
+    item(D.palette[h - 1], (more ? h + " or more hops" : h === 1 ? "1 hop" : h + " hops") + " to the BS: " +
+         D.paletteNames[h - 1]);
+  }
   item(C.unreachable, "no route to the BS");
   item(C.route, "route that notified the BS");
   item(C.coverage, "covered so far");
@@ -144,22 +149,56 @@ TEMPLATE = r"""<!DOCTYPE html>
       D.tNotify.toFixed(1) + " s, " + D.route.length + " hop(s)");
     document.getElementById("events").textContent = ev.join("\n");
     scrub.value = String(f);
+    frameinfo.textContent = "frame " + f + " of " + (F - 1);
   }
   function star(x, y, r, color) { ctx.beginPath();
     for (let k = 0; k < 10; k++) { const a = -Math.PI / 2 + k * Math.PI / 5, rr = k % 2 ? r * 0.45 : r;
       ctx.lineTo(x + rr * Math.cos(a), y + rr * Math.sin(a)); }
     ctx.closePath(); ctx.fillStyle = color; ctx.fill(); ctx.strokeStyle = "#000"; ctx.lineWidth = 1; ctx.stroke(); }
 
-  function setFrame(i) { frame = Math.max(0, Math.min(F - 1, Math.round(Number(i)) || 0));
+  function show(i) { frame = Math.max(0, Math.min(F - 1, Math.round(Number(i)) || 0));
     simTime = D.times[frame]; draw(); return frame; }
+  function setFrame(i) { show(i); writeHash(); return frame; }
+
+  // The address's fragment names the instant shown: #t=SECONDS (the last frame at or before that
+  // time) or #frame=N (the scrubber's frame N). It is followed on load and on hashchange, and kept
+  // up to date (history.replaceState: no history entry per frame) as the user scrubs or plays.
+  let hashKey = "t", hashWritten = 0;
+  const tText = (t) => String(Number(t.toFixed(3)));
+  function lastFrameAtOrBefore(t) { let lo = 0, hi = F - 1;
+    while (lo < hi) { const mid = (lo + hi + 1) >> 1; if (D.times[mid] <= t + 1e-6) lo = mid; else hi = mid - 1; }
+    return lo; }
+  function parseHash(hash) {
+    const q = new URLSearchParams(hash.replace(/^#/, ""));
+    const allowed = "use #t=SECONDS (0 to " + tText(D.times[F - 1]) + ") or #frame=N (0 to " + (F - 1) + ")";
+    if (q.has("frame")) { const v = q.get("frame");
+      return /^[0-9]+$/.test(v) ? { key: "frame", frame: Math.min(Number(v), F - 1) }
+        : { error: "#frame=" + v + " is not a frame number: " + allowed }; }
+    if (q.has("t")) { const v = q.get("t");
+      return /^([0-9]+[.]?[0-9]*|[.][0-9]+)$/.test(v) ? { key: "t", frame: lastFrameAtOrBefore(Number(v)) }
+        : { error: "#t=" + v + " is not a time in seconds: " + allowed }; }
+    return null;
+  }
+  function applyHash() { const r = parseHash(location.hash);
+    hashNote.textContent = r && r.error ? "address ignored: " + r.error : "";
+    if (!r || r.error) return false;
+    stop(); hashKey = r.key; show(r.frame); return true; }
+  function writeHash() {
+    const h = hashKey === "frame" ? "#frame=" + frame : "#t=" + tText(D.times[frame]);
+    hashWritten = performance.now(); hashNote.textContent = "";
+    if (location.hash !== h) history.replaceState(history.state, "", h); }
+  window.addEventListener("hashchange", applyHash);
+
   function tick(now) { if (!playing) return;
     if (last !== null) { simTime += (now - last) / 1000 * Number(speedSel.value); }
     last = now; let f = firstFrameAt(simTime); if (D.times[f] > simTime && f > 0) f--;
     if (simTime >= D.times[F - 1]) { f = F - 1; pause(); }
-    frame = f; draw(); if (playing) requestAnimationFrame(tick); }
+    frame = f; draw(); if (now - hashWritten > 250) writeHash();
+    if (playing) requestAnimationFrame(tick); }
   function play() { if (frame >= F - 1) setFrame(0); playing = true; last = null; playBtn.textContent = "Pause";
     requestAnimationFrame(tick); }
-  function pause() { playing = false; playBtn.textContent = "Play"; }
+  function stop() { playing = false; playBtn.textContent = "Play"; }
+  function pause() { const was = playing; stop(); if (was) writeHash(); }
   playBtn.addEventListener("click", () => (playing ? pause() : play()));
   scrub.addEventListener("input", () => { pause(); setFrame(scrub.value); });
   for (const el of document.querySelectorAll("#layers input")) el.addEventListener("change", draw);
@@ -167,7 +206,7 @@ TEMPLATE = r"""<!DOCTYPE html>
     else if (e.key === "ArrowRight") setFrame(frame + 1); else if (e.key === "ArrowLeft") setFrame(frame - 1); });
 
   window.swarmscout = { get frame() { return frame; }, setFrame, nFrames: F, play, pause, data: D };
-  setFrame(0);
+  if (!applyHash()) show(0);
   if (location.hash === "#selftest") {
     const r = { nFrames: F, clock0: clock.textContent };
     setFrame(F - 1); r.frameEnd = frame; r.clockEnd = clock.textContent;

@@ -17,7 +17,7 @@ import numpy as np
 
 from ..errors import SwarmscoutError
 from ..recording import Recording
-from ._common import COLORS, bs_radius, coverage_first_time, hop_cmap, hop_levels, select_frames, sensing_radius
+from ._common import COLORS, bs_radius, coverage_first_time, hop_colors, hop_levels, select_frames, sensing_radius
 from ._viewer_template import TEMPLATE
 
 SPEEDS = (1, 2, 5, 10, 20, 50, 100, 200, 500, 1000)
@@ -29,8 +29,6 @@ def _num(v: float) -> float | None:
 
 def viewer_data(rec: Recording, *, max_frames: int = 1000, trail: float = 60.0, cells: int = 160) -> dict[str, Any]:
     """The JSON-ready data the viewer draws: subsampled frames, quantised positions, events."""
-    from matplotlib import colors
-
     frames = select_frames(rec, max_frames)
     side = rec.area_side
     scale = side / 20000.0  # positions quantised to 1/20000 of the side
@@ -46,7 +44,7 @@ def viewer_data(rec: Recording, *, max_frames: int = 1000, trail: float = 60.0, 
     first_frame = np.searchsorted(ftimes, first.ravel() - 1e-9, side="left")  # first shown frame with t >= cover
     first_frame = np.where(np.isfinite(first.ravel()), first_frame, -1)
     levels = hop_levels(rec)
-    palette = [colors.to_hex(c) for c in hop_cmap(levels)(np.arange(levels))]
+    palette = hop_colors(levels)
     t_end = float(rec.times[-1])
     default_speed = min(SPEEDS, key=lambda s: abs(math.log(s / max(t_end / 40.0, 1e-9))))
     route_pos: list[float] = []
@@ -63,7 +61,8 @@ def viewer_data(rec: Recording, *, max_frames: int = 1000, trail: float = 60.0, 
         "target": rec.target.tolist(), "targetStart": _num(rec.target_start), "targetEnd": _num(rec.target_end),
         "tDetect": _num(rec.t_detect), "detector": int(rec.detector), "tNotify": _num(rec.t_notify),
         "immediate": bool(rec.immediate), "route": rec.route.tolist(), "routePos": route_pos,
-        "palette": palette, "colors": COLORS, "speeds": list(SPEEDS), "speed": default_speed,
+        "levels": levels, "palette": [h for _, h in palette], "paletteNames": [name for name, _ in palette],
+        "colors": COLORS, "speeds": list(SPEEDS), "speed": default_speed,
     }
 
 
