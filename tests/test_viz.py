@@ -129,6 +129,44 @@ def test_html_written(rec: Recording, tmp_path: Path) -> None:
     assert len(data["coverFrom"]) == data["cells"] ** 2
 
 
+def chain_recording(n: int) -> Recording:
+    """``n`` drones in a row east of the BS, 250 m apart (r_c = 300 m): drone k is k + 1 hops away."""
+    side = 4000.0
+    pos = np.array([[side / 2 + 250.0 * (k + 1), side / 2] for k in range(n)])
+    sc = dict(drones=n, area_side=side, mission_time=10.0, speed=10.0, sensing_range=100.0,
+              comm_range=300.0, decision_period=1.0, time_step=1.0)
+    return Recording.from_positions(sc, np.array([0.0, 1.0]), np.stack([pos, pos]), target_start=0.0)
+
+
+def test_hop_palette_is_one_colour_per_hop_in_every_viewer() -> None:
+    from matplotlib import colors
+
+    from swarmscout.viz._common import HOP_PALETTE
+    from swarmscout.viz.html import viewer_data
+
+    hexes = [h for _, h in HOP_PALETTE]
+    assert len(set(hexes)) == len(hexes) == 8  # Okabe-Ito's eight colours
+    rec = chain_recording(10)  # hop counts 1..10: more than the palette has
+    assert rec.hops[0].tolist() == list(range(1, 11))
+    data = viewer_data(rec)
+    assert data["levels"] == 10 and data["palette"] == hexes and data["paletteNames"][0] == "blue"
+    scene = animate_mod.MissionScene(rec, dpi=40)
+    try:
+        scene.draw(0)
+        faces = [colors.to_hex(c) for c in scene.drones.get_facecolors()]
+        assert faces == hexes + [hexes[-1]] * 2  # 9 and 10 hops share the last colour
+        links = [colors.to_hex(c) for c in scene.links.get_colors()]  # drone-drone links, then the drone-BS link
+        assert links == hexes[1:] + [hexes[-1]] * 2 + [hexes[0]]
+        ticks = [t.get_text() for t in scene.fig.axes[-1].get_yticklabels()]
+        assert ticks == ["1", "2", "3", "4", "5", "6", "7", "8+"]
+    finally:
+        from matplotlib import pyplot as plt
+
+        plt.close(scene.fig)
+    small = viewer_data(chain_recording(3))
+    assert small["palette"] == hexes[:3] and small["paletteNames"] == ["blue", "orange", "bluish green"]
+
+
 def test_mp4_without_encoder_is_a_clear_error(rec: Recording, tmp_path: Path, monkeypatch) -> None:
     monkeypatch.setattr(animate_mod, "ffmpeg_available", lambda: False)
     with pytest.raises(SwarmscoutError) as err:

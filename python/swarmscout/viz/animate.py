@@ -19,7 +19,7 @@ from matplotlib.patches import Circle, Patch, Rectangle  # noqa: E402
 
 from ..errors import SwarmscoutError  # noqa: E402
 from ..recording import Recording  # noqa: E402
-from ._common import COLORS, bs_radius, coverage_first_time, hop_cmap, hop_levels, select_frames, sensing_radius  # noqa: E402
+from ._common import COLORS, HOP_PALETTE, bs_radius, coverage_first_time, hop_cmap, hop_levels, select_frames, sensing_radius  # noqa: E402
 
 FORMATS = (".gif", ".mp4", ".html")
 
@@ -44,9 +44,10 @@ class MissionScene:
         self.rec, self.trail = rec, trail
         side, self.r = rec.area_side, sensing_radius(rec)
         self.first = coverage_first_time(rec, cells)
-        self.levels = hop_levels(rec)
+        most = hop_levels(rec)
+        self.levels = min(most, len(HOP_PALETTE))  # one colour per hop count; the last one for more
         self.cmap = hop_cmap(self.levels)
-        self.norm = colors.BoundaryNorm(np.arange(0.5, self.levels + 1.5), self.levels)
+        self.norm = colors.BoundaryNorm(np.arange(0.5, self.levels + 1.5), self.levels, clip=True)
         self.fig, ax = plt.subplots(figsize=(7.2, 6.2), dpi=dpi, layout="constrained")
         self.ax = ax
         m = 0.03 * side
@@ -75,6 +76,8 @@ class MissionScene:
                               bbox=dict(fc="white", ec="0.7", alpha=0.85))
         sm = plt.cm.ScalarMappable(norm=self.norm, cmap=self.cmap)
         cb = self.fig.colorbar(sm, ax=ax, shrink=0.75, ticks=range(1, self.levels + 1), pad=0.02)
+        if most > self.levels:
+            cb.set_ticklabels([str(h) for h in range(1, self.levels)] + [f"{self.levels}+"])
         cb.set_label("hops to the base station (grey: no route)")
         self.legend = ax.legend(handles=[
             Line2D([], [], marker="s", ls="", color=COLORS["bs"], label="base station (dashed: range)"),
