@@ -25,14 +25,15 @@ def export(
     fmt: str = typer.Option("ns2", "--format", help="ns2 (setdest trace), bonnmotion (movements) or csv."),
     out: Path = typer.Option(..., "-o", "--out", help="Mobility file to write."),
     events: Optional[Path] = typer.Option(
-        None, "--events", help="Events file (JSON) to write; default: the mobility file's name + .events.json."),
+        None, "--events", help="Events file (JSON) to write; default: beside the mobility file, NAME.events.json "
+        "for BonnMotion's NAME.movements.gz, else the file's name + .events.json."),
     recording: Optional[Path] = typer.Option(
         None, "--recording", help="Export this recording (.npz, from --save-recording) instead of running the scenario."),
     target_duration: Optional[float] = typer.Option(
         None, "--target-duration", help="t_d (s), needed with target_start = \"uniform\"."),
 ) -> None:
     """Write one run's mobility (exact waypoints: node i = drone i, the base station last) and its events."""
-    from ..ns3.mobility import FORMATS, write_events, write_mobility
+    from ..ns3.mobility import FORMATS, bonnmotion_name, events_path, write_events, write_mobility
     from ..recording import Recording, record
 
     if fmt not in FORMATS:
@@ -50,10 +51,11 @@ def export(
                 f"pass --seed {rec.seed} --run {rec.run}, or export from the scenario")
     else:
         rec = record(build_scenario(scenario, set_), seed=seed, run=run, target_duration=target_duration)
-    ev = events or out.with_name(out.name + ".events.json")
+    ev = events or events_path(out, fmt)
     write_mobility(rec, out, fmt)
     write_events(rec, ev)
-    err_console().print(f"mobility ({fmt}): {out}\nevents: {ev}")
+    params = f"\nparams: {bonnmotion_name(out)}.params" if fmt == "bonnmotion" else ""
+    err_console().print(f"mobility ({fmt}): {out}{params}\nevents: {ev}")
 
 
 def ns3(

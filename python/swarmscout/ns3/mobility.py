@@ -18,8 +18,10 @@ Formats (:func:`write_mobility`):
   ``Ns2MotionMobility``: initial ``set X_/Y_/Z_`` lines, then one
   ``$ns_ at T "$node_(i) setdest X Y SPEED"`` line per straight flight, and ``set X_/Y_`` at a
   time for jumps.
-- ``bonnmotion``: BonnMotion's movements file, one line per node of ``t x y`` triples
-  (gzipped if the file name ends in ``.gz``, as BonnMotion names them ``*.movements.gz``).
+- ``bonnmotion``: BonnMotion's scenario ``NAME``: ``NAME.movements.gz``, one line per node of
+  ``t x y`` triples (``t x y z`` with an altitude: the drones at it, the BS on the ground;
+  gzipped if the file name ends in ``.gz``), and ``NAME.params``, the ``key=value`` lines
+  BonnMotion's tools read with it (``write_bonnmotion``).
 - ``csv``: ``node,t,x,y``, one row per waypoint.
 
 >>> from swarmscout.recording import synthetic_recording
@@ -44,7 +46,8 @@ import numpy as np
 from ..errors import SwarmscoutError
 from ..recording import Recording
 
-__all__ = ["FORMATS", "Waypoints", "engine_route", "events", "waypoints", "write_events", "write_mobility"]
+__all__ = ["FORMATS", "Waypoints", "bonnmotion_name", "engine_route", "events", "events_path", "waypoints",
+           "write_bonnmotion", "write_events", "write_mobility"]
 
 FORMATS = ("ns2", "bonnmotion", "csv")
 EVENTS_FORMAT = "swarmscout-events"
@@ -192,9 +195,73 @@ def ns2_lines(wp: Waypoints) -> Iterator[str]:
             yield f'$ns_ at {_num(t0)} "$node_({node}) setdest {_num(p1[0])} {_num(p1[1])} {_num(speed)}"'
 
 
-def bonnmotion_lines(wp: Waypoints) -> Iterator[str]:
+def bonnmotion_lines(wp: Waypoints, altitude: float = 0.0) -> Iterator[str]:
+    """One line per node: ``t x y`` (or ``t x y z`` if ``altitude`` > 0: the drones at it, the
+    BS, the last node, at 0), times strictly increasing: BonnMotion refuses two positions at one
+    time, so the second waypoint of a jump comes one floating-point step after the first."""
     for node in range(wp.n_nodes):
-        yield " ".join(f"{_num(t)} {_num(x)} {_num(y)}" for t, (x, y) in zip(wp.times[node], wp.points[node]))
+        times = _strictly_increasing(wp.times[node])
+        z = "" if altitude <= 0 else f" {_num(altitude if node < wp.n_nodes - 1 else 0.0)}"
+        yield " ".join(f"{_num(t)} {_num(x)} {_num(y)}{z}" for t, (x, y) in zip(times, wp.points[node]))
+
+
+def _strictly_increasing(times: np.ndarray) -> np.ndarray:
+    out = np.array(times, np.float64)
+    for k in np.flatnonzero(np.diff(out) <= 0) + 1:  # jumps: rare, and at least an increment apart
+        out[k] = np.nextafter(out[k - 1], np.inf)
+    return out
+
+
+def bonnmotion_name(path: str | Path) -> Path:
+    """The scenario name BonnMotion's tools take (``-f NAME``) for a movements file: ``NAME`` of
+    ``NAME.movements.gz`` or ``NAME.movements``; any other file name stands for itself."""
+    p = Path(path)
+    for suffix in (".movements.gz", ".movements"):
+        if p.name.endswith(suffix) and len(p.name) > len(suffix):
+            return p.with_name(p.name[: -len(suffix)])
+    return p
+
+
+def events_path(mobility: str | Path, fmt: str) -> Path:
+    """Where the events of a mobility file go by default: beside it, named after its scenario
+    (``NAME.events.json`` for BonnMotion's ``NAME.movements.gz``), else after the file itself
+    (``mission.ns2.events.json``)."""
+    base = bonnmotion_name(mobility) if fmt == "bonnmotion" else Path(mobility)
+    return base.with_name(base.name + ".events.json")
+
+
+def bonnmotion_params(wp: Waypoints, *, seed: int = 0, altitude: float = 0.0) -> list[str]:
+    """The lines of BonnMotion's ``.params`` file of ``wp``: ``key=value``, no blank or comment
+    line (BonnMotion's reader takes every line as one). ``randomSeed`` is the run's seed as a
+    Java ``long`` (seeds from 2**63 up wrap to negative numbers); with an altitude, ``z`` (the
+    area's depth) is the altitude and ``J=3D`` says that the movements carry z."""
+    long_seed = int(seed) - 2**64 if int(seed) >= 2**63 else int(seed)
+    lines = [
+        "model=swarmscout", "ignore=0.0", f"randomSeed={long_seed}",
+        f"x={_num(wp.area_side)}", f"y={_num(wp.area_side)}", f"duration={_num(wp.end)}", f"nn={wp.n_nodes}",
+    ]
+    if altitude > 0:
+        lines += [f"z={_num(altitude)}", "J=3D"]
+    else:
+        lines.append("J=2D")
+    return lines
+
+
+def write_bonnmotion(rec_or_wp: Recording | Waypoints, path: str | Path, *, seed: int | None = None,
+                     altitude: float | None = None) -> tuple[Path, Path]:
+    """Write BonnMotion's movements to ``path`` and its ``.params`` beside them (``NAME.params``
+    for ``NAME.movements.gz``); returns both paths. ``seed`` and ``altitude`` default to the
+    recording's (0 for bare waypoints)."""
+    if isinstance(rec_or_wp, Waypoints):
+        wp, rec_seed, rec_alt = rec_or_wp, 0, 0.0
+    else:
+        wp, rec_seed, rec_alt = waypoints(rec_or_wp), rec_or_wp.seed, float(rec_or_wp.scenario.get("altitude") or 0.0)
+    seed = rec_seed if seed is None else seed
+    altitude = rec_alt if altitude is None else float(altitude)
+    base = bonnmotion_name(path)
+    params = base.with_name(base.name + ".params")
+    moves = atomic_write(path, "\n".join(bonnmotion_lines(wp, altitude)) + "\n", gz=str(path).endswith(".gz"))
+    return moves, atomic_write(params, "\n".join(bonnmotion_params(wp, seed=seed, altitude=altitude)) + "\n")
 
 
 def csv_lines(wp: Waypoints) -> Iterator[str]:
@@ -227,9 +294,11 @@ def write_mobility(rec_or_wp: Recording | Waypoints, path: str | Path, fmt: str 
     """Write the mobility of a recording (or of its :func:`waypoints`) in format ``fmt``."""
     if fmt not in FORMATS:
         raise SwarmscoutError(f"--format: `{fmt}` is not a mobility format", f"choose one of {', '.join(FORMATS)}")
+    if fmt == "bonnmotion":  # the movements and their .params
+        return write_bonnmotion(rec_or_wp, path)[0]
     wp = rec_or_wp if isinstance(rec_or_wp, Waypoints) else waypoints(rec_or_wp)
-    lines = {"ns2": ns2_lines, "bonnmotion": bonnmotion_lines, "csv": csv_lines}[fmt](wp)
-    return atomic_write(path, "\n".join(lines) + "\n", gz=fmt == "bonnmotion" and str(path).endswith(".gz"))
+    lines = {"ns2": ns2_lines, "csv": csv_lines}[fmt](wp)
+    return atomic_write(path, "\n".join(lines) + "\n")
 
 
 # --- events -------------------------------------------------------------------------------
