@@ -75,12 +75,20 @@ def ns3(
     rng_run: int = typer.Option(1, "--rng-run", help="ns-3 RngRun of the first run (run k: this + k)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
     out: Path = typer.Option(..., "--out", help="Folder for runs.parquet."),
+    pcap: Optional[Path] = typer.Option(None, "--pcap", help="Folder for packet captures: node-I.pcap per node "
+                                        "(run-K/node-I.pcap with several runs)."),
+    ascii_: Optional[Path] = typer.Option(None, "--ascii", help="ns-3's ASCII trace of the Wi-Fi PHYs "
+                                          "(FILE.run-K.tr with several runs)."),
+    flowmon: Optional[Path] = typer.Option(None, "--flowmon", help="FlowMonitor's XML statistics (per run likewise)."),
+    netanim: Optional[Path] = typer.Option(None, "--netanim", help="NetAnim's XML animation (per run likewise)."),
+    keep: Optional[Path] = typer.Option(None, "--keep", help="Folder for each simulated run's trace, events and "
+                                        "senders files (run-K.ns2, run-K.events.json, run-K.senders.txt)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
     from rich.progress import Progress
 
-    from ..ns3.replay import ReplayOptions, replay_runs, write_table
+    from ..ns3.replay import ReplayOptions, ReplayOutputs, replay_runs, write_table
     from ..ns3.summary import summarize
 
     runs = check_runs(runs)
@@ -88,11 +96,14 @@ def ns3(
     opts = ReplayOptions(routing=routing, standard=standard, channel=channel, retry=retry,  # type: ignore[arg-type]
                          interval=interval, senders=senders, warmup=warmup, rng_run=rng_run,
                          window=window).check()  # type: ignore[arg-type]
+    if out.exists() and not out.is_dir():
+        raise SwarmscoutError(f"--out: `{out}` is a file, not a folder", "give a folder path with --out")
+    outputs = ReplayOutputs(pcap=pcap, ascii=ascii_, flowmon=flowmon, netanim=netanim, keep=keep).check("--")
     sc = build_scenario(scenario, set_)
     with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
         task = bar.add_task(f"ns-3 {routing}", total=runs)
         df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
-                         progress=lambda k: bar.advance(task, k))
+                         progress=lambda k: bar.advance(task, k), outputs=outputs)
     path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
     s = summarize(df)
     out_console().print(s.to_string(index=False))

@@ -26,7 +26,7 @@ from ..errors import SwarmscoutError
 __all__ = ["Ns3", "find_ns3", "replay_binary"]
 
 SOURCE = Path(__file__).with_name("replay.cc")
-MODULES = ("core", "network", "internet", "mobility", "wifi", "propagation", "olsr", "aodv", "dsdv")
+MODULES = ("core", "network", "internet", "mobility", "wifi", "propagation", "olsr", "aodv", "dsdv", "flow-monitor")
 INSTALL_HINT = "install it with `pip install 'swarmscout[ns3]'` (the PyPI wheel `ns3`, 3.44)"
 
 
@@ -60,13 +60,16 @@ def _cache_dir() -> Path:
     return Path(os.environ.get("SWARMSCOUT_CACHE") or Path.home() / ".cache" / "swarmscout")
 
 
-def replay_binary(ns3: Ns3 | None = None) -> Path:
-    """The replay program for ``ns3`` (the installed one by default), compiled if needed."""
+def replay_binary(ns3: Ns3 | None = None, netanim: bool = False) -> Path:
+    """The replay program for ``ns3`` (the installed one by default), compiled if needed;
+    ``netanim``: the build that can write NetAnim's animation (``--netanim``), kept apart because
+    NetAnim's module (it links LTE, WiMAX, UAN, ...) slows every start of the program."""
     ns3 = ns3 or find_ns3()
     src = SOURCE.read_bytes()
-    key = hashlib.sha256(src + str(ns3.include).encode() + ns3.version.encode()).hexdigest()[:16]
+    flavour = "-netanim" if netanim else ""
+    key = hashlib.sha256(src + str(ns3.include).encode() + ns3.version.encode() + flavour.encode()).hexdigest()[:16]
     cache = _cache_dir()
-    exe = cache / f"swarmscout-replay-ns{ns3.version}-{key}"
+    exe = cache / f"swarmscout-replay{flavour}-ns{ns3.version}-{key}"
     if exe.is_file():
         return exe
     cxx = os.environ.get("CXX") or shutil.which("g++") or shutil.which("c++")
@@ -79,8 +82,14 @@ def replay_binary(ns3: Ns3 | None = None) -> Path:
             return exe
         tmp = exe.with_name(exe.name + f".{os.getpid()}.tmp")
         libs = [f"-lns{ns3.version}-{m}" for m in MODULES]
-        cmd = [cxx, "-std=c++20", "-O2", "-o", str(tmp), str(SOURCE), f"-I{ns3.include}", f"-L{ns3.lib}",
-               f"-Wl,-rpath,{ns3.lib}", *libs]
+        extra: list[str] = []
+        if netanim:
+            # the wheel's config-store (which LTE needs) refers to GTK without linking it; the
+            # replay never calls it, so its symbols may stay unresolved
+            extra = ["-DSWARMSCOUT_NETANIM", "-Wl,--allow-shlib-undefined"]
+            libs.append(f"-lns{ns3.version}-netanim")
+        cmd = [cxx, "-std=c++20", "-O2", "-ffp-contract=off", *extra, "-o", str(tmp), str(SOURCE), f"-I{ns3.include}",
+               f"-L{ns3.lib}", f"-Wl,-rpath,{ns3.lib}", *libs]
         print(f"building the ns-3 replay program (once): {' '.join(cmd[:2])} ...", file=sys.stderr)
         proc = subprocess.run(cmd, capture_output=True, text=True)
         if proc.returncode != 0:

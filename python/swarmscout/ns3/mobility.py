@@ -15,7 +15,8 @@ file say when).
 Formats (:func:`write_mobility`):
 
 - ``ns2``: an ns-2 ``setdest`` trace, as read by ns-3's ``Ns2MobilityHelper`` and INET's
-  ``Ns2MotionMobility``: initial ``set X_/Y_/Z_`` lines, then one
+  ``Ns2MotionMobility``: initial ``set X_/Y_/Z_`` lines (``Z_`` the drones' altitude, 0 for the
+  BS on the ground), then one
   ``$ns_ at T "$node_(i) setdest X Y SPEED"`` line per straight flight, and ``set X_/Y_`` at a
   time for jumps.
 - ``bonnmotion``: BonnMotion's movements file, one line per node of ``t x y`` triples
@@ -54,12 +55,14 @@ EVENTS_VERSION = 1
 @dataclass
 class Waypoints:
     """Per node, its waypoints: ``times[i]`` (K_i,) and ``points[i]`` (K_i, 2), times not
-    decreasing. The last node is the BS. ``end`` is the mission's last time (s)."""
+    decreasing. The last node is the BS. ``end`` is the mission's last time (s); the drones fly
+    at ``altitude`` (m, the scenario's; the BS stands on the ground)."""
 
     times: list[np.ndarray]
     points: list[np.ndarray]
     end: float
     area_side: float
+    altitude: float = 0.0
 
     @property
     def n_nodes(self) -> int:
@@ -87,7 +90,7 @@ class Waypoints:
             p = np.concatenate([self.position(node, start)[None], ps[inside], self.position_before(node, stop)[None]])
             times.append(t - start)
             points.append(p)
-        return Waypoints(times, points, stop - start, self.area_side)
+        return Waypoints(times, points, stop - start, self.area_side, self.altitude)
 
     def position_before(self, node: int, t: float) -> np.ndarray:
         """Where ``node`` is at time ``t``, before any jump at ``t``."""
@@ -146,7 +149,7 @@ def waypoints(rec: Recording) -> Waypoints:
         points.append(np.asarray(kp, np.float64))
     times.append(np.array([t[0], t[-1]]))
     points.append(np.stack([bs, bs]))
-    return Waypoints(times, points, float(t[-1]), side)
+    return Waypoints(times, points, float(t[-1]), side, float(rec.scenario.get("altitude") or 0.0))
 
 
 def mission_end(rec: Recording) -> float:
@@ -169,12 +172,13 @@ def _num(v: float) -> str:
 
 def ns2_lines(wp: Waypoints) -> Iterator[str]:
     n = wp.n_nodes
-    yield f"# swarmscout mobility: {n - 1} drones (nodes 0-{n - 2}) and the base station (node {n - 1}); m, s"
+    yield (f"# swarmscout mobility: {n - 1} drones (nodes 0-{n - 2}) at altitude {_num(wp.altitude)} and the "
+           f"base station (node {n - 1}) on the ground; m, s")
     for node in range(n):
         x, y = wp.points[node][0]
         yield f"$node_({node}) set X_ {_num(x)}"
         yield f"$node_({node}) set Y_ {_num(y)}"
-        yield f"$node_({node}) set Z_ 0.0"
+        yield f"$node_({node}) set Z_ {_num(wp.altitude if node < n - 1 else 0.0)}"
     for node in range(n):
         segs = list(wp.segments(node))
         if any(t0 == t1 for t0, t1, _, _ in segs):

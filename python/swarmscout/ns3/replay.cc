@@ -12,16 +12,30 @@
 // sender sends a notification at its start time and then, with --retry=interval, every
 // --interval s until the base station has one or --stop is reached (--retry=once: one packet;
 // --retry=backoff: the interval doubles after each packet, up to 64 times --interval).
+//
+// Outputs for network researchers' tools (each optional): --pcap=DIR (one PCAP file of the
+// Wi-Fi frames per node, DIR/node-I.pcap, radiotap headers), --ascii=FILE (ns-3's ASCII trace of
+// the Wi-Fi PHYs), --flowmon=FILE (FlowMonitor's XML statistics, flows of every IPv4 packet) and
+// --netanim=FILE (NetAnim's XML animation: every node, its position updates and the packets).
+//
+// Geometry: drones fly at the trace's z (the scenario's altitude), the base station stands on
+// the ground (z = 0); see TwoRangePropagationLossModel for the disc channel's test.
 
 #include "ns3/aodv-module.h"
 #include "ns3/core-module.h"
 #include "ns3/dsdv-module.h"
+#include "ns3/flow-monitor-module.h"
 #include "ns3/internet-module.h"
 #include "ns3/mobility-module.h"
 #include "ns3/network-module.h"
 #include "ns3/olsr-module.h"
 #include "ns3/propagation-module.h"
 #include "ns3/wifi-module.h"
+#ifdef SWARMSCOUT_NETANIM
+// NetAnim's module links LTE, WiMAX, UAN and more, which add a fifth of a second to every start:
+// it is compiled in only in the program --netanim runs (swarmscout.ns3.build)
+#include "ns3/netanim-module.h"
+#endif
 
 #include <cmath>
 #include <cstring>
@@ -38,9 +52,13 @@ using namespace ns3;
 namespace
 {
 
-// The disc channel with two ranges: drone-drone links reach `DroneRange`, links with the base
-// station (one given mobility model) reach `BsRange`; within range the signal arrives at the
+// The disc channel with two ranges: drone-drone links reach the drone range, links with the
+// base station (one given mobility model) the BS range; within range the signal arrives at the
 // transmit power, beyond it at -1000 dBm (as RangePropagationLossModel does for one range).
+// The test is the engine's: drones share one altitude, so their 3-D distance is the planar one;
+// a drone at altitude h reaches the grounded base station within the 3-D range r_bs exactly when
+// its planar distance is within the ground footprint sqrt(r_bs^2 - h^2), which the engine tests
+// (squared planar distance within the squared footprint, computed as the engine computes it).
 class TwoRangePropagationLossModel : public PropagationLossModel
 {
   public:
@@ -52,10 +70,10 @@ class TwoRangePropagationLossModel : public PropagationLossModel
         return tid;
     }
 
-    void Configure(double droneRange, double bsRange, Ptr<MobilityModel> bs)
+    void Configure(double droneRange, double bsRange, double altitude, Ptr<MobilityModel> bs)
     {
         m_drone = droneRange;
-        m_bs = bsRange;
+        m_bs = altitude == 0 ? bsRange : std::sqrt(std::max(bsRange * bsRange - altitude * altitude, 0.0));
         m_bsModel = bs;
     }
 
@@ -63,7 +81,7 @@ class TwoRangePropagationLossModel : public PropagationLossModel
     double DoCalcRxPower(double txPowerDbm, Ptr<MobilityModel> a, Ptr<MobilityModel> b) const override
     {
         double range = (a == m_bsModel || b == m_bsModel) ? m_bs : m_drone;
-        // the engine's test: squared planar distance within the squared range
+        // the engine's test: squared planar distance within the squared range (or footprint)
         Vector pa = a->GetPosition();
         Vector pb = b->GetPosition();
         double dx = pa.x - pb.x;
@@ -189,6 +207,11 @@ main(int argc, char* argv[])
     std::string routing = "olsr";
     std::string standard = "80211a";
     std::string channel = "disc";
+    std::string pcap;
+    std::string ascii;
+    std::string flowmon;
+    std::string netanim;
+    double altitude = 0;
     uint32_t nodesN = 0;
     double rc = 1000;
     double rbs = 1000;
@@ -205,7 +228,12 @@ main(int argc, char* argv[])
     cmd.AddValue("standard", "80211a|80211b|80211g|80211n", standard);
     cmd.AddValue("channel", "disc|log-distance", channel);
     cmd.AddValue("rc", "drone-drone range (m)", rc);
-    cmd.AddValue("rbs", "drone-base station range (m)", rbs);
+    cmd.AddValue("rbs", "drone-base station range (m, 3-D: the base station is on the ground)", rbs);
+    cmd.AddValue("altitude", "the drones' altitude (m; the trace's z)", altitude);
+    cmd.AddValue("pcap", "folder: one PCAP file per node (node-I.pcap)", pcap);
+    cmd.AddValue("ascii", "file: ns-3's ASCII trace of the Wi-Fi PHYs", ascii);
+    cmd.AddValue("flowmon", "file: FlowMonitor's XML statistics", flowmon);
+    cmd.AddValue("netanim", "file: NetAnim's XML animation", netanim);
     cmd.AddValue("exponent", "log-distance path loss exponent", exponent);
     cmd.AddValue("interval", "retry interval (s)", interval);
     cmd.AddValue("retry", "interval|once|backoff", g_retry);
@@ -284,13 +312,14 @@ main(int argc, char* argv[])
     if (channel == "disc")
     {
         Ptr<TwoRangePropagationLossModel> loss = CreateObject<TwoRangePropagationLossModel>();
-        loss->Configure(rc, rbs, bs->GetObject<MobilityModel>());
+        loss->Configure(rc, rbs, altitude, bs->GetObject<MobilityModel>());
         chan->SetPropagationLossModel(loss);
     }
     else if (channel == "log-distance")
     {
         // calibrated: the received power falls to the preamble detection threshold at r_c;
         // the base station's antenna gain (on transmit and receive) moves its edge to r_bs
+        // (distances in 3-D: a drone at altitude h reaches it within sqrt(r_bs^2 - h^2) on the ground)
         Ptr<LogDistancePropagationLossModel> loss = CreateObject<LogDistancePropagationLossModel>();
         double ref = txPower - edge - 10.0 * exponent * std::log10(rc);
         loss->SetAttribute("Exponent", DoubleValue(exponent));
@@ -387,9 +416,50 @@ main(int argc, char* argv[])
             }
         }
     }
+    if (!pcap.empty())
+    {
+        phy.SetPcapDataLinkType(WifiPhyHelper::DLT_IEEE802_11_RADIO);
+        for (uint32_t i = 0; i < nodesN; ++i)
+        {
+            phy.EnablePcap(pcap + "/node-" + std::to_string(i) + ".pcap", devs.Get(i), false, true);
+        }
+    }
+    if (!ascii.empty())
+    {
+        AsciiTraceHelper asciiHelper;
+        phy.EnableAsciiAll(asciiHelper.CreateFileStream(ascii));
+    }
+    FlowMonitorHelper flowHelper;
+    Ptr<FlowMonitor> monitor = flowmon.empty() ? nullptr : flowHelper.InstallAll();
+#ifdef SWARMSCOUT_NETANIM
+    std::unique_ptr<AnimationInterface> anim;
+    if (!netanim.empty())
+    {
+        anim = std::make_unique<AnimationInterface>(netanim);
+        for (uint32_t i = 0; i + 1 < nodesN; ++i)
+        {
+            anim->UpdateNodeDescription(i, "drone " + std::to_string(i));
+        }
+        anim->UpdateNodeDescription(nodesN - 1, "base station");
+        anim->UpdateNodeColor(nodesN - 1, 0, 0, 255);
+    }
+#else
+    if (!netanim.empty())
+    {
+        return Fail("--netanim needs the program built with NetAnim (swarmscout.ns3.build.replay_binary(netanim=True))");
+    }
+#endif
     Simulator::Stop(Seconds(g_stop));
     Simulator::Run();
+    if (monitor)
+    {
+        monitor->CheckForLostPackets();
+        monitor->SerializeToXmlFile(flowmon, true, true);
+    }
     Simulator::Destroy();
+#ifdef SWARMSCOUT_NETANIM
+    anim.reset();
+#endif
     std::ostringstream when;
     when << std::setprecision(17) << g_out.time;
     std::cout << "{\"delivered\": " << (g_out.delivered ? "true" : "false")

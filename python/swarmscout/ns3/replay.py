@@ -25,7 +25,14 @@ arrives at full power, so only the MAC (contention, collisions) and the routing 
 the engine. ``"log-distance"``: ns-3's LogDistancePropagationLossModel (exponent 3),
 calibrated so that the received power reaches the preamble detection threshold (-82 dBm) at
 r_c, with the BS's antenna gain moving its edge to r_bs; distant transmitters then still
-interfere.
+interfere. The drones fly at the scenario's altitude (the trace's z) and the BS stands on the
+ground: distances between drones are planar, a drone reaches the BS within the 3-D range r_bs,
+i.e. within its ground footprint, as in the engine.
+
+:class:`ReplayOutputs` asks for what network researchers open besides the table: packet
+captures (PCAP, one file per node), ns-3's ASCII trace, FlowMonitor's XML statistics, NetAnim's
+XML animation, and the replay's own inputs (the trace, the events and the senders file). Only
+simulated runs write them.
 """
 
 from __future__ import annotations
@@ -33,6 +40,7 @@ from __future__ import annotations
 import json
 import math
 import os
+import shutil
 import subprocess
 import tempfile
 import time
@@ -48,9 +56,9 @@ from ..errors import SwarmscoutError
 from ..recording import Recording, record
 from ..scenario import Scenario, check_runs, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
-from .mobility import engine_route, mission_end, waypoints, write_mobility
+from .mobility import atomic_write, engine_route, mission_end, waypoints, write_events, write_mobility
 
-__all__ = ["ROUTINGS", "ReplayOptions", "replay_recording", "replay_run", "replay_runs", "write_table"]
+__all__ = ["ROUTINGS", "ReplayOptions", "ReplayOutputs", "replay_recording", "replay_run", "replay_runs", "write_table"]
 
 ROUTINGS = ("olsr", "aodv", "dsdv")
 STANDARDS = ("80211a", "80211b", "80211g", "80211n")
@@ -99,6 +107,84 @@ class ReplayOptions:
         return self
 
 
+@dataclass(frozen=True)
+class ReplayOutputs:
+    """Files a replay writes besides its row; each is optional (None: not written).
+
+    With one run the names are the ones given; with several (:meth:`for_run`) each run's files
+    are named after the run: ``pcap`` gets a folder ``run-K`` per run, the files get ``.run-K``
+    before their suffix (``trace.tr``: ``trace.run-K.tr``). Only simulated runs write files.
+    """
+
+    #: Folder: one PCAP file per node, ``node-I.pcap`` (the BS is the last node), of the Wi-Fi
+    #: frames it sends and receives, with radiotap headers (``tcpdump -r``, Wireshark).
+    pcap: Path | None = None
+    #: File: ns-3's ASCII trace of the Wi-Fi PHYs (one line per event: ``t`` transmit, ``r``
+    #: receive, time (s), the trace source's path with the node, the frame).
+    ascii: Path | None = None
+    #: File: FlowMonitor's XML statistics (every IPv4 flow: packets, bytes, delays).
+    flowmon: Path | None = None
+    #: File: NetAnim's XML animation (every node, its position updates, the packets).
+    netanim: Path | None = None
+    #: Folder: the replay's inputs, ``run-K.ns2`` (the cropped trace, times from the simulated
+    #: interval's start), ``run-K.senders.txt`` (``node start`` lines, the same times) and
+    #: ``run-K.events.json`` (the run's events, mission times).
+    keep: Path | None = None
+
+    FILES = ("ascii", "flowmon", "netanim")
+    FOLDERS = ("pcap", "keep")
+
+    def check(self, flag: str = "") -> "ReplayOutputs":
+        """Refuse a path that cannot be written: a file output that is a folder or not a regular
+        file, or whose folder is missing; a folder output that is a file; one file for two
+        outputs. ``flag`` prefixes the names in messages (``--`` for the command line)."""
+        seen: dict[Path, str] = {}
+        for name in self.FILES:
+            p = getattr(self, name)
+            if p is None:
+                continue
+            p = Path(p)
+            if p.is_dir():
+                raise SwarmscoutError(f"{flag}{name}: `{p}` is a folder", f"give a file path with {flag}{name}")
+            if p.exists() and not p.is_file():
+                raise SwarmscoutError(f"{flag}{name}: `{p}` is not a regular file", f"give a file path with {flag}{name}")
+            if not p.parent.is_dir():
+                raise SwarmscoutError(f"{flag}{name}: the folder `{p.parent}` does not exist", "create it first")
+            key = p.resolve()
+            if key in seen:
+                raise SwarmscoutError(f"{flag}{name}: `{p}` is also the {flag}{seen[key]} file",
+                                      "give every output its own file")
+            seen[key] = name
+        for name in self.FOLDERS:
+            p = getattr(self, name)
+            if p is not None and Path(p).exists() and not Path(p).is_dir():
+                raise SwarmscoutError(f"{flag}{name}: `{p}` is a file, not a folder", f"give a folder path with {flag}{name}")
+        return self
+
+    def for_run(self, run: int) -> "ReplayOutputs":
+        """The outputs of run ``run`` when several runs are replayed: named after the run."""
+        def named(p: Path | None) -> Path | None:
+            return None if p is None else Path(p).with_name(f"{Path(p).stem}.run-{run}{Path(p).suffix}")
+
+        return ReplayOutputs(pcap=None if self.pcap is None else Path(self.pcap) / f"run-{run}",
+                             ascii=named(self.ascii), flowmon=named(self.flowmon), netanim=named(self.netanim),
+                             keep=self.keep)
+
+
+def _install(src: Path, dst: Path) -> None:
+    """Move a file ns-3 wrote to its final name (through a temporary name beside it)."""
+    dst.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".tmp", dir=dst.parent)
+    os.close(fd)
+    try:
+        shutil.move(src, tmp)
+        os.chmod(tmp, 0o644)
+        os.replace(tmp, dst)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
 def _senders(rec: Recording, opts: ReplayOptions, start: float, stop: float, interval: float) -> list[tuple[int, float]]:
     """Each sender and its first packet in ``[start, stop)``, on its schedule of one packet
     every ``interval`` s from the instant it knows."""
@@ -120,10 +206,12 @@ def _senders(rec: Recording, opts: ReplayOptions, start: float, stop: float, int
 
 def replay_recording(
     rec: Recording, td: float, opts: ReplayOptions = ReplayOptions(), *, ns3: Ns3 | None = None,
-    binary: Path | None = None,
+    binary: Path | None = None, outputs: ReplayOutputs | None = None,
 ) -> dict[str, Any]:
-    """Replay one recorded run in ns-3 for target duration ``td``; one row (a dict)."""
+    """Replay one recorded run in ns-3 for target duration ``td``; one row (a dict). ``outputs``:
+    the files to write besides (if the run is simulated)."""
     opts = opts.check()
+    outputs = (outputs or ReplayOutputs()).check()
     sc = rec.scenario_model()
     t0 = rec.target_start
     engine_ok = math.isfinite(rec.t_notify) and rec.t_notify - t0 <= td
@@ -150,22 +238,41 @@ def replay_recording(
             return row
         start = max(start, rec.t_notify - sc.time_step - opts.warmup)
     ns3 = ns3 or find_ns3()
-    exe = binary or replay_binary(ns3)
+    exe = binary or replay_binary(ns3, netanim=outputs.netanim is not None)
     interval = opts.interval if opts.interval is not None else sc.decision_period
     wp = waypoints(rec).crop(start, stop)
-    bs_range = float(sc.to_engine()["bs_range"])
     with tempfile.TemporaryDirectory(prefix="swarmscout-ns3-") as d:
-        trace = Path(d) / "mobility.ns2"
-        write_mobility(wp, trace, "ns2")
-        senders = Path(d) / "senders.txt"
-        senders.write_text("".join(f"{i} {float(t - start)!r}\n" for i, t in _senders(rec, opts, start, stop, interval)))
+        inputs = Path(d)
+        if outputs.keep is not None:
+            inputs = Path(outputs.keep)
+            inputs.mkdir(parents=True, exist_ok=True)
+            write_events(rec, inputs / f"run-{rec.run}.events.json")
+        trace = write_mobility(wp, inputs / f"run-{rec.run}.ns2", "ns2")
+        senders = atomic_write(inputs / f"run-{rec.run}.senders.txt", "".join(
+            f"{i} {float(t - start)!r}\n" for i, t in _senders(rec, opts, start, stop, interval)))
         cmd = [str(exe), f"--trace={trace}", f"--nodes={wp.n_nodes}", f"--senders={senders}",
                f"--routing={opts.routing}", f"--standard={opts.standard}", f"--channel={opts.channel}",
-               f"--rc={float(sc.comm_range)!r}", f"--rbs={bs_range!r}", f"--interval={float(interval)!r}", f"--retry={opts.retry}",
+               f"--rc={float(sc.comm_range)!r}", f"--rbs={sc.effective_bs_range!r}", f"--altitude={float(sc.altitude)!r}",
+               f"--interval={float(interval)!r}", f"--retry={opts.retry}",
                f"--stop={float(stop - start)!r}", "--seed=1", f"--rngrun={opts.rng_run + rec.run}"]
+        made = Path(d) / "out"
+        made.mkdir()
+        for name in ReplayOutputs.FILES:
+            if getattr(outputs, name) is not None:
+                cmd.append(f"--{name}={made / name}")
+        if outputs.pcap is not None:
+            (made / "pcap").mkdir()
+            cmd.append(f"--pcap={made / 'pcap'}")
         t = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         wall = time.perf_counter() - t
+        if proc.returncode == 0:
+            for name in ReplayOutputs.FILES:
+                if getattr(outputs, name) is not None:
+                    _install(made / name, Path(getattr(outputs, name)))
+            if outputs.pcap is not None:
+                for f in sorted((made / "pcap").iterdir()):
+                    _install(f, Path(outputs.pcap) / f.name)
     if proc.returncode != 0:
         raise SwarmscoutError(f"the ns-3 replay of run {rec.run} failed (exit {proc.returncode}): {proc.stderr.strip()[-1000:]}")
     out = json.loads(proc.stdout.strip().splitlines()[-1])
@@ -180,7 +287,8 @@ def replay_recording(
 
 def replay_run(scenario: Scenario | dict[str, Any], seed: int, run: int, td: float,
                opts: ReplayOptions = ReplayOptions(), **kw: Any) -> dict[str, Any]:
-    """Record run ``run`` of ``scenario`` (to the mission's end) and replay it in ns-3."""
+    """Record run ``run`` of ``scenario`` (to the mission's end) and replay it in ns-3
+    (``outputs=ReplayOutputs(...)``: the files to write besides)."""
     sc = scenario if isinstance(scenario, Scenario) else make_scenario(dict(scenario))
     rec = record(sc, seed=seed, run=run, target_duration=td if sc.target_start == "uniform" else None)
     return replay_recording(rec, td, opts, **kw)
@@ -189,19 +297,25 @@ def replay_run(scenario: Scenario | dict[str, Any], seed: int, run: int, td: flo
 def replay_runs(
     scenario: Scenario, runs: int, seed: int, td: float, opts: ReplayOptions = ReplayOptions(), *,
     first_run: int = 0, jobs: int | None = None, progress: Callable[[int], None] | None = None,
+    outputs: ReplayOutputs | None = None,
 ) -> pd.DataFrame:
     """Runs ``first_run .. first_run + runs - 1`` replayed in parallel processes (``jobs``,
-    default: the machine's cores); one row per run, in run order, the same for any ``jobs``."""
+    default: the machine's cores); one row per run, in run order, the same for any ``jobs``.
+    ``outputs``: the files to write besides, named per run when there are several
+    (:meth:`ReplayOutputs.for_run`)."""
     runs = check_runs(runs)
     seed = check_seed(seed)
     first_run = check_seed(first_run)
     opts = opts.check()
+    outputs = (outputs or ReplayOutputs()).check()
     ns3 = find_ns3()
-    exe = replay_binary(ns3)
+    exe = replay_binary(ns3, netanim=outputs.netanim is not None)
     jobs = jobs or os.cpu_count() or 1
 
     def one(k: int) -> dict[str, Any]:
-        row = replay_run(scenario, seed, first_run + k, td, opts, ns3=ns3, binary=exe)
+        run = first_run + k
+        out = outputs.for_run(run) if runs > 1 else outputs
+        row = replay_run(scenario, seed, run, td, opts, ns3=ns3, binary=exe, outputs=out)
         if progress:
             progress(1)
         return row
