@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ..console import err_console, out_console
+from ..console import err_console
 from ..errors import SwarmscoutError
 from ..scenario import check_runs, check_seed
 from .run import build_scenario
@@ -89,6 +89,7 @@ def ns3(
     from rich.progress import Progress
 
     from ..ns3.replay import ReplayOptions, ReplayOutputs, replay_runs, write_table
+    from ..ns3.study import table_text
     from ..ns3.summary import summarize
 
     runs = check_runs(runs)
@@ -105,25 +106,30 @@ def ns3(
         df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
                          progress=lambda k: bar.advance(task, k), outputs=outputs)
     path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
-    s = summarize(df)
-    out_console().print(s.to_string(index=False))
+    sys.stdout.write(table_text(summarize(df)))
     err_console().print(f"runs: {path}")
 
 
 def study(
-    runs: int = typer.Option(200, "--runs", help="Runs per point in this chunk."),
+    sweep_file: Optional[Path] = typer.Argument(
+        None, help="Sweep TOML file ([sweep], [scenario] with lists, [[zip]], and an [ns3] table of replay options); "
+        "default: the study of the ns-3 chapter (coverage vs connectivity, 6/15/26 drones, r_c 500/1000 m, "
+        "t_d 2400 s, OLSR and AODV)."),
+    runs: Optional[int] = typer.Option(None, "--runs", help="Runs per point in this chunk (overrides the file)."),
     first_run: int = typer.Option(0, "--first-run", help="First run of this chunk (add chunks to extend a study)."),
-    seed: int = typer.Option(1, "--seed", help="Seed shared by every point."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed shared by every point (overrides the file)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
     out: Path = typer.Option(Path("results/ns3-study"), "--out", help="Results folder (resumable)."),
 ) -> None:
-    """Coverage vs connectivity (6/15/26 drones, r_c 500/1000 m, t_d 2400 s): disc model against ns-3 OLSR and AODV."""
-    from ..ns3.study import run_study, write_figures
+    """The disc model against ns-3's routing over a sweep's points: p_notify and delays (full table in summary.csv)."""
+    from ..ns3.study import load_study_sweep, run_study, table_text, write_figures
 
-    summary = run_study(out, check_runs(runs), check_seed(seed), check_seed(first_run), jobs,
-                        say=lambda s: err_console().print(s, highlight=False))
+    study = load_study_sweep(sweep_file, runs=None if runs is None else check_runs(runs),
+                             seed=None if seed is None else check_seed(seed))
+    summary = run_study(out, first_run=check_seed(first_run), jobs=jobs, study=study,
+                        say=lambda s: err_console().print(s, highlight=False, markup=False))
     summary.to_csv(out / "summary.csv", index=False)
     for p in write_figures(summary, out / "figures"):
-        err_console().print(f"figure: {p}")
-    out_console().print(summary[["planner", "drones", "comm_range", "routing", "detected", "p_notify_engine",
-                                 "p_notify_ns3", "delay_engine", "delay_ns3"]].to_string(index=False))
+        err_console().print(f"figure: {p}", highlight=False)
+    sys.stdout.write(table_text(summary, study.sweep.varied))
+    err_console().print(f"full table: {out / 'summary.csv'}", highlight=False)

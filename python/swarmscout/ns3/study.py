@@ -1,56 +1,172 @@
-"""The disc model against ns-3: the paper's coverage and connectivity planners, 6/15/26 drones,
-r_c 500/1000 m, t_d 2400 s, each run's notification in the engine and its delivery in ns-3
-with OLSR and with AODV (``swarmscout study ns3``).
+"""The disc model against ns-3 (``swarmscout study ns3``): each run's notification in the engine
+and its delivery in ns-3, over the points of a sweep file, with each routing protocol.
 
-Runs are done in chunks (``first_run``, ``runs``), one Parquet file per point, routing and
-chunk under ``out/runs/``, so a study can be extended (more runs) or resumed; the summary and
-the figures are made from every chunk found.
+The grid is a sweep file (:mod:`swarmscout.sweeps.spec`: ``[sweep]``, ``[scenario]`` with lists,
+``[[zip]]``) with an ``[ns3]`` table of replay options (:class:`~swarmscout.ns3.replay.ReplayOptions`:
+``routing`` a protocol or a list of them, each point replayed with each; ``window``, ``standard``,
+``channel``, ``retry``, ``interval``, ``senders``, ``warmup``). The default, ``study.toml``
+beside this module, is the study of docs/ns3.md: the paper's coverage and connectivity
+planners, 6/15/26 drones, r_c 500/1000 m, t_d 2400 s, OLSR and AODV, 200 runs.
+
+Runs are done in chunks (``first_run``, ``runs``), one Parquet file per point, t_d, routing and
+chunk under ``out/runs/``, so a study can be extended (more runs) or resumed; ``out/study.json``
+holds the grid, and a folder of another grid is refused. The summary and the figures are made
+from every chunk found.
 """
 
 from __future__ import annotations
 
+import hashlib
+import json
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import pandas as pd
 
-from ..scenario import make_scenario
+from ..errors import ScenarioError, SwarmscoutError
+from ..scenario import make_scenario, read_toml
+from ..sweeps.spec import Sweep, parse_sweep
+from .replay import ROUTINGS as ALL_ROUTINGS
 from .replay import ReplayOptions, replay_runs, write_table
 from .summary import summarize
 
-__all__ = ["PLANNERS", "DRONES", "COMM_RANGES", "ROUTINGS", "TD", "run_study", "explain", "load_study", "route_availability", "write_figures"]
+__all__ = ["DEFAULT_SWEEP", "Ns3Study", "PLANNERS", "DRONES", "COMM_RANGES", "ROUTINGS", "TD", "run_study", "explain",
+           "load_study", "load_study_sweep", "route_availability", "table_text", "write_figures"]
 
+#: The default grid (the study of docs/ns3.md).
+DEFAULT_SWEEP = Path(__file__).with_name("study.toml")
 PLANNERS = ("coverage", "connectivity")
 DRONES = (6, 15, 26)
 COMM_RANGES = (500.0, 1000.0)
 ROUTINGS = ("olsr", "aodv")
 TD = 2400.0
+#: Keys of the ``[ns3]`` table: the replay options a study may set.
+NS3_KEYS = ("routing", "window", "standard", "channel", "retry", "interval", "senders", "warmup")
+#: The point columns every replayed run has (``replay_runs`` adds them).
+BASE_COLUMNS = ("planner", "drones", "comm_range")
 
 
-def _chunk_path(out: Path, planner: str, n: int, rc: float, routing: str, first: int, runs: int) -> Path:
-    return out / "runs" / f"{planner}-{n}-{rc:g}-{routing}-{first}-{runs}.parquet"
+@dataclass(frozen=True)
+class Ns3Study:
+    """A study's grid: the sweep's points and target durations, the routings, the other options."""
+
+    sweep: Sweep
+    routings: tuple[str, ...]
+    options: ReplayOptions
+
+    @property
+    def extra(self) -> list[str]:
+        """Varied fields besides the point columns every run has."""
+        return [f for f in self.sweep.varied if f not in BASE_COLUMNS]
+
+    def fingerprint(self) -> str:
+        """What determines the rows: the sweep's points, seed and t_d, the routings and options."""
+        opts = {k: v for k, v in asdict(self.options).items() if k not in ("routing", "rng_run")}
+        blob = json.dumps({"sweep": self.sweep.fingerprint(), "routings": list(self.routings), "options": opts},
+                          sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()
 
 
-def run_study(out: Path, runs: int, seed: int = 1, first_run: int = 0, jobs: int | None = None,
-              planners=PLANNERS, drones=DRONES, comm_ranges=COMM_RANGES, routings=ROUTINGS,
-              window: str = "route", say: Callable[[str], None] = print) -> pd.DataFrame:
-    """Replay runs ``first_run .. first_run + runs - 1`` of every point (skipping chunks already
-    written); returns the summary of every chunk under ``out``."""
-    for planner in planners:
-        for n in drones:
-            for rc in comm_ranges:
-                sc = make_scenario({"planner": planner, "drones": n, "comm_range": rc}, source="study ns3")
-                for routing in routings:
-                    path = _chunk_path(out, planner, n, rc, routing, first_run, runs)
-                    if path.exists():
-                        continue
-                    df = replay_runs(sc, runs, seed, TD, ReplayOptions(routing=routing, window=window), first_run=first_run, jobs=jobs)
-                    write_table(df, path, sc, seed, df.attrs["ns3_version"])
-                    s = summarize(df).iloc[0]
-                    say(f"{planner:12s} N={n:2d} r_c={rc:5g} {routing}: p_notify engine {s.p_notify_engine:.3f} "
-                        f"ns-3 {s.p_notify_ns3:.3f}, delay engine {s.delay_engine:.1f} s ns-3 {s.delay_ns3:.1f} s, "
-                        f"{s.wall_s:.0f} s of ns-3")
-    return summarize(load_study(out))
+def load_study_sweep(path: str | Path | None = None, runs: int | None = None, seed: int | None = None) -> Ns3Study:
+    """Read a study's sweep file (default: :data:`DEFAULT_SWEEP`); ``runs``/``seed`` override it."""
+    p = Path(path) if path is not None else DEFAULT_SWEEP
+    source = str(p) if path is not None else "the default ns-3 study"
+    data = dict(read_toml(p))
+    table = data.pop("ns3", {})
+    if not isinstance(table, dict):
+        raise ScenarioError(f"invalid sweep ({source}): `ns3` must be a table", "write an [ns3] table")
+    for k, v in table.items():
+        if k not in NS3_KEYS:
+            raise ScenarioError(f"invalid sweep ({source}): ns3.{k}: unknown option (value `{v}`)",
+                                "[ns3] takes " + ", ".join(NS3_KEYS))
+    routing = table.get("routing", list(ROUTINGS))
+    routings = tuple(routing) if isinstance(routing, list) else (routing,)
+    if not routings or len(set(routings)) != len(routings) or any(r not in ALL_ROUTINGS for r in routings):
+        raise ScenarioError(f"invalid sweep ({source}): ns3.routing: `{routing}` is not allowed",
+                            "one of " + ", ".join(ALL_ROUTINGS) + ", or a list of distinct ones")
+    settings = data.get("sweep", {})
+    if isinstance(settings, dict):
+        settings = dict(settings)
+        if runs is not None:
+            settings["runs"] = runs
+        if seed is not None:
+            settings["seed"] = seed
+        data["sweep"] = settings
+    sweep = parse_sweep(data, source=source)
+    other = {k: v for k, v in table.items() if k != "routing"}
+    try:
+        opts = ReplayOptions(routing=routings[0], **other).check()  # type: ignore[arg-type]
+    except SwarmscoutError as err:
+        raise ScenarioError(f"invalid sweep ({source}): ns3.{err.message}", err.hint) from None
+    except TypeError as err:
+        raise ScenarioError(f"invalid sweep ({source}): ns3: {err}") from None
+    return Ns3Study(sweep=sweep, routings=routings, options=opts)
+
+
+def _label(params: dict[str, Any]) -> str:
+    text = "-".join(f"{v:g}" if isinstance(v, float) else str(v) for v in params.values())
+    return "".join(c if c.isalnum() or c in "-._" else "_" for c in text)[:80]
+
+
+def _chunk_path(out: Path, index: int, params: dict[str, Any], td: float, routing: str, first: int, runs: int) -> Path:
+    return out / "runs" / f"p{index}-{_label(params)}-td{td:g}-{routing}-{first}-{runs}.parquet"
+
+
+def _claim_folder(out: Path, study: Ns3Study) -> None:
+    """Write ``out/study.json``, or check that the folder holds this grid's results."""
+    meta = out / "study.json"
+    want = {"format": 1, "fingerprint": study.fingerprint(), "sweep": study.sweep.to_dict(),
+            "ns3": {"routing": list(study.routings), **asdict(study.options)}}
+    if out.exists() and not out.is_dir():
+        raise SwarmscoutError(f"--out: `{out}` is a file, not a folder", "give a folder path with --out")
+    if meta.is_file():
+        have = json.loads(meta.read_text())
+        if have.get("fingerprint") != want["fingerprint"]:
+            raise SwarmscoutError(f"--out: `{out}` holds a study of another grid or other options",
+                                  "give another --out folder, or the sweep file that folder was made with")
+        return
+    if any((out / "runs").glob("*.parquet")):
+        raise SwarmscoutError(f"--out: `{out}` holds runs without study.json (an older layout)",
+                              "give another --out folder")
+    out.mkdir(parents=True, exist_ok=True)
+    meta.write_text(json.dumps(want, indent=1, default=str) + "\n")
+
+
+def run_study(out: Path, runs: int | None = None, seed: int | None = None, first_run: int = 0, jobs: int | None = None,
+              study: Ns3Study | None = None, say: Callable[[str], None] = print) -> pd.DataFrame:
+    """Replay runs ``first_run .. first_run + runs - 1`` of every point of ``study`` (default:
+    :func:`load_study_sweep`'s), at each t_d and with each routing (skipping chunks already
+    written); ``runs``/``seed`` override the sweep's. Returns the summary of every chunk under ``out``."""
+    study = study or load_study_sweep()
+    if runs is not None or seed is not None:
+        study = replace(study, sweep=study.sweep.with_settings(runs, seed))
+    sw = study.sweep
+    _claim_folder(out, study)
+    for point in sw.points:
+        sc = point.scenario
+        for td in sw.target_durations:
+            for routing in study.routings:
+                path = _chunk_path(out, point.index, point.params, td, routing, first_run, sw.runs)
+                if path.exists():
+                    continue
+                df = replay_runs(sc, sw.runs, sw.seed, td, replace(study.options, routing=routing),  # type: ignore[arg-type]
+                                 first_run=first_run, jobs=jobs)
+                df.insert(0, "point", point.index)
+                for f in study.extra:
+                    df.insert(df.columns.get_loc("comm_range") + 1, f, _column_value(point.params[f]))
+                write_table(df, path, sc, sw.seed, df.attrs["ns3_version"])
+                s = summarize(df).iloc[0]
+                label = ", ".join(f"{k}={v}" for k, v in point.params.items())
+                say(f"{label} t_d={td:g} {routing}: p_notify engine {s.p_notify_engine:.3f} "
+                    f"ns-3 {s.p_notify_ns3:.3f}, delay engine {s.delay_engine:.1f} s ns-3 {s.delay_ns3:.1f} s, "
+                    f"{s.wall_s:.0f} s of ns-3")
+    return summarize(load_study(out), extra=["point", *study.extra])
+
+
+def _column_value(v: Any) -> Any:
+    """A point's value as a table cell (a per-drone list as its JSON text)."""
+    return json.dumps(v) if isinstance(v, (list, tuple)) else v
 
 
 def load_study(out: Path) -> pd.DataFrame:
@@ -59,12 +175,17 @@ def load_study(out: Path) -> pd.DataFrame:
     if not files:
         return pd.DataFrame()
     df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
-    return df.drop_duplicates(["planner", "drones", "comm_range", "routing", "seed", "run"]).reset_index(drop=True)
+    keys = ["point" if "point" in df else "planner", "drones", "comm_range", "t_d", "routing", "seed", "run"]
+    return df.drop_duplicates(keys).reset_index(drop=True)
 
 
 def write_figures(summary: pd.DataFrame, folder: Path) -> list[Path]:
-    """p_notify and the mean notification delay against N, per r_c: the engine's disc model
-    and ns-3 with each routing protocol, for both planners."""
+    """p_notify and the mean notification delay against N, one panel per r_c: the engine's disc
+    model and ns-3 with each routing protocol, for each planner. Only for a grid over planner,
+    drones and comm_range at one t_d (otherwise no figure: the table says it all)."""
+    if summary.empty or summary["t_d"].nunique() != 1 or (
+            summary.groupby(["planner", "drones", "comm_range", "routing"]).size() > 1).any():
+        return []
     import matplotlib
     import numpy as np
 
@@ -73,36 +194,94 @@ def write_figures(summary: pd.DataFrame, folder: Path) -> list[Path]:
 
     folder.mkdir(parents=True, exist_ok=True)
     paths = []
-    styles = {"coverage": "--", "connectivity": "-"}
+    ranges = sorted(summary["comm_range"].unique())
+    routings = list(dict.fromkeys(summary["routing"]))
+    styles = ["-", "--", ":", "-."]
+    colors = ["tab:blue", "tab:orange", "tab:green"]
+    td = float(summary["t_d"].iloc[0])
     for what, label in (("p_notify", "p_notify (detected runs notified by t_d)"),
                         ("delay", "mean delay detection -> notification (s)")):
-        fig, axes = plt.subplots(1, len(COMM_RANGES), figsize=(11, 4), sharey=True)
-        for ax, rc in zip(axes, COMM_RANGES):
+        fig, axes = plt.subplots(1, len(ranges), figsize=(5.5 * len(ranges), 4), sharey=True, squeeze=False)
+        for ax, rc in zip(axes[0], ranges):
             s = summary[summary["comm_range"] == rc]
-            for planner in PLANNERS:
+            for k, planner in enumerate(sorted(s["planner"].unique(), reverse=True)):
+                style = styles[k % len(styles)]
                 sp = s[s["planner"] == planner]
-                eng = sp[sp["routing"] == ROUTINGS[0]].sort_values("drones")
-                ax.plot(eng["drones"], eng[f"{what}_engine"], styles[planner], marker="o", ms=10, mfc="none",
+                eng = sp[sp["routing"] == routings[0]].sort_values("drones")
+                ax.plot(eng["drones"], eng[f"{what}_engine"], style, marker="o", ms=10, mfc="none",
                         color="k", zorder=3, label=f"{planner}: disc model")
-                for routing, color in zip(ROUTINGS, ("tab:blue", "tab:orange")):
+                for j, routing in enumerate(routings):
                     r = sp[sp["routing"] == routing].sort_values("drones")
                     mid = r[f"{what}_ns3"]
                     err = np.nan_to_num(np.clip([mid - r[f"{what}_ns3_lo"], r[f"{what}_ns3_hi"] - mid], 0, None))
-                    ax.errorbar(r["drones"], mid, yerr=err,
-                                fmt=styles[planner], marker="s", color=color, capsize=3,
-                                label=f"{planner}: ns-3 {routing.upper()}")
-            ax.set_title(f"r_c = {rc:g} m, t_d = {TD:g} s")
+                    ax.errorbar(r["drones"], mid, yerr=err, fmt=style, marker="s", color=colors[j % len(colors)],
+                                capsize=3, label=f"{planner}: ns-3 {routing.upper()}")
+            ax.set_title(f"r_c = {rc:g} m, t_d = {td:g} s")
             ax.set_xlabel("drones N_m")
-            ax.set_xticks(DRONES)
+            ax.set_xticks(sorted(s["drones"].unique()))
             ax.grid(alpha=0.3)
-        axes[0].set_ylabel(label)
-        axes[-1].legend(fontsize=7)
+        axes[0][0].set_ylabel(label)
+        axes[0][-1].legend(fontsize=7)
         fig.tight_layout()
         p = folder / f"ns3_{what}.png"
         fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(p)
     return paths
+
+
+#: Terminal names of the usual varied fields (the full names are in summary.csv).
+SHORT = {"planner": "planner", "drones": "N", "comm_range": "r_c", "bs_range": "r_bs", "altitude": "h",
+         "sensing_range": "r_s", "speed": "v", "t_d": "t_d", "routing": "routing"}
+#: The terminal table's width (its columns are chosen to fit; the full table is summary.csv).
+TABLE_WIDTH = 100
+
+
+def table_text(summary: pd.DataFrame, varied: list[str] | None = None, width: int = TABLE_WIDTH) -> str:
+    """The summary as a text table at most ``width`` columns wide: the point (its varied fields,
+    or, when they do not fit, its number and a legend below), t_d when there are several, the
+    routing, the detected runs, p_notify and the mean delay, disc model and ns-3."""
+    import textwrap
+
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
+    if summary.empty:
+        return "no runs yet\n"
+    fields = [k for k in (varied if varied is not None else ["planner", "drones", "comm_range"]) if k in summary]
+    rest = (["t_d"] if summary["t_d"].nunique() > 1 else []) + ["routing"]
+
+    def cell(v: Any) -> str:
+        return f"{v:g}" if isinstance(v, float) else str(v)
+
+    def render(cols: list[str], w: int) -> str:
+        table = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, header_style="bold")
+        for c in cols:
+            table.add_column(SHORT.get(c, c), justify="left" if summary[c].dtype == object else "right", no_wrap=True)
+        for c in ("det./runs", "p disc", "p ns-3", "delay disc", "delay ns-3"):
+            table.add_column(c, justify="right", no_wrap=True)
+        for _, r in summary.iterrows():
+            table.add_row(*[cell(r[c]) for c in cols], f"{r.detected}/{r.runs}", _num(r.p_notify_engine, 3),
+                          _num(r.p_notify_ns3, 3), _num(r.delay_engine, 1), _num(r.delay_ns3, 1))
+        console = Console(width=w, no_color=True, highlight=False, force_terminal=False)
+        with console.capture() as cap:
+            console.print(table)
+        return "\n".join(line.rstrip() for line in cap.get().splitlines()) + "\n"
+
+    text = render(fields + rest, 10_000)
+    if max(len(line) for line in text.splitlines()) <= width or "point" not in summary:
+        return text
+    legend = []
+    for point, g in summary.groupby("point", sort=True):
+        r = g.iloc[0]
+        legend += textwrap.wrap(f"point {point}: " + ", ".join(f"{f} = {cell(r[f])}" for f in fields), width,
+                                subsequent_indent="  ")
+    return render(["point", *rest], width) + "\n".join(legend) + "\n"
+
+
+def _num(v: float, digits: int) -> str:
+    return "-" if pd.isna(v) else f"{v:.{digits}f}"
 
 
 def route_availability(rec, td: float) -> tuple[float, float]:
@@ -145,7 +324,7 @@ def explain(runs: pd.DataFrame, late: float = 10.0) -> pd.DataFrame:
     rows = []
     for (planner, n, rc, seed, run), g in bad.groupby(["planner", "drones", "comm_range", "seed", "run"]):
         sc = make_scenario({"planner": planner, "drones": int(n), "comm_range": float(rc)}, source="study ns3")
-        first, total = route_availability(record(sc, seed=int(seed), run=int(run)), TD)
+        first, total = route_availability(record(sc, seed=int(seed), run=int(run)), float(g["t_d"].iloc[0]) if "t_d" in g else TD)
         rows.append(dict(planner=planner, drones=n, comm_range=rc, run=run, routings=",".join(sorted(g["routing"])),
                          missed=",".join(sorted(g.loc[~g["ns3_delivered"], "routing"])),
                          route_first_s=first, route_total_s=total))

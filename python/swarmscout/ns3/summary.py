@@ -11,6 +11,7 @@ the detection (ns-3's counterpart of "immediate").
 from __future__ import annotations
 
 import math
+from typing import Sequence
 
 import numpy as np
 import pandas as pd
@@ -35,9 +36,10 @@ def _delay(x: np.ndarray) -> tuple[float, float, float]:
     return mean, max(lo, 0.0), hi
 
 
-def summarize(df: pd.DataFrame) -> pd.DataFrame:
-    """One row per (planner, drones, comm_range, routing, channel) of a table of replayed runs."""
-    keys = [k for k in ("planner", "drones", "comm_range", "routing", "channel", "t_d") if k in df]
+def summarize(df: pd.DataFrame, extra: Sequence[str] = ()) -> pd.DataFrame:
+    """One row per (planner, drones, comm_range, routing, channel, t_d) of a table of replayed
+    runs, and per value of the ``extra`` columns (a study's point and other varied fields)."""
+    keys = list(dict.fromkeys(k for k in (*extra, "planner", "drones", "comm_range", "routing", "channel", "t_d") if k in df))
     rows = []
     for key, g in df.groupby(keys, sort=False):
         det = g[g["detected"]]
