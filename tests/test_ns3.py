@@ -367,9 +367,10 @@ def test_replay_outputs_are_read_back_by_their_readers(tmp_path):
 
 
 def test_cli_outputs_are_named_per_run(tmp_path, capsys):
-    """With several runs each simulated run writes its own files; the table fits 100 columns."""
+    """With several runs each simulated run writes its own files (and only those); the table
+    fits in 100 columns."""
     args = ["ns3", *sum((["--set", f"{k}={v}"] for k, v in MOVING.items()), []), "--seed", "4", "--runs", "3",
-            "--td", "800", "--routing", "aodv", "--out", str(tmp_path / "o"), "--quiet", "--jobs", "2",
+            "--first-run", "1", "--td", "430", "--routing", "aodv", "--out", str(tmp_path / "o"), "--quiet", "--jobs", "2",
             "--pcap", str(tmp_path / "pcap"), "--ascii", str(tmp_path / "run.tr"), "--flowmon", str(tmp_path / "f.xml"),
             "--keep", str(tmp_path / "keep")]
     code = main(args)
@@ -378,8 +379,8 @@ def test_cli_outputs_are_named_per_run(tmp_path, capsys):
     assert max(len(line) for line in cap.out.splitlines()) <= 100
     df = pd.read_parquet(tmp_path / "o" / "runs.parquet")
     sim = [int(r) for r in df.loc[df["simulated"], "run"]]
-    assert sim  # at least one run simulated (checked below: exactly those write files)
-    for r in range(3):
+    assert sim == [2, 3]  # run 1 detects the target after t_d = 430 s: not simulated, no files
+    for r in range(1, 4):
         present = r in sim
         assert (tmp_path / f"run.run-{r}.tr").is_file() == present
         assert (tmp_path / f"f.run-{r}.xml").is_file() == present

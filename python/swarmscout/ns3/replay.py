@@ -161,6 +161,24 @@ class ReplayOutputs:
                 raise SwarmscoutError(f"{flag}{name}: `{p}` is a file, not a folder", f"give a folder path with {flag}{name}")
         return self
 
+    def arguments(self, folder: Path) -> list[str]:
+        """The replay program's options that write the outputs into ``folder`` (created)."""
+        folder.mkdir()
+        args = [f"--{name}={folder / name}" for name in self.FILES if getattr(self, name) is not None]
+        if self.pcap is not None:
+            (folder / "pcap").mkdir()
+            args.append(f"--pcap={folder / 'pcap'}")
+        return args
+
+    def install(self, folder: Path) -> None:
+        """Move the outputs the replay program wrote into ``folder`` to their names."""
+        for name in self.FILES:
+            if getattr(self, name) is not None:
+                _install(folder / name, Path(getattr(self, name)))
+        if self.pcap is not None:
+            for f in sorted((folder / "pcap").iterdir()):
+                _install(f, Path(self.pcap) / f.name)
+
     def for_run(self, run: int) -> "ReplayOutputs":
         """The outputs of run ``run`` when several runs are replayed: named after the run."""
         def named(p: Path | None) -> Path | None:
@@ -254,25 +272,13 @@ def replay_recording(
                f"--routing={opts.routing}", f"--standard={opts.standard}", f"--channel={opts.channel}",
                f"--rc={float(sc.comm_range)!r}", f"--rbs={sc.effective_bs_range!r}", f"--altitude={float(sc.altitude)!r}",
                f"--interval={float(interval)!r}", f"--retry={opts.retry}",
-               f"--stop={float(stop - start)!r}", "--seed=1", f"--rngrun={opts.rng_run + rec.run}"]
-        made = Path(d) / "out"
-        made.mkdir()
-        for name in ReplayOutputs.FILES:
-            if getattr(outputs, name) is not None:
-                cmd.append(f"--{name}={made / name}")
-        if outputs.pcap is not None:
-            (made / "pcap").mkdir()
-            cmd.append(f"--pcap={made / 'pcap'}")
+               f"--stop={float(stop - start)!r}", "--seed=1", f"--rngrun={opts.rng_run + rec.run}",
+               *outputs.arguments(Path(d) / "out")]
         t = time.perf_counter()
         proc = subprocess.run(cmd, capture_output=True, text=True)
         wall = time.perf_counter() - t
         if proc.returncode == 0:
-            for name in ReplayOutputs.FILES:
-                if getattr(outputs, name) is not None:
-                    _install(made / name, Path(getattr(outputs, name)))
-            if outputs.pcap is not None:
-                for f in sorted((made / "pcap").iterdir()):
-                    _install(f, Path(outputs.pcap) / f.name)
+            outputs.install(Path(d) / "out")
     if proc.returncode != 0:
         raise SwarmscoutError(f"the ns-3 replay of run {rec.run} failed (exit {proc.returncode}): {proc.stderr.strip()[-1000:]}")
     out = json.loads(proc.stdout.strip().splitlines()[-1])

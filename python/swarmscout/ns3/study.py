@@ -231,8 +231,8 @@ def write_figures(summary: pd.DataFrame, folder: Path) -> list[Path]:
 
 
 #: Terminal names of the usual varied fields (the full names are in summary.csv).
-SHORT = {"planner": "planner", "drones": "N", "comm_range": "r_c", "bs_range": "r_bs", "altitude": "h",
-         "sensing_range": "r_s", "speed": "v", "t_d": "t_d", "routing": "routing"}
+SHORT = {"drones": "N", "comm_range": "r_c (m)", "bs_range": "r_bs (m)", "altitude": "h (m)",
+         "sensing_range": "r_s (m)", "speed": "v (m/s)", "t_d": "t_d (s)"}
 #: The terminal table's width (its columns are chosen to fit; the full table is summary.csv).
 TABLE_WIDTH = 100
 
@@ -256,10 +256,10 @@ def table_text(summary: pd.DataFrame, varied: list[str] | None = None, width: in
         return f"{v:g}" if isinstance(v, float) else str(v)
 
     def render(cols: list[str], w: int) -> str:
-        table = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, header_style="bold")
+        table = Table(box=box.SIMPLE_HEAD, show_edge=False, pad_edge=False, collapse_padding=True, header_style="bold")
         for c in cols:
-            table.add_column(SHORT.get(c, c), justify="left" if summary[c].dtype == object else "right", no_wrap=True)
-        for c in ("det./runs", "p disc", "p ns-3", "delay disc", "delay ns-3"):
+            table.add_column(SHORT.get(c, c), justify="right" if pd.api.types.is_numeric_dtype(summary[c]) else "left", no_wrap=True)
+        for c in ("det./runs", "p disc", "p ns-3", "delay disc (s)", "delay ns-3 (s)"):
             table.add_column(c, justify="right", no_wrap=True)
         for _, r in summary.iterrows():
             table.add_row(*[cell(r[c]) for c in cols], f"{r.detected}/{r.runs}", _num(r.p_notify_engine, 3),
