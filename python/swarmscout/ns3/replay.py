@@ -29,7 +29,7 @@ interfere. The drones fly at the scenario's altitude (the trace's z) and the BS 
 ground: distances between drones are planar, a drone reaches the BS within the 3-D range r_bs,
 i.e. within its ground footprint, as in the engine.
 
-:class:`ReplayOutputs` asks for what network researchers open besides the table: packet
+``ReplayOutputs`` asks for what network researchers open besides the table: packet
 captures (PCAP, one file per node), ns-3's ASCII trace, FlowMonitor's XML statistics, NetAnim's
 XML animation, and the replay's own inputs (the trace, the events and the senders file). Only
 simulated runs write them.
@@ -111,7 +111,7 @@ class ReplayOptions:
 class ReplayOutputs:
     """Files a replay writes besides its row; each is optional (None: not written).
 
-    With one run the names are the ones given; with several (:meth:`for_run`) each run's files
+    With one run the names are the ones given; with several (``for_run``) each run's files
     are named after the run: ``pcap`` gets a folder ``run-K`` per run, the files get ``.run-K``
     before their suffix (``trace.tr``: ``trace.run-K.tr``). Only simulated runs write files.
     """
@@ -308,7 +308,7 @@ def replay_runs(
     """Runs ``first_run .. first_run + runs - 1`` replayed in parallel processes (``jobs``,
     default: the machine's cores); one row per run, in run order, the same for any ``jobs``.
     ``outputs``: the files to write besides, named per run when there are several
-    (:meth:`ReplayOutputs.for_run`)."""
+    (``ReplayOutputs.for_run``)."""
     runs = check_runs(runs)
     seed = check_seed(seed)
     first_run = check_seed(first_run)

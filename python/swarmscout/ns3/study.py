@@ -1,8 +1,8 @@
 """The disc model against ns-3 (``swarmscout study ns3``): each run's notification in the engine
 and its delivery in ns-3, over the points of a sweep file, with each routing protocol.
 
-The grid is a sweep file (:mod:`swarmscout.sweeps.spec`: ``[sweep]``, ``[scenario]`` with lists,
-``[[zip]]``) with an ``[ns3]`` table of replay options (:class:`~swarmscout.ns3.replay.ReplayOptions`:
+The grid is a sweep file (as in ``swarmscout.sweeps.spec``: ``[sweep]``, ``[scenario]`` with lists,
+``[[zip]]``) with an ``[ns3]`` table of replay options (``ReplayOptions``:
 ``routing`` a protocol or a list of them, each point replayed with each; ``window``, ``standard``,
 ``channel``, ``retry``, ``interval``, ``senders``, ``warmup``). The default, ``study.toml``
 beside this module, is the study of docs/ns3.md: the paper's coverage and connectivity
@@ -69,7 +69,7 @@ class Ns3Study:
 
 
 def load_study_sweep(path: str | Path | None = None, runs: int | None = None, seed: int | None = None) -> Ns3Study:
-    """Read a study's sweep file (default: :data:`DEFAULT_SWEEP`); ``runs``/``seed`` override it."""
+    """Read a study's sweep file (default: ``DEFAULT_SWEEP``); ``runs``/``seed`` override it."""
     p = Path(path) if path is not None else DEFAULT_SWEEP
     source = str(p) if path is not None else "the default ns-3 study"
     data = dict(read_toml(p))
@@ -136,7 +136,7 @@ def _claim_folder(out: Path, study: Ns3Study) -> None:
 def run_study(out: Path, runs: int | None = None, seed: int | None = None, first_run: int = 0, jobs: int | None = None,
               study: Ns3Study | None = None, say: Callable[[str], None] = print) -> pd.DataFrame:
     """Replay runs ``first_run .. first_run + runs - 1`` of every point of ``study`` (default:
-    :func:`load_study_sweep`'s), at each t_d and with each routing (skipping chunks already
+    ``load_study_sweep``'s), at each t_d and with each routing (skipping chunks already
     written); ``runs``/``seed`` override the sweep's. Returns the summary of every chunk under ``out``."""
     study = study or load_study_sweep()
     if runs is not None or seed is not None:
