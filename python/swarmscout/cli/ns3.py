@@ -108,6 +108,10 @@ def ns3(
     path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
     sys.stdout.write(table_text(summarize(df)))
     err_console().print(f"runs: {path}")
+    if any(v is not None for v in (pcap, ascii_, flowmon, netanim, keep)):
+        done = int(df["simulated"].sum())
+        err_console().print(f"outputs: written for the {done} simulated run(s) of {runs}" if done else
+                            "outputs: none written, no run was simulated (no detection within --td)", highlight=False)
 
 
 def study(
@@ -129,7 +133,10 @@ def study(
     summary = run_study(out, first_run=check_seed(first_run), jobs=jobs, study=study,
                         say=lambda s: err_console().print(s, highlight=False, markup=False))
     summary.to_csv(out / "summary.csv", index=False)
-    for p in write_figures(summary, out / "figures"):
+    figures = write_figures(summary, out / "figures")
+    for p in figures:
         err_console().print(f"figure: {p}", highlight=False)
+    if not figures:
+        err_console().print("figures: drawn for grids over planner, drones and comm_range at one t_d only", highlight=False)
     sys.stdout.write(table_text(summary, study.sweep.varied))
     err_console().print(f"full table: {out / 'summary.csv'}", highlight=False)
