@@ -196,9 +196,10 @@ def test_study_ns3_runs_the_ns3_study(capsys, tmp_path, monkeypatch):
 
     calls = []
 
-    def fake_study(out, runs, seed, first_run, jobs, say):
-        calls.append((out, runs, seed, first_run, jobs))
+    def fake_study(out, first_run, jobs, study, say):
+        calls.append((out, study.sweep.runs, study.sweep.seed, first_run, jobs))
         return pd.DataFrame({"planner": ["coverage"], "drones": [6], "comm_range": [500.0], "routing": ["olsr"],
+                             "t_d": [2400.0], "runs": [3],
                              "detected": [3], "p_notify_engine": [1.0], "p_notify_ns3": [0.5],
                              "delay_engine": [0.0], "delay_ns3": [1.5]})
 
