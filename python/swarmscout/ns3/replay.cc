@@ -32,7 +32,7 @@
 #include "ns3/propagation-module.h"
 #include "ns3/wifi-module.h"
 #ifdef SWARMSCOUT_NETANIM
-// NetAnim's module links LTE, WiMAX, UAN and more, which add a fifth of a second to every start:
+// NetAnim's module links LTE, WiMAX, UAN and more, which make every start half as long again:
 // it is compiled in only in the program --netanim runs (swarmscout.ns3.build)
 #include "ns3/netanim-module.h"
 #endif
