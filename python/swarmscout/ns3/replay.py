@@ -117,7 +117,8 @@ class ReplayOutputs:
     """
 
     #: Folder: one PCAP file per node, ``node-I.pcap`` (the BS is the last node), of the Wi-Fi
-    #: frames it sends and receives, with radiotap headers (``tcpdump -r``, Wireshark).
+    #: frames its radio sends and receives (every frame it hears), with radiotap headers
+    #: (``tcpdump -r``, Wireshark).
     pcap: Path | None = None
     #: File: ns-3's ASCII trace of the Wi-Fi PHYs (one line per event: ``t`` transmit, ``r``
     #: receive, time (s), the trace source's path with the node, the frame).

@@ -316,7 +316,9 @@ def route_availability(rec, td: float) -> tuple[float, float]:
 def explain(runs: pd.DataFrame, late: float = 10.0) -> pd.DataFrame:
     """For the runs that ns-3 delivered much later than the engine notified (``late`` s more)
     or not at all: how long the engine's route lasted (from its notification on, without a
-    break) and in total within t_d. One row per (point, run), shared by the routings."""
+    break) and in total within t_d. One row per (point, run), shared by the routings. For the
+    default grid (points that differ from the default scenario only in planner, drones and
+    comm_range)."""
     from ..recording import record
 
     bad = runs[runs["detected"] & runs["engine_notified"]
