@@ -293,6 +293,9 @@ def test_replay_outputs_are_read_back_by_their_readers(tmp_path):
                          netanim=tmp_path / "anim.xml", keep=tmp_path / "keep")
     row = replay_recording(rec, 800.0, ReplayOptions(routing="aodv"), outputs=outs)
     assert row["simulated"] and row["ns3_delivered"], row
+    # writing the outputs changes nothing in the simulation
+    plain = replay_recording(rec, 800.0, ReplayOptions(routing="aodv"))
+    assert {k: v for k, v in plain.items() if k != "wall_s"} == {k: v for k, v in row.items() if k != "wall_s"}
     n = rec.n_drones + 1
     bs_ip = f"10.0.0.{n}"
     sender_ip = f"10.0.0.{row['ns3_sender'] + 1}"
