@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ..console import err_console, out_console
+from ..console import err_console
 from ..errors import SwarmscoutError
 from ..scenario import check_runs, check_seed
 from .run import build_scenario
@@ -77,12 +77,21 @@ def ns3(
     rng_run: int = typer.Option(1, "--rng-run", help="ns-3 RngRun of the first run (run k: this + k)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
     out: Path = typer.Option(..., "--out", help="Folder for runs.parquet."),
+    pcap: Optional[Path] = typer.Option(None, "--pcap", help="Folder for packet captures: node-I.pcap per node "
+                                        "(run-K/node-I.pcap with several runs)."),
+    ascii_: Optional[Path] = typer.Option(None, "--ascii", help="ns-3's ASCII trace of the Wi-Fi PHYs "
+                                          "(FILE.run-K.tr with several runs)."),
+    flowmon: Optional[Path] = typer.Option(None, "--flowmon", help="FlowMonitor's XML statistics (per run likewise)."),
+    netanim: Optional[Path] = typer.Option(None, "--netanim", help="NetAnim's XML animation (per run likewise)."),
+    keep: Optional[Path] = typer.Option(None, "--keep", help="Folder for each simulated run's trace, events and "
+                                        "senders files (run-K.ns2, run-K.events.json, run-K.senders.txt)."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
     from rich.progress import Progress
 
-    from ..ns3.replay import ReplayOptions, replay_runs, write_table
+    from ..ns3.replay import ReplayOptions, ReplayOutputs, replay_runs, write_table
+    from ..ns3.study import table_text
     from ..ns3.summary import summarize
 
     runs = check_runs(runs)
@@ -90,31 +99,46 @@ def ns3(
     opts = ReplayOptions(routing=routing, standard=standard, channel=channel, retry=retry,  # type: ignore[arg-type]
                          interval=interval, senders=senders, warmup=warmup, rng_run=rng_run,
                          window=window).check()  # type: ignore[arg-type]
+    if out.exists() and not out.is_dir():
+        raise SwarmscoutError(f"--out: `{out}` is a file, not a folder", "give a folder path with --out")
+    outputs = ReplayOutputs(pcap=pcap, ascii=ascii_, flowmon=flowmon, netanim=netanim, keep=keep).check("--")
     sc = build_scenario(scenario, set_)
     with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
         task = bar.add_task(f"ns-3 {routing}", total=runs)
         df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
-                         progress=lambda k: bar.advance(task, k))
+                         progress=lambda k: bar.advance(task, k), outputs=outputs)
     path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
-    s = summarize(df)
-    out_console().print(s.to_string(index=False))
+    sys.stdout.write(table_text(summarize(df)))
     err_console().print(f"runs: {path}")
+    if any(v is not None for v in (pcap, ascii_, flowmon, netanim, keep)):
+        done = int(df["simulated"].sum())
+        err_console().print(f"outputs: written for the {done} simulated run(s) of {runs}" if done else
+                            "outputs: none written, no run was simulated (no detection within --td)", highlight=False)
 
 
 def study(
-    runs: int = typer.Option(200, "--runs", help="Runs per point in this chunk."),
+    sweep_file: Optional[Path] = typer.Argument(
+        None, help="Sweep TOML file ([sweep], [scenario] with lists, [[zip]], and an [ns3] table of replay options); "
+        "default: the study of the ns-3 chapter (coverage vs connectivity, 6/15/26 drones, r_c 500/1000 m, "
+        "t_d 2400 s, OLSR and AODV)."),
+    runs: Optional[int] = typer.Option(None, "--runs", help="Runs per point in this chunk (overrides the file)."),
     first_run: int = typer.Option(0, "--first-run", help="First run of this chunk (add chunks to extend a study)."),
-    seed: int = typer.Option(1, "--seed", help="Seed shared by every point."),
+    seed: Optional[int] = typer.Option(None, "--seed", help="Seed shared by every point (overrides the file)."),
     jobs: Optional[int] = typer.Option(None, "--jobs", help="Parallel ns-3 processes (default: all cores)."),
     out: Path = typer.Option(Path("results/ns3-study"), "--out", help="Results folder (resumable)."),
 ) -> None:
-    """Coverage vs connectivity (6/15/26 drones, r_c 500/1000 m, t_d 2400 s): disc model against ns-3 OLSR and AODV."""
-    from ..ns3.study import run_study, write_figures
+    """The disc model against ns-3's routing over a sweep's points: p_notify and delays (full table in summary.csv)."""
+    from ..ns3.study import load_study_sweep, run_study, table_text, write_figures
 
-    summary = run_study(out, check_runs(runs), check_seed(seed), check_seed(first_run), jobs,
-                        say=lambda s: err_console().print(s, highlight=False))
+    study = load_study_sweep(sweep_file, runs=None if runs is None else check_runs(runs),
+                             seed=None if seed is None else check_seed(seed))
+    summary = run_study(out, first_run=check_seed(first_run), jobs=jobs, study=study,
+                        say=lambda s: err_console().print(s, highlight=False, markup=False))
     summary.to_csv(out / "summary.csv", index=False)
-    for p in write_figures(summary, out / "figures"):
-        err_console().print(f"figure: {p}")
-    out_console().print(summary[["planner", "drones", "comm_range", "routing", "detected", "p_notify_engine",
-                                 "p_notify_ns3", "delay_engine", "delay_ns3"]].to_string(index=False))
+    figures = write_figures(summary, out / "figures")
+    for p in figures:
+        err_console().print(f"figure: {p}", highlight=False)
+    if not figures:
+        err_console().print("figures: drawn for grids over planner, drones and comm_range at one t_d only", highlight=False)
+    sys.stdout.write(table_text(summary, study.sweep.varied))
+    err_console().print(f"full table: {out / 'summary.csv'}", highlight=False)
