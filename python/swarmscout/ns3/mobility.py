@@ -255,13 +255,13 @@ def write_bonnmotion(rec_or_wp: Recording | Waypoints, path: str | Path, *, seed
                      altitude: float | None = None) -> tuple[Path, Path]:
     """Write BonnMotion's movements to ``path`` and its ``.params`` beside them (``NAME.params``
     for ``NAME.movements.gz``); returns both paths. ``seed`` and ``altitude`` default to the
-    recording's (0 for bare waypoints)."""
+    recording's (the seed is 0 for bare waypoints, which carry their altitude)."""
     if isinstance(rec_or_wp, Waypoints):
-        wp, rec_seed, rec_alt = rec_or_wp, 0, 0.0
+        wp, rec_seed = rec_or_wp, 0
     else:
-        wp, rec_seed, rec_alt = waypoints(rec_or_wp), rec_or_wp.seed, float(rec_or_wp.scenario.get("altitude") or 0.0)
+        wp, rec_seed = waypoints(rec_or_wp), rec_or_wp.seed
     seed = rec_seed if seed is None else seed
-    altitude = rec_alt if altitude is None else float(altitude)
+    altitude = wp.altitude if altitude is None else float(altitude)
     base = bonnmotion_name(path)
     params = base.with_name(base.name + ".params")
     moves = atomic_write(path, "\n".join(bonnmotion_lines(wp, altitude)) + "\n", gz=str(path).endswith(".gz"))
