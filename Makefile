@@ -3,6 +3,9 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 PIP := $(PY) -m pip
 STAMP := $(VENV)/.installed
+# what `make demo` needs: swarmscout and its dependencies, none of the extras
+DEMO_STAMP := $(VENV)/.installed-demo
+SOURCES := pyproject.toml Cargo.toml $(wildcard crates/*/Cargo.toml crates/*/src/*.rs crates/*/src/*/*.rs)
 
 .PHONY: help demo run test test-rust test-python test-wheel wheel docs msrv bench lint clean
 
@@ -13,13 +16,17 @@ $(PY):
 	python3 -m venv $(VENV)
 	$(PIP) install --quiet --upgrade pip
 
-$(STAMP): $(PY) pyproject.toml Cargo.toml $(wildcard crates/*/Cargo.toml crates/*/src/*.rs crates/*/src/*/*.rs)
+$(STAMP): $(PY) $(SOURCES)
 	$(PIP) install --quiet -e '.[test,ray,docs]'
-	touch $(STAMP)
+	touch $(STAMP) $(DEMO_STAMP)
+
+$(DEMO_STAMP): $(PY) $(SOURCES)
+	$(PIP) install --quiet -e .
+	touch $(DEMO_STAMP)
 
 dev: $(STAMP)  ## create .venv and install swarmscout (editable) with the test tools
 
-demo: $(STAMP)  ## install, then run the paper's default scenario and the quick reproduction
+demo: $(DEMO_STAMP)  ## install (no extras), then run the paper's default scenario and the quick reproduction
 	$(VENV)/bin/swarmscout run
 	$(VENV)/bin/swarmscout reproduce --quick --out results/quick
 
@@ -37,10 +44,16 @@ test-python: $(STAMP)  ## import contracts, ruff, pytest (unit, property, statis
 	bash scripts/ensure-ns3 $(PY)
 	$(PY) -m pytest tests python/swarmscout -q
 
-wheel: $(STAMP)  ## the abi3 wheel and the sdist into target/dist/ (reuses the release build in target/)
-	CARGO_TARGET_DIR=$(CURDIR)/target $(PY) -m maturin build --release --sdist -o target/dist
+# zig (the ziglang package) links against glibc 2.17's symbols, so the wheel installs on
+# manylinux2014 systems (RHEL/Rocky 8 and 9, Debian 11, Ubuntu 20.04); it finds zig as
+# `python3 -m ziglang`, hence the venv first on PATH. Its build has a target directory of its own,
+# target/x86_64-unknown-linux-gnu/, kept between builds.
+wheel: $(STAMP)  ## the manylinux2014 abi3 wheel (linked with zig) and the sdist into target/dist/
+	rm -rf target/dist
+	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" CARGO_TARGET_DIR="$(CURDIR)/target" \
+	    $(PY) -m maturin build --release --zig --compatibility manylinux2014 --sdist -o target/dist
 
-test-wheel: $(STAMP)  ## build the wheel, install it in a fresh venv without cargo or a compiler, smoke-test it
+test-wheel: wheel  ## check the wheel's platform tag, install it in a fresh venv without cargo or a compiler, smoke-test it
 	bash scripts/wheel-smoke $(PY)
 
 docs: $(STAMP)  ## the documentation site, API reference from the docstrings (mkdocs --strict) into site/
