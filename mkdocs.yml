@@ -63,6 +63,7 @@ not_in_nav: |
 nav:
   - Home: index.md
   - Chapters:
+      - Installing, and the wheel: install.md
       - The model: model.md
       - Scenario fields: fields.md
       - Architecture: architecture.md
