@@ -50,7 +50,7 @@ test-python: $(STAMP)  ## import contracts, ruff, pytest (unit, property, statis
 # target/x86_64-unknown-linux-gnu/, kept between builds.
 wheel: $(STAMP)  ## the manylinux2014 abi3 wheel (linked with zig) and the sdist into target/dist/
 	rm -rf target/dist
-	PATH="$(CURDIR)/$(VENV)/bin:$$PATH" CARGO_TARGET_DIR="$(CURDIR)/target" \
+	PATH="$(abspath $(VENV))/bin:$$PATH" CARGO_TARGET_DIR="$(CURDIR)/target" \
 	    $(PY) -m maturin build --release --zig --compatibility manylinux2014 --sdist -o target/dist
 
 test-wheel: wheel  ## check the wheel's platform tag, install it in a fresh venv without cargo or a compiler, smoke-test it
