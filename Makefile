@@ -43,8 +43,9 @@ wheel: $(STAMP)  ## the abi3 wheel and the sdist into target/dist/ (reuses the r
 test-wheel: $(STAMP)  ## build the wheel, install it in a fresh venv without cargo or a compiler, smoke-test it
 	bash scripts/wheel-smoke $(PY)
 
+# not --quiet: it drops the warnings, and --strict fails only on the warnings it sees
 docs: $(STAMP)  ## the documentation site, API reference from the docstrings (mkdocs --strict) into site/
-	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --quiet --site-dir site
+	NO_MKDOCS_2_WARNING=1 $(VENV)/bin/mkdocs build --strict --site-dir site
 
 MSRV := $(shell sed -n 's/^rust-version = "\(.*\)"/\1/p' Cargo.toml)
 msrv:  ## check that the declared minimum Rust version builds the package (installs it with rustup)

@@ -1,4 +1,5 @@
-# The documentation site: `make docs` (mkdocs build --strict) writes it to site/.
+# The documentation site: `make docs` (mkdocs build --strict) writes it to site/. It works offline,
+# opened from the file system (site/index.html) or served: it asks no other host for anything.
 # A new page: put it in docs/ and add one line under nav (chapters are in reading order).
 site_name: swarmscout
 site_description: Fast, faithful simulation of drone networks that search an area for a target and report it over multi-hop radio links
@@ -9,6 +10,7 @@ use_directory_urls: false  # the built site opens from the file system (site/ind
 
 theme:
   name: material
+  font: false  # the system's fonts: no web fonts fetched from another host
   features:
     - navigation.sections
     - navigation.top
@@ -23,11 +25,12 @@ markdown_extensions:
       permalink: true
   - pymdownx.superfences
   - pymdownx.highlight
-  - pymdownx.arithmatex:
-      generic: true
 
 plugins:
   - search
+  # search from file:// too (the index as a script, the search worker in an iframe), and
+  # use_directory_urls off, so that every link opens from the file system
+  - offline
   - mkdocstrings:
       default_handler: python
       handlers:
@@ -47,7 +50,9 @@ plugins:
             show_if_no_docstring: true
             merge_init_into_class: true
 
-# every public module, class and function of the API pages has a docstring, or the build fails
+# the build fails on a public object of the API pages without a docstring, on a reST role left in a
+# docstring (cross-references are mkdocstrings' [`name`][swarmscout.path]), and on a chapter of the
+# nav that the home page does not list
 hooks:
   - scripts/docs_hooks.py
 
@@ -89,3 +94,9 @@ nav:
       - Errors and files: api/errors.md
   - For contributors:
       - Internal contracts: dev/contracts.md
+
+extra:
+  # the offline plugin's Web Worker shim for file:// pages, vendored (npm's iframe-worker) rather
+  # than loaded from a CDN
+  polyfills:
+    - assets/vendor/iframe-worker/shim.js

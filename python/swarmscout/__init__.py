@@ -1,10 +1,10 @@
 """swarmscout: fast, faithful simulation of drone swarms that search for a target and
 report it to a base station over multi-hop radio links.
 
-The names users reach for first are here: :func:`simulate` (Monte Carlo runs),
-:func:`summarize` (metrics with intervals), :func:`record` (one run frame by frame),
-:func:`sweep` (every combination of a sweep), :class:`Mission` (one run, steppable),
-:class:`Scenario` and its loaders, the error
+The names users reach for first are here: [`simulate`][swarmscout.simulation.simulate] (Monte Carlo runs),
+[`summarize`][swarmscout.metrics.summarize] (metrics with intervals), [`record`][swarmscout.recording.record] (one run frame by frame),
+[`sweep`][swarmscout.sweeps.runner.sweep] (every combination of a sweep), [`Mission`][swarmscout.mission.Mission] (one run, steppable),
+[`Scenario`][swarmscout.scenario.Scenario] and its loaders, the error
 classes and ``__version__``. The callables are loaded on first use, so that ``import
 swarmscout`` (and the command line) stays quick.
 

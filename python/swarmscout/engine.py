@@ -3,13 +3,13 @@
 Every call into the compiled Rust engine goes through the thin wrappers here, with the native
 arguments exactly as the extension takes them; when the native interface changes, this module
 is the one to edit. The wrappers turn the engine's refusals (``ValueError``) and failures
-(``RuntimeError``) of ``simulate``, ``simulate_py`` and ``record`` into :class:`EngineError`;
+(``RuntimeError``) of ``simulate``, ``simulate_py`` and ``record`` into [`EngineError`][swarmscout.errors.EngineError];
 the geometric helpers (``hops_to_bs``, ``first_hit``, ``contact_time``) and the planner
 listings pass the engine's answer (and errors) through unchanged.
 
-:func:`frame` turns the columns the engine returns (numpy arrays of the types the engine
-declares, :func:`record_schema`) into the per-run records, one row per run, with the columns
-:data:`RECORD_COLUMNS`. Every array crosses from the engine as a numpy array of its own type
+[`frame`][swarmscout.engine.frame] turns the columns the engine returns (numpy arrays of the types the engine
+declares, [`record_schema`][swarmscout.engine.record_schema]) into the per-run records, one row per run, with the columns
+``RECORD_COLUMNS``. Every array crosses from the engine as a numpy array of its own type
 and shape (records, frames, observations, planner views): no module decodes bytes.
 """
 
@@ -53,7 +53,7 @@ __all__ = [
 
 
 def _core() -> Any:
-    """The compiled engine module, or an :class:`EngineError` saying how to build it."""
+    """The compiled engine module, or an [`EngineError`][swarmscout.errors.EngineError] saying how to build it."""
     try:
         from . import _core as core  # type: ignore[attr-defined]
     except ImportError as err:  # pragma: no cover - only without a build
@@ -70,7 +70,7 @@ def version() -> str:
 
 
 def engine_config(scenario: Any) -> dict[str, Any]:
-    """A :class:`~swarmscout.scenario.Scenario` as the engine's configuration (a dict of its
+    """A [`Scenario`][swarmscout.scenario.Scenario] as the engine's configuration (a dict of its
     groups, which the engine deserialises into its typed configuration).
 
     (Typed ``Any``: the engine bridge sits below the scenario module and does not import it.)
@@ -80,7 +80,7 @@ def engine_config(scenario: Any) -> dict[str, Any]:
 
 def grouped(fields: dict[str, Any]) -> dict[str, Any]:
     """The engine's configuration from flat engine fields (``Scenario.to_engine()``): each
-    field in the engine's group (see :func:`groups`)."""
+    field in the engine's group (see [`groups`][swarmscout.engine.groups])."""
     where = groups()
     nested: dict[str, Any] = {}
     for name, value in fields.items():
@@ -124,7 +124,7 @@ def arrays(raw: dict[str, Any]) -> dict[str, Any]:
 
 
 def frame(raw: dict[str, Any]) -> pd.DataFrame:
-    """The per-run records (columns :data:`RECORD_COLUMNS`) from the engine's columns."""
+    """The per-run records (columns ``RECORD_COLUMNS``) from the engine's columns."""
     import pandas as pd
 
     columns = {}
@@ -153,7 +153,7 @@ def simulate_py(
     config: dict[str, Any], planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None
 ) -> dict[str, Any]:
     """Runs with a Python planner (``planner`` is the object the engine calls back), one after
-    the other on this thread; a :class:`SwarmscoutError` raised by the planner passes through."""
+    the other on this thread; a [`SwarmscoutError`][swarmscout.errors.SwarmscoutError] raised by the planner passes through."""
     core = _core()
     try:
         return core.simulate_py(config, planner, seed, first_run, runs, target_duration)
@@ -213,10 +213,10 @@ def groups() -> dict[str, str]:
 
 
 def check_config(config: dict[str, Any], external: bool | None = None) -> None:
-    """Check an engine configuration (:func:`grouped` fields) as every engine call does: each
+    """Check an engine configuration ([`grouped`][swarmscout.engine.grouped] fields) as every engine call does: each
     field, the checks across fields and what it asks of its planner: the built-in one it
     names, or (``external`` not None) a planner written in Python, which reacts to detection if
-    ``external`` is true. Raises :class:`~swarmscout.errors.ScenarioError` naming the field."""
+    ``external`` is true. Raises [`ScenarioError`][swarmscout.errors.ScenarioError] naming the field."""
     _core().check_config(config, external)
 
 
@@ -224,9 +224,9 @@ def check_request(
     config: dict[str, Any], first_run: int, runs: int, target_durations: list[float | None],
     external: bool | None = None,
 ) -> None:
-    """Check a run request (the configuration and its planner, as :func:`check_config`; runs
+    """Check a run request (the configuration and its planner, as [`check_config`][swarmscout.engine.check_config]; runs
     ``first_run .. first_run + runs - 1``; each target duration) before it starts, as the
-    engine does. Raises :class:`~swarmscout.errors.ScenarioError` naming the field."""
+    engine does. Raises [`ScenarioError`][swarmscout.errors.ScenarioError] naming the field."""
     _core().check_request(config, first_run, runs, list(target_durations), external)
 
 
@@ -273,7 +273,7 @@ class EngineMission:
     """The engine's steppable mission (``swarmscout._core.Mission``: ``step_increments(k)``,
     ``step_decisions(k)``, ``run()``, ``observe()``, ``planned_headings()``, ``due()``,
     ``set_headings(h)``, ``record()``, and ``done``, ``time``, ``at_decision``), with its
-    refusals as :class:`EngineError`; :class:`swarmscout.Mission` is the user-facing wrapper."""
+    refusals as [`EngineError`][swarmscout.errors.EngineError]; [`swarmscout.Mission`][swarmscout.Mission] is the user-facing wrapper."""
 
     def __init__(
         self, config: dict[str, Any], seed: int, run: int, target: int, target_duration: float | None, until_end: bool
@@ -316,9 +316,9 @@ def default_rewards() -> dict[str, float]:
 def vec_missions(config: dict[str, Any], num_envs: int, neighbours: int, rewards: tuple[float, float, float],
                  autoreset: bool, threads: int, target_duration: float | None) -> Any:
     """The engine's missions stepped together (``swarmscout._core.VecMissions``, the engine
-    side of :mod:`swarmscout.env`): ``reset(seeds, runs, out)``, ``step(actions, out)`` with
+    side of [`swarmscout.env`][swarmscout.env]): ``reset(seeds, runs, out)``, ``step(actions, out)`` with
     ``out = (obs, planned, rewards, terminated, truncated)`` numpy arrays it writes into, and
-    ``snapshot(i)``. A refused configuration is an :class:`EngineError`; ``reset`` and
+    ``snapshot(i)``. A refused configuration is an [`EngineError`][swarmscout.errors.EngineError]; ``reset`` and
     ``step`` raise ``ValueError``, which their caller reports (it checks the actions first)."""
     notify, detect, step = rewards
     try:

@@ -1,6 +1,6 @@
 """The exceptions swarmscout raises.
 
-Every error a user can cause derives from :class:`SwarmscoutError`; the CLI turns
+Every error a user can cause derives from [`SwarmscoutError`][swarmscout.errors.SwarmscoutError]; the CLI turns
 each into a one-paragraph message on stderr and a non-zero exit, never a traceback.
 """
 
@@ -65,12 +65,12 @@ class EnvironmentProblem(SwarmscoutError, OSError):
 
 class RequestTooLarge(SwarmscoutError, ValueError):
     """A request would not fit the machine's memory, or would take far longer than the
-    stated limit (see :mod:`swarmscout.limits`)."""
+    stated limit (see [`swarmscout.limits`][swarmscout.limits])."""
 
 
 class Interrupted(KeyboardInterrupt):
     """Ctrl-C stopped a long call; the message says what finished and was kept. A
-    :class:`KeyboardInterrupt`, so that ``except Exception`` does not swallow it."""
+    ``KeyboardInterrupt``, so that ``except Exception`` does not swallow it."""
 
     #: The message of the latest one (the CLI prints it: typer turns any KeyboardInterrupt
     #: into exit status 130 and drops the exception).
@@ -98,7 +98,7 @@ _OS_HINTS = {
 
 
 def environment_error(err: BaseException, action: str | None = None, path: object = None) -> SwarmscoutError:
-    """``err`` (an :class:`OSError` or :class:`MemoryError`) as a user error naming the path,
+    """``err`` (an ``OSError`` or ``MemoryError``) as a user error naming the path,
     what went wrong and what to do. The one place that turns errors of the machine into user
     errors; the CLI calls it for any such error that reaches it (exit status 2). ``action``
     (``"cannot write `x`"``) says what failed; with ``path``, the message names that path

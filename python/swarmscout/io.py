@@ -84,7 +84,7 @@ READ_HINT = "give a .parquet (or .csv) of per-run records, as `swarmscout run --
 
 
 def read_records(path: str | Path) -> pd.DataFrame:
-    """Read records written by :func:`write_records` (or a sweep's runs.parquet).
+    """Read records written by [`write_records`][swarmscout.io.write_records] (or a sweep's runs.parquet).
 
     A .csv gives back the dtypes of the engine's columns (``engine.record_schema()``, and
     ``t_d``): the optional whole numbers (detector, hops) as pandas ``Int64``, with ``<NA>``

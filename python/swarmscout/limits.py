@@ -4,7 +4,7 @@ Every entry point that can be asked for a lot (``simulate``, ``record``, a sweep
 animations that call them, and the engine's thread counts) states its request here first: the
 work (drone-increments: increments x drones x runs x targets x target durations) and the memory
 it will hold (records x bytes, frames x drones x bytes). A request is refused, before any run,
-with :class:`~swarmscout.errors.RequestTooLarge` when
+with [`RequestTooLarge`][swarmscout.errors.RequestTooLarge] when
 
 - its memory exceeds what the machine has available now (the smallest of the memory the
   kernel reports available, the address-space limit ``ulimit -v`` leaves, and the cgroup's
@@ -84,6 +84,7 @@ def _env_number(name: str, default: float) -> float:
 
 
 def cores() -> int:
+    """The number of cores this process may run on (its CPU affinity), at least 1."""
     try:
         return max(1, len(os.sched_getaffinity(0)))
     except (AttributeError, OSError):  # pragma: no cover - not Linux
@@ -204,7 +205,7 @@ class Request:
 
 def check(req: Request) -> Request:
     """Refuse ``req`` if it cannot fit the memory available now or would take longer than
-    :func:`max_seconds`; returns it otherwise."""
+    [`max_seconds`][swarmscout.limits.max_seconds]; returns it otherwise."""
     if _off():
         return req
     mem = available_memory()
@@ -228,7 +229,7 @@ def check(req: Request) -> Request:
 
 
 def check_threads(threads: int, option: str = "threads") -> int:
-    """``threads`` if it is 0 (all cores) or from 1 to :func:`max_threads`."""
+    """``threads`` if it is 0 (all cores) or from 1 to [`max_threads`][swarmscout.limits.max_threads]."""
     if isinstance(threads, bool) or not isinstance(threads, numbers.Integral) or threads < 0:
         raise ScenarioError(f"{option}: `{threads}` is not allowed", f"{option} is a whole number >= 1 (0: all cores)")
     threads = int(threads)
@@ -272,7 +273,7 @@ def batch(scenario: object, runs: int, passes: int = 1, *, threads: int = 0, opt
 
 
 def run_request(req: object, *, option: str = "runs") -> Request:
-    """The request of a checked :class:`~swarmscout.scenario.RunRequest` (its runs of its
+    """The request of a checked [`RunRequest`][swarmscout.scenario.RunRequest] (its runs of its
     scenario, one pass per target duration, on its threads), checked; a planner written in
     Python runs on one thread."""
     threads = 1 if getattr(req, "external", None) is not None else int(req.threads)  # type: ignore[attr-defined]

@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Per-run records: a DataFrame, or numpy arrays by column name (``simulate_arrays``).
 Records = Union["pd.DataFrame", Mapping[str, NDArray[Any]]]
-#: A summary: :func:`summarize`'s DataFrame, or :func:`summary_rows`' list of dicts.
+#: A summary: [`summarize`][swarmscout.metrics.summarize]'s DataFrame, or [`summary_rows`][swarmscout.metrics.summary_rows]' list of dicts.
 Summary = Union["pd.DataFrame", Sequence[Mapping[str, Any]]]
 
 __all__ = [
@@ -54,12 +54,12 @@ METRICS: tuple[str, ...] = (
     "time_notify_later",
     "time_mission",
 )
-#: Metrics that :func:`summarize` appends after :data:`METRICS` when the records carry the
+#: Metrics that [`summarize`][swarmscout.metrics.summarize] appends after [`METRICS`][swarmscout.metrics.METRICS] when the records carry the
 #: column they need (engine records always do): ``p_false_notification`` from ``t_false_notify``.
 EXTRA_METRICS: dict[str, str] = {"p_false_notification": "t_false_notify"}
-#: The probabilities among :data:`METRICS` (Wilson intervals).
+#: The probabilities among [`METRICS`][swarmscout.metrics.METRICS] (Wilson intervals).
 PROBABILITIES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("p_"))
-#: The mean times among :data:`METRICS` (s; normal intervals).
+#: The mean times among [`METRICS`][swarmscout.metrics.METRICS] (s; normal intervals).
 TIMES: tuple[str, ...] = tuple(m for m in METRICS if m.startswith("time_"))
 
 #: The standard normal quantile of a two-sided 95% interval (``NormalDist().inv_cdf(0.975)``),
@@ -190,7 +190,7 @@ def _summarize_one(t_detect: NDArray[np.float64], immediate: NDArray[np.bool_], 
 
 
 def summary_columns() -> list[str]:
-    """Column names of :func:`summarize`'s table, in order."""
+    """Column names of [`summarize`][swarmscout.metrics.summarize]'s table, in order."""
     cols = ["t_d", "runs", "detections"]
     for m in METRICS:
         cols += [m, f"{m}_lo", f"{m}_hi", f"{m}_n"]
@@ -198,7 +198,7 @@ def summary_columns() -> list[str]:
 
 
 def summary_rows(records: Records, target_durations: Iterable[float] | float) -> list[dict[str, Any]]:
-    """The rows of :func:`summarize` as dicts (same columns and values), without pandas when
+    """The rows of [`summarize`][swarmscout.metrics.summarize] as dicts (same columns and values), without pandas when
     ``records`` is a mapping of numpy arrays."""
     durations: Sequence[float] = (
         [float(target_durations)] if np.isscalar(target_durations) else [float(t) for t in target_durations]  # type: ignore[arg-type]
@@ -241,7 +241,7 @@ def summarize(records: Records, target_durations: Iterable[float] | float) -> pd
         target_durations: the t_d values (s).
 
     Returns:
-        One row per t_d: ``t_d, runs, detections`` and, for every metric m of :data:`METRICS`,
+        One row per t_d: ``t_d, runs, detections`` and, for every metric m of [`METRICS`][swarmscout.metrics.METRICS],
         ``m, m_lo, m_hi, m_n`` (``m_n`` the number of runs in the condition). NaN where n = 0.
         When the records have a ``t_false_notify`` column (engine records do), the columns of
         ``p_false_notification`` follow, the fraction of all runs with a false notification of
@@ -259,7 +259,7 @@ def summarize(records: Records, target_durations: Iterable[float] | float) -> pd
 
 
 def summary_iter(summary: Summary) -> Iterable[Mapping[str, Any]]:
-    """The rows of a summary, a DataFrame's or :func:`summary_rows`', one mapping each."""
+    """The rows of a summary, a DataFrame's or [`summary_rows`][swarmscout.metrics.summary_rows]', one mapping each."""
     if isinstance(summary, Sequence):
         return summary
     return (row for _, row in summary.iterrows())
@@ -271,7 +271,7 @@ def _finite_or_none(x: Any) -> float | None:
 
 
 def metrics_to_json(summary: Summary) -> dict[str, dict[str, Any]]:
-    """A :func:`summarize` table as a JSON-ready dict keyed by ``"%g" % t_d``.
+    """A [`summarize`][swarmscout.metrics.summarize] table as a JSON-ready dict keyed by ``"%g" % t_d``.
 
     Each entry holds, per metric m, ``m`` (value), ``m_ci`` ([lo, hi]) and ``m_n`` (int);
     NaN becomes None (JSON null). Also ``runs`` and ``detections``.

@@ -1,10 +1,10 @@
 """One mission, one step at a time: observe it, steer it, run it to the end.
 
-A :class:`Mission` is run ``run`` of a scenario with a seed, exactly as :func:`swarmscout.simulate`
+A [`Mission`][swarmscout.mission.Mission] is run ``run`` of a scenario with a seed, exactly as [`swarmscout.simulate`][swarmscout.simulate]
 runs it, but held in the engine between calls: it advances one decision period
-(:meth:`Mission.step`) or a number of time increments (``step(increments=k)``), shows its state
-(:meth:`Mission.observe`), tells what its planner would do next (:meth:`Mission.planned_headings`)
-and takes headings from outside instead (:meth:`Mission.set_headings`). However it is stepped,
+([`Mission.step`][swarmscout.mission.Mission.step]) or a number of time increments (``step(increments=k)``), shows its state
+([`Mission.observe`][swarmscout.mission.Mission.observe]), tells what its planner would do next ([`Mission.planned_headings`][swarmscout.mission.Mission.planned_headings])
+and takes headings from outside instead ([`Mission.set_headings`][swarmscout.mission.Mission.set_headings]). However it is stepped,
 its record is bit for bit the one ``simulate`` gives for the same seed and run.
 
 >>> from swarmscout import Mission, Scenario
@@ -74,7 +74,7 @@ class Mission:
     ``target``: which target of the run (scenarios with ``targets > 1``). ``target_duration``:
     t_d (s), needed only when ``target_start = "uniform"``. ``until_end``: go on to the
     mission's end after the base station is notified (the record does not change); otherwise
-    the mission is :attr:`done` at notification, as Monte Carlo runs are.
+    the mission is [`done`][swarmscout.mission.Mission.done] at notification, as Monte Carlo runs are.
     """
 
     def __init__(
@@ -114,7 +114,7 @@ class Mission:
 
     def step(self, increments: int | None = None) -> None:
         """Advance one decision period (to the next decision instant), or ``increments`` time
-        increments t_i. Does nothing once the mission is :attr:`done`."""
+        increments t_i. Does nothing once the mission is [`done`][swarmscout.mission.Mission.done]."""
         if increments is None:
             self._m.step_decisions(1)
             return
@@ -144,7 +144,7 @@ class Mission:
     # --- observing and steering -------------------------------------------------------------
 
     def observe(self) -> Observation:
-        """The state now (see :class:`Observation`)."""
+        """The state now (see [`Observation`][swarmscout.mission.Observation])."""
         raw = self._m.observe()
         return Observation(
             time=float(raw["time"]),
@@ -163,8 +163,8 @@ class Mission:
 
     def planned_headings(self) -> np.ndarray:
         """The headings (rad, one per drone) the scenario's planner sets at the decision that
-        starts now; drones that are not due (:meth:`due`) keep their heading. Only at a
-        decision instant (:attr:`at_decision`)."""
+        starts now; drones that are not due ([`due`][swarmscout.mission.Mission.due]) keep their heading. Only at a
+        decision instant ([`at_decision`][swarmscout.mission.Mission.at_decision])."""
         return self._m.planned_headings()
 
     def due(self) -> np.ndarray:
@@ -175,7 +175,7 @@ class Mission:
     def set_headings(self, headings: Any) -> None:
         """The decision that starts now gives each due drone its heading in ``headings``
         (rad, one per drone) instead of the planner's. The planner still runs, so every random
-        draw of the mission stays what it would be: playing back :meth:`planned_headings` gives
+        draw of the mission stays what it would be: playing back [`planned_headings`][swarmscout.mission.Mission.planned_headings] gives
         the planner's own mission, bit for bit."""
         try:
             h = np.asarray(headings, dtype=np.float64).reshape(-1)
@@ -186,8 +186,8 @@ class Mission:
         self._m.set_headings(h.tolist())
 
     def record(self) -> pd.DataFrame:
-        """The run's record so far (final once :attr:`done`): one row with the columns of
-        :func:`swarmscout.simulate`."""
+        """The run's record so far (final once [`done`][swarmscout.mission.Mission.done]): one row with the columns of
+        [`swarmscout.simulate`][swarmscout.simulate]."""
         return engine.frame(self._m.record())
 
     def __repr__(self) -> str:

@@ -23,7 +23,7 @@ Write a planner as a class::
     df = simulate(Scenario(planner="python", drones=6), runs=100, seed=1, planner=RandomTurns(0.05))
 
 or as a function ``decide(view) -> headings`` (``simulate(..., planner=fn)``), or per drone by
-subclassing :class:`PerDronePlanner` and writing ``decide_one(view, i) -> heading``.
+subclassing [`PerDronePlanner`][swarmscout.planners.PerDronePlanner] and writing ``decide_one(view, i) -> heading``.
 
 The interface:
 
@@ -90,7 +90,7 @@ class PlannerView:
     ``t`` mission time (s); ``x``, ``y`` positions (m); ``heading`` (rad); ``speed`` (m/s);
     ``due`` (bool) the drones that decide now; ``knows`` (bool) the drones that know of the
     target; ``n`` the number of drones; ``bs`` the base station position (m);
-    ``scenario`` the :class:`~swarmscout.Scenario`; ``run`` the run index; ``rng`` the
+    ``scenario`` the [`Scenario`][swarmscout.Scenario]; ``run`` the run index; ``rng`` the
     planner's numpy Generator for this run.
     """
 
@@ -190,7 +190,7 @@ class PerDronePlanner(PythonPlanner):
         raise NotImplementedError("a PerDronePlanner must implement decide_one(view, i) -> heading")
 
     def decide(self, view: PlannerView) -> np.ndarray:
-        """Every drone's heading: :meth:`decide_one` for each drone due, the others unchanged."""
+        """Every drone's heading: [`decide_one`][swarmscout.planners.PerDronePlanner.decide_one] for each drone due, the others unchanged."""
         out = np.array(view.heading, dtype=np.float64)
         for i in np.flatnonzero(view.due):
             out[i] = self.decide_one(view, int(i))
@@ -210,7 +210,7 @@ class FunctionPlanner(PythonPlanner):
 
 
 def as_planner(obj: Any) -> PythonPlanner:
-    """``obj`` as a planner: a :class:`PythonPlanner`, an object with ``decide(view)``, or a
+    """``obj`` as a planner: a [`PythonPlanner`][swarmscout.planners.PythonPlanner], an object with ``decide(view)``, or a
     function ``decide(view) -> headings`` (which then does not react to detection)."""
     if isinstance(obj, PythonPlanner) or callable(getattr(obj, "decide", None)):
         return obj
@@ -223,7 +223,7 @@ def as_planner(obj: Any) -> PythonPlanner:
 
 
 def planner_reacts_to_detection(obj: Any) -> bool:
-    """Whether the planner ``obj`` (anything :func:`as_planner` takes) may react to detection:
+    """Whether the planner ``obj`` (anything [`as_planner`][swarmscout.planners.as_planner] takes) may react to detection:
     the engine's checks of what a scenario asks of its planner read it."""
     return bool(getattr(as_planner(obj), "reacts_to_detection", False))
 

@@ -1,9 +1,9 @@
 """A recording of one simulated run: the contract between the engine and the viewers.
 
-A :class:`Recording` holds every drone's position and heading at every frame (frame 0 is
+A [`Recording`][swarmscout.recording.Recording] holds every drone's position and heading at every frame (frame 0 is
 ``t = 0``, then the end of every increment), the links and hop counts to the base station
 (BS) at every decision time, and the run's events (detection, notification, the route that
-carried it). It is written by :func:`record` (``swarmscout.record``) and read by ``swarmscout.viz``.
+carried it). It is written by [`record`][swarmscout.recording.record] (``swarmscout.record``) and read by ``swarmscout.viz``.
 
 >>> rec = synthetic_recording(n_drones=3, seconds=10)
 >>> rec.n_drones, rec.n_frames
@@ -113,7 +113,7 @@ class Recording:
         return np.array([self.area_side / 2.0, self.area_side / 2.0])
 
     def validate(self) -> None:
-        """Raise :class:`SwarmscoutError` if the arrays do not fit together."""
+        """Raise [`SwarmscoutError`][swarmscout.errors.SwarmscoutError] if the arrays do not fit together."""
         f, n = self.n_frames, self.n_drones
         d = self.n_decisions
         checks = [
@@ -147,7 +147,7 @@ class Recording:
         return max(i, 0)
 
     def scenario_model(self) -> Scenario:
-        """The recorded scenario as a validated :class:`~swarmscout.scenario.Scenario`."""
+        """The recorded scenario as a validated [`Scenario`][swarmscout.scenario.Scenario]."""
         return make_scenario(self.scenario, source="recording")
 
     # --- files --------------------------------------------------------------------
@@ -169,7 +169,7 @@ class Recording:
 
     @classmethod
     def load(cls, path: str | Path) -> "Recording":
-        """Read a recording written by :meth:`save`."""
+        """Read a recording written by [`save`][swarmscout.recording.Recording.save]."""
         p = Path(path)
         if not p.is_file():
             raise SwarmscoutError(f"recording file `{p}` does not exist", "write one with --save-recording FILE.npz")
@@ -353,12 +353,12 @@ def record(
     *,
     full_mission: bool | None = None,
 ) -> Recording:
-    """Record run ``run`` of ``scenario`` frame by frame (a :class:`Recording`).
+    """Record run ``run`` of ``scenario`` frame by frame (a [`Recording`][swarmscout.recording.Recording]).
 
-    The run is the same as run ``run`` of :func:`simulate` with the same seed. With
+    The run is the same as run ``run`` of [`simulate`][swarmscout.simulation.simulate] with the same seed. With
     ``until_end`` (the default) the recording goes on to the mission's end after the BS is
     notified; otherwise it stops there, as Monte Carlo runs do (the flag of
-    :class:`swarmscout.Mission`, by the same name). ``full_mission`` is its former name,
+    [`swarmscout.Mission`][swarmscout.Mission], by the same name). ``full_mission`` is its former name,
     still accepted (with a DeprecationWarning).
     """
     if full_mission is not None:

@@ -1,13 +1,13 @@
 """The scenario: every parameter of one simulated mission, validated.
 
 The fields are declared once, in the engine (``crates/swarmscout-core/src/config.rs``), and
-:class:`Scenario` is built from that declaration (:func:`swarmscout.engine.schema`): names,
+[`Scenario`][swarmscout.scenario.Scenario] is built from that declaration ([`swarmscout.engine.schema`][swarmscout.engine.schema]): names,
 types, defaults (the paper's, Section IV), units and descriptions. Every reading that the paper
 leaves open is a named field (see ``docs/model.md``; the defaults are the reference readings).
 Every check is the engine's too, so a scenario is refused with the same message however it
 reaches the engine; this module keeps what is Python's own: TOML files and ``--set``
 overrides, the altitude and its ground footprints, ``bs_range`` unset meaning ``comm_range``,
-errors explained for a person, and the run request (:class:`RunRequest`).
+errors explained for a person, and the run request ([`RunRequest`][swarmscout.scenario.RunRequest]).
 
 >>> s = Scenario(drones=6, comm_range=500)
 >>> s.effective_bs_range
@@ -39,7 +39,7 @@ from .errors import ScenarioError
 PLANNERS: tuple[str, ...] = tuple(engine.planners())
 
 #: The `planner` value of a scenario whose planner is written in Python: such a scenario runs
-#: only as ``simulate(scenario, ..., planner=obj)`` (see :mod:`swarmscout.planners`).
+#: only as ``simulate(scenario, ..., planner=obj)`` (see [`swarmscout.planners`][swarmscout.planners]).
 PYTHON_PLANNER = "python"
 
 #: The fields that are Python's own (not the engine's), with what they allow: the altitude,
@@ -70,7 +70,7 @@ def _description(field: dict[str, Any]) -> str:
 
 
 def _fields() -> dict[str, Any]:
-    """The pydantic fields of :class:`Scenario`, from the engine's schema, in its order; the
+    """The pydantic fields of [`Scenario`][swarmscout.scenario.Scenario], from the engine's schema, in its order; the
     Python-own ``altitude`` after ``bs_range``, whose default here is unset (comm_range)."""
     out: dict[str, Any] = {}
     for f in engine.schema():
@@ -103,7 +103,7 @@ def _json_bounds(field: dict[str, Any]) -> dict[str, Any]:
 
 
 class _ScenarioChecks(BaseModel):
-    """What :class:`Scenario` adds to the engine's fields: the derived values, the checks
+    """What [`Scenario`][swarmscout.scenario.Scenario] adds to the engine's fields: the derived values, the checks
     (each field and every check across fields by the engine; the altitude's here), and the
     engine's configuration."""
 
@@ -199,7 +199,7 @@ defaults (the paper's), bounds and meanings are declared once, in the engine; se
 
 
 def field_reference() -> list[dict[str, Any]]:
-    """One row per scenario field, in :class:`Scenario`'s order: ``name``, ``group``, ``kind``,
+    """One row per scenario field, in [`Scenario`][swarmscout.scenario.Scenario]'s order: ``name``, ``group``, ``kind``,
     ``unit``, ``default``, ``allowed``, ``source`` and ``doc``, as the engine declares them (the
     altitude, Python's own, as this module does)."""
     by_name = {f["name"]: f for f in engine.schema()}
@@ -314,14 +314,14 @@ def _shown(value: Any, limit: int = 60) -> str:
 
 
 def explain_validation(err: ValidationError, source: str) -> ScenarioError:
-    """A pydantic error about a Scenario as a :class:`ScenarioError` naming each field."""
+    """A pydantic error about a Scenario as a [`ScenarioError`][swarmscout.errors.ScenarioError] naming each field."""
     return _explain(err, source)
 
 
 def make_scenario(data: dict[str, Any] | None = None, source: str = "arguments", **overrides: Any) -> Scenario:
-    """Validate ``data`` (plus keyword overrides) into a :class:`Scenario`.
+    """Validate ``data`` (plus keyword overrides) into a [`Scenario`][swarmscout.scenario.Scenario].
 
-    Raises :class:`ScenarioError` naming the field, the value and what is allowed.
+    Raises [`ScenarioError`][swarmscout.errors.ScenarioError] naming the field, the value and what is allowed.
     """
     merged = dict(data or {})
     merged.update(overrides)
@@ -397,7 +397,7 @@ MAX_SEED = 2**64 - 1
 
 
 def check_seed(seed: Any, name: str = "seed") -> int:
-    """``seed`` (or another run index, named ``name``) as an int, or a :class:`ScenarioError`
+    """``seed`` (or another run index, named ``name``) as an int, or a [`ScenarioError`][swarmscout.errors.ScenarioError]
     (numpy integers are accepted)."""
     if isinstance(seed, bool) or not isinstance(seed, numbers.Integral) or not 0 <= int(seed) <= MAX_SEED:
         raise ScenarioError(f"{name}: `{seed}` is not allowed", f"{name} is an integer from 0 to {MAX_SEED}")
@@ -405,7 +405,7 @@ def check_seed(seed: Any, name: str = "seed") -> int:
 
 
 def check_runs(runs: Any, name: str = "runs") -> int:
-    """``runs`` (a whole number >= 1) as an int, or a :class:`ScenarioError` naming ``name``."""
+    """``runs`` (a whole number >= 1) as an int, or a [`ScenarioError`][swarmscout.errors.ScenarioError] naming ``name``."""
     if isinstance(runs, bool) or not isinstance(runs, numbers.Integral) or not 1 <= int(runs) <= MAX_SEED:
         raise ScenarioError(f"{name}: `{runs}` is not allowed", f"{name} must be a whole number from 1 to {MAX_SEED}")
     return int(runs)
@@ -439,8 +439,8 @@ class RunRequest:
     """What a caller asks the engine to run, checked: runs ``first_run .. first_run + runs - 1``
     of ``scenario`` with ``seed``, for each of ``target_durations`` (``(None,)`` when the
     target's start does not depend on t_d: one pass serves every t_d), on ``threads`` threads
-    (0: all cores). Built by :meth:`check`, the one place where a run request is checked;
-    :mod:`swarmscout.limits` sizes it."""
+    (0: all cores). Built by [`check`][swarmscout.scenario.RunRequest.check], the one place where a run request is checked;
+    [`swarmscout.limits`][swarmscout.limits] sizes it."""
 
     scenario: Scenario
     runs: int
@@ -484,7 +484,7 @@ class RunRequest:
 
     @classmethod
     def one_run(cls, scenario: Scenario, seed: Any, run: Any, target_duration: Any) -> tuple[RunRequest, float | None]:
-        """The request of run ``run`` alone (a :class:`~swarmscout.Mission`, a recording), checked
+        """The request of run ``run`` alone (a [`Mission`][swarmscout.Mission], a recording), checked
         with the argument names ``run`` and ``target_duration``; and that duration as a float
         (None if not given)."""
         req = cls.check(scenario, 1, seed, first_run=run, run_name="run", duration_name="target_duration",

@@ -3,7 +3,7 @@
 Data goes to stdout, messages and progress bars to stderr. Every error a user can cause is
 printed as one paragraph (`error: ...`, then `hint: ...`) with exit status 2, never a traceback.
 
-Each command is a function of its module (cli/run.py, cli/sweep.py, ...); :data:`COMMANDS`
+Each command is a function of its module (cli/run.py, cli/sweep.py, ...); [`COMMANDS`][swarmscout.cli.COMMANDS]
 registers them all, here and nowhere else.
 """
 

@@ -1,15 +1,15 @@
 """Learning environments on the engine's mission (``pip install 'swarmscout[rl]'``).
 
-- :func:`parallel_env`: a PettingZoo ``ParallelEnv``, one agent per drone (``drone_0``, ...);
+- [`parallel_env`][swarmscout.env.parallel_env]: a PettingZoo ``ParallelEnv``, one agent per drone (``drone_0``, ...);
 - ``gymnasium.make("swarmscout/Search-v0", **fields)`` (registered on import): the team as one
-  agent (:class:`SearchEnv`);
-- :func:`vector_env`: a Gymnasium ``VectorEnv`` of many missions stepped in one call into the
-  engine, numpy in and out, with autoreset (:class:`SearchVectorEnv`).
+  agent ([`SearchEnv`][swarmscout.env.team.SearchEnv]);
+- [`vector_env`][swarmscout.env.vector_env]: a Gymnasium ``VectorEnv`` of many missions stepped in one call into the
+  engine, numpy in and out, with autoreset ([`SearchVectorEnv`][swarmscout.env.vector.SearchVectorEnv]).
 
-One step is one decision period t_s. The scenario is a :class:`~swarmscout.Scenario`, a dict,
+One step is one decision period t_s. The scenario is a [`Scenario`][swarmscout.Scenario], a dict,
 a TOML path or ``None`` (the paper's default), with fields as keyword arguments on top. The
 observation, actions, rewards and episode ends are in docs/rl.md and in
-:data:`OWN_FEATURES` / :data:`NEIGHBOUR_FEATURES`.
+[`OWN_FEATURES`][swarmscout.env.OWN_FEATURES] / [`NEIGHBOUR_FEATURES`][swarmscout.env.NEIGHBOUR_FEATURES].
 
 >>> import swarmscout.env
 >>> env = swarmscout.env.parallel_env(drones=3, mission_time=60)
@@ -45,7 +45,7 @@ __all__ = [
     "vector_env",
 ]
 
-#: The Gymnasium id of :class:`SearchEnv`.
+#: The Gymnasium id of [`SearchEnv`][swarmscout.env.team.SearchEnv].
 ENV_ID = "swarmscout/Search-v0"
 
 
@@ -53,7 +53,7 @@ def parallel_env(scenario: Any = None, **fields: Any) -> SearchParallelEnv:
     """The PettingZoo environment of ``scenario`` (plus ``fields``). Options among the
     keyword arguments: ``action`` (``"continuous"``: a heading in [-pi, pi] rad;
     ``"discrete"``: one of ``headings`` = K headings), ``neighbours`` (K nearest neighbour
-    slots, default 4), ``rewards`` (a dict overriding :data:`DEFAULT_REWARDS`),
+    slots, default 4), ``rewards`` (a dict overriding [`DEFAULT_REWARDS`][swarmscout.env._common.DEFAULT_REWARDS]),
     ``target_duration`` (t_d, only for ``target_start = "uniform"``), ``render_mode``
     (``"rgb_array"`` or ``"human"``)."""
     return SearchParallelEnv(scenario, **fields)
@@ -61,7 +61,7 @@ def parallel_env(scenario: Any = None, **fields: Any) -> SearchParallelEnv:
 
 def vector_env(num_envs: int, scenario: Any = None, **fields: Any) -> SearchVectorEnv:
     """``num_envs`` missions of ``scenario`` as one Gymnasium ``VectorEnv`` stepped by the
-    engine in one call per step (options as :func:`parallel_env`, plus ``threads``: 0 uses
+    engine in one call per step (options as [`parallel_env`][swarmscout.env.parallel_env], plus ``threads``: 0 uses
     every core)."""
     return SearchVectorEnv(num_envs, scenario, **fields)
 

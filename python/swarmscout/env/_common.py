@@ -22,7 +22,9 @@ DEFAULT_REWARDS = engine.default_rewards()
 #: The features of a drone's own state, in order: (name, unit and meaning, low, high); and
 #: those of one neighbour slot (the k-th nearest other active drone within r_c). Both are the
 #: engine's, which writes the observations (crates/swarmscout-core/src/vector.rs).
-OWN_FEATURES, NEIGHBOUR_FEATURES = engine.observation_features()
+_FEATURES = engine.observation_features()
+OWN_FEATURES = _FEATURES[0]
+NEIGHBOUR_FEATURES = _FEATURES[1]
 
 ACTIONS = ("continuous", "discrete")
 
@@ -120,7 +122,7 @@ def _whole(name: str, v: Any, lo: int, hint: str) -> int:
 
 def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: int, neighbours: int,
                rewards: Any, target_duration: float | None) -> EnvSpec:
-    """Check the scenario and the options into an :class:`EnvSpec`."""
+    """Check the scenario and the options into an [`EnvSpec`][swarmscout.env._common.EnvSpec]."""
     sc = _scenario(scenario, fields)
     if action not in ACTIONS:
         raise ScenarioError(f"action: `{action!r}` is not allowed", "`continuous` (a heading in [-pi, pi]) or `discrete`")

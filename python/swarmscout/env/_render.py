@@ -1,5 +1,5 @@
 """Frames of an environment's episode: the decision instants so far drawn with the viewer's
-scene (:class:`swarmscout.viz.animate.MissionScene`)."""
+scene ([`swarmscout.viz.animate.MissionScene`][swarmscout.viz.animate.MissionScene])."""
 
 from __future__ import annotations
 
@@ -94,7 +94,7 @@ def show(image: np.ndarray, state: dict[str, Any]) -> None:
 
 class Rendering:
     """What the single-mission environments share: the episode's record and its frames. Needs
-    ``self._m`` (a :class:`~swarmscout.env._common.Missions` of one mission), ``self._history``,
+    ``self._m`` (a [`Missions`][swarmscout.env._common.Missions] of one mission), ``self._history``,
     ``self._window`` and ``self.render_mode``."""
 
     _m: Any

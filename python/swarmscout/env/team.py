@@ -17,7 +17,7 @@ class SearchEnv(_render.Rendering, gymnasium.Env):
     """The team as one agent: the action is every drone's heading (``Box(-pi, pi, (N,))``, or
     ``MultiDiscrete([K] * N)`` with ``action="discrete"``), the observation every drone's
     observation stacked (N, D). One step = one decision period. Same options as
-    :func:`swarmscout.env.parallel_env`; see docs/rl.md."""
+    [`swarmscout.env.parallel_env`][swarmscout.env.parallel_env]; see docs/rl.md."""
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 

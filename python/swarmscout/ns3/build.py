@@ -40,7 +40,7 @@ class Ns3:
 
 
 def find_ns3() -> Ns3:
-    """The ns-3 of the installed ``ns3`` wheel, or a :class:`SwarmscoutError` saying how to get it."""
+    """The ns-3 of the installed ``ns3`` wheel, or a [`SwarmscoutError`][swarmscout.errors.SwarmscoutError] saying how to get it."""
     try:
         dist = metadata.distribution("ns3")
     except metadata.PackageNotFoundError:

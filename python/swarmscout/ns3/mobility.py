@@ -2,7 +2,7 @@
 
 Drones fly straight lines between heading changes (decisions, boundary turns), and a heading
 can change only at the start of a time increment, so one waypoint per change reproduces a
-trajectory exactly. :func:`waypoints` finds those instants in a :class:`~swarmscout.Recording`
+trajectory exactly. [`waypoints`][swarmscout.ns3.mobility.waypoints] finds those instants in a [`Recording`][swarmscout.recording.Recording]
 (which holds every increment): a waypoint wherever a drone's velocity changes or it jumps
 (joining at the base station, leaving for the parking place). Between two waypoints a drone
 moves in a straight line at constant speed; two waypoints at the same time are a jump.
@@ -12,7 +12,7 @@ centre. Drones that have not joined yet or have left wait at speed 0 at the engi
 place, outside the area and beyond every radio range (the ``inactive`` intervals of the events
 file say when).
 
-Formats (:func:`write_mobility`):
+Formats ([`write_mobility`][swarmscout.ns3.mobility.write_mobility]):
 
 - ``ns2``: an ns-2 ``setdest`` trace, as read by ns-3's ``Ns2MobilityHelper`` and INET's
   ``Ns2MotionMobility``: initial ``set X_/Y_/Z_`` lines, then one
@@ -168,6 +168,7 @@ def _num(v: float) -> str:
 
 
 def ns2_lines(wp: Waypoints) -> Iterator[str]:
+    """The lines of the ns-2 mobility trace of ``wp`` (``fmt="ns2"``): each node's start, then its moves."""
     n = wp.n_nodes
     yield f"# swarmscout mobility: {n - 1} drones (nodes 0-{n - 2}) and the base station (node {n - 1}); m, s"
     for node in range(n):
@@ -193,11 +194,13 @@ def ns2_lines(wp: Waypoints) -> Iterator[str]:
 
 
 def bonnmotion_lines(wp: Waypoints) -> Iterator[str]:
+    """The lines of the BonnMotion movements of ``wp`` (``fmt="bonnmotion"``): one a node, ``t x y`` triples."""
     for node in range(wp.n_nodes):
         yield " ".join(f"{_num(t)} {_num(x)} {_num(y)}" for t, (x, y) in zip(wp.times[node], wp.points[node]))
 
 
 def csv_lines(wp: Waypoints) -> Iterator[str]:
+    """The lines of the CSV of ``wp`` (``fmt="csv"``): a header, then one ``node,t,x,y`` row a waypoint."""
     yield "node,t,x,y"
     for node in range(wp.n_nodes):
         for t, (x, y) in zip(wp.times[node], wp.points[node]):
@@ -224,7 +227,7 @@ def atomic_write(path: str | Path, text: str, *, gz: bool = False) -> Path:
 
 
 def write_mobility(rec_or_wp: Recording | Waypoints, path: str | Path, fmt: str = "ns2") -> Path:
-    """Write the mobility of a recording (or of its :func:`waypoints`) in format ``fmt``."""
+    """Write the mobility of a recording (or of its [`waypoints`][swarmscout.ns3.mobility.waypoints]) in format ``fmt``."""
     if fmt not in FORMATS:
         raise SwarmscoutError(f"--format: `{fmt}` is not a mobility format", f"choose one of {', '.join(FORMATS)}")
     wp = rec_or_wp if isinstance(rec_or_wp, Waypoints) else waypoints(rec_or_wp)
@@ -271,7 +274,7 @@ def engine_route(rec: Recording) -> np.ndarray:
 
 
 def events(rec: Recording) -> dict[str, Any]:
-    """The run's events as a JSON-ready dict (the format of :func:`write_events`)."""
+    """The run's events as a JSON-ready dict (the format of [`write_events`][swarmscout.ns3.mobility.write_events])."""
     n = rec.n_drones
     knows = np.asarray(rec.knowers, bool)
     knowers = []
@@ -301,5 +304,5 @@ def events(rec: Recording) -> dict[str, Any]:
 
 
 def write_events(rec: Recording, path: str | Path) -> Path:
-    """Write :func:`events` as JSON (atomically)."""
+    """Write [`events`][swarmscout.ns3.mobility.events] as JSON (atomically)."""
     return atomic_write(path, json.dumps(events(rec), indent=1, allow_nan=False) + "\n")

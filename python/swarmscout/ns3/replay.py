@@ -1,7 +1,7 @@
 """Missions replayed in ns-3: the same flights, with 802.11 radios and a routing protocol.
 
-For each run, :func:`replay_run` records the mission to its end, writes its mobility as an
-ns-2 trace (:mod:`swarmscout.ns3.mobility`) and runs the replay program (``replay.cc``) on
+For each run, [`replay_run`][swarmscout.ns3.replay.replay_run] records the mission to its end, writes its mobility as an
+ns-2 trace ([`swarmscout.ns3.mobility`][swarmscout.ns3.mobility]) and runs the replay program (``replay.cc``) on
 it: the drones and the base station (BS, the last node) with 802.11 ad hoc radios, the chosen
 routing protocol (OLSR, AODV or DSDV) and, from the detection instant, a small UDP
 notification from the detecting drone to the BS, sent again every ``interval`` s (the
@@ -80,6 +80,7 @@ class ReplayOptions:
     rng_run: int = 1
 
     def check(self) -> "ReplayOptions":
+        """These options, or a [`SwarmscoutError`][swarmscout.errors.SwarmscoutError] naming the first one not allowed."""
         for name, allowed in (("routing", ROUTINGS), ("standard", STANDARDS), ("channel", CHANNELS),
                               ("retry", RETRIES), ("senders", SENDERS)):
             v = getattr(self, name)

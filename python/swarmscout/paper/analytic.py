@@ -61,7 +61,7 @@ def ideal_mobile(
 def static_eq1(drones: ArrayLike, sensing_range: float = 500.0, area_side: float = 4000.0) -> NDArray[np.float64]:
     """Static random network by Eq. (1) at t = 0 (ignores the border).
 
-    ``1 - exp(-N pi r^2 / A)``; arguments as in :func:`ideal_mobile`.
+    ``1 - exp(-N pi r^2 / A)``; arguments as in [`ideal_mobile`][swarmscout.paper.analytic.ideal_mobile].
 
     >>> np.round(static_eq1([6, 26], 500.0, 4000.0), 3)
     array([0.255, 0.721])
@@ -141,7 +141,7 @@ def static_border_corrected(
     """Detection probability of a static uniform random network, border-corrected.
 
     ``E_X[1 - (1 - a(X)/A)^N]`` for a target X uniform in the square, with ``a(X)`` the
-    sensing disc around X clipped to the square (:func:`clipped_disc_area`) and ``A = L^2``.
+    sensing disc around X clipped to the square ([`clipped_disc_area`][swarmscout.paper.analytic.clipped_disc_area]) and ``A = L^2``.
     Computed by tensor Gauss-Legendre quadrature over a quarter of the square (symmetry),
     with panels split where ``a`` has kinks (at r, L - r); ``grid`` is the number of nodes per
     panel and axis. With the default the paper's values agree to 1e-8 with grid = 400.

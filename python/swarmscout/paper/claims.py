@@ -1,7 +1,7 @@
 """The paper's claims (docs/model.md section 11) as checks over the reproduction's aggregate table.
 
 Each claim is split into the statements it makes; each statement is measured on the table
-(columns ``planner, drones, comm_range, t_d`` and the metrics of :mod:`swarmscout.metrics`) and
+(columns ``planner, drones, comm_range, t_d`` and the metrics of [`swarmscout.metrics`][swarmscout.metrics]) and
 gets a verdict: ``holds``, ``partly``, ``does not hold`` (or ``not checked`` when the table
 lacks the points). A claim holds when all its statements hold, does not hold when none does,
 and partly holds otherwise. The thresholds that turn the paper's words into numbers are the

@@ -1,7 +1,7 @@
 """The paper's Figures 3-6 (docs/model.md section 10) drawn from the aggregate table.
 
 Each ``figureN(agg)`` returns a matplotlib Figure and a tidy table of every plotted value
-(columns :data:`DATA_COLUMNS`); :func:`write_figure` saves PNG, PDF and CSV.
+(columns [`DATA_COLUMNS`][swarmscout.paper.figures.DATA_COLUMNS]); [`write_figure`][swarmscout.paper.figures.write_figure] saves PNG, PDF and CSV.
 
 Reading of the paper. The coverage planner's neighbours are the drones within ``r_c``
 (docs/model.md section 5, default ``coverage_neighbor_range = "comm"``), so coverage-based
@@ -277,7 +277,7 @@ def figure3(agg: pd.DataFrame, drones: Sequence[int] = FIG3_DRONES, scenario: An
 
 
 def figure4(agg: pd.DataFrame, target_durations: Sequence[float] = FIG4_TD, scenario: Any = None) -> tuple["Figure", pd.DataFrame]:
-    """Fig. 4: p_detect vs N_m, one panel per t_d (300 s and 2400 s); ``scenario`` as in :func:`figure3`."""
+    """Fig. 4: p_detect vs N_m, one panel per t_d (300 s and 2400 s); ``scenario`` as in [`figure3`][swarmscout.paper.figures.figure3]."""
     base = baseline_params(scenario)
     _check_table(agg)
     for td in target_durations:

@@ -1,16 +1,16 @@
 """Which combination of the model's [chosen] readings reproduces the paper? A designed search.
 
 The readings (docs/model.md section 13) were measured one at a time in docs/reproduction.md;
-this module searches their combinations. A *reading* is one value per :data:`FACTORS` entry
+this module searches their combinations. A *reading* is one value per [`FACTORS`][swarmscout.paper.readings.FACTORS] entry
 (categorical options of the scenario, and the continuous values the paper leaves open). An
-*evaluation* runs the reproduction's sweeps (:func:`swarmscout.paper.reproduce.run_sweeps`:
+*evaluation* runs the reproduction's sweeps ([`swarmscout.paper.reproduce.run_sweeps`][swarmscout.paper.reproduce.run_sweeps]:
 planner x r_c per N_m) under that reading and scores it with the claims checks
-(:func:`swarmscout.paper.claims.check_claims`):
+([`swarmscout.paper.claims.check_claims`][swarmscout.paper.claims.check_claims]):
 
 - ``held``: the claims' statements that hold, counting a statement that partly holds as 1/2
   (18 statements in all);
 - ``distance``: mean |ours - paper| over the paper's quantitative statements
-  (:data:`PAPER_TARGETS`, the same five numbers as the one-at-a-time table of
+  ([`PAPER_TARGETS`][swarmscout.paper.readings.PAPER_TARGETS], the same five numbers as the one-at-a-time table of
   docs/reproduction.md).
 
 The study has three stages, all on one seed (common random numbers: run k of every evaluation
@@ -24,7 +24,7 @@ has the same target and launch draws, wherever the readings consume them alike):
    on the full reproduction grid with 2000 runs per point and a *fresh* seed, so that the
    winner's advantage from picking the best of many noisy scores does not carry over.
 
-Every evaluation is a set of sweep folders (resumable, :mod:`swarmscout.sweeps`) under
+Every evaluation is a set of sweep folders (resumable, [`swarmscout.sweeps`][swarmscout.sweeps]) under
 ``OUT/evals/<key>/``, ``key`` a hash of the scenario fields, grid, runs and seed; its score is
 kept in ``OUT/evals/<key>/score.json`` once its sweeps are complete. The Morris design and the
 Optuna sampler are seeded and the trials run one after the other, so a rerun of a killed study
@@ -175,7 +175,7 @@ def default_reading() -> dict[str, Any]:
 
 
 def check_reading(reading: Mapping[str, Any]) -> dict[str, Any]:
-    """Every factor's value (missing ones at the default), checked against :data:`FACTORS`."""
+    """Every factor's value (missing ones at the default), checked against [`FACTORS`][swarmscout.paper.readings.FACTORS]."""
     out = default_reading()
     for k, v in reading.items():
         f = _BY_NAME.get(k)
@@ -213,7 +213,7 @@ def reading_scenario(reading: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def scenario_reading(fields: Mapping[str, Any]) -> dict[str, Any]:
-    """The reading (factor values) of scenario fields, the inverse of :func:`reading_scenario`."""
+    """The reading (factor values) of scenario fields, the inverse of [`reading_scenario`][swarmscout.paper.readings.reading_scenario]."""
     sc = make_scenario(dict(fields), source="reading")
     r = {f.name: getattr(sc, f.name) for f in FACTORS if f.name not in ("v_max", "bs_range_rule", "bs_range")}
     r["v_max"] = float(sc.speed) if sc.speed_model != "fixed" else _BY_NAME["v_max"].default
@@ -290,12 +290,12 @@ def _value(agg: pd.DataFrame, planner: str, n: int, metric: str, rc: float = 100
 
 
 def target_values(agg: pd.DataFrame) -> dict[str, float]:
-    """Our value of each of :data:`PAPER_TARGETS` (columns ``<planner>_<metric>_N<n>``)."""
+    """Our value of each of [`PAPER_TARGETS`][swarmscout.paper.readings.PAPER_TARGETS] (columns ``<planner>_<metric>_N<n>``)."""
     return {f"{p}_{m}_N{n}": _value(agg, p, n, m) for p, n, m, _ in PAPER_TARGETS}
 
 
 def distance(agg: pd.DataFrame) -> float:
-    """Mean |ours - paper| over :data:`PAPER_TARGETS` (r_c = 1000 m, t_d = 2400 s)."""
+    """Mean |ours - paper| over [`PAPER_TARGETS`][swarmscout.paper.readings.PAPER_TARGETS] (r_c = 1000 m, t_d = 2400 s)."""
     errs = [abs(_value(agg, p, n, m) - v) for p, n, m, v in PAPER_TARGETS]
     return float(np.mean(errs))
 
@@ -530,7 +530,7 @@ CONFIRM_GRIDS = {"full": (FULL_DRONES, FULL_TD), "quick": (QUICK_DRONES, QUICK_T
 
 @dataclass
 class ReadingsStudy:
-    """What :func:`run_readings_study` returns."""
+    """What [`run_readings_study`][swarmscout.paper.readings.run_readings_study] returns."""
 
     evaluations: pd.DataFrame  # every evaluation of the search grid (Morris, then Optuna)
     effects: pd.DataFrame  # Morris: one row per (output, factor)
@@ -635,7 +635,7 @@ def _confirmed_row(label: str, ev: Evaluation, by_key: Mapping[str, Any], plan: 
 
 def make_plan(quick: bool = False, confirm_grid: str | None = None, confirm_default: bool = True,
               **counts: int | None) -> StudyPlan:
-    """:data:`FULL_PLAN` (or :data:`QUICK_PLAN`) with the given counts (``trajectories``,
+    """[`FULL_PLAN`][swarmscout.paper.readings.FULL_PLAN] (or [`QUICK_PLAN`][swarmscout.paper.readings.QUICK_PLAN]) with the given counts (``trajectories``,
     ``trials``, ``runs``, ``confirm``, ``confirm_runs``; None keeps the plan's) and grid, checked."""
     import dataclasses
 

@@ -1,8 +1,8 @@
 """The paper's reproduction: run the sweeps, draw Figures 3-6, check the claims.
 
-Why one sweep per ``N_m`` (see :mod:`swarmscout.paper.grid`): ``--figure 3`` needs only
+Why one sweep per ``N_m`` (see [`swarmscout.paper.grid`][swarmscout.paper.grid]): ``--figure 3`` needs only
 ``N_m`` in {6, 26}, and a later full run reuses those folders. Each sweep lives in
-``OUT/sweeps/N<NN>/`` and resumes like any :func:`swarmscout.sweep` folder; the joined
+``OUT/sweeps/N<NN>/`` and resumes like any [`swarmscout.sweep`][swarmscout.sweep] folder; the joined
 aggregate table is ``OUT/aggregate.csv``.
 """
 
@@ -53,7 +53,7 @@ def run_sweeps(
 ) -> pd.DataFrame:
     """Run (or resume) the sweep of every ``N_m`` and return the joined aggregate table.
 
-    Columns: ``planner, drones, comm_range`` then :func:`swarmscout.metrics.summarize`'s. With
+    Columns: ``planner, drones, comm_range`` then [`swarmscout.metrics.summarize`][swarmscout.metrics.summarize]'s. With
     ``out``, sweep ``N`` writes ``OUT/sweeps/N<NN>/`` and the table is saved as
     ``OUT/aggregate.csv`` and ``OUT/aggregate.parquet``.
     """
@@ -94,7 +94,7 @@ def run_sweeps(
 
 @dataclass
 class ReproduceResult:
-    """What :func:`reproduce` returns: the aggregate table, the files written, the claims."""
+    """What [`reproduce`][swarmscout.paper.reproduce.reproduce] returns: the aggregate table, the files written, the claims."""
 
     aggregate: pd.DataFrame
     files: dict[str, list[Path]] = field(default_factory=dict)
@@ -120,8 +120,8 @@ def reproduce(
 
     Args:
         figures: ``"all"`` or figure numbers (``"3"``, ``"3,5"``, ``["4", "6"]``).
-        runs: runs per point (default 2000, or :data:`QUICK_RUNS` with ``quick``).
-        quick: coarser N_m and t_d grids (:data:`QUICK_DRONES`, :data:`QUICK_TD`).
+        runs: runs per point (default 2000, or [`QUICK_RUNS`][swarmscout.paper.grid.QUICK_RUNS] with ``quick``).
+        quick: coarser N_m and t_d grids ([`QUICK_DRONES`][swarmscout.paper.grid.QUICK_DRONES], [`QUICK_TD`][swarmscout.paper.grid.QUICK_TD]).
         out: folder for the sweeps, tables and figures (default ``results/reproduce`` or
             ``results/quick``).
         seed: the seed of every sweep.

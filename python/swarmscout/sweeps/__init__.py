@@ -1,12 +1,12 @@
 """Sweeps: a scenario with lists of values, run for every combination, on a choice of backends.
 
-- :mod:`~swarmscout.sweeps.spec`: the sweep file (TOML) and its validated :class:`Sweep`, point order.
-- :mod:`~swarmscout.sweeps.runner`: :func:`sweep` (also ``swarmscout.sweep``), which plans the
+- [`spec`][swarmscout.sweeps.spec]: the sweep file (TOML) and its validated [`Sweep`][swarmscout.sweeps.spec.Sweep], point order.
+- [`runner`][swarmscout.sweeps.runner]: [`sweep`][swarmscout.sweeps.runner.sweep] (also ``swarmscout.sweep``), which plans the
   tasks, resumes a results folder, runs and assembles the per-run and aggregate tables.
-- :mod:`~swarmscout.sweeps.tasks`: one (point, run range) of work and its Parquet file.
-- :mod:`~swarmscout.sweeps.store`: the resumable results folder.
-- :mod:`~swarmscout.sweeps.progress`: the progress bar over tasks.
-- :mod:`~swarmscout.sweeps.backends`: where tasks run (``local``, ``dask``, ``ray``).
+- [`tasks`][swarmscout.sweeps.tasks]: one (point, run range) of work and its Parquet file.
+- [`store`][swarmscout.sweeps.store]: the resumable results folder.
+- ``swarmscout.sweeps.progress``: the progress bar over tasks.
+- [`backends`][swarmscout.sweeps.backends]: where tasks run (``local``, ``dask``, ``ray``).
 """
 
 from __future__ import annotations

@@ -1,6 +1,6 @@
-"""Runs a :class:`~swarmscout.sweeps.spec.Sweep`: plans tasks, resumes, runs, assembles the tables.
+"""Runs a [`Sweep`][swarmscout.sweeps.spec.Sweep]: plans tasks, resumes, runs, assembles the tables.
 
-:func:`sweep` (``swarmscout.sweep``) is the entry point; it returns a :class:`SweepResult`.
+[`sweep`][swarmscout.sweeps.runner.sweep] (``swarmscout.sweep``) is the entry point; it returns a [`SweepResult`][swarmscout.sweeps.runner.SweepResult].
 """
 
 from __future__ import annotations
@@ -28,11 +28,11 @@ __all__ = ["SweepResult", "assemble", "plan_tasks", "run_sweep", "sweep"]
 
 @dataclass
 class SweepResult:
-    """What :func:`sweep` returns.
+    """What [`sweep`][swarmscout.sweeps.runner.SweepResult.sweep] returns.
 
     ``records``: one row per run (per run and t_d when ``target_start = "uniform"``), columns
     ``point``, the varied fields, then the engine's columns (docs/dev/contracts.md), sorted by
-    point and run. ``aggregate``: :func:`swarmscout.metrics.summarize` per point, one row per
+    point and run. ``aggregate``: [`swarmscout.metrics.summarize`][swarmscout.metrics.summarize] per point, one row per
     (point, t_d), with ``point`` and the varied fields first.
     """
 
@@ -163,7 +163,7 @@ def run_sweep(
     engine: Callable[..., Any] | str | None = None,
     backend_options: Mapping[str, Any] | None = None,
 ) -> "SweepResult":
-    """Run (or resume) ``sw``; see :func:`sweep`."""
+    """Run (or resume) ``sw``; see [`sweep`][swarmscout.sweeps.runner.sweep]."""
     check_sweep_request(sw, task_runs, backend, out)
     folder = ResultsFolder(out, sw).open(task_runs) if out is not None else None
     finished = 0
@@ -216,7 +216,7 @@ def run_sweep(
 
 
 def check_sweep_request(sw: "Sweep", task_runs: int, backend: Any, out: Path | None) -> None:
-    """The sweep's size against the machine (:mod:`swarmscout.limits`): one task's runs, the
+    """The sweep's size against the machine ([`swarmscout.limits`][swarmscout.limits]): one task's runs, the
     tables assembled at the end, and (run here, on the local backend) the whole work."""
     from .. import limits
 
@@ -264,12 +264,12 @@ def sweep(
     """Run every point of a sweep and return the per-run and aggregate tables.
 
     Args:
-        sweep_or_path: a :class:`Sweep`, a TOML-shaped dict or the path of a sweep file.
+        sweep_or_path: a [`Sweep`][swarmscout.sweeps.spec.Sweep], a TOML-shaped dict or the path of a sweep file.
         runs: overrides the sweep's ``runs`` (runs per point).
         seed: overrides the sweep's ``seed``.
         out: results folder; finished tasks are kept there and a rerun resumes (see docs/scaling.md).
         backend: ``"local"`` (default), ``"dask"``, ``"slurm"``, ``"ray"`` or an
-            :class:`~swarmscout.sweeps.backends.Executor`.
+            [`Executor`][swarmscout.sweeps.backends.Executor].
         task_runs: runs per task (default: the sweep's ``task_runs``, else 250). Results do not
             depend on it.
         workers: local threads (``local``) or local worker processes (``dask`` without a scheduler).
@@ -281,7 +281,7 @@ def sweep(
         backend_options: keyword arguments of the backend's executor, e.g. for ``"slurm"``
             ``{"jobs": 4, "cores": 8, "memory": "16GB", "walltime": "02:00:00", "partition":
             "compute", "account": "myproject", "setup": ["source ~/venv/bin/activate"]}``
-            (see :class:`~swarmscout.sweeps.backends.slurm.SlurmExecutor`).
+            (see [`SlurmExecutor`][swarmscout.sweeps.backends.slurm.SlurmExecutor]).
     """
     sw = as_sweep(sweep_or_path, runs=runs, seed=seed)
     size = task_runs if task_runs is not None else (sw.task_runs or DEFAULT_TASK_RUNS)

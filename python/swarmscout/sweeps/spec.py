@@ -29,8 +29,8 @@ launch headings, ...) are therefore shared between points wherever the scenarios
 alike: the planners are compared on the same targets, which narrows the confidence interval of
 their *difference*. Change ``seed`` to get independent replications.
 
-:func:`swarmscout.sweep` (:mod:`swarmscout.sweeps.runner`) runs every point (see
-:mod:`swarmscout.sweeps.backends` for the backends) and returns a ``SweepResult``; with
+[`swarmscout.sweep`][swarmscout.sweep] ([`swarmscout.sweeps.runner`][swarmscout.sweeps.runner]) runs every point (see
+[`swarmscout.sweeps.backends`][swarmscout.sweeps.backends] for the backends) and returns a ``SweepResult``; with
 ``out=DIR`` it writes resumable results (see ``docs/scaling.md``).
 """
 
@@ -320,9 +320,9 @@ def _check_fixed_fields(fixed: dict[str, Any], source: str) -> None:
 
 
 def parse_sweep(data: Mapping[str, Any], source: str = "sweep") -> Sweep:
-    """Validate a TOML-shaped sweep dict into a :class:`Sweep` (points expanded and checked).
+    """Validate a TOML-shaped sweep dict into a [`Sweep`][swarmscout.sweeps.spec.Sweep] (points expanded and checked).
 
-    Raises :class:`ScenarioError` naming the table, field and value; for a value that is bad
+    Raises [`ScenarioError`][swarmscout.errors.ScenarioError] naming the table, field and value; for a value that is bad
     only in combination, the message names the point and its varied values.
     """
     unknown = [k for k in data if k not in ("sweep", "scenario", "zip")]
@@ -401,7 +401,7 @@ def load_sweep(path: str | Path, runs: int | None = None, seed: int | None = Non
 
 
 def as_sweep(sweep_or_path: "Sweep | Mapping[str, Any] | str | Path", runs: int | None = None, seed: int | None = None) -> Sweep:
-    """A :class:`Sweep` from a Sweep, a TOML-shaped dict or a path, with overrides applied."""
+    """A [`Sweep`][swarmscout.sweeps.spec.Sweep] from a Sweep, a TOML-shaped dict or a path, with overrides applied."""
     if isinstance(sweep_or_path, Sweep):
         return sweep_or_path.with_settings(runs, seed) if runs is not None or seed is not None else sweep_or_path
     if isinstance(sweep_or_path, Mapping):

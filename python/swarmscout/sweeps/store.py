@@ -12,7 +12,7 @@ Layout::
 A folder whose manifest has another fingerprint or version is refused, never mixed. Only one
 sweep may write into a folder at a time (a lock on ``OUT/.lock``, by ``filelock``, which works
 wherever Python does). Every task file is verified before use (its metadata against its name
-and the sweep, its records against their checksum: :func:`~swarmscout.sweeps.tasks.verify_task_file`);
+and the sweep, its records against their checksum: [`verify_task_file`][swarmscout.sweeps.tasks.verify_task_file]);
 a bad one, and any file in ``tasks/`` that is not a task file, is named with what to do.
 
 Starting is atomic: a new folder is prepared under a temporary name beside it and renamed into
@@ -211,6 +211,7 @@ class ResultsFolder:
         return out
 
     def write_manifest(self, task_runs: int, complete: bool, where: Path | None = None, **extra: Any) -> None:
+        """Write the folder's manifest (the sweep, its fingerprint, ``complete``, ``extra``) atomically, in ``where`` or the root."""
         data = {
             "format": 1,
             "fingerprint": self.fingerprint,

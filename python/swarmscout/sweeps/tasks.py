@@ -1,13 +1,13 @@
 """One unit of work: a (point, run range) of a sweep, run by the engine on any worker.
 
-:func:`run_task` is what every backend calls. With a results folder it writes the task's
-records as its own Parquet file, atomically (temporary name, then :func:`os.replace`), so that
+[`run_task`][swarmscout.sweeps.tasks.run_task] is what every backend calls. With a results folder it writes the task's
+records as its own Parquet file, atomically (temporary name, then ``os.replace``), so that
 whatever kills the process, a task file is either complete or absent.
 
 A task file describes itself: its metadata (key ``swarmscout``, format 2) holds the sweep's
 fingerprint, the swarmscout version, the point, the run range, the random-stream key
 ``(seed, first_run..end_run)`` of its runs, the row count, the resolved scenario, and
-``data_sha256``, a checksum of the records (:func:`data_digest`). :func:`verify_task_file`
+``data_sha256``, a checksum of the records ([`data_digest`][swarmscout.sweeps.tasks.data_digest]). [`verify_task_file`][swarmscout.sweeps.tasks.verify_task_file]
 checks all of them against the file's name and the sweep before the file is used, so that a
 file copied over another's name, truncated, or with a flipped bit is named, never read back.
 """
@@ -32,7 +32,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scenario import Scenario
 
 #: The engine of every task that names none, as ``"module:function"`` (for a worker to import);
-#: None: :func:`swarmscout.simulation.simulate`.
+#: None: [`swarmscout.simulation.simulate`][swarmscout.simulation.simulate].
 DEFAULT_ENGINE: str | None = None
 METADATA_KEY = b"swarmscout"
 #: Version of the task file format (2: self-describing, with a checksum of the records).
@@ -115,7 +115,7 @@ class TaskOutput:
 
 def resolve_engine(engine: Callable[..., Any] | str | None) -> Callable[..., Any]:
     """The simulate callable for ``engine``: a callable, ``"module:function"`` (imported where
-    the task runs), or None for :data:`DEFAULT_ENGINE`, by default swarmscout's ``simulate``."""
+    the task runs), or None for [`DEFAULT_ENGINE`][swarmscout.sweeps.tasks.DEFAULT_ENGINE], by default swarmscout's ``simulate``."""
     if callable(engine):
         return engine
     spec = engine or DEFAULT_ENGINE
@@ -171,7 +171,7 @@ def write_task_file(tasks_dir: Path, spec: TaskSpec, frame: "pd.DataFrame") -> P
 
 
 def write_table_atomic(table: Any, final: Path) -> None:
-    """Write a pyarrow table to ``final`` via a unique temporary name and :func:`os.replace`."""
+    """Write a pyarrow table to ``final`` via a unique temporary name and ``os.replace``."""
     import pyarrow.parquet as pq
 
     tmp = final.with_name(f".{final.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
@@ -189,7 +189,7 @@ def write_table_atomic(table: Any, final: Path) -> None:
 
 
 def write_bytes_atomic(data: bytes, final: Path) -> None:
-    """Write bytes to ``final`` atomically (temporary name + :func:`os.replace`)."""
+    """Write bytes to ``final`` atomically (temporary name + ``os.replace``)."""
     tmp = final.with_name(f".{final.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     try:
         with open(tmp, "wb") as fh:

@@ -1,9 +1,9 @@
 """Test oracles shipped with swarmscout (as ``polars.testing`` ships with polars).
 
-- :func:`reference_simulate` and :func:`reference_trajectory` (:mod:`swarmscout.testing.reference`):
+- [`reference_simulate`][swarmscout.testing.reference.reference_simulate] and [`reference_trajectory`][swarmscout.testing.reference.reference_trajectory] ([`swarmscout.testing.reference`][swarmscout.testing.reference]):
   a plain numpy implementation of the model, written to be read next to docs/model.md; the
   tests compare the engine's records with it.
-- :class:`RandomDirection` and :class:`Lawnmower` (:mod:`swarmscout.testing.planners`): Python
+- [`RandomDirection`][swarmscout.testing.planners.RandomDirection] and [`Lawnmower`][swarmscout.testing.planners.Lawnmower] ([`swarmscout.testing.planners`][swarmscout.testing.planners]): Python
   twins of built-in planners, compared with the Rust ones bit for bit.
 """
 

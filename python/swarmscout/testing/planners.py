@@ -1,7 +1,7 @@
 """Python twins of built-in planners: test oracles, and starting points for users.
 
 The tests run each twin through ``simulate(..., planner=...)`` and compare its records with the
-built-in planner's: :class:`Lawnmower` bit for bit, :class:`RandomDirection` bit for bit at
+built-in planner's: [`Lawnmower`][swarmscout.testing.planners.Lawnmower] bit for bit, [`RandomDirection`][swarmscout.testing.planners.RandomDirection] bit for bit at
 ``p = 0`` and in distribution otherwise.
 """
 

@@ -387,7 +387,7 @@ def _motion(s: Scenario, rng: np.random.Generator) -> Iterator[_Increment]:
 def reference_trajectory(scenario: Scenario, seed: int = 0, run: int = 0) -> tuple[FloatArray, FloatArray]:
     """Times (K+1,) (s) and drone positions (K+1, N, 2) (m) of one run at every increment end.
 
-    Uses the same random stream as :func:`reference_simulate` (the target is drawn first).
+    Uses the same random stream as [`reference_simulate`][swarmscout.testing.reference.reference_simulate] (the target is drawn first).
     """
     _check_supported(scenario)
     rng = _rng(seed, run)

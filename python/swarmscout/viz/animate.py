@@ -38,7 +38,7 @@ def ffmpeg_available() -> bool:
 
 
 class MissionScene:
-    """The matplotlib figure of one mission, redrawn frame by frame with :meth:`draw`."""
+    """The matplotlib figure of one mission, redrawn frame by frame with [`draw`][swarmscout.viz.animate.MissionScene.draw]."""
 
     def __init__(self, rec: Recording, *, trail: float = 60.0, dpi: int = 80, cells: int = 160) -> None:
         self.rec, self.trail = rec, trail
@@ -174,7 +174,7 @@ def save_frame(rec: Recording, out_path: str | Path, t: float | None = None, *, 
 
 def check_animation_options(out_path: str | Path, *, fps: int = 15, every: int | None = None,
                             max_frames: int | None = None, trail: float = 60.0, dpi: int = 80) -> Path:
-    """The options of :func:`animate`, checked before anything is simulated or rendered."""
+    """The options of [`animate`][swarmscout.viz.animate.animate], checked before anything is simulated or rendered."""
     out = Path(out_path)
     suffix = out.suffix.lower()
     if suffix not in FORMATS:

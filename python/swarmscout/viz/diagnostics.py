@@ -46,7 +46,7 @@ def _as_list(recordings: Recording | Sequence[Recording]) -> list[Recording]:
 def ideal_coverage(scenario: dict[str, Any], t: np.ndarray) -> np.ndarray:
     """Eq. (1), the ideal mobile network: ``1 - exp(-N (pi r^2 + 2 r E[V] t) / A)``.
 
-    Uses :func:`swarmscout.paper.analytic.ideal_mobile`, else (should it refuse) the formula inline.
+    Uses ``swarmscout.paper.analytic.ideal_mobile``, else (should it refuse) the formula inline.
     """
     t = np.asarray(t, dtype=float)
     n, r, side = scenario["drones"], scenario["sensing_range"], scenario["area_side"]

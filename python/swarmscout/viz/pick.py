@@ -14,14 +14,14 @@ from typing import Any
 
 from ..scenario import Scenario
 
-#: Runs looked at, in batches of :data:`BATCH`, before falling back to run 0.
+#: Runs looked at, in batches of [`BATCH`][swarmscout.viz.pick.BATCH], before falling back to run 0.
 LIMIT = 1024
 BATCH = 64
 
 
 def whole_mission_run(scenario: Scenario, seed: int = 0, target_duration: float | None = None) -> int:
     """The first run of ``seed`` whose target is detected after it appears and then reported
-    to the base station (run 0 if none of the first :data:`LIMIT` runs is)."""
+    to the base station (run 0 if none of the first [`LIMIT`][swarmscout.viz.pick.LIMIT] runs is)."""
     import numpy as np
 
     from ..simulation import simulate_arrays

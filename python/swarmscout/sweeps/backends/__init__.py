@@ -1,7 +1,7 @@
 """Executors: where the tasks of a sweep run.
 
 ``get_executor("local" | "dask" | "slurm" | "ray", ...)`` builds one; all share
-:class:`Executor`. Backends are imported lazily, so ``dask``, ``dask-jobqueue`` and ``ray`` are
+[`Executor`][swarmscout.sweeps.backends.base.Executor]. Backends are imported lazily, so ``dask``, ``dask-jobqueue`` and ``ray`` are
 only needed when used.
 """
 
@@ -23,10 +23,10 @@ def get_executor(
     address: str | None = None,
     **kwargs: Any,
 ) -> Executor:
-    """An executor for ``backend``; an :class:`Executor` instance is returned as is.
+    """An executor for ``backend``; an [`Executor`][swarmscout.sweeps.backends.base.Executor] instance is returned as is.
 
     ``kwargs`` go to the backend's class (for ``slurm``, the options of
-    :class:`~swarmscout.sweeps.backends.slurm.SlurmExecutor`: ``jobs``, ``partition``, ...).
+    [`SlurmExecutor`][swarmscout.sweeps.backends.slurm.SlurmExecutor]: ``jobs``, ``partition``, ...).
     """
     if isinstance(backend, Executor):
         return backend

@@ -12,7 +12,7 @@ R = TypeVar("R")
 class Executor(ABC):
     """Runs independent tasks somewhere and yields their results as they finish.
 
-    Subclasses implement :meth:`map_tasks`; they are context managers that release what they
+    Subclasses implement [`map_tasks`][swarmscout.sweeps.backends.base.Executor.map_tasks]; they are context managers that release what they
     started (a local cluster, a Ray runtime) on exit, and never what they only connected to.
     """
 

@@ -1,6 +1,6 @@
 """The ``dask`` backend: tasks run on a ``distributed`` cluster.
 
-Without an address a :class:`distributed.LocalCluster` of ``workers`` processes is started on
+Without an address a ``distributed.LocalCluster`` of ``workers`` processes is started on
 the loopback interface (and closed at the end). With ``scheduler="tcp://host:8786"`` the tasks
 go to an existing cluster, for example one started by ``dask-jobqueue`` on SLURM (see
 ``docs/scaling.md``); every worker needs swarmscout installed, and the results folder must be on

@@ -1,6 +1,6 @@
 """The ``slurm`` backend: tasks run on Dask workers that SLURM jobs start (``dask-jobqueue``).
 
-:class:`SlurmExecutor` starts a Dask scheduler in this process and submits ``jobs`` batch jobs
+[`SlurmExecutor`][swarmscout.sweeps.backends.slurm.SlurmExecutor] starts a Dask scheduler in this process and submits ``jobs`` batch jobs
 with ``sbatch`` (``dask_jobqueue.SLURMCluster``); each job runs ``processes`` single-threaded
 Dask worker processes that connect back to the scheduler and run tasks. At the end the jobs are
 cancelled. Options left at ``None`` take the value of the ``jobqueue.slurm`` section of the Dask
