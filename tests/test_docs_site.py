@@ -102,19 +102,31 @@ def site(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _open(port: int, url: str, *, offline: bool) -> DevTools:
-    dt = DevTools(_page_ws(port))
-    for domain in ("Runtime.enable", "Log.enable", "Page.enable", "Network.enable"):
-        dt.call(domain)
-    if offline:
-        dt.call("Network.emulateNetworkConditions", offline=True, latency=0, downloadThroughput=-1, uploadThroughput=-1)
-    _goto(dt, url)
-    return dt
+@pytest.fixture
+def tab(browser: int):  # noqa: F811 (the fixture imported above)
+    """Opens a page in Chromium (``tab(url, offline=...)``, the network switched off or not);
+    its DevTools connection is closed at the end of the test, passed or failed."""
+    opened: list[DevTools] = []
+
+    def open_tab(url: str, *, offline: bool) -> DevTools:
+        dt = DevTools(_page_ws(browser))
+        opened.append(dt)
+        for domain in ("Runtime.enable", "Log.enable", "Page.enable", "Network.enable"):
+            dt.call(domain)
+        if offline:
+            dt.call("Network.emulateNetworkConditions", offline=True, latency=0, downloadThroughput=-1,
+                    uploadThroughput=-1)
+        _goto(dt, url)
+        return dt
+
+    yield open_tab
+    for dt in opened:
+        dt.ws.close()
 
 
 def _goto(dt: DevTools, url: str) -> None:
     dt.call("Page.navigate", url=url)
-    deadline = time.time() + 30
+    deadline = time.time() + 60
     while dt.eval("document.readyState") != "complete" or dt.eval("location.href").split("#")[0] != url.split("#")[0]:
         assert time.time() < deadline, f"{url} did not load"
         time.sleep(0.1)
@@ -127,7 +139,7 @@ def _search(dt: DevTools, query: str) -> tuple[str, list[str]]:
     for ch in query:  # typed key by key, as a reader does
         dt.call("Input.dispatchKeyEvent", type="keyDown", text=ch, key=ch, unmodifiedText=ch)
         dt.call("Input.dispatchKeyEvent", type="keyUp", key=ch)
-    deadline = time.time() + 30
+    deadline = time.time() + 60
     while True:
         meta = dt.eval("document.querySelector('.md-search-result__meta')?.textContent || ''")
         links = dt.eval("[...document.querySelectorAll('.md-search-result__item > a')].map(a => a.href)")
@@ -155,22 +167,21 @@ def _check_search(dt: DevTools, base: str) -> None:
 
 
 @pytest.mark.browser
-def test_search_from_file_with_the_network_off(browser: int, site: Path) -> None:  # noqa: F811
-    dt = _open(browser, (site / "index.html").as_uri(), offline=True)
+def test_search_from_file_with_the_network_off(tab, site: Path) -> None:
+    dt = tab((site / "index.html").as_uri(), offline=True)
     _check_search(dt, site.as_uri())
     requests = _requests(dt)
     assert any(url.endswith("/search/search_index.js") for url in requests), requests  # the index came from a file
     assert [url for url in requests if urlsplit(url).scheme not in ("file", "data")] == []
     assert _failed(dt) == []
     assert dt.errors() == [], dt.errors()
-    dt.ws.close()
 
 
 @pytest.mark.browser
-def test_every_page_loads_only_its_own_files_and_shows_no_rest_role(browser: int, site: Path) -> None:  # noqa: F811
+def test_every_page_loads_only_its_own_files_and_shows_no_rest_role(tab, site: Path) -> None:
     pages = sorted(p for p in site.rglob("*.html") if p.name != "404.html")
     assert len(pages) >= 20 and site / "api" / "scenario.html" in pages
-    dt = _open(browser, pages[0].as_uri(), offline=True)
+    dt = tab(pages[0].as_uri(), offline=True)
     for page in pages:
         _goto(dt, page.as_uri())
         text = dt.eval("document.querySelector('article').innerText")
@@ -182,7 +193,6 @@ def test_every_page_loads_only_its_own_files_and_shows_no_rest_role(browser: int
     assert foreign == []
     assert _failed(dt) == []
     assert dt.errors() == [], dt.errors()
-    dt.ws.close()
 
 
 @pytest.fixture
@@ -202,8 +212,8 @@ def served(site: Path):
 
 
 @pytest.mark.browser
-def test_search_over_http(browser: int, served: str) -> None:  # noqa: F811
-    dt = _open(browser, f"{served}/index.html", offline=False)
+def test_search_over_http(tab, served: str) -> None:
+    dt = tab(f"{served}/index.html", offline=False)
     _check_search(dt, served)
     requests = _requests(dt)
     assert any(url.endswith("/search/search_index.json") for url in requests), requests
@@ -211,4 +221,3 @@ def test_search_over_http(browser: int, served: str) -> None:  # noqa: F811
     assert [url for url in requests if urlsplit(url).scheme != "data" and urlsplit(url).netloc != own] == []
     assert _failed(dt) == []
     assert dt.errors() == [], dt.errors()
-    dt.ws.close()

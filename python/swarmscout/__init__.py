@@ -1,10 +1,10 @@
 """swarmscout: fast, faithful simulation of drone swarms that search for a target and
 report it to a base station over multi-hop radio links.
 
-The names users reach for first are here: [`simulate`][swarmscout.simulation.simulate] (Monte Carlo runs),
-[`summarize`][swarmscout.metrics.summarize] (metrics with intervals), [`record`][swarmscout.recording.record] (one run frame by frame),
-[`sweep`][swarmscout.sweeps.runner.sweep] (every combination of a sweep), [`Mission`][swarmscout.mission.Mission] (one run, steppable),
-[`Scenario`][swarmscout.scenario.Scenario] and its loaders, the error
+The names users reach for first are here: [`simulate`][swarmscout.simulate] (Monte Carlo runs),
+[`summarize`][swarmscout.summarize] (metrics with intervals), [`record`][swarmscout.record] (one run frame by frame),
+[`sweep`][swarmscout.sweep] (every combination of a sweep), [`Mission`][swarmscout.Mission] (one run, steppable),
+[`Scenario`][swarmscout.Scenario] and its loaders, the error
 classes and ``__version__``. The callables are loaded on first use, so that ``import
 swarmscout`` (and the command line) stays quick.
 

@@ -70,7 +70,7 @@ def version() -> str:
 
 
 def engine_config(scenario: Any) -> dict[str, Any]:
-    """A [`Scenario`][swarmscout.scenario.Scenario] as the engine's configuration (a dict of its
+    """A [`Scenario`][swarmscout.Scenario] as the engine's configuration (a dict of its
     groups, which the engine deserialises into its typed configuration).
 
     (Typed ``Any``: the engine bridge sits below the scenario module and does not import it.)

@@ -27,7 +27,7 @@ if TYPE_CHECKING:  # pragma: no cover
 
 #: Per-run records: a DataFrame, or numpy arrays by column name (``simulate_arrays``).
 Records = Union["pd.DataFrame", Mapping[str, NDArray[Any]]]
-#: A summary: [`summarize`][swarmscout.metrics.summarize]'s DataFrame, or [`summary_rows`][swarmscout.metrics.summary_rows]' list of dicts.
+#: A summary: [`summarize`][swarmscout.summarize]'s DataFrame, or [`summary_rows`][swarmscout.metrics.summary_rows]' list of dicts.
 Summary = Union["pd.DataFrame", Sequence[Mapping[str, Any]]]
 
 __all__ = [
@@ -54,7 +54,7 @@ METRICS: tuple[str, ...] = (
     "time_notify_later",
     "time_mission",
 )
-#: Metrics that [`summarize`][swarmscout.metrics.summarize] appends after [`METRICS`][swarmscout.metrics.METRICS] when the records carry the
+#: Metrics that [`summarize`][swarmscout.summarize] appends after [`METRICS`][swarmscout.metrics.METRICS] when the records carry the
 #: column they need (engine records always do): ``p_false_notification`` from ``t_false_notify``.
 EXTRA_METRICS: dict[str, str] = {"p_false_notification": "t_false_notify"}
 #: The probabilities among [`METRICS`][swarmscout.metrics.METRICS] (Wilson intervals).
@@ -190,7 +190,7 @@ def _summarize_one(t_detect: NDArray[np.float64], immediate: NDArray[np.bool_], 
 
 
 def summary_columns() -> list[str]:
-    """Column names of [`summarize`][swarmscout.metrics.summarize]'s table, in order."""
+    """Column names of [`summarize`][swarmscout.summarize]'s table, in order."""
     cols = ["t_d", "runs", "detections"]
     for m in METRICS:
         cols += [m, f"{m}_lo", f"{m}_hi", f"{m}_n"]
@@ -198,7 +198,7 @@ def summary_columns() -> list[str]:
 
 
 def summary_rows(records: Records, target_durations: Iterable[float] | float) -> list[dict[str, Any]]:
-    """The rows of [`summarize`][swarmscout.metrics.summarize] as dicts (same columns and values), without pandas when
+    """The rows of [`summarize`][swarmscout.summarize] as dicts (same columns and values), without pandas when
     ``records`` is a mapping of numpy arrays."""
     durations: Sequence[float] = (
         [float(target_durations)] if np.isscalar(target_durations) else [float(t) for t in target_durations]  # type: ignore[arg-type]
@@ -271,7 +271,7 @@ def _finite_or_none(x: Any) -> float | None:
 
 
 def metrics_to_json(summary: Summary) -> dict[str, dict[str, Any]]:
-    """A [`summarize`][swarmscout.metrics.summarize] table as a JSON-ready dict keyed by ``"%g" % t_d``.
+    """A [`summarize`][swarmscout.summarize] table as a JSON-ready dict keyed by ``"%g" % t_d``.
 
     Each entry holds, per metric m, ``m`` (value), ``m_ci`` ([lo, hi]) and ``m_n`` (int);
     NaN becomes None (JSON null). Also ``runs`` and ``detections``.

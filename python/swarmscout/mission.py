@@ -1,6 +1,6 @@
 """One mission, one step at a time: observe it, steer it, run it to the end.
 
-A [`Mission`][swarmscout.mission.Mission] is run ``run`` of a scenario with a seed, exactly as [`swarmscout.simulate`][swarmscout.simulate]
+A [`Mission`][swarmscout.Mission] is run ``run`` of a scenario with a seed, exactly as [`swarmscout.simulate`][swarmscout.simulate]
 runs it, but held in the engine between calls: it advances one decision period
 ([`Mission.step`][swarmscout.mission.Mission.step]) or a number of time increments (``step(increments=k)``), shows its state
 ([`Mission.observe`][swarmscout.mission.Mission.observe]), tells what its planner would do next ([`Mission.planned_headings`][swarmscout.mission.Mission.planned_headings])

@@ -3,7 +3,7 @@
 A [`Recording`][swarmscout.recording.Recording] holds every drone's position and heading at every frame (frame 0 is
 ``t = 0``, then the end of every increment), the links and hop counts to the base station
 (BS) at every decision time, and the run's events (detection, notification, the route that
-carried it). It is written by [`record`][swarmscout.recording.record] (``swarmscout.record``) and read by ``swarmscout.viz``.
+carried it). It is written by [`record`][swarmscout.record] (``swarmscout.record``) and read by ``swarmscout.viz``.
 
 >>> rec = synthetic_recording(n_drones=3, seconds=10)
 >>> rec.n_drones, rec.n_frames
@@ -147,7 +147,7 @@ class Recording:
         return max(i, 0)
 
     def scenario_model(self) -> Scenario:
-        """The recorded scenario as a validated [`Scenario`][swarmscout.scenario.Scenario]."""
+        """The recorded scenario as a validated [`Scenario`][swarmscout.Scenario]."""
         return make_scenario(self.scenario, source="recording")
 
     # --- files --------------------------------------------------------------------
@@ -355,7 +355,7 @@ def record(
 ) -> Recording:
     """Record run ``run`` of ``scenario`` frame by frame (a [`Recording`][swarmscout.recording.Recording]).
 
-    The run is the same as run ``run`` of [`simulate`][swarmscout.simulation.simulate] with the same seed. With
+    The run is the same as run ``run`` of [`simulate`][swarmscout.simulate] with the same seed. With
     ``until_end`` (the default) the recording goes on to the mission's end after the BS is
     notified; otherwise it stops there, as Monte Carlo runs do (the flag of
     [`swarmscout.Mission`][swarmscout.Mission], by the same name). ``full_mission`` is its former name,

@@ -1,7 +1,7 @@
 """The scenario: every parameter of one simulated mission, validated.
 
 The fields are declared once, in the engine (``crates/swarmscout-core/src/config.rs``), and
-[`Scenario`][swarmscout.scenario.Scenario] is built from that declaration ([`swarmscout.engine.schema`][swarmscout.engine.schema]): names,
+[`Scenario`][swarmscout.Scenario] is built from that declaration ([`swarmscout.engine.schema`][swarmscout.engine.schema]): names,
 types, defaults (the paper's, Section IV), units and descriptions. Every reading that the paper
 leaves open is a named field (see ``docs/model.md``; the defaults are the reference readings).
 Every check is the engine's too, so a scenario is refused with the same message however it
@@ -70,7 +70,7 @@ def _description(field: dict[str, Any]) -> str:
 
 
 def _fields() -> dict[str, Any]:
-    """The pydantic fields of [`Scenario`][swarmscout.scenario.Scenario], from the engine's schema, in its order; the
+    """The pydantic fields of [`Scenario`][swarmscout.Scenario], from the engine's schema, in its order; the
     Python-own ``altitude`` after ``bs_range``, whose default here is unset (comm_range)."""
     out: dict[str, Any] = {}
     for f in engine.schema():
@@ -103,7 +103,7 @@ def _json_bounds(field: dict[str, Any]) -> dict[str, Any]:
 
 
 class _ScenarioChecks(BaseModel):
-    """What [`Scenario`][swarmscout.scenario.Scenario] adds to the engine's fields: the derived values, the checks
+    """What [`Scenario`][swarmscout.Scenario] adds to the engine's fields: the derived values, the checks
     (each field and every check across fields by the engine; the altitude's here), and the
     engine's configuration."""
 
@@ -199,7 +199,7 @@ defaults (the paper's), bounds and meanings are declared once, in the engine; se
 
 
 def field_reference() -> list[dict[str, Any]]:
-    """One row per scenario field, in [`Scenario`][swarmscout.scenario.Scenario]'s order: ``name``, ``group``, ``kind``,
+    """One row per scenario field, in [`Scenario`][swarmscout.Scenario]'s order: ``name``, ``group``, ``kind``,
     ``unit``, ``default``, ``allowed``, ``source`` and ``doc``, as the engine declares them (the
     altitude, Python's own, as this module does)."""
     by_name = {f["name"]: f for f in engine.schema()}
@@ -319,7 +319,7 @@ def explain_validation(err: ValidationError, source: str) -> ScenarioError:
 
 
 def make_scenario(data: dict[str, Any] | None = None, source: str = "arguments", **overrides: Any) -> Scenario:
-    """Validate ``data`` (plus keyword overrides) into a [`Scenario`][swarmscout.scenario.Scenario].
+    """Validate ``data`` (plus keyword overrides) into a [`Scenario`][swarmscout.Scenario].
 
     Raises [`ScenarioError`][swarmscout.errors.ScenarioError] naming the field, the value and what is allowed.
     """

@@ -99,8 +99,8 @@ def simulate_arrays(
     progress: bool = False,
     target_durations: Sequence[float] | None = None,
 ) -> dict[str, "np.ndarray"]:
-    """The records of [`simulate`][swarmscout.simulation.simulate] (built-in planners) as numpy arrays by column, without
-    pandas: the same values, with -1 where [`simulate`][swarmscout.simulation.simulate]'s nullable integers are missing.
+    """The records of [`simulate`][swarmscout.simulate] (built-in planners) as numpy arrays by column, without
+    pandas: the same values, with -1 where [`simulate`][swarmscout.simulate]'s nullable integers are missing.
     The command line's ``run`` uses it to start quickly."""
     import numpy as np
 

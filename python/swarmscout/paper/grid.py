@@ -92,7 +92,7 @@ def reproduction_sweep(
 def baseline_params(scenario: Any = None) -> dict[str, float]:
     """The analytic curves' parameters (m, m/s) of a scenario (or of docs/model.md's defaults).
 
-    ``scenario``: a [`Scenario`][swarmscout.scenario.Scenario], a dict of fields, or None.
+    ``scenario``: a [`Scenario`][swarmscout.Scenario], a dict of fields, or None.
     Eq. (1) uses the mean speed E[V] (V, or V_m / 2 for uniform speeds); the reachability bound
     the maximum speed.
     """

@@ -53,7 +53,7 @@ def run_sweeps(
 ) -> pd.DataFrame:
     """Run (or resume) the sweep of every ``N_m`` and return the joined aggregate table.
 
-    Columns: ``planner, drones, comm_range`` then [`swarmscout.metrics.summarize`][swarmscout.metrics.summarize]'s. With
+    Columns: ``planner, drones, comm_range`` then [`swarmscout.metrics.summarize`][swarmscout.summarize]'s. With
     ``out``, sweep ``N`` writes ``OUT/sweeps/N<NN>/`` and the table is saved as
     ``OUT/aggregate.csv`` and ``OUT/aggregate.parquet``.
     """

@@ -1,7 +1,7 @@
 """Sweeps: a scenario with lists of values, run for every combination, on a choice of backends.
 
 - [`spec`][swarmscout.sweeps.spec]: the sweep file (TOML) and its validated [`Sweep`][swarmscout.sweeps.spec.Sweep], point order.
-- [`runner`][swarmscout.sweeps.runner]: [`sweep`][swarmscout.sweeps.runner.sweep] (also ``swarmscout.sweep``), which plans the
+- [`runner`][swarmscout.sweeps.runner]: [`sweep`][swarmscout.sweep] (also ``swarmscout.sweep``), which plans the
   tasks, resumes a results folder, runs and assembles the per-run and aggregate tables.
 - [`tasks`][swarmscout.sweeps.tasks]: one (point, run range) of work and its Parquet file.
 - [`store`][swarmscout.sweeps.store]: the resumable results folder.

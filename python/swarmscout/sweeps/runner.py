@@ -1,6 +1,6 @@
 """Runs a [`Sweep`][swarmscout.sweeps.spec.Sweep]: plans tasks, resumes, runs, assembles the tables.
 
-[`sweep`][swarmscout.sweeps.runner.sweep] (``swarmscout.sweep``) is the entry point; it returns a [`SweepResult`][swarmscout.sweeps.runner.SweepResult].
+[`sweep`][swarmscout.sweep] (``swarmscout.sweep``) is the entry point; it returns a [`SweepResult`][swarmscout.sweeps.runner.SweepResult].
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ class SweepResult:
 
     ``records``: one row per run (per run and t_d when ``target_start = "uniform"``), columns
     ``point``, the varied fields, then the engine's columns (docs/dev/contracts.md), sorted by
-    point and run. ``aggregate``: [`swarmscout.metrics.summarize`][swarmscout.metrics.summarize] per point, one row per
+    point and run. ``aggregate``: [`swarmscout.metrics.summarize`][swarmscout.summarize] per point, one row per
     (point, t_d), with ``point`` and the varied fields first.
     """
 
@@ -163,7 +163,7 @@ def run_sweep(
     engine: Callable[..., Any] | str | None = None,
     backend_options: Mapping[str, Any] | None = None,
 ) -> "SweepResult":
-    """Run (or resume) ``sw``; see [`sweep`][swarmscout.sweeps.runner.sweep]."""
+    """Run (or resume) ``sw``; see [`sweep`][swarmscout.sweep]."""
     check_sweep_request(sw, task_runs, backend, out)
     folder = ResultsFolder(out, sw).open(task_runs) if out is not None else None
     finished = 0

@@ -32,7 +32,7 @@ if TYPE_CHECKING:  # pragma: no cover
     from ..scenario import Scenario
 
 #: The engine of every task that names none, as ``"module:function"`` (for a worker to import);
-#: None: [`swarmscout.simulation.simulate`][swarmscout.simulation.simulate].
+#: None: [`swarmscout.simulation.simulate`][swarmscout.simulate].
 DEFAULT_ENGINE: str | None = None
 METADATA_KEY = b"swarmscout"
 #: Version of the task file format (2: self-describing, with a checksum of the records).
