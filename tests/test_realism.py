@@ -53,13 +53,14 @@ def digest(df: pd.DataFrame) -> str:
 @pytest.mark.parametrize(
     "kw, expected",
     [
-        # digests of the records of the engine before the realism options existed
-        (dict(planner="coverage", drones=10, mission_time=1200.0), "bb3b406655542673"),
-        (dict(planner="connectivity", drones=10, mission_time=1200.0, comm_range=600.0), "e1bf20ab5924d798"),
+        # digests of the records of the engine before the realism options existed (taken again
+        # once, when the engine's maths moved from the C library to the pure-Rust libm)
+        (dict(planner="coverage", drones=10, mission_time=1200.0), "e142ce3392b7b1df"),
+        (dict(planner="connectivity", drones=10, mission_time=1200.0, comm_range=600.0), "b1a9e2676fd4b4b4"),
         (dict(planner="static", drones=20), "e016c8cfaa5aa00c"),
         (
             dict(planner="coverage", drones=12, mission_time=1500.0, speed_model="uniform", info="component", comm_range=500.0),
-            "e7799fbdc02e1e21",
+            "542b5fb888331aff",
         ),
     ],
 )
@@ -81,7 +82,8 @@ BEST_READING = dict(decision_every="increment", time_step=0.2, detection="increm
     [
         # digests of the records (every column) of the engine before the per-drone predictions'
         # route searches stopped at the drone: on a scan (n < 48) and on the grid, BS range
-        # = r_c or longer, a hybrid of both planners
+        # = r_c or longer, a hybrid of both planners (the hybrid's taken again once, when the
+        # engine's maths moved from the C library to the pure-Rust libm)
         (dict(BEST_READING, planner="connectivity", drones=26), "a665e09082cda5f7"),
         (dict(BEST_READING, planner="connectivity", drones=50, comm_range=500.0), "69f06ef0fa6d0408"),
         (dict(BEST_READING, planner="connectivity", drones=40, comm_range=2000.0), "efa18f8d1ff8708f"),
@@ -89,7 +91,7 @@ BEST_READING = dict(decision_every="increment", time_step=0.2, detection="increm
          "1b2995668da4cb8b"),
         (dict(planner="hybrid", comm_range=600.0, predict_moves="neighbors", predict_boundary="clip",
               next_hop_tie="lowest_index", last_contact_point="link_break", drones=9, mission_time=900.0),
-         "c5e5016b2fad2479"),
+         "0d20fbff6c53233b"),
     ],
 )
 def test_per_drone_prediction_records_are_unchanged(kw, expected):

@@ -269,6 +269,14 @@ def contact_time(dp: tuple[float, float], dv: tuple[float, float], range: float)
     return _core().contact_time(dp, dv, range)
 
 
+def atan2(y: float, x: float) -> float:
+    """The angle of the point (``x``, ``y``) in (-pi, pi], with the engine's own arctangent: the
+    same bits on every machine, where ``math.atan2`` is the C library's and may differ in the
+    last bit between CPUs and C libraries. A Python planner that must give a built-in planner's
+    records bit for bit computes its headings with it."""
+    return _core().atan2(float(y), float(x))
+
+
 class EngineMission:
     """The engine's steppable mission (``swarmscout._core.Mission``: ``step_increments(k)``,
     ``step_decisions(k)``, ``run()``, ``observe()``, ``planned_headings()``, ``due()``,

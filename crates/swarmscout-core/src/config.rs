@@ -7,6 +7,7 @@
 //! The checks that involve several fields follow in [`Config::validate`]; what depends on the
 //! planner is checked where both meet ([`crate::mission::check_request`]).
 
+use crate::math;
 use crate::schema::{Bounds, ConfigError, FieldSpec, Kind, Source};
 
 crate::options! {
@@ -474,7 +475,7 @@ impl Config {
     /// disc of this radius.
     pub fn log_distance_range(&self) -> f64 {
         let margin = self.links.tx_power_dbm - self.links.path_loss_ref_db - self.links.rx_threshold_dbm;
-        self.links.path_loss_ref_distance * 10f64.powf(margin / (10.0 * self.links.path_loss_exponent))
+        self.links.path_loss_ref_distance * math::powf(10f64, margin / (10.0 * self.links.path_loss_exponent))
     }
 
     /// Whether every realism option is off (a mission then takes the paper's fast path).

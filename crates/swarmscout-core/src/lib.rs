@@ -4,7 +4,7 @@
 //! Pure Rust, no Python: the bindings live in `swarmscout-py`. The layout follows the
 //! pipeline (see docs/architecture.md):
 //!
-//! - [`config`]: the scenario as the engine uses it; [`geometry`], [`rng`]: the basics;
+//! - [`config`]: the scenario as the engine uses it; [`geometry`], [`rng`], [`math`]: the basics;
 //! - [`swarm`]: drone state; [`target`]: the target; [`record`]: the per-run record and its
 //!   columns;
 //! - [`planners`]: one file per path planner; [`radio`]: which drones can talk;
@@ -16,6 +16,7 @@
 pub mod batch;
 pub mod config;
 pub mod geometry;
+pub mod math;
 pub mod mission;
 pub mod network;
 mod pipeline;

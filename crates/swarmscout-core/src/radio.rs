@@ -12,6 +12,7 @@
 //! in the Python `Scenario`; the searches in [`crate::network`] need no change.
 
 use crate::config::{Config, Radio, LINK_TAIL_WIDTHS};
+use crate::math;
 use crate::rng::{key_uniform, Key};
 
 /// Which links exist. A model must be symmetric (`link(i, j, d2) == link(j, i, d2)`) and never
@@ -108,7 +109,7 @@ impl RadioReach {
             Radio::Probabilistic => rmax + LINK_TAIL_WIDTHS * cfg.links.link_width,
             Radio::LogDistance => {
                 let extra = SHADOWING_CLIP * cfg.links.shadowing_sigma_db / (10.0 * cfg.links.path_loss_exponent);
-                cfg.log_distance_range() * 10f64.powf(extra) * (1.0 + 1e-12)
+                cfg.log_distance_range() * math::powf(10f64, extra) * (1.0 + 1e-12)
             }
         };
         RadioReach { reach, rmax }
@@ -140,7 +141,7 @@ impl RadioLinks<'_> {
                 if d > r + LINK_TAIL_WIDTHS * w {
                     return false;
                 }
-                let p = 1.0 / (1.0 + ((d - r) / w).exp());
+                let p = 1.0 / (1.0 + math::exp((d - r) / w));
                 key_uniform(self.seed, self.run, Key::Link, self.inc, lo, hi) < p
             }
             Radio::LogDistance => {
@@ -150,11 +151,11 @@ impl RadioLinks<'_> {
                     return false;
                 }
                 let pl = c.links.path_loss_ref_db
-                    + 10.0 * c.links.path_loss_exponent * (d / c.links.path_loss_ref_distance).log10();
+                    + 10.0 * c.links.path_loss_exponent * math::log10(d / c.links.path_loss_ref_distance);
                 let shadow = if c.links.shadowing_sigma_db > 0.0 {
                     let u1 = key_uniform(self.seed, self.run, Key::Link, self.inc, lo, hi);
                     let u2 = key_uniform(self.seed, self.run, Key::Link2, self.inc, lo, hi);
-                    let z = (-2.0 * (1.0 - u1).ln()).sqrt() * (std::f64::consts::TAU * u2).cos();
+                    let z = (-2.0 * math::ln(1.0 - u1)).sqrt() * math::cos(std::f64::consts::TAU * u2);
                     c.links.shadowing_sigma_db * z.clamp(-SHADOWING_CLIP, SHADOWING_CLIP)
                 } else {
                     0.0
@@ -282,8 +283,8 @@ mod tests {
         let active = vec![true; 2];
         for (d, p) in [
             (500.0f64, 0.5f64),
-            (550.0, 1.0 / (1.0 + 1f64.exp())),
-            (400.0, 1.0 / (1.0 + (-2f64).exp())),
+            (550.0, 1.0 / (1.0 + math::exp(1f64))),
+            (400.0, 1.0 / (1.0 + math::exp(-2f64))),
         ] {
             let m = 40_000u64;
             let k: u64 = (0..m)

@@ -1,5 +1,7 @@
 //! Drone state as plain arrays (structure of arrays): positions, headings, speeds.
 
+use crate::math;
+
 /// The state of every drone. Headings are kept together with their unit vectors.
 #[derive(Clone, Debug, Default)]
 pub struct Swarm {
@@ -37,7 +39,7 @@ impl Swarm {
     #[inline]
     pub fn set_heading(&mut self, i: usize, theta: f64) {
         self.heading[i] = theta;
-        let (s, c) = theta.sin_cos();
+        let (s, c) = math::sin_cos(theta);
         self.ux[i] = c;
         self.uy[i] = s;
     }

@@ -1,6 +1,7 @@
 //! The target: where and when it appears, and how it moves.
 
 use crate::config::{Config, TargetStart};
+use crate::math;
 use crate::rng::{key_hash, Key, Purpose, Rng};
 
 /// One target: stationary, or moving on a straight line reflected at the area's border.
@@ -50,7 +51,7 @@ impl Target {
             TargetStart::Uniform => u * (cfg.world.mission_time - target_duration.unwrap_or(0.0)).max(0.0),
         };
         let (vx, vy) = if cfg.target.target_speed > 0.0 {
-            let (sn, cs) = rng.angle().sin_cos();
+            let (sn, cs) = math::sin_cos(rng.angle());
             (cfg.target.target_speed * cs, cfg.target.target_speed * sn)
         } else {
             (0.0, 0.0)

@@ -527,6 +527,7 @@ fn nearest(grid: &Grid, xs: &[f64], ys: &[f64], active: &[bool], i: usize, rc: f
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
 
     fn opts(threads: usize) -> EnvOptions {
         EnvOptions {
@@ -543,7 +544,7 @@ mod tests {
             let h = k as f64 * 0.01;
             let w = wrap_angle(h);
             assert!((-PI..=PI).contains(&w), "{h} -> {w}");
-            assert!((w.sin() - h.sin()).abs() < 1e-12 && (w.cos() - h.cos()).abs() < 1e-12);
+            assert!((math::sin(w) - math::sin(h)).abs() < 1e-12 && (math::cos(w) - math::cos(h)).abs() < 1e-12);
         }
         assert_eq!(wrap_angle(1.0).to_bits(), 1.0f64.to_bits());
     }

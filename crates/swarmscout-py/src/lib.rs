@@ -553,6 +553,13 @@ fn contact_time(dp: (f64, f64), dv: (f64, f64), range: f64) -> f64 {
     swarmscout_core::geometry::contact_time(dp.0, dp.1, dv.0, dv.1, range)
 }
 
+/// The angle of (x, y) as the engine computes it (the pure-Rust libm, the same bits on every
+/// machine): a Python planner that must match a built-in one bit for bit uses this.
+#[pyfunction]
+fn atan2(y: f64, x: f64) -> f64 {
+    swarmscout_core::math::atan2(y, x)
+}
+
 /// Panics inside the engine on purpose, to test that a panic becomes a Python exception.
 #[pyfunction]
 fn _panic_for_tests(py: Python<'_>) -> PyResult<()> {
@@ -592,6 +599,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;
     m.add_function(wrap_pyfunction!(first_hit, m)?)?;
     m.add_function(wrap_pyfunction!(contact_time, m)?)?;
+    m.add_function(wrap_pyfunction!(atan2, m)?)?;
     m.add_class::<PyMission>()?;
     m.add_class::<vector::PyVecMissions>()?;
     m.add_function(wrap_pyfunction!(vector::observation_features, m)?)?;

@@ -11,6 +11,7 @@ import math
 
 import numpy as np
 
+from .. import engine
 from ..planners import PerDronePlanner, PlannerError, PlannerView, PythonPlanner
 
 __all__ = ["Lawnmower", "RandomDirection"]
@@ -69,7 +70,7 @@ class Lawnmower(PerDronePlanner):
         wp = self.waypoint(i, x, y, 0.5 * float(view.speed[i]) * self.dt)
         if wp is None:
             return float(view.heading[i])
-        return math.atan2(wp[1] - y, wp[0] - x)
+        return engine.atan2(wp[1] - y, wp[0] - x)
 
 
 def _lawnmower_plan(side: float, n: int, i: int, r: float, margin: float) -> list[tuple[float, float]]:

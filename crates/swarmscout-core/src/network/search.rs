@@ -363,6 +363,7 @@ impl Network {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math;
     use crate::radio::Disc;
     use crate::rng::{Purpose, Rng};
 
@@ -481,8 +482,8 @@ mod tests {
                 for i in 0..n {
                     let th = rng.angle();
                     let d = rng.uniform() * step;
-                    mx[i] += d * th.cos();
-                    my[i] += d * th.sin();
+                    mx[i] += d * math::cos(th);
+                    my[i] += d * math::sin(th);
                 }
                 let fresh = Network::default().hops_to_bs(&mx, &my, &l).to_vec();
                 assert_eq!(rebound.hops_to_bs_near(&mx, &my, &l, step).to_vec(), fresh, "n={n}");

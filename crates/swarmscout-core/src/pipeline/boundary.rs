@@ -2,6 +2,7 @@
 
 use crate::config::{BoundaryRule, Config};
 use crate::geometry::inside_square;
+use crate::math;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
@@ -20,7 +21,7 @@ pub(crate) fn keep_inside(cfg: &Config, s: &mut Swarm, i: usize, dt: f64, rng: &
         BoundaryRule::Resample => {
             for _ in 0..MAX_BOUNDARY_DRAWS {
                 let th = rng.angle();
-                let (sn, cs) = th.sin_cos();
+                let (sn, cs) = math::sin_cos(th);
                 if inside_square(s.x[i] + step * cs, s.y[i] + step * sn, side) {
                     s.set_heading(i, th);
                     return true;
@@ -38,12 +39,12 @@ pub(crate) fn keep_inside(cfg: &Config, s: &mut Swarm, i: usize, dt: f64, rng: &
                 uy = -uy;
             }
             if inside_square(s.x[i] + step * ux, s.y[i] + step * uy, side) {
-                s.set_heading(i, uy.atan2(ux));
+                s.set_heading(i, math::atan2(uy, ux));
                 return true;
             }
         }
     }
     let c = side / 2.0;
-    s.set_heading(i, (c - s.y[i]).atan2(c - s.x[i]));
+    s.set_heading(i, math::atan2(c - s.y[i], c - s.x[i]));
     true
 }

@@ -4,6 +4,7 @@
 use super::Workspace;
 use crate::config::{Config, Detection, ImmediateCheck};
 use crate::geometry::first_hit;
+use crate::math;
 use crate::mission::Mission;
 use crate::planners::Planner;
 use crate::rng::{key_uniform, Key};
@@ -57,7 +58,7 @@ fn sense(w: &mut Workspace, s: &Swarm, i: usize, tg: &TargetSpan, s_min: f64, ma
     match hit {
         Some(h) => h,
         None => {
-            let gap = ((s.x[i] - tx).hypot(s.y[i] - ty) - r) / max_step;
+            let gap = (math::hypot(s.x[i] - tx, s.y[i] - ty) - r) / max_step;
             w.far[i] = ((gap * (1.0 - 1e-9)).floor() - 1.0).clamp(0.0, u32::MAX as f64) as u32;
             f64::INFINITY
         }
@@ -78,7 +79,7 @@ impl Keys {
     #[inline]
     fn look(&self, cfg: &Config, inc: u64, i: usize, d: f64, r: f64) -> bool {
         let q = d / r;
-        let p = cfg.sensing.detection_p0 * (-cfg.sensing.detection_falloff * q * q).exp();
+        let p = cfg.sensing.detection_p0 * math::exp(-cfg.sensing.detection_falloff * q * q);
         key_uniform(self.seed, self.run, Key::Look, inc, i as u64, self.target as u64) < p
     }
 
@@ -99,7 +100,7 @@ fn look(cfg: &Config, keys: &Keys, w: &Workspace, s: &Swarm, i: usize, tg: &Targ
     let qx = tg.t0.0 + h * (tg.t1.0 - tg.t0.0);
     let qy = tg.t0.1 + h * (tg.t1.1 - tg.t0.1);
     let r = w.sr[i];
-    let d = (px - qx).hypot(py - qy).min(r);
+    let d = math::hypot(px - qx, py - qy).min(r);
     keys.look(cfg, inc, i, d, r)
 }
 
@@ -182,7 +183,7 @@ impl<P: Planner> Mission<P> {
     /// False alarms in increment `inc` while the target is present; returns whether a drone
     /// raised a new one.
     pub(crate) fn false_alarms(&mut self, inc: u64, ts: f64, te: f64) -> bool {
-        let p = -(-self.cfg.sensing.false_alarm_rate * (te - ts.max(self.target.start))).exp_m1();
+        let p = -math::exp_m1(-self.cfg.sensing.false_alarm_rate * (te - ts.max(self.target.start)));
         let w = &mut self.work;
         let mut new_false = false;
         for i in 0..self.swarm.len() {

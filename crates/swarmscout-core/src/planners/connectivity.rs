@@ -4,6 +4,7 @@
 use super::{Planner, View};
 use crate::config::{LastContactPoint, NextHopTie, PredictBoundary, PredictMoves};
 use crate::geometry::{contact_time, dist2};
+use crate::math;
 use crate::network::Network;
 use crate::radio::Disc;
 use crate::rng::Rng;
@@ -93,9 +94,9 @@ pub fn pull_heading(s: &Swarm, i: usize, p: (f64, f64)) -> f64 {
     let sy = s.uy[i] + dy / d;
     if sx.abs() < 1e-12 && sy.abs() < 1e-12 {
         // pull exactly opposite to the heading: follow the pull
-        return dy.atan2(dx);
+        return math::atan2(dy, dx);
     }
-    sy.atan2(sx)
+    math::atan2(sy, sx)
 }
 
 impl Connectivity {
@@ -253,12 +254,12 @@ impl Connectivity {
             let reach = s.speed[i] * cfg.timing.decision_period;
             for _ in 0..MAX_DRAWS {
                 let th = rng.angle();
-                let (sn, cs) = th.sin_cos();
+                let (sn, cs) = math::sin_cos(th);
                 if dist2(s.x[i] + reach * cs, s.y[i] + reach * sn, bx, by) <= rb2 {
                     return Choice::Heading(th);
                 }
             }
-            return Choice::Heading((by - s.y[i]).atan2(bx - s.x[i]));
+            return Choice::Heading(math::atan2(by - s.y[i], bx - s.x[i]));
         }
         if per_drone {
             self.plus_for(view, i);

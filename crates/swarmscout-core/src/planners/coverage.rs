@@ -4,6 +4,7 @@
 
 use super::{Planner, View};
 use crate::config::NeighborRange;
+use crate::math;
 use crate::network::Grid;
 use crate::rng::Rng;
 
@@ -66,7 +67,7 @@ impl Planner for Coverage {
             }
             if let Some((rx, ry)) = self.resultant(view, i, range) {
                 if rx != 0.0 || ry != 0.0 {
-                    headings[i] = ry.atan2(rx);
+                    headings[i] = math::atan2(ry, rx);
                 }
             }
         }

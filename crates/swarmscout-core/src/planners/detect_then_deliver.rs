@@ -8,6 +8,7 @@
 
 use super::{Coverage, Planner, View};
 use crate::config::{Info, NextHopTie};
+use crate::math;
 use crate::network::Network;
 use crate::radio::Disc;
 use crate::rng::Rng;
@@ -51,11 +52,11 @@ impl Planner for DetectThenDeliver {
                 };
                 let (dx, dy) = (gx - s.x[i], gy - s.y[i]);
                 if dx != 0.0 || dy != 0.0 {
-                    headings[i] = dy.atan2(dx);
+                    headings[i] = math::atan2(dy, dx);
                 }
             } else if let Some((rx, ry)) = self.coverage.resultant(view, i, range) {
                 if rx != 0.0 || ry != 0.0 {
-                    headings[i] = ry.atan2(rx);
+                    headings[i] = math::atan2(ry, rx);
                 }
             }
         }

@@ -5,6 +5,7 @@
 
 use super::connectivity::{pull_heading, Choice};
 use super::{Connectivity, Coverage, Planner, View};
+use crate::math;
 use crate::rng::Rng;
 
 #[derive(Clone, Debug, Default)]
@@ -20,7 +21,7 @@ fn blend(w: f64, cov: (f64, f64), conn: (f64, f64)) -> Option<f64> {
     if x.abs() < 1e-12 && y.abs() < 1e-12 {
         None
     } else {
-        Some(y.atan2(x))
+        Some(math::atan2(y, x))
     }
 }
 
@@ -42,17 +43,17 @@ impl Planner for Hybrid {
             let keep = (s.ux[i], s.uy[i]);
             let cov = match coverage.resultant(view, i, range) {
                 Some((rx, ry)) if rx != 0.0 || ry != 0.0 => {
-                    let n = rx.hypot(ry);
+                    let n = math::hypot(rx, ry);
                     (rx / n, ry / n)
                 }
                 _ => keep,
             };
             let conn = match choice {
                 Choice::Keep => keep,
-                Choice::Heading(th) => (th.cos(), th.sin()),
+                Choice::Heading(th) => (math::cos(th), math::sin(th)),
                 Choice::Pull(x, y) => {
                     let th = pull_heading(s, i, (x, y));
-                    (th.cos(), th.sin())
+                    (math::cos(th), math::sin(th))
                 }
             };
             if let Some(th) = blend(w, cov, conn) {
@@ -71,7 +72,7 @@ mod tests {
         let th = blend(0.5, (1.0, 0.0), (0.0, 1.0)).unwrap();
         assert!((th - std::f64::consts::FRAC_PI_4).abs() < 1e-12);
         let th = blend(0.75, (1.0, 0.0), (0.0, 1.0)).unwrap();
-        assert!((th - (1.0f64 / 3.0).atan()).abs() < 1e-12);
+        assert!((th - math::atan(1.0f64 / 3.0)).abs() < 1e-12);
         assert!(blend(0.5, (1.0, 0.0), (-1.0, 0.0)).is_none());
     }
 

@@ -22,6 +22,7 @@
 
 use super::{Planner, View};
 use crate::config::Config;
+use crate::math;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
@@ -122,7 +123,7 @@ impl Planner for Lawnmower {
             }
             let tol = 0.5 * s.speed[i] * dt;
             if let Some((wx, wy)) = self.waypoint(i, s.x[i], s.y[i], tol) {
-                *h = (wy - s.y[i]).atan2(wx - s.x[i]);
+                *h = math::atan2(wy - s.y[i], wx - s.x[i]);
             }
         }
     }
@@ -165,7 +166,7 @@ mod tests {
                 } else {
                     0.0
                 };
-                (px - a.0 - t * dx).hypot(py - a.1 - t * dy)
+                math::hypot(px - a.0 - t * dx, py - a.1 - t * dy)
             };
             for gx in 0..=40 {
                 for gy in 0..=40 {
