@@ -11,7 +11,7 @@ use crate::planners::{Planner, PlannerKind};
 use crate::record::RunRecord;
 
 /// A thread pool per thread count, built once.
-fn pool(threads: usize) -> Arc<rayon::ThreadPool> {
+pub(crate) fn pool(threads: usize) -> Arc<rayon::ThreadPool> {
     use std::collections::HashMap;
     use std::sync::{Mutex, OnceLock};
     static POOLS: OnceLock<Mutex<HashMap<usize, Arc<rayon::ThreadPool>>>> = OnceLock::new();

@@ -11,11 +11,13 @@
 //!   [`network`]: neighbour grids and route searches;
 //! - [`mission`]: one steppable run, whose stages are the files of [`pipeline`];
 //! - [`batch`]: Monte Carlo runs in parallel; [`recorder`]: a run frame by frame;
-//! - [`vector`]: many missions stepped together with observations (learning environments).
+//! - [`vector`]: many missions stepped together with observations (learning environments);
+//!   [`lockstep`]: many missions stepped together, decided outside (batched Python planners).
 
 pub mod batch;
 pub mod config;
 pub mod geometry;
+pub mod lockstep;
 pub mod mission;
 pub mod network;
 mod pipeline;
