@@ -16,6 +16,16 @@ def record(
 def simulate_py(
     config: dict[str, Any], planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None = None
 ) -> dict[str, np.ndarray]: ...
+def simulate_batch_py(
+    config: dict[str, Any],
+    planner: Any,
+    seed: int,
+    first_run: int,
+    runs: int,
+    target_duration: float | None = None,
+    batch: int = 64,
+    threads: int = 0,
+) -> dict[str, np.ndarray]: ...
 def record_columns() -> list[tuple[str, str, str]]: ...
 def default_config() -> dict[str, Any]: ...
 def schema() -> list[dict[str, Any]]: ...

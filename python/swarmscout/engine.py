@@ -46,6 +46,7 @@ __all__ = [
     "record_schema",
     "schema",
     "simulate",
+    "simulate_batch_py",
     "simulate_py",
     "vec_missions",
     "version",
@@ -138,15 +139,7 @@ def simulate(
     config: dict[str, Any], seed: int, first_run: int, runs: int, threads: int, target_duration: float | None
 ) -> dict[str, Any]:
     """Runs ``first_run .. first_run + runs - 1`` of a built-in planner: the columns (arrays)."""
-    core = _core()
-    try:
-        return core.simulate(config, seed, first_run, runs, threads, target_duration)
-    except SwarmscoutError:
-        raise
-    except ValueError as err:
-        raise EngineError(f"the engine refused the scenario: {err}") from None
-    except RuntimeError as err:
-        raise EngineError(str(err)) from None
+    return _runs(_core().simulate, config, seed, first_run, runs, threads, target_duration)
 
 
 def simulate_py(
@@ -154,9 +147,23 @@ def simulate_py(
 ) -> dict[str, Any]:
     """Runs with a Python planner (``planner`` is the object the engine calls back), one after
     the other on this thread; a :class:`SwarmscoutError` raised by the planner passes through."""
-    core = _core()
+    return _runs(_core().simulate_py, config, planner, seed, first_run, runs, target_duration)
+
+
+def simulate_batch_py(
+    config: dict[str, Any], planner: Any, seed: int, first_run: int, runs: int, target_duration: float | None,
+    batch: int, threads: int,
+) -> dict[str, Any]:
+    """Runs with a batched Python planner (``planner`` is the object the engine calls back),
+    ``batch`` missions in lockstep; a :class:`SwarmscoutError` raised by the planner passes through."""
+    return _runs(_core().simulate_batch_py, config, planner, seed, first_run, runs, target_duration, batch, threads)
+
+
+def _runs(call: Any, *args: Any) -> dict[str, Any]:
+    """``call(*args)`` of a run call, its refusals and failures as :class:`EngineError` (a
+    :class:`SwarmscoutError`, raised by a Python planner say, passes through)."""
     try:
-        return core.simulate_py(config, planner, seed, first_run, runs, target_duration)
+        return call(*args)
     except SwarmscoutError:
         raise
     except ValueError as err:

@@ -63,13 +63,20 @@ if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
 __all__ = [
+    "BatchPlanner",
     "FunctionPlanner",
     "PerDronePlanner",
+    "PlannerBatch",
     "PlannerError",
     "PlannerView",
     "PythonPlanner",
     "as_planner",
+    "is_batch_planner",
+    "is_engine_planner",
+    "planner_named",
     "rng_for_run",
+    "run_batch_planner",
+    "run_engine_planner",
     "run_python_planner",
 ]
 
@@ -209,22 +216,24 @@ class FunctionPlanner(PythonPlanner):
         return self.fn(view)
 
 
-def as_planner(obj: Any) -> PythonPlanner:
+def as_planner(obj: Any) -> Any:
     """``obj`` as a planner: a :class:`PythonPlanner`, an object with ``decide(view)``, or a
     function ``decide(view) -> headings`` (which then does not react to detection)."""
-    if isinstance(obj, PythonPlanner) or callable(getattr(obj, "decide", None)):
+    if isinstance(obj, (PythonPlanner, BatchPlanner)) or callable(getattr(obj, "decide", None)):
         return obj
     if callable(obj):
         return FunctionPlanner(obj)
     raise PlannerError(
         f"planner: `{obj!r}` is not a planner",
-        "pass a swarmscout.planners.PythonPlanner, an object with decide(view), or a function decide(view)",
+        "pass a swarmscout.planners.PythonPlanner or BatchPlanner, an object with decide(view), or a function decide(view)",
     )
 
 
 def planner_reacts_to_detection(obj: Any) -> bool:
     """Whether the planner ``obj`` (anything :func:`as_planner` takes) may react to detection:
     the engine's checks of what a scenario asks of its planner read it."""
+    if is_engine_planner(obj) or is_batch_planner(obj):
+        return bool(getattr(obj, "reacts_to_detection", False))
     return bool(getattr(as_planner(obj), "reacts_to_detection", False))
 
 
@@ -306,9 +315,255 @@ class _EngineAdapter:
 
 def run_python_planner(
     scenario: Scenario, planner: Any, seed: int, first: int, count: int, td: float | None
-) -> pd.DataFrame:
+) -> dict[str, Any]:
     """Runs ``first .. first + count - 1`` of ``scenario`` with a Python planner, one after the
-    other on this thread, holding the GIL (what ``simulate(..., planner=obj)`` calls)."""
+    other on this thread, holding the GIL (what ``simulate(..., planner=obj)`` calls): the
+    engine's columns."""
     config = scenario.to_engine()  # the engine runs the Python planner, whatever the name says
     adapter = _EngineAdapter(planner, scenario, config, seed)
-    return engine.frame(engine.simulate_py(engine.grouped(config), adapter, seed, first, count, td))
+    return engine.simulate_py(engine.grouped(config), adapter, seed, first, count, td)
+
+
+# --- batched planners -------------------------------------------------------------------------
+
+
+class PlannerBatch:
+    """What a :class:`BatchPlanner` sees at a decision instant: K missions at once.
+
+    Per drone, (K, N) numpy arrays (read-only): ``x``, ``y`` positions (m); ``heading`` (rad);
+    ``speed`` (m/s); ``due`` (bool) the drones that decide now; ``knows`` (bool) the drones that
+    know of the target; ``active`` (bool) the drones that take part now (joined and not left).
+    Per mission, (K,) arrays: ``t`` mission time (s); ``run`` the run index; ``target`` the
+    target index within the run; ``slot`` the mission's place in the lockstep (``0 ..
+    batch_size - 1``; a slot holds one mission at a time, the next one once it ends).
+    Also ``k`` the number of missions, ``n`` the number of drones, ``seed``, ``scenario``,
+    ``bs``, ``comm_range``, ``bs_range``, ``sensing_range`` (as the engine uses them), and
+    ``rng``, the list of the missions' numpy Generators (those of the per-mission API).
+
+    Every mission of a batch has at least one drone due; missions with no drone due at their
+    decision instant are not in it.
+    """
+
+    def __init__(self, owner: _BatchAdapter, slot: np.ndarray, t: np.ndarray, run: np.ndarray,
+                 target: np.ndarray, x: np.ndarray, y: np.ndarray, heading: np.ndarray, speed: np.ndarray,
+                 due: np.ndarray, knows: np.ndarray, active: np.ndarray) -> None:
+        self._owner = owner
+        self.scenario = owner.scenario
+        self.seed = owner.seed
+        self.slot, self.t, self.run, self.target = _frozen(slot), _frozen(t), _frozen(run), _frozen(target)
+        self.x, self.y, self.heading, self.speed = _frozen(x), _frozen(y), _frozen(heading), _frozen(speed)
+        self.due, self.knows, self.active = _frozen(due), _frozen(knows), _frozen(active)
+        self.k, self.n = (int(s) for s in x.shape)
+        self.bs, self.comm_range, self.bs_range, self.sensing_range = owner.ranges
+        self._rng: list[np.random.Generator] | None = None
+        self._dist: np.ndarray | None = None
+        self._hops: np.ndarray | None = None
+
+    @property
+    def rng(self) -> list[np.random.Generator]:
+        """The missions' numpy Generators, ``rng[k]`` that of mission ``k``: the Generator its
+        run gets in the per-mission API (:func:`rng_for_run`), created at the mission's start."""
+        if self._rng is None:
+            self._rng = [self._owner.rng(int(s), int(r), int(g)) for s, r, g in zip(self.slot, self.run, self.target)]
+        return self._rng
+
+    def distances(self) -> np.ndarray:
+        """The (K, N, N) distances between the drones of each mission (m)."""
+        if self._dist is None:
+            self._dist = np.hypot(self.x[:, :, None] - self.x[:, None, :], self.y[:, :, None] - self.y[:, None, :])
+        return self._dist
+
+    def neighbours(self, range: float | None = None) -> np.ndarray:
+        """The (K, N, N) boolean adjacency of the drones within ``range`` (default
+        ``comm_range``) of each other, per mission (no self-loops)."""
+        r = self.comm_range if range is None else float(range)
+        adj = self.distances() <= r
+        idx = np.arange(self.n)
+        adj[:, idx, idx] = False
+        return adj
+
+    def hops_to_bs(self) -> np.ndarray:
+        """The (K, N) shortest-hop counts to the BS (-1: no route), by the engine's own routing
+        code (links within ``comm_range``, to the BS within ``bs_range``), as the per-mission
+        view's :meth:`PlannerView.hops_to_bs`."""
+        if self._hops is None:
+            rows = [engine.hops_to_bs(xs.tolist(), ys.tolist(), self.bs, self.comm_range, self.bs_range)
+                    for xs, ys in zip(self.x, self.y)]
+            self._hops = _frozen(np.asarray(rows, dtype=np.int64).reshape(self.k, self.n))
+        return self._hops
+
+    def next_hops(self) -> np.ndarray:
+        """The (K, N) next hops toward the BS: a drone index, -1 for the BS itself (one hop
+        away), -2 without a route; ties go to the nearest neighbour, then to the lowest index,
+        as the per-mission view's :meth:`PlannerView.next_hops`."""
+        hops = self.hops_to_bs()
+        d = self.distances()
+        cand = (hops[:, None, :] == hops[:, :, None] - 1) & (d <= self.comm_range) & (hops[:, :, None] > 1)
+        near = np.where(cand, d, np.inf)
+        best = np.argmin(near, axis=2)  # the first (lowest index) of the nearest
+        out = np.where(cand.any(axis=2), best, -2)
+        return np.where(hops == 1, -1, out).astype(np.int64)
+
+
+class BatchPlanner:
+    """Base class of batched planners written in Python: ``decide(batch)`` gets K missions at
+    once (a :class:`PlannerBatch`) and returns their (K, N) headings (rad), of which only the due
+    drones' are used. The engine steps ``batch_size`` missions in lockstep and calls Python once
+    per decision instant for all of them; each mission's record is the one it has when run alone
+    with the same decisions."""
+
+    #: Whether ``decide`` depends on who knows of the target (``batch.knows``).
+    reacts_to_detection: bool = False
+    #: Missions stepped together (set it on the class or on an instance).
+    batch_size: int = 256
+
+    def init(self, batch: PlannerBatch) -> None:
+        """Called for the missions that start (``t = 0``, the swarm as launched, no drone due),
+        before their first decision; reset per-mission state (keyed by ``batch.slot``) here."""
+
+    def decide(self, batch: PlannerBatch) -> np.ndarray:
+        """The new heading (rad) of every drone of every mission, shape (K, N)."""
+        raise NotImplementedError("a BatchPlanner must implement decide(batch) -> (K, N) headings")
+
+
+def is_batch_planner(obj: Any) -> bool:
+    """Whether ``obj`` is a batched planner (a :class:`BatchPlanner`)."""
+    return isinstance(obj, BatchPlanner)
+
+
+class _BatchAdapter:
+    """The object the engine calls back for a batched planner (crates/swarmscout-py, lockstep)."""
+
+    def __init__(self, planner: BatchPlanner, scenario: Scenario, config: dict[str, Any], seed: int) -> None:
+        self.planner = planner
+        self.name = type(planner).__name__
+        self.reacts_to_detection = bool(getattr(planner, "reacts_to_detection", False))
+        self.has_init = type(planner).init is not BatchPlanner.init
+        self.scenario = scenario
+        self.seed = int(seed)
+        side = float(config["area_side"])
+        self.ranges = ((side / 2.0, side / 2.0), float(config["comm_range"]), float(config["bs_range"]),
+                       float(config["sensing_range"]))
+        self._rngs: dict[int, tuple[int, int, np.random.Generator]] = {}
+
+    def rng(self, slot: int, run: int, target: int) -> np.random.Generator:
+        """The Generator of the mission in ``slot``: created afresh when a new mission is there."""
+        held = self._rngs.get(slot)
+        if held is None or held[:2] != (run, target):
+            held = (run, target, rng_for_run(self.seed, run))
+            self._rngs[slot] = held
+        return held[2]
+
+    def _missions(self, batch: PlannerBatch) -> str:
+        runs = ", ".join(str(int(r)) for r in batch.run[:8]) + (", ..." if batch.k > 8 else "")
+        return f"the missions (seed {self.seed}, runs {runs})"
+
+    def _fail(self, what: str, batch: PlannerBatch, err: BaseException) -> PlannerError:
+        return PlannerError(
+            f"the batch planner `{self.name}` failed in {what} of {self._missions(batch)}: {type(err).__name__}: {err}"
+        )
+
+    def begin(self, *arrays: np.ndarray) -> None:
+        batch = PlannerBatch(self, *arrays)
+        try:
+            self.planner.init(batch)
+        except Exception as err:
+            raise self._fail("init", batch, err) from err
+
+    def decide(self, *arrays: np.ndarray) -> np.ndarray:
+        batch = PlannerBatch(self, *arrays)
+        try:
+            out = self.planner.decide(batch)
+            arr = np.asarray(out, dtype=np.float64)
+        except Exception as err:
+            raise self._fail(f"decide at t = {batch.t.min():g} s", batch, err) from err
+        if arr.shape != (batch.k, batch.n):
+            raise PlannerError(
+                f"the batch planner `{self.name}` returned headings of shape {arr.shape} for {self._missions(batch)}",
+                f"decide(batch) must return one heading per drone and mission, shape ({batch.k}, {batch.n})",
+            )
+        bad = batch.due & ~np.isfinite(arr)
+        if bad.any():
+            k, i = (int(v) for v in np.argwhere(bad)[0])
+            raise PlannerError(
+                f"the batch planner `{self.name}` returned heading `{arr[k, i]}` for drone {i} of the mission "
+                f"(seed {self.seed}, run {int(batch.run[k])}) at t = {batch.t[k]:g} s",
+                "headings must be finite numbers (rad)",
+            )
+        return np.ascontiguousarray(arr)
+
+
+def check_batch_size(value: Any) -> int:
+    """A batched planner's ``batch_size``, checked: a whole number >= 1."""
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 1:
+        raise PlannerError(f"batch_size: `{value!r}` is not a whole number >= 1", "missions stepped together, e.g. 256")
+    return int(value)
+
+
+def run_batch_planner(
+    scenario: Scenario, planner: BatchPlanner, seed: int, first: int, count: int, td: float | None, threads: int
+) -> dict[str, Any]:
+    """Runs ``first .. first + count - 1`` of ``scenario`` with a batched Python planner,
+    ``planner.batch_size`` missions in lockstep, stepped on ``threads`` threads (0: all cores)
+    between the planner's calls (what ``simulate(..., planner=obj)`` calls): the engine's columns."""
+    config = scenario.to_engine()
+    adapter = _BatchAdapter(planner, scenario, config, seed)
+    batch = check_batch_size(getattr(planner, "batch_size", BatchPlanner.batch_size))
+    return engine.simulate_batch_py(engine.grouped(config), adapter, seed, first, count, td, batch, threads)
+
+
+# --- planners named in scenarios --------------------------------------------------------------
+
+
+def is_engine_planner(obj: Any) -> bool:
+    """Whether ``obj`` is a planner compiled outside swarmscout, run by its own engine at engine
+    speed: an object with ``simulate_runs(config_json, seed, first_run, runs, threads,
+    target_duration) -> columns`` (what the planner crate template's extension registers)."""
+    return callable(getattr(obj, "simulate_runs", None))
+
+
+def planner_named(name: str) -> Any:
+    """The planner that a scenario's ``planner`` field names outside the engine: an import path
+    ``python:package.module:Name``, or a planner an installed package registers (entry point
+    group ``swarmscout.planners``). A class is instantiated without arguments. Raises
+    :class:`PlannerError` naming the planner when it cannot be loaded."""
+    from importlib import import_module
+
+    from .scenario import PYTHON_PATH_PREFIX, registered_planners
+
+    try:
+        if name.startswith(PYTHON_PATH_PREFIX):
+            module, _, attr = name[len(PYTHON_PATH_PREFIX):].partition(":")
+            obj: Any = import_module(module)
+            for part in attr.split("."):
+                obj = getattr(obj, part)
+        else:
+            entry = registered_planners().get(name)
+            if entry is None:
+                raise LookupError("no installed package registers it (entry point group `swarmscout.planners`)")
+            obj = entry.load()
+        if isinstance(obj, type):
+            obj = obj()
+    except Exception as err:
+        raise PlannerError(
+            f"planner: `{name}` cannot be loaded: {type(err).__name__}: {err}",
+            "install the package that holds it in the Python environment where the runs happen (every worker's)",
+        ) from None
+    if not (is_engine_planner(obj) or is_batch_planner(obj)):
+        obj = as_planner(obj)
+    return obj
+
+
+def run_engine_planner(
+    scenario: Scenario, planner: Any, seed: int, first: int, count: int, td: float | None, threads: int
+) -> dict[str, Any]:
+    """Runs ``first .. first + count - 1`` of ``scenario`` with a planner compiled outside
+    swarmscout (:func:`is_engine_planner`), in parallel on ``threads`` threads by its own
+    engine: the engine's columns."""
+    import json
+
+    config = json.dumps(engine.grouped(scenario.to_engine()))
+    try:
+        return planner.simulate_runs(config, seed, first, count, threads, td)
+    except ValueError as err:
+        raise engine.EngineError(f"the planner `{scenario.planner}` refused the runs: {err}") from None

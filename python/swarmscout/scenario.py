@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import math
 import numbers
+import re
 import tomllib
 from collections.abc import Iterable
 from dataclasses import dataclass
@@ -41,6 +42,31 @@ PLANNERS: tuple[str, ...] = tuple(engine.planners())
 #: The `planner` value of a scenario whose planner is written in Python: such a scenario runs
 #: only as ``simulate(scenario, ..., planner=obj)`` (see :mod:`swarmscout.planners`).
 PYTHON_PLANNER = "python"
+
+#: The prefix of a planner named by its import path, ``python:package.module:Class``: the class
+#: (or function, or object) is imported where the runs happen, instantiated without arguments
+#: when it is a class, and run as ``simulate(..., planner=obj)`` runs it.
+PYTHON_PATH_PREFIX = "python:"
+_PYTHON_PATH = re.compile(r"^python:[A-Za-z_][\w.]*:[A-Za-z_][\w.]*$")
+
+#: The entry point group under which installed packages register planners by name (a planner
+#: crate built outside swarmscout, say: see docs/planners.md).
+PLANNER_ENTRY_POINTS = "swarmscout.planners"
+
+
+@cache
+def registered_planners() -> dict[str, Any]:
+    """The planners installed packages register (entry point group ``swarmscout.planners``):
+    name -> entry point, without the names of built-in planners."""
+    from importlib.metadata import entry_points
+
+    return {ep.name: ep for ep in entry_points(group=PLANNER_ENTRY_POINTS) if ep.name not in (*PLANNERS, PYTHON_PLANNER)}
+
+
+def is_outside_planner(name: str) -> bool:
+    """Whether the ``planner`` field names a planner outside the engine: ``python``, an import
+    path ``python:module:Class`` or a registered planner."""
+    return name == PYTHON_PLANNER or name.startswith(PYTHON_PATH_PREFIX) or name in registered_planners()
 
 #: The fields that are Python's own (not the engine's), with what they allow: the altitude,
 #: which the engine never sees (the ranges it gets are ground footprints).
@@ -134,9 +160,20 @@ class _ScenarioChecks(BaseModel):
         # the engine checks every field and every rule across fields on the ranges as given
         # (before the altitude shortens them), then the altitude rule, which is Python's own
         # (a planner written in Python may react to detection: its own flag is checked by the run)
-        engine.check_config(engine.grouped(self.to_engine(ground=False)), True if self.planner == PYTHON_PLANNER else None)
+        self._check_planner_name()
+        outside = is_outside_planner(self.planner)
+        engine.check_config(engine.grouped(self.to_engine(ground=False)), True if outside else None)
         self._check_altitude()
         return self
+
+    def _check_planner_name(self) -> None:
+        name = self.planner
+        if name.startswith(PYTHON_PATH_PREFIX) and not _PYTHON_PATH.match(name):
+            raise ScenarioError(
+                f"planner: `{name}` is not an import path of the form `python:package.module:Name`",
+                "for example planner = \"python:mypkg.planners:MyPlanner\"",
+                fields=["planner"], value=name, allowed=_allowed("planner"),
+            )
 
     def _check_altitude(self) -> None:
         h = self.altitude
@@ -263,7 +300,8 @@ def field_names() -> list[str]:
 @cache
 def _allowed_by_field() -> dict[str, str]:
     out = {f["name"]: f["allowed"] for f in engine.schema()}
-    out["planner"] = "one of " + ", ".join(f"`{p}`" for p in (*PLANNERS, PYTHON_PLANNER))
+    names = (*PLANNERS, *sorted(registered_planners()), PYTHON_PLANNER)
+    out["planner"] = "one of " + ", ".join(f"`{p}`" for p in names) + ", or `python:package.module:Name`"
     out["bs_range"] = out["bs_range"].replace("a finite number", "a finite number (or unset: comm_range)")
     return out | _OWN_ALLOWED
 
@@ -467,7 +505,11 @@ class RunRequest:
         duration_name: str = "target_durations",
     ) -> RunRequest:
         """Check every argument (types here, the rest by the engine) and return the request.
-        ``run_name`` and ``duration_name`` are the argument names the errors use."""
+        ``run_name`` and ``duration_name`` are the argument names the errors use. A planner
+        named outside the engine and not given (``external`` None) is checked when it runs,
+        with its own abilities; here as one that does not react to detection."""
+        if external is None and is_outside_planner(scenario.planner):
+            external = False
         runs = check_runs(runs)
         seed = check_seed(seed)
         first_run = check_seed(first_run, run_name)

@@ -16,8 +16,16 @@ from . import engine, limits
 from .console import err_console
 from .engine import RECORD_COLUMNS
 from .errors import ScenarioError
-from .planners import planner_reacts_to_detection, run_python_planner
-from .scenario import RunRequest, Scenario, make_scenario
+from .planners import (
+    is_batch_planner,
+    is_engine_planner,
+    planner_named,
+    planner_reacts_to_detection,
+    run_batch_planner,
+    run_engine_planner,
+    run_python_planner,
+)
+from .scenario import PYTHON_PLANNER, RunRequest, Scenario, is_outside_planner, make_scenario
 
 if TYPE_CHECKING:  # pragma: no cover
     import numpy as np
@@ -71,14 +79,16 @@ def simulate(
     column.
 
     ``planner``: a planner written in Python (a ``swarmscout.planners.PythonPlanner``, an
-    object with ``decide(view)``, or a function ``decide(view) -> headings``; see
-    ``docs/planners.md``), run instead of the scenario's ``planner`` field, which should then
-    be ``"python"``. Such runs go one after the other on the calling thread (``threads`` is
-    ignored) and give the same records as a built-in planner would with the same decisions.
+    object with ``decide(view)``, a function ``decide(view) -> headings``, or a batched
+    ``swarmscout.planners.BatchPlanner``; see ``docs/planners.md``), run instead of the
+    scenario's ``planner`` field, which should then be ``"python"``. A per-mission planner's
+    runs go one after the other on the calling thread (``threads`` is ignored); a batched
+    planner's missions are stepped ``batch_size`` at a time in lockstep on ``threads``. Either
+    gives the same records as a built-in planner would with the same decisions.
     """
     parts: list[pd.DataFrame] = []
     for td, raw in _run(scenario, runs, seed, first_run, threads, progress, target_durations, chunk_runs, planner):
-        df = raw if planner is not None else engine.frame(raw)
+        df = engine.frame(raw)
         if td is not None:
             df["t_d"] = td
         parts.append(df)
@@ -99,7 +109,7 @@ def simulate_arrays(
     progress: bool = False,
     target_durations: Sequence[float] | None = None,
 ) -> dict[str, "np.ndarray"]:
-    """The records of :func:`simulate` (built-in planners) as numpy arrays by column, without
+    """The records of :func:`simulate` as numpy arrays by column, without
     pandas: the same values, with -1 where :func:`simulate`'s nullable integers are missing.
     The command line's ``run`` uses it to start quickly."""
     import numpy as np
@@ -127,10 +137,12 @@ def _run(
     planner: Any,
 ) -> Iterator[tuple[float | None, Any]]:
     """Checks the arguments, then yields ``(t_d, part)`` chunk by chunk: the engine's raw
-    columns, or a frame of records with a Python ``planner``."""
+    columns. A ``planner`` field naming a planner outside the engine is loaded here."""
     if not isinstance(scenario, Scenario):
         scenario = make_scenario(dict(scenario))
-    if planner is None and scenario.planner == "python":
+    if planner is None and scenario.planner != PYTHON_PLANNER and is_outside_planner(scenario.planner):
+        planner = planner_named(scenario.planner)  # imported here, on the worker that runs it
+    if planner is None and scenario.planner == PYTHON_PLANNER:
         raise ScenarioError(
             "planner: `python` names a planner written in Python, and none was given",
             "pass it as simulate(scenario, ..., planner=obj) (docs/planners.md)",
@@ -150,7 +162,11 @@ def _run(
     with _progress(progress and len(chunks) * len(durations) > 1, runs * len(durations), scenario) as advance:
         for td in durations:
             for a, count in chunks:
-                if planner is not None:  # a planner written in Python
+                if is_engine_planner(planner):  # compiled outside swarmscout, at engine speed
+                    yield td, run_engine_planner(scenario, planner, seed, a, count, td, threads)
+                elif is_batch_planner(planner):  # batched, missions in lockstep over `threads`
+                    yield td, run_batch_planner(scenario, planner, seed, a, count, td, threads)
+                elif planner is not None:  # a planner written in Python, per mission
                     yield td, run_python_planner(scenario, planner, seed, a, count, td)
                 else:
                     yield td, _call(scenario, seed, a, count, threads, td)

@@ -111,22 +111,45 @@ pub fn run_batch_until(
 ) -> Result<Option<Vec<RunRecord>>, String> {
     check_request(cfg, first_run, runs, target_duration)?;
     let kind = PlannerKind::from_name(&cfg.planner)?;
+    run_batch_with(cfg, || kind.build(), seed, first_run, runs, threads, target_duration, stop)
+}
+
+/// [`run_batch_until`] with any planner that can cross threads, one built by `make` per worker
+/// thread (a planner compiled outside this crate, say, whose name the scenario's `planner`
+/// field holds): the request is checked with what that planner can do. The records are those of
+/// running each mission alone, in run order, for any thread count.
+pub fn run_batch_with<P: Planner + Send, F: Fn() -> P + Sync + Send>(
+    cfg: &Config,
+    make: F,
+    seed: u64,
+    first_run: u64,
+    runs: u64,
+    threads: usize,
+    target_duration: Option<f64>,
+    stop: &AtomicBool,
+) -> Result<Option<Vec<RunRecord>>, String> {
+    let probe = make();
+    check_request_with(
+        cfg,
+        probe.is_static(),
+        probe.reacts_to_detection(),
+        first_run,
+        runs,
+        target_duration,
+    )?;
     let mut out = reserve_records(cfg, runs)?;
     let cfg = Arc::new(cfg.clone());
     let work = |out: &mut Vec<RunRecord>| {
         out.par_extend(
             (first_run..first_run + runs)
                 .into_par_iter()
-                .map_init(
-                    || kind.build(),
-                    |p, run| {
-                        let mut recs = Vec::with_capacity(cfg.target.targets as usize);
-                        if !stop.load(Ordering::Relaxed) {
-                            run_targets(&cfg, p, seed, run, target_duration, &mut recs, stop);
-                        }
-                        recs
-                    },
-                )
+                .map_init(&make, |p, run| {
+                    let mut recs = Vec::with_capacity(cfg.target.targets as usize);
+                    if !stop.load(Ordering::Relaxed) {
+                        run_targets(&cfg, p, seed, run, target_duration, &mut recs, stop);
+                    }
+                    recs
+                })
                 .flatten_iter(),
         )
     };

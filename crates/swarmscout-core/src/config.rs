@@ -157,7 +157,9 @@ const PLANNER_FIELD: FieldSpec = FieldSpec {
           `static` (drones placed uniformly at random, not moving), `hybrid` (a weighted blend of the first two, \
           see hybrid_weight), `detect_then_deliver` (coverage until the drone knows of the target, then toward \
           the BS), `random_direction` (no interaction), `lawnmower` (a boustrophedon sweep of one strip per \
-          drone). See docs/planners.md.",
+          drone). Or a planner outside the engine: `python:package.module:Name` (a Python planner named by its \
+          import path) or a name an installed package registers (entry point group `swarmscout.planners`, a \
+          planner crate built outside swarmscout, say). See docs/planners.md.",
 };
 
 const POSITIVE: Bounds = Bounds::gt(0.0);

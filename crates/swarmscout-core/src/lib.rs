@@ -31,7 +31,7 @@ pub mod swarm;
 pub mod target;
 pub mod vector;
 
-pub use batch::{run_batch, run_batch_until, run_sequential_until, Stopped};
+pub use batch::{run_batch, run_batch_until, run_batch_with, run_sequential_until, Stopped};
 pub use config::Config;
 pub use mission::{check_request, Mission, Options};
 pub use record::{RunRecord, COLUMNS};

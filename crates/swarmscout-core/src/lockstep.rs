@@ -71,6 +71,9 @@ pub struct Lockstep {
 /// values per mission (row-major), as [`Lockstep::fill`] writes them.
 #[derive(Clone, Debug, Default)]
 pub struct Decisions {
+    /// The slot of each mission in the lockstep (`0 .. batch`): a slot holds one mission at a
+    /// time, and the next one when it ends.
+    pub slot: Vec<usize>,
     pub t: Vec<f64>,
     pub run: Vec<u64>,
     pub target: Vec<u32>,
@@ -85,6 +88,7 @@ pub struct Decisions {
 
 impl Decisions {
     fn clear(&mut self) {
+        self.slot.clear();
         self.t.clear();
         self.run.clear();
         self.target.clear();
@@ -180,6 +184,7 @@ impl Lockstep {
             let slot = self.slots[s].as_mut().expect("a pending mission");
             let (run, target) = self.jobs[slot.job];
             let m = &mut slot.m;
+            out.slot.push(s);
             out.t.push(m.time());
             out.run.push(run);
             out.target.push(target);
@@ -204,6 +209,7 @@ impl Lockstep {
             let (run, target) = self.jobs[slot.job];
             let l = &slot.m.planner.launch;
             let n = l.len();
+            out.slot.push(s);
             out.t.push(0.0);
             out.run.push(run);
             out.target.push(target);

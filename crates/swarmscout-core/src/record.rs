@@ -145,6 +145,53 @@ const fn col(name: &'static str, kind: ColumnType, doc: &'static str) -> Column 
     Column { name, kind, doc }
 }
 
+/// The values of one column over many records, in the column's type.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Values {
+    Int(Vec<i64>),
+    Float(Vec<f64>),
+    Bool(Vec<bool>),
+}
+
+/// The records by column, in the order of [`COLUMNS`]: what the bindings (this crate's, and
+/// those of planner crates outside it) hand to Python, one array per column.
+pub fn columns(recs: &[RunRecord]) -> Vec<(&'static Column, Values)> {
+    let rows: Vec<_> = recs.iter().map(RunRecord::values).collect();
+    COLUMNS
+        .iter()
+        .enumerate()
+        .map(|(k, c)| {
+            let values = match c.kind {
+                ColumnType::Int | ColumnType::OptionalInt => Values::Int(rows.iter().map(|r| r[k].as_i64()).collect()),
+                ColumnType::Float => Values::Float(rows.iter().map(|r| r[k].as_f64()).collect()),
+                ColumnType::Bool => Values::Bool(rows.iter().map(|r| r[k].as_bool()).collect()),
+            };
+            (c, values)
+        })
+        .collect()
+}
+
+impl Value {
+    fn as_i64(self) -> i64 {
+        match self {
+            Value::Int(v) => v,
+            other => unreachable!("an integer column holds {other:?}"),
+        }
+    }
+    fn as_f64(self) -> f64 {
+        match self {
+            Value::Float(v) => v,
+            other => unreachable!("a float column holds {other:?}"),
+        }
+    }
+    fn as_bool(self) -> bool {
+        match self {
+            Value::Bool(v) => v,
+            other => unreachable!("a bool column holds {other:?}"),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -13,12 +13,13 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use swarmscout_core::planners::{Planner, PlannerKind};
-use swarmscout_core::record::{ColumnType, Value};
+use swarmscout_core::record::{columns, ColumnType, Values};
 use swarmscout_core::swarm::Swarm;
 use swarmscout_core::{
     record_run_until, run_batch_until, run_sequential_until, Config, Mission, Options, RunRecord, Stopped, COLUMNS,
 };
 
+mod lockstep;
 mod schema;
 mod vector;
 
@@ -128,44 +129,16 @@ fn table<'py, T: numpy::Element + Copy>(py: Python<'py>, v: &[T], width: usize) 
     Ok(PyArray1::from_slice(py, v).reshape([rows, width])?.into_any())
 }
 
-/// Record column `k`'s values as an array of its type.
-fn column<'py>(py: Python<'py>, rows: &[[Value; RunRecord::N]], k: usize) -> Bound<'py, PyAny> {
-    let name = COLUMNS[k].name;
-    match COLUMNS[k].kind {
-        ColumnType::Int | ColumnType::OptionalInt => i64_array(
-            py,
-            rows.iter().map(|r| match r[k] {
-                Value::Int(v) => v,
-                _ => unreachable!("column {name} is an integer"),
-            }),
-        )
-        .into_any(),
-        ColumnType::Float => PyArray1::from_iter(
-            py,
-            rows.iter().map(|r| match r[k] {
-                Value::Float(v) => v,
-                _ => unreachable!("column {name} is a float"),
-            }),
-        )
-        .into_any(),
-        ColumnType::Bool => PyArray1::from_iter(
-            py,
-            rows.iter().map(|r| match r[k] {
-                Value::Bool(v) => v,
-                _ => unreachable!("column {name} is a bool"),
-            }),
-        )
-        .into_any(),
-    }
-}
-
 /// The records as column name -> numpy array (int64, float64 or bool), in the order and with
 /// the types of the core's `COLUMNS`.
 fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py, PyDict>> {
     let d = PyDict::new(py);
-    let rows: Vec<_> = recs.iter().map(RunRecord::values).collect();
-    for (k, col) in COLUMNS.iter().enumerate() {
-        d.set_item(col.name, column(py, &rows, k))?;
+    for (col, values) in columns(recs) {
+        match values {
+            Values::Int(v) => d.set_item(col.name, PyArray1::from_vec(py, v))?,
+            Values::Float(v) => d.set_item(col.name, PyArray1::from_vec(py, v))?,
+            Values::Bool(v) => d.set_item(col.name, PyArray1::from_vec(py, v))?,
+        }
     }
     Ok(d)
 }
@@ -580,6 +553,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(record, m)?)?;
     m.add_function(wrap_pyfunction!(simulate_py, m)?)?;
+    m.add_function(wrap_pyfunction!(lockstep::simulate_batch_py, m)?)?;
     m.add_function(wrap_pyfunction!(record_columns, m)?)?;
     m.add_function(wrap_pyfunction!(default_config, m)?)?;
     m.add_function(wrap_pyfunction!(planner_info, m)?)?;

@@ -13,6 +13,7 @@ from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from .._version import __version__
 from ..errors import EngineError, Interrupted, ResultsError, ScenarioError
+from ..planners import planner_reacts_to_detection
 from ..scenario import RunRequest
 from .backends import Executor, get_executor
 from .progress import SweepProgress
@@ -73,7 +74,8 @@ def plan_tasks(runs: int, task_runs: int, done: list[tuple[int, int]]) -> list[t
 
 
 def _specs(
-    sw: "Sweep", task_runs: int, done: dict[int, list[tuple[int, int, Path]]], out: Path | None, engine: Any
+    sw: "Sweep", task_runs: int, done: dict[int, list[tuple[int, int, Path]]], out: Path | None, engine: Any,
+    planner: Any = None,
 ) -> list[TaskSpec]:
     fp = sw.fingerprint()
     specs = []
@@ -85,7 +87,7 @@ def _specs(
                     point=p.index, first_run=a, end_run=b, seed=sw.seed, scenario=p.scenario,
                     params=p.params, target_durations=sw.target_durations, fingerprint=fp,
                     version=__version__, out_dir=str(out / "tasks") if out else None,
-                    engine=engine,
+                    engine=engine, planner=planner,
                 )
             )
     return specs
@@ -162,9 +164,10 @@ def run_sweep(
     progress: bool = True,
     engine: Callable[..., Any] | str | None = None,
     backend_options: Mapping[str, Any] | None = None,
+    planner: Any = None,
 ) -> "SweepResult":
     """Run (or resume) ``sw``; see :func:`sweep`."""
-    check_sweep_request(sw, task_runs, backend, out)
+    check_sweep_request(sw, task_runs, backend, out, planner)
     folder = ResultsFolder(out, sw).open(task_runs) if out is not None else None
     finished = 0
     try:
@@ -173,7 +176,7 @@ def run_sweep(
             p: [(a, b, path) for a, b, path in items] for p, items in done.items()
         }
         skipped = sum(len(v) for v in done.values())
-        specs = _specs(sw, task_runs, done, out, engine)
+        specs = _specs(sw, task_runs, done, out, engine, planner)
         if specs:
             own = not isinstance(backend, Executor)
             executor = get_executor(backend, workers=workers, scheduler=scheduler, address=address,
@@ -215,17 +218,18 @@ def run_sweep(
             folder.close()
 
 
-def check_sweep_request(sw: "Sweep", task_runs: int, backend: Any, out: Path | None) -> None:
+def check_sweep_request(sw: "Sweep", task_runs: int, backend: Any, out: Path | None, planner: Any = None) -> None:
     """The sweep's size against the machine (:mod:`swarmscout.limits`): one task's runs, the
     tables assembled at the end, and (run here, on the local backend) the whole work."""
     from .. import limits
 
     n = len(sw.points)
     passes = len(sw.target_durations)
+    external = None if planner is None else planner_reacts_to_detection(planner)
     for p in sw.points:
         try:
             req = RunRequest.check(p.scenario, sw.runs, sw.seed, target_durations=sw.target_durations,
-                                   duration_name="sweep.target_durations")
+                                   duration_name="sweep.target_durations", external=external)
         except ScenarioError as err:
             raise ScenarioError(f"point {p.index} ({p.params}): {err.message}", err.hint, fields=err.fields,
                                 value=err.value, allowed=err.allowed) from None
@@ -260,6 +264,7 @@ def sweep(
     progress: bool = True,
     engine: Callable[..., Any] | str | None = None,
     backend_options: Mapping[str, Any] | None = None,
+    planner: Any = None,
 ) -> SweepResult:
     """Run every point of a sweep and return the per-run and aggregate tables.
 
@@ -282,6 +287,11 @@ def sweep(
             ``{"jobs": 4, "cores": 8, "memory": "16GB", "walltime": "02:00:00", "partition":
             "compute", "account": "myproject", "setup": ["source ~/venv/bin/activate"]}``
             (see :class:`~swarmscout.sweeps.backends.slurm.SlurmExecutor`).
+        planner: a planner written in Python, run at every point instead of its ``planner``
+            field (which should then be ``"python"``), as ``simulate(..., planner=obj)`` runs
+            it; it is pickled to the workers, so its class must be importable there. A planner
+            named in the sweep file (``planner = "python:package.module:Name"``, or a registered
+            one) needs no argument.
     """
     sw = as_sweep(sweep_or_path, runs=runs, seed=seed)
     size = task_runs if task_runs is not None else (sw.task_runs or DEFAULT_TASK_RUNS)
@@ -298,4 +308,5 @@ def sweep(
         progress=progress,
         engine=engine,
         backend_options=backend_options,
+        planner=planner,
     )

@@ -69,6 +69,8 @@ class TaskSpec:
     out_dir: str | None = None
     engine: Callable[..., Any] | str | None = None
     threads: int | None = None
+    #: A planner object (``simulate(..., planner=obj)``), pickled to the workers with the task.
+    planner: Any = None
 
     @property
     def runs(self) -> int:
@@ -139,6 +141,8 @@ def run_task(spec: TaskSpec) -> TaskOutput:
     simulate = resolve_engine(spec.engine)
     start = time.perf_counter()
     kwargs: dict[str, Any] = {"first_run": spec.first_run, "threads": spec.threads, "progress": False}
+    if spec.planner is not None:
+        kwargs["planner"] = spec.planner
     uniform = spec.scenario.target_start == "uniform"
     if uniform:
         kwargs["target_durations"] = list(spec.target_durations)

@@ -2,7 +2,11 @@
 
 The tests run each twin through ``simulate(..., planner=...)`` and compare its records with the
 built-in planner's: :class:`Lawnmower` bit for bit, :class:`RandomDirection` bit for bit at
-``p = 0`` and in distribution otherwise.
+``p = 0`` and in distribution otherwise. :class:`NumpyCoverage` (per mission) and
+:class:`BatchCoverage` (batched) are the paper's coverage planner in numpy, the same arithmetic
+in both forms (so their records are equal bit for bit), and equal to the built-in ``coverage``
+up to rounding; :class:`BatchRandomDirection` is :class:`RandomDirection` batched, drawing from
+each mission's own Generator as the per-mission form does.
 """
 
 from __future__ import annotations
@@ -11,9 +15,50 @@ import math
 
 import numpy as np
 
-from ..planners import PerDronePlanner, PlannerError, PlannerView, PythonPlanner
+from ..planners import BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError, PlannerView, PythonPlanner
 
-__all__ = ["Lawnmower", "RandomDirection"]
+__all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage", "RandomDirection"]
+
+
+class NumpyCoverage(PythonPlanner):
+    """The paper's coverage-based planner (Fig. 1), vectorised over the drones with numpy, one
+    mission per call (the per-mission form of :class:`BatchCoverage`)."""
+
+    def decide(self, view: PlannerView) -> np.ndarray:
+        dx = view.x[:, None] - view.x[None, :]  # dx[i, j] = x_i - x_j
+        dy = view.y[:, None] - view.y[None, :]
+        d2 = dx * dx + dy * dy
+        near = view.neighbours()  # within comm_range, no self-pairs
+        push = near & (d2 > 0)  # pairs at distance 0 have no direction
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fx = np.where(push, dx / d2, 0.0).sum(axis=1)  # sum of (1/d) unit(P_i - P_j)
+            fy = np.where(push, dy / d2, 0.0).sum(axis=1)
+        g = view.scenario.repulsion_gain
+        rx = np.cos(view.heading) / view.sensing_range + g * fx  # + pull 1/r along the heading
+        ry = np.sin(view.heading) / view.sensing_range + g * fy
+        turn = near.any(axis=1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+        return np.where(turn, np.arctan2(ry, rx), view.heading)
+
+
+class BatchCoverage(BatchPlanner):
+    """The paper's coverage-based planner (Fig. 1) over a batch of missions: the arithmetic of
+    :class:`NumpyCoverage` with the missions as a leading axis (the worked example of
+    docs/planners.md)."""
+
+    def decide(self, batch: PlannerBatch) -> np.ndarray:
+        dx = batch.x[:, :, None] - batch.x[:, None, :]  # dx[k, i, j] = x_i - x_j in mission k
+        dy = batch.y[:, :, None] - batch.y[:, None, :]
+        d2 = dx * dx + dy * dy
+        near = batch.neighbours()  # (K, N, N): within comm_range, no self-pairs
+        push = near & (d2 > 0)  # pairs at distance 0 have no direction
+        with np.errstate(divide="ignore", invalid="ignore"):
+            fx = np.where(push, dx / d2, 0.0).sum(axis=2)  # sum of (1/d) unit(P_i - P_j)
+            fy = np.where(push, dy / d2, 0.0).sum(axis=2)
+        g = batch.scenario.repulsion_gain
+        rx = np.cos(batch.heading) / batch.sensing_range + g * fx  # + pull 1/r along the heading
+        ry = np.sin(batch.heading) / batch.sensing_range + g * fy
+        turn = near.any(axis=2) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+        return np.where(turn, np.arctan2(ry, rx), batch.heading)
 
 
 class RandomDirection(PythonPlanner):
@@ -32,6 +77,23 @@ class RandomDirection(PythonPlanner):
             return view.heading
         turn = view.due & (view.rng.random(view.n) < self.p)
         return np.where(turn, view.rng.uniform(0.0, 2.0 * np.pi, view.n), view.heading)
+
+
+class BatchRandomDirection(BatchPlanner):
+    """:class:`RandomDirection` batched: each mission draws from its own Generator
+    (``batch.rng[k]``) exactly what the per-mission form draws, so the records are equal."""
+
+    def __init__(self, p: float = 0.0) -> None:
+        self.p = RandomDirection(p).p
+
+    def decide(self, batch: PlannerBatch) -> np.ndarray:
+        out = np.array(batch.heading)
+        if self.p <= 0.0:
+            return out
+        for k, rng in enumerate(batch.rng):
+            turn = batch.due[k] & (rng.random(batch.n) < self.p)
+            out[k] = np.where(turn, rng.uniform(0.0, 2.0 * np.pi, batch.n), batch.heading[k])
+        return out
 
 
 class Lawnmower(PerDronePlanner):

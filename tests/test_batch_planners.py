@@ -1,0 +1,148 @@
+"""Batched Python planners (docs/planners.md): K missions stepped in lockstep in the engine,
+Python called once per decision instant for all of them, records equal to the per-mission
+API's bit for bit."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarmscout import Scenario, simulate
+from swarmscout.planners import BatchPlanner, PlannerError, rng_for_run
+from swarmscout.testing import BatchCoverage, BatchRandomDirection, NumpyCoverage, RandomDirection
+
+SCENARIOS = {
+    "paper-8": Scenario(planner="python", drones=8, mission_time=1200.0),
+    "uniform-speed-500": Scenario(planner="python", drones=6, mission_time=900.0, comm_range=500.0,
+                                  speed_model="uniform_per_decision"),
+    "joins-leaves-2-targets": Scenario(planner="python", drones=7, mission_time=900.0, targets=2,
+                                       drone_join_times=[0.0, 0.0, 0.0, 60.0, 60.0, 120.0, 120.0],
+                                       battery_time=600.0),
+}
+
+
+def batched(planner: BatchPlanner, size: int) -> BatchPlanner:
+    planner.batch_size = size
+    return planner
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+@pytest.mark.parametrize("size", [1, 7, 64])
+@pytest.mark.parametrize("threads", [1, 2])
+def test_batched_coverage_equals_the_per_mission_api_bit_for_bit(name, size, threads):
+    sc = SCENARIOS[name]
+    alone = simulate(sc, runs=30, seed=4, first_run=5, planner=NumpyCoverage())
+    got = simulate(sc, runs=30, seed=4, first_run=5, threads=threads, planner=batched(BatchCoverage(), size))
+    pd.testing.assert_frame_equal(got, alone, check_exact=True)
+
+
+@pytest.mark.parametrize("size", [1, 7, 64])
+def test_batched_random_turns_draw_each_missions_own_stream(size):
+    sc = SCENARIOS["paper-8"]
+    alone = simulate(sc, runs=20, seed=3, planner=RandomDirection(0.3))
+    got = simulate(sc, runs=20, seed=3, threads=2, planner=batched(BatchRandomDirection(0.3), size))
+    pd.testing.assert_frame_equal(got, alone, check_exact=True)
+    # and the turns do something: the records differ from flying straight
+    straight = simulate(sc.model_copy(update={"planner": "random_direction"}), runs=20, seed=3)
+    assert not got.equals(straight)
+
+
+def test_target_durations_and_chunks_give_the_same_records():
+    sc = Scenario(planner="python", drones=6, mission_time=900.0, target_start="uniform")
+    kw = {"runs": 12, "seed": 2, "target_durations": [300.0, 600.0]}
+    alone = simulate(sc, planner=NumpyCoverage(), **kw)
+    got = simulate(sc, planner=batched(BatchCoverage(), 5), chunk_runs=7, **kw)
+    pd.testing.assert_frame_equal(got, alone, check_exact=True)
+
+
+class _Probe(BatchPlanner):
+    """Checks the batch it gets and keeps what it saw."""
+
+    def __init__(self) -> None:
+        self.calls: list[tuple[int, ...]] = []
+        self.started: list[tuple[int, int]] = []
+        self.draws: dict[int, float] = {}
+
+    def init(self, batch):
+        assert (batch.t == 0).all() and not batch.due.any() and not batch.knows.any()
+        assert np.allclose(batch.x, batch.bs[0]) and np.allclose(batch.y, batch.bs[1])
+        for k in range(batch.k):
+            self.started.append((int(batch.slot[k]), int(batch.run[k])))
+            self.draws[int(batch.run[k])] = float(batch.rng[k].random())
+
+    def decide(self, batch):
+        k, n = batch.k, batch.n
+        for name in ("x", "y", "heading", "speed", "due", "knows", "active"):
+            a = getattr(batch, name)
+            assert a.shape == (k, n) and not a.flags.writeable, name
+        assert batch.t.shape == batch.run.shape == batch.slot.shape == (k,)
+        assert batch.due.any(axis=1).all()  # only missions with a drone due are in a batch
+        d, adj = batch.distances(), batch.neighbours()
+        assert d.shape == adj.shape == (k, n, n) and not adj[:, range(n), range(n)].any()
+        hops, nh = batch.hops_to_bs(), batch.next_hops()
+        assert hops.shape == nh.shape == (k, n)
+        assert np.all((nh == -2) == (hops < 0)) and np.all((nh == -1) == (hops == 1))
+        for m, i in np.argwhere(hops > 1):
+            assert hops[m, nh[m, i]] == hops[m, i] - 1
+        self.calls.append((k, *batch.run.tolist()))
+        return batch.heading
+
+
+def test_the_batch_holds_k_missions_with_the_per_mission_views_fields():
+    p = batched(_Probe(), 4)
+    sc = Scenario(planner="python", drones=10, mission_time=300.0, comm_range=600.0)
+    df = simulate(sc, runs=9, seed=6, first_run=2, planner=p)
+    assert list(df["run"]) == list(range(2, 11))
+    assert max(c[0] for c in p.calls) == 4  # at most batch_size missions per call
+    assert [r for _, r in p.started] == list(range(2, 11)) and {s for s, _ in p.started} == {0, 1, 2, 3}
+    assert p.draws[5] == float(rng_for_run(6, 5).random())  # the per-mission API's Generator
+    # one call per decision instant for the whole batch: far fewer calls than mission-decisions
+    decisions = sum(c[0] for c in p.calls)
+    assert len(p.calls) * 3 < decisions
+    # keeping every heading is random_direction without turns, bit for bit
+    rust = simulate(sc.model_copy(update={"planner": "random_direction"}), runs=9, seed=6, first_run=2)
+    assert df.equals(rust)
+
+
+class _Bad(BatchPlanner):
+    batch_size = 5
+
+    def __init__(self, how: str) -> None:
+        self.how = how
+
+    def decide(self, batch):
+        out = np.array(batch.heading)
+        if self.how == "shape":
+            return out[:, :-1]
+        if self.how == "raises":
+            raise ZeroDivisionError("boom")
+        # NaN for the due drones of run 3 once it reaches t = 100 s, and for drone 0 of every
+        # mission, which is used only when drone 0 is due
+        out[:, 0] = np.where(batch.due[:, 0], out[:, 0], np.nan)
+        hit = (batch.run == 3) & (batch.t >= 100.0)
+        out[hit] = np.where(batch.due[hit], np.nan, out[hit])
+        return out
+
+
+@pytest.mark.parametrize(
+    "how, match",
+    [
+        ("shape", r"shape \(5, 3\).*seed 9, runs 0, 1, 2, 3, 4"),
+        ("raises", r"ZeroDivisionError: boom.*|seed 9, runs 0, 1, 2, 3, 4"),
+        ("nan", r"heading `nan` for drone \d of the mission \(seed 9, run 3\) at t = 1\d\d s"),
+    ],
+)
+def test_a_bad_batch_stops_the_call_at_once_naming_the_mission_and_drone(how, match):
+    sc = Scenario(planner="python", drones=4, mission_time=400.0)
+    p = _Bad(how)
+    with pytest.raises(PlannerError, match=match) as err:
+        simulate(sc, runs=8, seed=9, planner=p)
+    if how == "raises":
+        assert "seed 9, runs 0, 1, 2, 3, 4" in str(err.value) and "ZeroDivisionError: boom" in str(err.value)
+
+
+def test_a_bad_batch_size_is_refused():
+    sc = Scenario(planner="python", drones=4, mission_time=100.0)
+    with pytest.raises(PlannerError, match="batch_size: `0`"):
+        simulate(sc, runs=2, planner=batched(BatchCoverage(), 0))
