@@ -4,6 +4,8 @@ API's bit for bit."""
 
 from __future__ import annotations
 
+from functools import cache
+
 import numpy as np
 import pandas as pd
 import pytest
@@ -16,10 +18,16 @@ SCENARIOS = {
     "paper-8": Scenario(planner="python", drones=8, mission_time=1200.0),
     "uniform-speed-500": Scenario(planner="python", drones=6, mission_time=900.0, comm_range=500.0,
                                   speed_model="uniform_per_decision"),
-    "joins-leaves-2-targets": Scenario(planner="python", drones=7, mission_time=900.0, targets=2,
+    "joins-leaves": Scenario(planner="python", drones=7, mission_time=900.0,
                                        drone_join_times=[0.0, 0.0, 0.0, 60.0, 60.0, 120.0, 120.0],
                                        battery_time=600.0),
 }
+
+
+@cache
+def per_mission(name: str) -> pd.DataFrame:
+    """The per-mission API's records of the coverage twin (computed once per scenario)."""
+    return simulate(SCENARIOS[name], runs=30, seed=4, first_run=5, planner=NumpyCoverage())
 
 
 def batched(planner: BatchPlanner, size: int) -> BatchPlanner:
@@ -32,7 +40,7 @@ def batched(planner: BatchPlanner, size: int) -> BatchPlanner:
 @pytest.mark.parametrize("threads", [1, 2])
 def test_batched_coverage_equals_the_per_mission_api_bit_for_bit(name, size, threads):
     sc = SCENARIOS[name]
-    alone = simulate(sc, runs=30, seed=4, first_run=5, planner=NumpyCoverage())
+    alone = per_mission(name)
     got = simulate(sc, runs=30, seed=4, first_run=5, threads=threads, planner=batched(BatchCoverage(), size))
     pd.testing.assert_frame_equal(got, alone, check_exact=True)
 

@@ -17,8 +17,10 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Sequence
 
+from .planners import BatchPlanner, PythonPlanner
 from .scenario import Scenario
 from .simulation import simulate
+from .testing.planners import BatchCoverage, NumpyCoverage
 from .testing.reference import reference_simulate
 
 
@@ -62,6 +64,84 @@ def engine_rate(scenario: Scenario, runs: int, repeats: int = 3, threads: int | 
         simulate(scenario, runs=runs, seed=seed + k, threads=threads)
         out.rates.append(runs / (time.perf_counter() - t0))
     return out
+
+
+def planner_rate(scenario: Scenario, planner: Any, runs: int, repeats: int, threads: int, seed: int = 1) -> Rate:
+    """Runs per second of ``scenario`` run with ``planner`` (a Python planner object, or None for
+    the scenario's built-in one) on ``threads`` threads."""
+    simulate(scenario, runs=min(runs, 20), seed=seed + 999, threads=threads, planner=planner)  # warm up
+    out = Rate(scenario.planner, scenario.drones, runs)
+    for k in range(repeats):
+        t0 = time.perf_counter()
+        simulate(scenario, runs=runs, seed=seed + k, threads=threads, planner=planner)
+        out.rates.append(runs / (time.perf_counter() - t0))
+    return out
+
+
+class _KeepPerMission(PythonPlanner):
+    """Keeps every heading (the built-in ``random_direction`` without turns, bit for bit) and
+    counts its calls: what is left of a call is the plumbing."""
+
+    calls = 0
+
+    def decide(self, view):  # noqa: ANN001, ANN201
+        self.calls += 1
+        return view.heading
+
+
+class _KeepBatched(BatchPlanner):
+    """:class:`_KeepPerMission` batched."""
+
+    calls = 0
+
+    def decide(self, batch):  # noqa: ANN001, ANN201
+        self.calls += 1
+        return batch.heading
+
+
+def plumbing_overhead(scenario: Scenario, planner: Any, runs: int, threads: int, seed: int = 5) -> dict[str, float]:
+    """Per-call cost of the plumbing between the engine and a Python planner: ``planner`` keeps
+    every heading, so its missions are those of the built-in ``random_direction`` without turns
+    (the same records); the extra wall time over that planner, per call of ``decide``."""
+    builtin = scenario.model_copy(update={"planner": "random_direction"})
+    simulate(builtin, runs=min(runs, 20), seed=seed, threads=threads)
+    t0 = time.perf_counter()
+    simulate(builtin, runs=runs, seed=seed, threads=threads)
+    base = time.perf_counter() - t0
+    planner.calls = 0
+    t0 = time.perf_counter()
+    simulate(scenario, runs=runs, seed=seed, threads=threads, planner=planner)
+    wall = time.perf_counter() - t0
+    calls = max(1, planner.calls)
+    return {"calls": calls, "us_per_call": (wall - base) / calls * 1e6, "us_per_run": (wall - base) / runs * 1e6}
+
+
+def python_planner_rates(drones: int = 26, runs: int = 400, repeats: int = 3, threads: Sequence[int] = (1, 2),
+                         batch_size: int = BatchPlanner.batch_size, progress: Any = None) -> list[dict[str, Any]]:
+    """Side by side on the paper's point with ``drones`` drones: the built-in coverage planner,
+    its numpy twin per mission (one call per mission and decision) and batched (one call per
+    decision instant for ``batch_size`` missions), on each thread count; with the per-call
+    plumbing overhead of each Python form. The per-mission form runs a tenth of ``runs``."""
+    say = progress or (lambda msg: None)
+    sc = paper_point("python", drones)
+    rows: list[dict[str, Any]] = []
+    batched = BatchCoverage()
+    batched.batch_size = batch_size
+    keep = _KeepBatched()
+    keep.batch_size = batch_size
+    for t in threads:
+        say(f"python planners, {drones} drones, {t} thread(s)")
+        built = planner_rate(sc.model_copy(update={"planner": "coverage"}), None, runs, repeats, t)
+        forms = [("coverage", "built in", built, None)]
+        per = planner_rate(sc, NumpyCoverage(), max(1, runs // 10), repeats, t)
+        forms.append(("NumpyCoverage", "per mission", per, plumbing_overhead(sc, _KeepPerMission(), max(1, runs // 10), t)))
+        bat = planner_rate(sc, batched, runs, repeats, t)
+        forms.append(("BatchCoverage", f"batched ({batch_size})", bat, plumbing_overhead(sc, keep, runs, t)))
+        for name, form, rate, over in forms:
+            rows.append({"planner": name, "form": form, "threads": t, "drones": drones, "runs": rate.runs,
+                         "median": rate.median, "min": rate.low, "max": rate.high,
+                         "slowdown": built.median / rate.median, "overhead": over})
+    return rows
 
 
 def reference_rate(scenario: Scenario, budget_s: float = 20.0, max_runs: int = 40, seed: int = 1) -> Rate:
@@ -205,8 +285,10 @@ def run_bench(
     reproduce: bool = True,
     progress: Any = None,
     with_growth: bool = False,
+    python_drones: int = 26,
+    python_runs: int = 400,
 ) -> dict[str, Any]:
-    """Everything `swarmscout bench` prints, as a dict."""
+    """Everything `swarmscout bench` prints, as a dict (``python_drones = 0``: no Python planners)."""
     say = progress or (lambda msg: None)
     rows = []
     for planner in planners:
@@ -225,9 +307,12 @@ def run_bench(
         for n in scaling:
             say(f"scaling {planner} {n} drones")
             scale.append({"planner": planner, **asdict(scaling_point(planner, n))})
+    python = (python_planner_rates(python_drones, python_runs, repeats, progress=progress)
+              if python_drones > 0 else [])
     grow = growth() if with_growth else None
     quick = None
     if reproduce:
         say("reproduce --quick")
         quick = quick_reproduce_seconds()
-    return {"machine": machine(), "rates": rows, "scaling": scale, "growth": grow, "reproduce_quick_s": quick}
+    return {"machine": machine(), "rates": rows, "python_planners": python, "scaling": scale, "growth": grow,
+            "reproduce_quick_s": quick}

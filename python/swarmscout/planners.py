@@ -51,16 +51,13 @@ fields apply as for any planner. A scenario with ``planner = "python"`` runs onl
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 
 from . import engine
 from .errors import SwarmscoutError
 from .scenario import Scenario
-
-if TYPE_CHECKING:  # pragma: no cover
-    import pandas as pd
 
 __all__ = [
     "BatchPlanner",

@@ -111,7 +111,16 @@ pub fn run_batch_until(
 ) -> Result<Option<Vec<RunRecord>>, String> {
     check_request(cfg, first_run, runs, target_duration)?;
     let kind = PlannerKind::from_name(&cfg.planner)?;
-    run_batch_with(cfg, || kind.build(), seed, first_run, runs, threads, target_duration, stop)
+    run_batch_with(
+        cfg,
+        || kind.build(),
+        seed,
+        first_run,
+        runs,
+        threads,
+        target_duration,
+        stop,
+    )
 }
 
 /// [`run_batch_until`] with any planner that can cross threads, one built by `make` per worker

@@ -296,7 +296,15 @@ impl Lockstep {
                 launch: Swarm::default(),
             };
             let opts = Options::default();
-            let m = Mission::start(self.cfg.clone(), planner, self.seed, run, target, self.target_duration, opts);
+            let m = Mission::start(
+                self.cfg.clone(),
+                planner,
+                self.seed,
+                run,
+                target,
+                self.target_duration,
+                opts,
+            );
             *s = Some(Slot { job, m, due: false });
             self.started.push(i);
         }

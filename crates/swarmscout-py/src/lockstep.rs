@@ -39,7 +39,13 @@ fn batch_args<'py>(py: Python<'py>, d: &Decisions, n: usize) -> PyResult<Bound<'
 
 /// One round: the adapter's `begin` for the missions just started (when it has one), then its
 /// `decide` for the pending missions, whose headings are set.
-fn round(py: Python<'_>, ls: &mut Lockstep, adapter: &Bound<'_, PyAny>, begin: bool, d: &mut Decisions) -> PyResult<()> {
+fn round(
+    py: Python<'_>,
+    ls: &mut Lockstep,
+    adapter: &Bound<'_, PyAny>,
+    begin: bool,
+    d: &mut Decisions,
+) -> PyResult<()> {
     let n = ls.drones();
     if begin && ls.started() > 0 {
         ls.fill_started(d);

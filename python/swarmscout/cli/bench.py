@@ -34,6 +34,29 @@ def _check_planners(text: Optional[str], plist: tuple[str, ...], reference_budge
         raise SwarmscoutError(f"--reference-budget: `{reference_budget}` is not allowed", "a finite number of seconds >= 0")
 
 
+def _check_counts(runs: int, repeats: int, python_drones: int, python_runs: int) -> None:
+    if runs < 1 or repeats < 1:
+        raise SwarmscoutError(f"runs `{runs}` and repeats `{repeats}` must be >= 1")
+    if python_drones < 0 or python_runs < 1:
+        raise SwarmscoutError(f"--python-drones `{python_drones}` must be >= 0 and --python-runs `{python_runs}` >= 1")
+
+
+def _python_table(rows: list[dict]) -> "object":
+    from rich.table import Table
+
+    n = rows[0]["drones"]
+    t = Table(title=f"planners written in Python, side by side ({n} drones, paper point): median (min to max)",
+              title_justify="left")
+    for col in ("planner", "form", "threads", "runs", "runs/s", "x slower than built in", "plumbing per call"):
+        t.add_column(col, justify="right")
+    for r in rows:
+        over = r["overhead"]
+        t.add_row(r["planner"], r["form"], str(r["threads"]), str(r["runs"]),
+                  f"{r['median']:.0f} ({r['min']:.0f} to {r['max']:.0f})", f"{r['slowdown']:.2f}",
+                  f"{over['us_per_call']:.0f} us ({over['us_per_run']:.0f} us/run)" if over else "-")
+    return t
+
+
 def bench(
     drones: str = typer.Option("6,26,100,1000", help="Team sizes for runs per second (paper's area, r_c = 1000 m)."),
     runs: int = typer.Option(2000, help="Runs per measurement (a tenth above 100 drones)."),
@@ -44,14 +67,15 @@ def bench(
     as_json: bool = typer.Option(False, "--json", help="Print one JSON object."),
     planners: Optional[str] = typer.Option("coverage,connectivity", help="Planners to measure."),
     plot: Optional[str] = typer.Option(None, help="Also measure growth with runs and mission time, and plot to this PNG."),
+    python_drones: int = typer.Option(26, help="Team size of the Python planners' side-by-side table (0: skip it)."),
+    python_runs: int = typer.Option(400, help="Runs per measurement of the Python planners (a tenth per mission)."),
 ) -> None:
     """Measure the engine: runs/s per planner and team size, against the numpy reference."""
     from rich.table import Table
 
     from ..bench import run_bench
 
-    if runs < 1 or repeats < 1:
-        raise SwarmscoutError(f"runs `{runs}` and repeats `{repeats}` must be >= 1")
+    _check_counts(runs, repeats, python_drones, python_runs)
     plist = tuple(p.strip() for p in (planners or "").split(",") if p.strip())
     _check_planners(planners, plist, reference_budget)
     err = err_console()
@@ -59,6 +83,7 @@ def bench(
         drones=_ints(drones, "--drones"), planners=plist, runs=runs, repeats=repeats,
         reference_budget=reference_budget, scaling=_ints(scaling, "--scaling") if scaling else (),
         reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"), with_growth=plot is not None,
+        python_drones=python_drones, python_runs=python_runs,
     )
     if plot:
         from ..bench import plot as draw
@@ -80,6 +105,8 @@ def bench(
                   f"{r['reference']:.2f} ({r['reference_runs']} runs)" if r["reference_runs"] else "-",
                   f"{r['speedup']:.0f}x" if r["reference_runs"] else "-")
     out.print(t)
+    if res["python_planners"]:
+        out.print(_python_table(res["python_planners"]))
     if res["scaling"]:
         s = Table(title="cost per drone per increment, constant density, 1 thread", title_justify="left")
         for col in ("planner", "drones", "area side (m)", "ns / drone / increment"):
