@@ -35,6 +35,7 @@ test-python: $(STAMP)  ## import contracts, ruff, pytest (unit, property, statis
 	$(VENV)/bin/ruff check python tests scripts
 	bash scripts/ensure-chromium
 	bash scripts/ensure-ns3 $(PY)
+	bash scripts/ensure-planner-template $(PY)
 	$(PY) -m pytest tests python/swarmscout -q
 
 wheel: $(STAMP)  ## the abi3 wheel and the sdist into target/dist/ (reuses the release build in target/)

@@ -100,14 +100,16 @@ class _Probe(BatchPlanner):
 def test_the_batch_holds_k_missions_with_the_per_mission_views_fields():
     p = batched(_Probe(), 4)
     sc = Scenario(planner="python", drones=10, mission_time=300.0, comm_range=600.0)
-    df = simulate(sc, runs=9, seed=6, first_run=2, planner=p)
+    df = simulate(sc, runs=9, seed=6, first_run=2, threads=2, planner=p)
     assert list(df["run"]) == list(range(2, 11))
     assert max(c[0] for c in p.calls) == 4  # at most batch_size missions per call
-    assert [r for _, r in p.started] == list(range(2, 11)) and {s for s, _ in p.started} == {0, 1, 2, 3}
+    # two groups of 4 slots (one is stepped while the planner decides for the other)
+    assert sorted(r for _, r in p.started) == list(range(2, 11))
+    assert {s for s, _ in p.started} == set(range(8))
     assert p.draws[5] == float(rng_for_run(6, 5).random())  # the per-mission API's Generator
     # one call per decision instant for the whole batch: far fewer calls than mission-decisions
     decisions = sum(c[0] for c in p.calls)
-    assert len(p.calls) * 3 < decisions
+    assert decisions > 2 * len(p.calls)
     # keeping every heading is random_direction without turns, bit for bit
     rust = simulate(sc.model_copy(update={"planner": "random_direction"}), runs=9, seed=6, first_run=2)
     assert df.equals(rust)

@@ -183,3 +183,61 @@ def test_ray_missing_is_explained(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setitem(sys.modules, "ray", None)
     with pytest.raises(SwarmscoutError, match="pip install"):
         get_executor("ray")
+
+
+# --- planners written in Python, in sweeps --------------------------------------------------
+
+#: A batched Python planner named by its import path in the sweep file: each worker imports it.
+NAMED = "python:swarmscout.testing.planners:BatchCoverage"
+
+
+def python_sweep(planner: str = NAMED) -> dict[str, Any]:
+    return {"sweep": {"name": "python-planner", "runs": 12, "seed": 3, "target_durations": [300.0, 900.0]},
+            "scenario": {"planner": planner, "drones": 6, "mission_time": 900.0, "comm_range": [500.0, 1000.0]}}
+
+
+@pytest.fixture(scope="module")
+def python_reference() -> dict[str, pd.DataFrame]:
+    """The records in one process, the planner given as an object."""
+    from swarmscout.testing import BatchCoverage
+
+    res = sweep(python_sweep("python"), planner=BatchCoverage(), progress=False, task_runs=12)
+    return {"records": res.records.drop(columns="planner"), "aggregate": res.aggregate.drop(columns="planner")}
+
+
+def _same_as_one_process(res: Any, ref: dict[str, pd.DataFrame]) -> None:
+    pd.testing.assert_frame_equal(res.records.drop(columns="planner"), ref["records"], check_exact=True)
+    pd.testing.assert_frame_equal(res.aggregate.drop(columns="planner"), ref["aggregate"], check_exact=True)
+
+
+def test_local_threads_run_a_python_planner_named_in_the_sweep(python_reference: dict[str, pd.DataFrame]) -> None:
+    res = sweep(python_sweep(), workers=2, task_runs=5, progress=False)
+    _same_as_one_process(res, python_reference)
+    assert set(res.records["planner"]) == {NAMED}
+
+
+def test_local_processes_run_a_python_planner_object(python_reference: dict[str, pd.DataFrame]) -> None:
+    from swarmscout.testing import NumpyCoverage
+
+    # the per-mission twin gives the batched one's records, in worker processes
+    res = sweep(python_sweep("python"), planner=NumpyCoverage(), workers=2, task_runs=5, progress=False,
+                backend_options={"processes": True})
+    _same_as_one_process(res, python_reference)
+
+
+@pytest.mark.dask
+def test_dask_runs_a_python_planner_named_in_the_sweep(dask_client: Any,
+                                                      python_reference: dict[str, pd.DataFrame]) -> None:
+    from swarmscout.sweeps.backends.dask import DaskExecutor
+
+    res = sweep(python_sweep(), backend=DaskExecutor(client=dask_client), task_runs=5, progress=False)
+    _same_as_one_process(res, python_reference)
+
+
+@pytest.mark.ray
+def test_ray_runs_a_python_planner_object(python_reference: dict[str, pd.DataFrame]) -> None:
+    from swarmscout.testing import BatchCoverage
+
+    res = sweep(python_sweep("python"), planner=BatchCoverage(), backend="ray", workers=2, task_runs=5,
+                progress=False)
+    _same_as_one_process(res, python_reference)

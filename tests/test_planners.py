@@ -13,7 +13,7 @@ import pytest
 from swarmscout import Scenario, ScenarioError, engine, make_scenario, simulate
 from swarmscout.metrics import mean_interval, summarize, wilson_interval
 from swarmscout.planners import PlannerError, PythonPlanner, rng_for_run
-from swarmscout.testing import Lawnmower, RandomDirection
+from swarmscout.testing import Lawnmower, NumpyCoverage, RandomDirection
 
 NEW = ["hybrid", "detect_then_deliver", "random_direction", "lawnmower"]
 DOCS = Path(__file__).parent.parent / "docs" / "planners.md"
@@ -198,6 +198,8 @@ def test_the_worked_example_of_the_docs_runs_and_matches_coverage():
     # the arithmetic differs only by rounding: most runs agree to 1e-9 s
     agree = np.isclose(records["t_detect"], rust["t_detect"], rtol=0, atol=1e-9, equal_nan=True)
     assert agree.mean() >= 0.5
+    # the batched twin of the docs gives the records of its per-mission form, bit for bit
+    assert same_records(records, simulate(scenario, runs=n, seed=1, planner=NumpyCoverage()))
 
 
 class _Recorder(PythonPlanner):

@@ -412,7 +412,7 @@ class BatchPlanner:
     #: Whether ``decide`` depends on who knows of the target (``batch.knows``).
     reacts_to_detection: bool = False
     #: Missions stepped together (set it on the class or on an instance).
-    batch_size: int = 256
+    batch_size: int = 64
 
     def init(self, batch: PlannerBatch) -> None:
         """Called for the missions that start (``t = 0``, the swarm as launched, no drone due),

@@ -260,18 +260,13 @@ impl Lockstep {
     /// others with their drones keeping theirs); the records of those that ended are kept and
     /// the next missions started in their place.
     pub fn advance(&mut self) {
-        let step = |slots: &mut [Option<Slot>]| {
+        self.on_pool(|slots| {
             slots.par_iter_mut().for_each(|s| {
                 if let Some(slot) = s {
                     slot.m.step_decision();
                 }
             })
-        };
-        if self.threads == 0 {
-            step(&mut self.slots);
-        } else {
-            pool(self.threads).install(|| step(&mut self.slots));
-        }
+        });
         for s in self.slots.iter_mut() {
             if s.as_ref().is_some_and(|slot| slot.m.is_done()) {
                 let slot = s.take().expect("a mission");
@@ -279,6 +274,16 @@ impl Lockstep {
             }
         }
         self.refill();
+    }
+
+    /// `f(slots)` on the pool of `threads` threads (0: rayon's global pool, all cores).
+    fn on_pool(&mut self, f: impl Fn(&mut [Option<Slot>]) + Send + Sync) {
+        if self.threads == 0 {
+            f(&mut self.slots);
+        } else {
+            let slots = &mut self.slots;
+            pool(self.threads).install(|| f(slots));
+        }
     }
 
     /// Start the next missions in the free slots, then see which missions have a drone due.
@@ -308,12 +313,15 @@ impl Lockstep {
             *s = Some(Slot { job, m, due: false });
             self.started.push(i);
         }
-        self.slots.par_iter_mut().for_each(|s| {
-            if let Some(slot) = s {
-                // a mission that ends without a step (nothing left to decide) has no due drone
-                slot.due = slot.m.due().is_ok_and(|d| d.iter().any(|&x| x));
-            }
-        });
+        let due = |slots: &mut [Option<Slot>]| {
+            slots.par_iter_mut().for_each(|s| {
+                if let Some(slot) = s {
+                    // a mission that ends without a step (nothing left to decide) has no due drone
+                    slot.due = slot.m.due().is_ok_and(|d| d.iter().any(|&x| x));
+                }
+            })
+        };
+        self.on_pool(due);
         self.pending.clear();
         self.pending
             .extend((0..self.slots.len()).filter(|&i| self.slots[i].as_ref().is_some_and(|s| s.due)));

@@ -15,14 +15,14 @@ use crate::{panic_message, parse, records_dict};
 
 /// The arguments of the adapter's `begin` and `decide`: `(slot, t, run, target, x, y,
 /// heading, speed, due, knows, active)`, the per-mission values as (K,) arrays, the others (K, N).
-fn batch_args<'py>(py: Python<'py>, d: &Decisions, n: usize) -> PyResult<Bound<'py, PyTuple>> {
+fn batch_args<'py>(py: Python<'py>, d: &Decisions, n: usize, base: usize) -> PyResult<Bound<'py, PyTuple>> {
     let k = d.len();
     let grid_f = |v: &[f64]| PyArray1::from_slice(py, v).reshape([k, n]);
     let grid_b = |v: &[bool]| PyArray1::from_slice(py, v).reshape([k, n]);
     PyTuple::new(
         py,
         [
-            PyArray1::from_iter(py, d.slot.iter().map(|&s| s as u64)).into_any(),
+            PyArray1::from_iter(py, d.slot.iter().map(|&s| (base + s) as u64)).into_any(),
             PyArray1::from_slice(py, &d.t).into_any(),
             PyArray1::from_slice(py, &d.run).into_any(),
             PyArray1::from_slice(py, &d.target).into_any(),
@@ -37,25 +37,29 @@ fn batch_args<'py>(py: Python<'py>, d: &Decisions, n: usize) -> PyResult<Bound<'
     )
 }
 
+/// One group of missions in lockstep, its slots numbered from `base` for the planner.
+struct Group {
+    ls: Lockstep,
+    base: usize,
+}
+
 /// One round: the adapter's `begin` for the missions just started (when it has one), then its
 /// `decide` for the pending missions, whose headings are set.
-fn round(
-    py: Python<'_>,
-    ls: &mut Lockstep,
-    adapter: &Bound<'_, PyAny>,
-    begin: bool,
-    d: &mut Decisions,
-) -> PyResult<()> {
+fn round(py: Python<'_>, g: &mut Group, adapter: &Bound<'_, PyAny>, begin: bool, d: &mut Decisions) -> PyResult<()> {
+    let (ls, base) = (&mut g.ls, g.base);
+    if ls.is_finished() {
+        return Ok(());
+    }
     let n = ls.drones();
     if begin && ls.started() > 0 {
         ls.fill_started(d);
-        adapter.call_method1("begin", batch_args(py, d, n)?)?;
+        adapter.call_method1("begin", batch_args(py, d, n, base)?)?;
     }
     if ls.pending() == 0 {
         return Ok(());
     }
     ls.fill(d);
-    let out = adapter.call_method1("decide", batch_args(py, d, n)?)?;
+    let out = adapter.call_method1("decide", batch_args(py, d, n, base)?)?;
     let h: PyReadonlyArray2<'_, f64> = out.extract()?;
     if h.shape() != [d.len(), n] {
         return Err(PyValueError::new_err(format!(
@@ -71,8 +75,9 @@ fn round(
 /// Simulate runs `first_run .. first_run + runs` of `config` with a batched planner written in
 /// Python (`planner`: the batch adapter of `swarmscout.planners`), `batch` missions at a time in
 /// lockstep, stepped on `threads` threads (0: all cores) between the planner's calls, which
-/// hold the GIL. Returns what `simulate` does; the records are those of each mission run alone
-/// with the same decisions.
+/// hold the GIL. With more than one thread the runs are split into two groups of `batch`
+/// missions: while the planner decides for one, the engine steps the other. Returns what
+/// `simulate` does; the records are those of each mission run alone with the same decisions.
 #[pyfunction]
 #[pyo3(signature = (config, planner, seed, first_run, runs, target_duration=None, batch=64, threads=0))]
 pub fn simulate_batch_py<'py>(
@@ -89,16 +94,40 @@ pub fn simulate_batch_py<'py>(
     let cfg = parse(config)?;
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
     let begin = planner.getattr("has_init")?.is_truthy()?;
-    let mut ls = Lockstep::new(&cfg, seed, first_run, runs, target_duration, reacts, batch, threads)
-        .map_err(|e| config_error(py, e))?;
+    let split = if threads == 1 { 0 } else { runs / 2 };
+    let group = |first: u64, count: u64, base: usize| -> PyResult<Group> {
+        let ls = Lockstep::new(&cfg, seed, first, count, target_duration, reacts, batch, threads)
+            .map_err(|e| config_error(py, e))?;
+        Ok(Group { ls, base })
+    };
+    // the first group's runs come first in the records
+    let mut groups = [
+        group(first_run, runs - split, 0)?,
+        group(first_run + runs - split, split, batch)?,
+    ];
     let mut d = Decisions::default();
-    while !ls.is_finished() {
-        round(py, &mut ls, &planner, begin, &mut d)?;
+    // groups[i] has had its round; the other one needs its round
+    let mut i = 0;
+    round(py, &mut groups[0], &planner, begin, &mut d)?;
+    while !groups.iter().all(|g| g.ls.is_finished()) {
+        let [a, b] = &mut groups;
+        let (now, next) = if i == 0 { (a, b) } else { (b, a) };
+        let (decided, stepped) = std::thread::scope(|s| {
+            let stepping = s.spawn(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| now.ls.advance())));
+            let decided = round(py, next, &planner, begin, &mut d);
+            (decided, stepping.join())
+        });
+        match stepped {
+            Ok(Ok(())) => {}
+            Ok(Err(panic)) | Err(panic) => return Err(panic_message(panic)),
+        }
+        decided?;
         // let Ctrl-C through between two decision instants
         py.check_signals()?;
-        let stepped = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ls.advance())));
-        stepped.map_err(panic_message)?;
+        i = 1 - i;
     }
-    let recs = ls.into_records().map_err(PyValueError::new_err)?;
+    let [a, b] = groups;
+    let mut recs = a.ls.into_records().map_err(PyValueError::new_err)?;
+    recs.extend(b.ls.into_records().map_err(PyValueError::new_err)?);
     records_dict(py, &recs)
 }

@@ -22,21 +22,21 @@ __all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage"
 
 class NumpyCoverage(PythonPlanner):
     """The paper's coverage-based planner (Fig. 1), vectorised over the drones with numpy, one
-    mission per call (the per-mission form of :class:`BatchCoverage`)."""
+    mission per call (the per-mission form of :class:`BatchCoverage`, the same arithmetic)."""
 
     def decide(self, view: PlannerView) -> np.ndarray:
         dx = view.x[:, None] - view.x[None, :]  # dx[i, j] = x_i - x_j
         dy = view.y[:, None] - view.y[None, :]
         d2 = dx * dx + dy * dy
-        near = view.neighbours()  # within comm_range, no self-pairs
+        near = d2 <= view.comm_range * view.comm_range  # within comm_range (i itself too)
         push = near & (d2 > 0)  # pairs at distance 0 have no direction
-        with np.errstate(divide="ignore", invalid="ignore"):
-            fx = np.where(push, dx / d2, 0.0).sum(axis=1)  # sum of (1/d) unit(P_i - P_j)
-            fy = np.where(push, dy / d2, 0.0).sum(axis=1)
+        w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
+        fx = (dx * w).sum(axis=1)  # sum of (1/d) unit(P_i - P_j)
+        fy = (dy * w).sum(axis=1)
         g = view.scenario.repulsion_gain
         rx = np.cos(view.heading) / view.sensing_range + g * fx  # + pull 1/r along the heading
         ry = np.sin(view.heading) / view.sensing_range + g * fy
-        turn = near.any(axis=1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+        turn = (near.sum(axis=1) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
         return np.where(turn, np.arctan2(ry, rx), view.heading)
 
 
@@ -49,15 +49,15 @@ class BatchCoverage(BatchPlanner):
         dx = batch.x[:, :, None] - batch.x[:, None, :]  # dx[k, i, j] = x_i - x_j in mission k
         dy = batch.y[:, :, None] - batch.y[:, None, :]
         d2 = dx * dx + dy * dy
-        near = batch.neighbours()  # (K, N, N): within comm_range, no self-pairs
+        near = d2 <= batch.comm_range * batch.comm_range  # within comm_range (i itself too)
         push = near & (d2 > 0)  # pairs at distance 0 have no direction
-        with np.errstate(divide="ignore", invalid="ignore"):
-            fx = np.where(push, dx / d2, 0.0).sum(axis=2)  # sum of (1/d) unit(P_i - P_j)
-            fy = np.where(push, dy / d2, 0.0).sum(axis=2)
+        w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
+        fx = (dx * w).sum(axis=2)  # sum of (1/d) unit(P_i - P_j)
+        fy = (dy * w).sum(axis=2)
         g = batch.scenario.repulsion_gain
         rx = np.cos(batch.heading) / batch.sensing_range + g * fx  # + pull 1/r along the heading
         ry = np.sin(batch.heading) / batch.sensing_range + g * fy
-        turn = near.any(axis=2) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+        turn = (near.sum(axis=2) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
         return np.where(turn, np.arctan2(ry, rx), batch.heading)
 
 

@@ -34,7 +34,7 @@ def get_executor(
     if backend == "local":
         from .local import LocalExecutor
 
-        return LocalExecutor(workers=workers)
+        return LocalExecutor(workers=workers, processes=bool(kwargs.get("processes", False)))
     if backend == "dask":
         from .dask import DaskExecutor
 
@@ -65,9 +65,10 @@ def _check_options(backend: str, workers: Any, scheduler: str | None, address: s
         raise SwarmscoutError(f"--scheduler is an option of the dask backend, not of `{backend}`", "add --backend dask")
     if address and backend != "ray":
         raise SwarmscoutError(f"--address is an option of the ray backend, not of `{backend}`", "add --backend ray")
-    if kwargs and backend == "local":
-        raise SwarmscoutError(f"options {', '.join(sorted(kwargs))} are not options of the local backend",
-                              "they belong to --backend slurm")
+    other = sorted(set(kwargs) - {"processes"}) if backend == "local" else []
+    if other:
+        raise SwarmscoutError(f"options {', '.join(other)} are not options of the local backend",
+                              "they belong to --backend slurm (the local backend takes only processes)")
 
 
 __all__ = ["BACKENDS", "Executor", "get_executor"]

@@ -1,12 +1,15 @@
 """The ``local`` backend: tasks run in this process.
 
 Sequential by default: the engine already spreads one task's runs over every core (rayon), so
-extra threads only help when tasks are small. ``workers=N`` runs N tasks at once in threads.
+extra threads only help when tasks are small. ``workers=N`` runs N tasks at once in threads, or
+with ``processes=True`` in N worker processes (for a per-mission Python planner, whose runs hold
+the GIL; the tasks and the planner are pickled to them).
 """
 
 from __future__ import annotations
 
-from concurrent.futures import FIRST_COMPLETED, Future, ThreadPoolExecutor, wait
+from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, ThreadPoolExecutor, wait
+from concurrent.futures import Executor as PoolExecutor
 from typing import Callable, Iterator, Sequence, TypeVar
 
 from .base import Executor
@@ -16,16 +19,27 @@ R = TypeVar("R")
 
 
 class LocalExecutor(Executor):
-    """In-process executor: sequential calls, or a thread pool with ``workers > 1``."""
+    """Local executor: sequential calls, or a pool of ``workers > 1`` threads (or processes)."""
 
     name = "local"
 
-    def __init__(self, workers: int | None = None) -> None:
+    def __init__(self, workers: int | None = None, processes: bool = False) -> None:
         self.workers = max(1, int(workers or 1))
+        self.processes = bool(processes)
 
     def describe(self) -> str:
-        """One line for messages: in-process, and the threads."""
+        """One line for messages: in-process, and the threads or processes."""
+        if self.workers > 1 and self.processes:
+            return f"local ({self.workers} worker processes)"
         return "local (in-process" + (f", {self.workers} threads)" if self.workers > 1 else ")")
+
+    def _pool(self) -> PoolExecutor:
+        if self.processes:
+            import multiprocessing
+
+            # spawned, not forked: the engine's thread pools do not survive a fork
+            return ProcessPoolExecutor(self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return ThreadPoolExecutor(self.workers, thread_name_prefix="swarmscout")
 
     def map_tasks(self, fn: Callable[[T], R], tasks: Sequence[T]) -> Iterator[R]:
         """Run ``fn(task)`` for every task, in order or in threads; yield each result when done."""
@@ -33,7 +47,7 @@ class LocalExecutor(Executor):
             for task in tasks:
                 yield fn(task)
             return
-        with ThreadPoolExecutor(self.workers, thread_name_prefix="swarmscout") as pool:
+        with self._pool() as pool:
             pending: set[Future[R]] = {pool.submit(fn, t) for t in tasks}
             try:
                 while pending:
