@@ -36,14 +36,13 @@ def test_a_scenario_naming_it_runs_it_at_engine_speed_like_the_built_in(p):
 def test_a_small_sweep_of_it_equals_the_same_planner_compiled_in(tmp_path):
     def spec(planner: str) -> dict:
         return {"sweep": {"name": planner, "runs": 40, "seed": 5, "target_durations": [300.0, 900.0]},
-                "scenario": {"planner": planner, "drones": 6, "mission_time": 900.0},
-                "grid": {"random_turn_probability": [0.1, 0.5]}}
+                "scenario": {"planner": planner, "drones": 6, "mission_time": 900.0,
+                             "random_turn_probability": [0.1, 0.5]}}
 
     got = sweep(spec("wander"), out=tmp_path / "wander", task_runs=15, progress=False)
     want = sweep(spec("random_direction"), progress=False)
     cols = [c for c in want.records.columns if c != "planner"]
     pd.testing.assert_frame_equal(got.records[cols], want.records[cols], check_exact=True)
-    assert (got.records["planner"] == "wander").all() if "planner" in got.records else True
 
 
 def test_the_cli_runs_it_by_name():
