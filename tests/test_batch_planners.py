@@ -138,18 +138,17 @@ class _Bad(BatchPlanner):
 @pytest.mark.parametrize(
     "how, match",
     [
-        ("shape", r"shape \(5, 3\).*seed 9, runs 0, 1, 2, 3, 4"),
-        ("raises", r"ZeroDivisionError: boom.*|seed 9, runs 0, 1, 2, 3, 4"),
+        ("shape", r"shape \(4, 3\) for the missions \(seed 9, runs 0, 1, 2, 3\)\n.*shape \(4, 4\)"),
+        ("raises", r"failed in decide at t = 0 s of the missions \(seed 9, runs 0, 1, 2, 3\): ZeroDivisionError: boom"),
         ("nan", r"heading `nan` for drone \d of the mission \(seed 9, run 3\) at t = 1\d\d s"),
     ],
 )
 def test_a_bad_batch_stops_the_call_at_once_naming_the_mission_and_drone(how, match):
     sc = Scenario(planner="python", drones=4, mission_time=400.0)
     p = _Bad(how)
-    with pytest.raises(PlannerError, match=match) as err:
-        simulate(sc, runs=8, seed=9, planner=p)
-    if how == "raises":
-        assert "seed 9, runs 0, 1, 2, 3, 4" in str(err.value) and "ZeroDivisionError: boom" in str(err.value)
+    # 8 runs on 2 threads: two groups of 4 missions (runs 0-3 and 4-7), the first decided first
+    with pytest.raises(PlannerError, match=match):
+        simulate(sc, runs=8, seed=9, threads=2, planner=p)
 
 
 def test_a_bad_batch_size_is_refused():

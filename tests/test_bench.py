@@ -10,8 +10,14 @@ from swarmscout.cli import main
 
 def test_run_bench_reports_every_part(tmp_path):
     res = run_bench(drones=(4,), planners=("coverage",), runs=20, repeats=2, reference_budget=0.2,
-                    scaling=(10, 60), reproduce=False)
+                    scaling=(10, 60), reproduce=False, python_drones=4, python_runs=20)
     (row,) = res["rates"]
+    # the Python planners side by side with the built-in one, on 1 and 2 threads
+    py = res["python_planners"]
+    assert [(r["form"], r["threads"]) for r in py] == [
+        (form, t) for t in (1, 2) for form in ("built in", "per mission", "batched (64)")]
+    assert all(r["median"] > 0 for r in py) and [r["slowdown"] for r in py if r["form"] == "built in"] == [1.0, 1.0]
+    assert all(r["overhead"]["calls"] > 0 for r in py if r["form"] != "built in")
     assert row["drones"] == 4 and len(row["rates"]) == 2 and row["median"] > 0
     assert row["reference_runs"] >= 1 and row["speedup"] > 0
     assert [p["drones"] for p in res["scaling"]] == [10, 60]
@@ -23,11 +29,12 @@ def test_run_bench_reports_every_part(tmp_path):
 
 def test_bench_cli_json(capsys):
     code = main(["bench", "--drones", "3", "--runs", "10", "--repeats", "1", "--reference-budget", "0",
-                 "--scaling", "10", "--no-reproduce", "--json"])
+                 "--scaling", "10", "--no-reproduce", "--python-drones", "3", "--python-runs", "10", "--json"])
     out, err = capsys.readouterr()
     assert code == 0, err
     doc = json.loads(out)
     assert doc["rates"][0]["drones"] == 3 and doc["machine"]["cores"] >= 1
+    assert {r["planner"] for r in doc["python_planners"]} == {"coverage", "NumpyCoverage", "BatchCoverage"}
 
 
 def test_bench_bad_list_is_a_clear_error(capsys):

@@ -234,3 +234,19 @@ def test_misplaced_or_bad_slurm_options_exit_2(slurm_cluster: str, tmp_path: Pat
                           capture_output=True, text=True, timeout=60, env={**os.environ, "NO_COLOR": "1"})
     assert done.returncode == 2, (done.returncode, done.stderr)
     assert match in done.stderr and "Traceback" not in done.stderr, done.stderr
+
+
+def test_slurm_runs_a_python_planner_named_in_the_sweep(slurm_cluster: str) -> None:
+    """A batched Python planner named by its import path, imported by each worker job: the
+    records of one process, where the planner is given as an object."""
+    from swarmscout.testing import BatchCoverage
+
+    def spec(planner: str) -> dict[str, Any]:
+        return {"sweep": {"name": "python-planner", "runs": 8, "seed": 3, "target_durations": [300.0]},
+                "scenario": {"planner": planner, "drones": 5, "mission_time": 600.0, "comm_range": [500.0, 1000.0]}}
+
+    one = sweep(spec("python"), planner=BatchCoverage(), progress=False, task_runs=8)
+    res = sweep(spec("python:swarmscout.testing.planners:BatchCoverage"), backend="slurm",
+                backend_options={**OPTIONS, "jobs": 1}, task_runs=4, progress=False)
+    pd.testing.assert_frame_equal(res.records, one.records, check_exact=True)
+    pd.testing.assert_frame_equal(res.aggregate, one.aggregate, check_exact=True)

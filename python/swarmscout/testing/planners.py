@@ -20,24 +20,31 @@ from ..planners import BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError
 __all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage", "RandomDirection"]
 
 
+def coverage_headings(x: np.ndarray, y: np.ndarray, heading: np.ndarray, comm_range: float, sensing_range: float,
+                      gain: float) -> np.ndarray:
+    """The coverage rule (paper Fig. 1) in numpy, over the last axis's drones, for one mission
+    (arrays of shape (N,)) or many (shape (K, N)): the same arithmetic either way."""
+    dx = x[..., :, None] - x[..., None, :]  # dx[..., i, j] = x_i - x_j
+    dy = y[..., :, None] - y[..., None, :]
+    d2 = dx * dx + dy * dy
+    near = d2 <= comm_range * comm_range  # within comm_range (i itself too)
+    push = near & (d2 > 0)  # pairs at distance 0 have no direction
+    w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
+    fx = (dx * w).sum(axis=-1)  # sum of (1/d) unit(P_i - P_j)
+    fy = (dy * w).sum(axis=-1)
+    rx = np.cos(heading) / sensing_range + gain * fx  # + pull 1/r along the heading
+    ry = np.sin(heading) / sensing_range + gain * fy
+    turn = (near.sum(axis=-1) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+    return np.where(turn, np.arctan2(ry, rx), heading)
+
+
 class NumpyCoverage(PythonPlanner):
     """The paper's coverage-based planner (Fig. 1), vectorised over the drones with numpy, one
-    mission per call (the per-mission form of :class:`BatchCoverage`, the same arithmetic)."""
+    mission per call (the per-mission form of :class:`BatchCoverage`)."""
 
     def decide(self, view: PlannerView) -> np.ndarray:
-        dx = view.x[:, None] - view.x[None, :]  # dx[i, j] = x_i - x_j
-        dy = view.y[:, None] - view.y[None, :]
-        d2 = dx * dx + dy * dy
-        near = d2 <= view.comm_range * view.comm_range  # within comm_range (i itself too)
-        push = near & (d2 > 0)  # pairs at distance 0 have no direction
-        w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
-        fx = (dx * w).sum(axis=1)  # sum of (1/d) unit(P_i - P_j)
-        fy = (dy * w).sum(axis=1)
-        g = view.scenario.repulsion_gain
-        rx = np.cos(view.heading) / view.sensing_range + g * fx  # + pull 1/r along the heading
-        ry = np.sin(view.heading) / view.sensing_range + g * fy
-        turn = (near.sum(axis=1) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
-        return np.where(turn, np.arctan2(ry, rx), view.heading)
+        return coverage_headings(view.x, view.y, view.heading, view.comm_range, view.sensing_range,
+                                 view.scenario.repulsion_gain)
 
 
 class BatchCoverage(BatchPlanner):
@@ -46,19 +53,8 @@ class BatchCoverage(BatchPlanner):
     docs/planners.md)."""
 
     def decide(self, batch: PlannerBatch) -> np.ndarray:
-        dx = batch.x[:, :, None] - batch.x[:, None, :]  # dx[k, i, j] = x_i - x_j in mission k
-        dy = batch.y[:, :, None] - batch.y[:, None, :]
-        d2 = dx * dx + dy * dy
-        near = d2 <= batch.comm_range * batch.comm_range  # within comm_range (i itself too)
-        push = near & (d2 > 0)  # pairs at distance 0 have no direction
-        w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
-        fx = (dx * w).sum(axis=2)  # sum of (1/d) unit(P_i - P_j)
-        fy = (dy * w).sum(axis=2)
-        g = batch.scenario.repulsion_gain
-        rx = np.cos(batch.heading) / batch.sensing_range + g * fx  # + pull 1/r along the heading
-        ry = np.sin(batch.heading) / batch.sensing_range + g * fy
-        turn = (near.sum(axis=2) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
-        return np.where(turn, np.arctan2(ry, rx), batch.heading)
+        return coverage_headings(batch.x, batch.y, batch.heading, batch.comm_range, batch.sensing_range,
+                                 batch.scenario.repulsion_gain)
 
 
 class RandomDirection(PythonPlanner):
