@@ -43,6 +43,11 @@ impl Planner for Outside {
     fn decide(&mut self, _view: &View, _headings: &mut [f64], _rng: &mut Rng) {}
 }
 
+/// Whether a drone of `m` is due at the decision that starts now (none once it is over).
+fn due_now(m: &mut Mission<Outside>) -> bool {
+    m.due().is_ok_and(|d| d.iter().any(|&x| x))
+}
+
 /// A mission in the lockstep, with where its record goes.
 struct Slot {
     job: usize,
@@ -260,13 +265,22 @@ impl Lockstep {
     /// others with their drones keeping theirs); the records of those that ended are kept and
     /// the next missions started in their place.
     pub fn advance(&mut self) {
-        self.on_pool(|slots| {
-            slots.par_iter_mut().for_each(|s| {
-                if let Some(slot) = s {
-                    slot.m.step_decision();
-                }
-            })
-        });
+        // one pass over the missions (on the pool, or on this thread with one thread: handing
+        // work to a pool costs more than stepping a mission one period)
+        let step = |s: &mut Option<Slot>| {
+            if let Some(slot) = s {
+                slot.m.step_decision();
+                slot.due = due_now(&mut slot.m);
+            }
+        };
+        match self.threads {
+            1 => self.slots.iter_mut().for_each(step),
+            0 => self.slots.par_iter_mut().for_each(step),
+            t => {
+                let slots = &mut self.slots;
+                pool(t).install(|| slots.par_iter_mut().for_each(step));
+            }
+        }
         for s in self.slots.iter_mut() {
             if s.as_ref().is_some_and(|slot| slot.m.is_done()) {
                 let slot = s.take().expect("a mission");
@@ -276,17 +290,7 @@ impl Lockstep {
         self.refill();
     }
 
-    /// `f(slots)` on the pool of `threads` threads (0: rayon's global pool, all cores).
-    fn on_pool(&mut self, f: impl Fn(&mut [Option<Slot>]) + Send + Sync) {
-        if self.threads == 0 {
-            f(&mut self.slots);
-        } else {
-            let slots = &mut self.slots;
-            pool(self.threads).install(|| f(slots));
-        }
-    }
-
-    /// Start the next missions in the free slots, then see which missions have a drone due.
+    /// Start the next missions in the free slots, then list the missions with a drone due.
     fn refill(&mut self) {
         self.started.clear();
         for (i, s) in self.slots.iter_mut().enumerate() {
@@ -301,7 +305,7 @@ impl Lockstep {
                 launch: Swarm::default(),
             };
             let opts = Options::default();
-            let m = Mission::start(
+            let mut m = Mission::start(
                 self.cfg.clone(),
                 planner,
                 self.seed,
@@ -310,18 +314,10 @@ impl Lockstep {
                 self.target_duration,
                 opts,
             );
-            *s = Some(Slot { job, m, due: false });
+            let due = due_now(&mut m);
+            *s = Some(Slot { job, m, due });
             self.started.push(i);
         }
-        let due = |slots: &mut [Option<Slot>]| {
-            slots.par_iter_mut().for_each(|s| {
-                if let Some(slot) = s {
-                    // a mission that ends without a step (nothing left to decide) has no due drone
-                    slot.due = slot.m.due().is_ok_and(|d| d.iter().any(|&x| x));
-                }
-            })
-        };
-        self.on_pool(due);
         self.pending.clear();
         self.pending
             .extend((0..self.slots.len()).filter(|&i| self.slots[i].as_ref().is_some_and(|s| s.due)));
