@@ -112,19 +112,23 @@ pub fn simulate_batch_py<'py>(
     while !groups.iter().all(|g| g.ls.is_finished()) {
         let [a, b] = &mut groups;
         let (now, next) = if i == 0 { (a, b) } else { (b, a) };
-        let (decided, stepped) = std::thread::scope(|s| {
-            let stepping = s.spawn(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| now.ls.advance())));
-            let decided = round(py, next, &planner, begin, &mut d);
-            (decided, stepping.join())
-        });
-        match stepped {
-            Ok(Ok(())) => {}
-            Ok(Err(panic)) | Err(panic) => return Err(panic_message(panic)),
+        let step = |ls: &mut Lockstep| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ls.advance()));
+        if next.ls.is_finished() {
+            // the other group is done: step this one here, without the GIL, then decide again
+            py.detach(|| step(&mut now.ls)).map_err(panic_message)?;
+            round(py, now, &planner, begin, &mut d)?;
+        } else {
+            let (decided, stepped) = std::thread::scope(|s| {
+                let stepping = s.spawn(|| step(&mut now.ls));
+                let decided = round(py, next, &planner, begin, &mut d);
+                (decided, stepping.join().unwrap_or_else(Err))
+            });
+            stepped.map_err(panic_message)?;
+            decided?;
+            i = 1 - i;
         }
-        decided?;
         // let Ctrl-C through between two decision instants
         py.check_signals()?;
-        i = 1 - i;
     }
     let [a, b] = groups;
     let mut recs = a.ls.into_records().map_err(PyValueError::new_err)?;
