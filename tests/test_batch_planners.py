@@ -103,9 +103,7 @@ def test_the_batch_holds_k_missions_with_the_per_mission_views_fields():
     df = simulate(sc, runs=9, seed=6, first_run=2, threads=2, planner=p)
     assert list(df["run"]) == list(range(2, 11))
     assert max(c[0] for c in p.calls) == 4  # at most batch_size missions per call
-    # two groups of 4 slots (one is stepped while the planner decides for the other)
-    assert sorted(r for _, r in p.started) == list(range(2, 11))
-    assert {s for s, _ in p.started} == set(range(8))
+    assert [r for _, r in p.started] == list(range(2, 11)) and {s for s, _ in p.started} == {0, 1, 2, 3}
     assert p.draws[5] == float(rng_for_run(6, 5).random())  # the per-mission API's Generator
     # one call per decision instant for the whole batch: far fewer calls than mission-decisions
     decisions = sum(c[0] for c in p.calls)
@@ -138,15 +136,14 @@ class _Bad(BatchPlanner):
 @pytest.mark.parametrize(
     "how, match",
     [
-        ("shape", r"shape \(4, 3\) for the missions \(seed 9, runs 0, 1, 2, 3\)\n.*shape \(4, 4\)"),
-        ("raises", r"failed in decide at t = 0 s of the missions \(seed 9, runs 0, 1, 2, 3\): ZeroDivisionError: boom"),
+        ("shape", r"shape \(5, 3\) for the missions \(seed 9, runs 0, 1, 2, 3, 4\)\n.*shape \(5, 4\)"),
+        ("raises", r"failed in decide at t = 0 s of the missions \(seed 9, runs 0, 1, 2, 3, 4\): ZeroDivisionError: boom"),
         ("nan", r"heading `nan` for drone \d of the mission \(seed 9, run 3\) at t = 1\d\d s"),
     ],
 )
 def test_a_bad_batch_stops_the_call_at_once_naming_the_mission_and_drone(how, match):
     sc = Scenario(planner="python", drones=4, mission_time=400.0)
     p = _Bad(how)
-    # 8 runs on 2 threads: two groups of 4 missions (runs 0-3 and 4-7), the first decided first
     with pytest.raises(PlannerError, match=match):
         simulate(sc, runs=8, seed=9, threads=2, planner=p)
 

@@ -501,8 +501,9 @@ def run_batch_planner(
     scenario: Scenario, planner: BatchPlanner, seed: int, first: int, count: int, td: float | None, threads: int
 ) -> dict[str, Any]:
     """Runs ``first .. first + count - 1`` of ``scenario`` with a batched Python planner,
-    ``planner.batch_size`` missions in lockstep, stepped on ``threads`` threads (0: all cores)
-    between the planner's calls (what ``simulate(..., planner=obj)`` calls): the engine's columns."""
+    ``planner.batch_size`` missions in lockstep, stepped on this thread between the planner's
+    calls (``threads`` does not change that, nor the records; what ``simulate(..., planner=obj)``
+    calls): the engine's columns."""
     config = scenario.to_engine()
     adapter = _BatchAdapter(planner, scenario, config, seed)
     batch = check_batch_size(getattr(planner, "batch_size", BatchPlanner.batch_size))

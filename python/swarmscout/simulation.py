@@ -83,7 +83,8 @@ def simulate(
     ``swarmscout.planners.BatchPlanner``; see ``docs/planners.md``), run instead of the
     scenario's ``planner`` field, which should then be ``"python"``. A per-mission planner's
     runs go one after the other on the calling thread (``threads`` is ignored); a batched
-    planner's missions are stepped ``batch_size`` at a time in lockstep on ``threads``. Either
+    planner's missions are stepped ``batch_size`` at a time in lockstep, on the calling thread
+    between the planner's calls (``threads`` is ignored too). Either
     gives the same records as a built-in planner would with the same decisions.
     """
     parts: list[pd.DataFrame] = []

@@ -74,9 +74,10 @@ fn round(py: Python<'_>, g: &mut Group, adapter: &Bound<'_, PyAny>, begin: bool,
 
 /// Simulate runs `first_run .. first_run + runs` of `config` with a batched planner written in
 /// Python (`planner`: the batch adapter of `swarmscout.planners`), `batch` missions at a time in
-/// lockstep, stepped on `threads` threads (0: all cores) between the planner's calls, which
-/// hold the GIL. With more than one thread the runs are split into two groups of `batch`
-/// missions: while the planner decides for one, the engine steps the other. Returns what
+/// lockstep. The planner's calls hold the GIL; between them the engine steps the missions on
+/// this thread without it (`threads` is accepted for the records' sake only: measured on two
+/// shared cores, stepping a batch on a second thread or a pool while the planner decides for
+/// another made the runs slower, not faster; the planner's numpy work dominates). Returns what
 /// `simulate` does; the records are those of each mission run alone with the same decisions.
 #[pyfunction]
 #[pyo3(signature = (config, planner, seed, first_run, runs, target_duration=None, batch=64, threads=0))]
@@ -91,47 +92,22 @@ pub fn simulate_batch_py<'py>(
     batch: usize,
     threads: usize,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let _ = threads;
     let cfg = parse(config)?;
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
     let begin = planner.getattr("has_init")?.is_truthy()?;
-    let split = if threads == 1 { 0 } else { runs / 2 };
-    let group = |first: u64, count: u64, base: usize| -> PyResult<Group> {
-        let ls = Lockstep::new(&cfg, seed, first, count, target_duration, reacts, batch, threads)
-            .map_err(|e| config_error(py, e))?;
-        Ok(Group { ls, base })
-    };
-    // the first group's runs come first in the records
-    let mut groups = [
-        group(first_run, runs - split, 0)?,
-        group(first_run + runs - split, split, batch)?,
-    ];
+    let ls = Lockstep::new(&cfg, seed, first_run, runs, target_duration, reacts, batch, 1)
+        .map_err(|e| config_error(py, e))?;
+    let mut g = Group { ls, base: 0 };
     let mut d = Decisions::default();
-    // groups[i] has had its round; the other one needs its round
-    let mut i = 0;
-    round(py, &mut groups[0], &planner, begin, &mut d)?;
-    while !groups.iter().all(|g| g.ls.is_finished()) {
-        let [a, b] = &mut groups;
-        let (now, next) = if i == 0 { (a, b) } else { (b, a) };
-        let step = |ls: &mut Lockstep| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ls.advance()));
-        if next.ls.is_finished() {
-            // the other group is done: step this one here, without the GIL, then decide again
-            py.detach(|| step(&mut now.ls)).map_err(panic_message)?;
-            round(py, now, &planner, begin, &mut d)?;
-        } else {
-            let (decided, stepped) = std::thread::scope(|s| {
-                let stepping = s.spawn(|| step(&mut now.ls));
-                let decided = round(py, next, &planner, begin, &mut d);
-                (decided, stepping.join().unwrap_or_else(Err))
-            });
-            stepped.map_err(panic_message)?;
-            decided?;
-            i = 1 - i;
-        }
+    while !g.ls.is_finished() {
+        round(py, &mut g, &planner, begin, &mut d)?;
+        let ls = &mut g.ls;
+        py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ls.advance())))
+            .map_err(panic_message)?;
         // let Ctrl-C through between two decision instants
         py.check_signals()?;
     }
-    let [a, b] = groups;
-    let mut recs = a.ls.into_records().map_err(PyValueError::new_err)?;
-    recs.extend(b.ls.into_records().map_err(PyValueError::new_err)?);
+    let recs = g.ls.into_records().map_err(PyValueError::new_err)?;
     records_dict(py, &recs)
 }
