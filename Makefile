@@ -42,6 +42,7 @@ test-python: $(STAMP)  ## import contracts, ruff, pytest (unit, property, statis
 	$(VENV)/bin/ruff check python tests scripts
 	bash scripts/ensure-chromium
 	bash scripts/ensure-ns3 $(PY)
+	bash scripts/ensure-planner-template $(PY)
 	$(PY) -m pytest tests python/swarmscout -q
 
 # zig (the ziglang package) links against glibc 2.17's symbols, so the wheel installs on

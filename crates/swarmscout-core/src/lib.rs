@@ -11,11 +11,13 @@
 //!   [`network`]: neighbour grids and route searches;
 //! - [`mission`]: one steppable run, whose stages are the files of [`pipeline`];
 //! - [`batch`]: Monte Carlo runs in parallel; [`recorder`]: a run frame by frame;
-//! - [`vector`]: many missions stepped together with observations (learning environments).
+//! - [`vector`]: many missions stepped together with observations (learning environments);
+//!   [`lockstep`]: many missions stepped together, decided outside (batched Python planners).
 
 pub mod batch;
 pub mod config;
 pub mod geometry;
+pub mod lockstep;
 pub mod math;
 pub mod mission;
 pub mod network;
@@ -30,7 +32,7 @@ pub mod swarm;
 pub mod target;
 pub mod vector;
 
-pub use batch::{run_batch, run_batch_until, run_sequential_until, Stopped};
+pub use batch::{run_batch, run_batch_until, run_batch_with, run_sequential_until, Stopped};
 pub use config::Config;
 pub use mission::{check_request, Mission, Options};
 pub use record::{RunRecord, COLUMNS};

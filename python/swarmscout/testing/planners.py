@@ -2,7 +2,11 @@
 
 The tests run each twin through ``simulate(..., planner=...)`` and compare its records with the
 built-in planner's: [`Lawnmower`][swarmscout.testing.planners.Lawnmower] bit for bit, [`RandomDirection`][swarmscout.testing.planners.RandomDirection] bit for bit at
-``p = 0`` and in distribution otherwise.
+``p = 0`` and in distribution otherwise. [`NumpyCoverage`][swarmscout.testing.planners.NumpyCoverage] (per mission) and
+[`BatchCoverage`][swarmscout.testing.planners.BatchCoverage] (batched) are the paper's coverage planner in numpy, the same arithmetic
+in both forms (so their records are equal bit for bit), and equal to the built-in ``coverage``
+up to rounding; [`BatchRandomDirection`][swarmscout.testing.planners.BatchRandomDirection] is [`RandomDirection`][swarmscout.testing.planners.RandomDirection] batched, drawing from
+each mission's own Generator as the per-mission form does.
 """
 
 from __future__ import annotations
@@ -12,9 +16,46 @@ import math
 import numpy as np
 
 from .. import engine
-from ..planners import PerDronePlanner, PlannerError, PlannerView, PythonPlanner
+from ..planners import BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError, PlannerView, PythonPlanner
 
-__all__ = ["Lawnmower", "RandomDirection"]
+__all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage", "RandomDirection"]
+
+
+def coverage_headings(x: np.ndarray, y: np.ndarray, heading: np.ndarray, comm_range: float, sensing_range: float,
+                      gain: float) -> np.ndarray:
+    """The coverage rule (paper Fig. 1) in numpy, over the last axis's drones, for one mission
+    (arrays of shape (N,)) or many (shape (K, N)): the same arithmetic either way."""
+    dx = x[..., :, None] - x[..., None, :]  # dx[..., i, j] = x_i - x_j
+    dy = y[..., :, None] - y[..., None, :]
+    d2 = dx * dx + dy * dy
+    near = d2 <= comm_range * comm_range  # within comm_range (i itself too)
+    push = near & (d2 > 0)  # pairs at distance 0 have no direction
+    w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
+    fx = (dx * w).sum(axis=-1)  # sum of (1/d) unit(P_i - P_j)
+    fy = (dy * w).sum(axis=-1)
+    rx = np.cos(heading) / sensing_range + gain * fx  # + pull 1/r along the heading
+    ry = np.sin(heading) / sensing_range + gain * fy
+    turn = (near.sum(axis=-1) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+    return np.where(turn, np.arctan2(ry, rx), heading)
+
+
+class NumpyCoverage(PythonPlanner):
+    """The paper's coverage-based planner (Fig. 1), vectorised over the drones with numpy, one
+    mission per call (the per-mission form of [`BatchCoverage`][swarmscout.testing.planners.BatchCoverage])."""
+
+    def decide(self, view: PlannerView) -> np.ndarray:
+        return coverage_headings(view.x, view.y, view.heading, view.comm_range, view.sensing_range,
+                                 view.scenario.repulsion_gain)
+
+
+class BatchCoverage(BatchPlanner):
+    """The paper's coverage-based planner (Fig. 1) over a batch of missions: the arithmetic of
+    [`NumpyCoverage`][swarmscout.testing.planners.NumpyCoverage] with the missions as a leading axis (the worked example of
+    docs/planners.md)."""
+
+    def decide(self, batch: PlannerBatch) -> np.ndarray:
+        return coverage_headings(batch.x, batch.y, batch.heading, batch.comm_range, batch.sensing_range,
+                                 batch.scenario.repulsion_gain)
 
 
 class RandomDirection(PythonPlanner):
@@ -33,6 +74,23 @@ class RandomDirection(PythonPlanner):
             return view.heading
         turn = view.due & (view.rng.random(view.n) < self.p)
         return np.where(turn, view.rng.uniform(0.0, 2.0 * np.pi, view.n), view.heading)
+
+
+class BatchRandomDirection(BatchPlanner):
+    """[`RandomDirection`][swarmscout.testing.planners.RandomDirection] batched: each mission draws from its own Generator
+    (``batch.rng[k]``) exactly what the per-mission form draws, so the records are equal."""
+
+    def __init__(self, p: float = 0.0) -> None:
+        self.p = RandomDirection(p).p
+
+    def decide(self, batch: PlannerBatch) -> np.ndarray:
+        out = np.array(batch.heading)
+        if self.p <= 0.0:
+            return out
+        for k, rng in enumerate(batch.rng):
+            turn = batch.due[k] & (rng.random(batch.n) < self.p)
+            out[k] = np.where(turn, rng.uniform(0.0, 2.0 * np.pi, batch.n), batch.heading[k])
+        return out
 
 
 class Lawnmower(PerDronePlanner):
