@@ -7,7 +7,7 @@ hide CPU features from it, so it runs its code for older CPUs. The records must 
 
 from __future__ import annotations
 
-import hashlib
+import json
 import os
 import re
 import subprocess
@@ -48,8 +48,6 @@ for name, kw in json.loads(sys.argv[1]).items():
 
 
 def digests(tunables: str | None, runs: int) -> dict[str, str]:
-    import json
-
     env = {k: v for k, v in os.environ.items() if k != "GLIBC_TUNABLES"}
     if tunables is not None:
         env["GLIBC_TUNABLES"] = tunables
