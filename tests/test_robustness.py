@@ -55,6 +55,14 @@ USER_ERRORS = [
     (("sweep", "{tmp}/sw.toml", "--backend", "dask", "--scheduler", "notaurl", "-q"), "notaurl"),
     (("sweep", "{tmp}/sw.toml", "--task-runs", "1000000000", "--runs", "1000000000", "-q"), "--task-runs"),
     (("sweep", "{tmp}/sw.toml", "--runs", "1000000000000", "-q"), "runs"),
+    # booleans and text are not read as numbers (pydantic would make `true` one drone)
+    (("run", "--set", "drones=true", "-q", "--runs", "2"), "drones: `True` is not allowed: true is a boolean"),
+    (("run", "--set", "speed=false", "-q", "--runs", "2"), "speed"),
+    (("run", "--set", 'mission_time="100"', "-q", "--runs", "2"), "'100' is text, not a number"),
+    (("run", "--set", "drone_speeds=[5, true]", "--set", "drones=2", "-q", "--runs", "2"), "drone_speeds.1"),
+    (("run", "--set", "altitude=true", "-q", "--runs", "2"), "altitude"),
+    # a target that leaves the area in one increment (1e308 m/s made its position NaN)
+    (("run", "--set", "target_speed=1e308", "-q", "--runs", "2"), "target_speed"),
 ]
 
 

@@ -7,7 +7,8 @@ from pathlib import Path
 import pytest
 
 from swarmscout import engine, load_scenario, simulate
-from swarmscout.scenario import PLANNERS, Scenario
+from swarmscout.errors import ScenarioError
+from swarmscout.scenario import PLANNERS, Scenario, make_scenario
 
 SCENARIOS = sorted(p for p in (Path(__file__).parent.parent / "scenarios").glob("*.toml") if not p.name.startswith("sweep"))
 
@@ -42,3 +43,20 @@ def test_the_defaults_and_groups_are_the_engines() -> None:
     grouped = engine.engine_config(Scenario())
     assert set(grouped) == {"planner", *set(engine.groups().values())}
     assert engine._core().default_config() == grouped
+
+
+@pytest.mark.parametrize("field, value", [("drones", True), ("drones", "4"), ("speed", "5"), ("mission_time", False),
+                                          ("bs_range", True), ("drone_speeds", [5.0, "5"]), ("altitude", "1")])
+def test_booleans_and_text_are_not_numbers(field, value):
+    kw = {"drones": 2} if field == "drone_speeds" else {}
+    with pytest.raises(ScenarioError) as e:
+        make_scenario(kw, **{field: value})
+    assert field in e.value.fields[0] and "not a number" in str(e.value)
+
+
+def test_numbers_of_any_python_or_numpy_type_are_numbers():
+    import numpy as np
+
+    a = Scenario(drones=np.int64(5), speed=np.float32(4.0), comm_range=800, mission_time=np.float64(900))
+    b = Scenario(drones=5, speed=4.0, comm_range=800.0, mission_time=900.0)
+    assert a == b and a.drones == 5 and isinstance(a.drones, int)

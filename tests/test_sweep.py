@@ -238,6 +238,11 @@ def test_expand_with_zip_and_no_varied_field() -> None:
         ({"scenario": {"drones": [4, 0, 6]}}, ["point 1", "drones=0", "drones"]),
         ({"scenario": {"planner": ["coverage", "bogus"]}}, ["point 1", "bogus"]),
         ({"scenario": {"drones": [4, 4]}}, ["drones", "repeats"]),
+        # equal values are one value whatever their spelling; booleans and text are not numbers
+        ({"scenario": {"drones": [4, 4.0]}}, ["drones", "repeats"]),
+        ({"scenario": {"comm_range": [500, 500.0, 600]}}, ["comm_range", "repeats"]),
+        ({"scenario": {"drones": [4, "4"]}}, ["point 1", "drones", "text, not a number"]),
+        ({"scenario": {"drones": [True, 1]}}, ["point 0", "drones", "boolean, not a number"]),
         ({"scenario": {"drones": [[1, 2]]}}, ["drones", "nested"]),
         ({"scenario": {}, "zip": [{"drones": [1, 2], "comm_range": [500]}]}, ["zip[0]", "length"]),
         ({"scenario": {"drones": 4}, "zip": [{"drones": [1, 2]}]}, ["zip[0].drones", "twice"]),

@@ -29,9 +29,9 @@ from collections.abc import Iterable
 from dataclasses import dataclass
 from functools import cache
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, ValidationError, create_model, model_validator
 
 from . import engine
 from .errors import ScenarioError
@@ -73,17 +73,31 @@ def is_outside_planner(name: str) -> bool:
 _OWN_ALLOWED = {"altitude": "a finite number >= 0, below sensing_range and the BS link range"}
 
 
+def _not_bool_or_text(value: Any) -> Any:
+    """A number field's value as given, unless it is a boolean or text: pydantic would read
+    ``true`` as 1 and ``"35"`` as 35, and a scenario that says ``drones = true`` means no number."""
+    if isinstance(value, bool) or getattr(getattr(value, "dtype", None), "kind", "") == "b":
+        raise ValueError(f"{str(bool(value)).lower()} is a boolean, not a number")
+    if isinstance(value, (str, bytes)):
+        raise ValueError(f"{value!r} is text, not a number (write it without quotes)")
+    return value
+
+
+_Number = Annotated[float, BeforeValidator(_not_bool_or_text)]
+_Whole = Annotated[int, BeforeValidator(_not_bool_or_text)]
+
+
 def _annotation(field: dict[str, Any]) -> Any:
-    """The Python type of a field of the engine's schema."""
+    """The Python type of a field of the engine's schema (numbers refuse booleans and text)."""
     kind = field["kind"]
     if kind == "choice":
         return Literal[tuple(field["choices"])]
     return {
-        "number": float,
-        "integer": int,
+        "number": _Number,
+        "integer": _Whole,
         "bool": bool,
-        "optional_number": float | None,
-        "per_drone": list[float] | None,
+        "optional_number": _Number | None,
+        "per_drone": list[_Number] | None,
         "text": str,
     }[kind]
 
@@ -102,9 +116,9 @@ def _fields() -> dict[str, Any]:
     for f in engine.schema():
         name = f["name"]
         if name == "bs_range":
-            out[name] = (float | None, Field(None, description=_description(f)))
+            out[name] = (_Number | None, Field(None, description=_description(f)))
             out["altitude"] = (
-                float,
+                _Number,
                 Field(
                     0.0,
                     description="Flight altitude h (m). 0 ignores it (2-D distances); otherwise it shortens the "
@@ -322,8 +336,10 @@ def _explain(err: ValidationError, source: str) -> ScenarioError:
         cause = (e.get("ctx") or {}).get("error")
         if isinstance(cause, ScenarioError):  # the engine's check (or the altitude's)
             lines.append(cause.message)
-            allowed = _allowed(cause.field or "") or cause.allowed
-            hints.append(cause.hint or (f"{cause.field} must be {allowed}" if allowed else ""))
+            # a check across fields says what it allows; a field's own check, its bounds
+            cross = len(cause.fields) > 1 and cause.allowed
+            allowed = cause.allowed if cross else _allowed(cause.field or "") or cause.allowed
+            hints.append(cause.hint or (allowed if cross else f"{cause.field} must be {allowed}" if allowed else ""))
             fields.extend(cause.fields)
             first = first or cause
             continue

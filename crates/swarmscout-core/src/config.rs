@@ -393,6 +393,15 @@ impl Config {
                 "speed x time_step < area_side",
             ));
         }
+        let vt = self.target.target_speed;
+        if vt * ti >= l {
+            return Err(ConfigError::custom(
+                &["target_speed", "time_step", "area_side"],
+                vt,
+                format!("target_speed: one step of `{vt:?}` m/s x time_step `{ti}` s is longer than area_side `{l}` m; the target would leave the area within one increment"),
+                "target_speed x time_step < area_side",
+            ));
+        }
         let mut sensing = vec![("sensing_range", self.sensing.sensing_range)];
         sensing.extend(
             self.sensing
@@ -568,6 +577,16 @@ mod tests {
                 "{bad}"
             );
         }
+    }
+
+    #[test]
+    fn a_target_that_would_leave_the_area_in_one_step_is_refused() {
+        let mut cfg = Config::default();
+        cfg.target.target_speed = 1e308; // its position would overflow to NaN
+        let err = cfg.validate().unwrap_err();
+        assert_eq!(err.fields, ["target_speed", "time_step", "area_side"], "{err}");
+        cfg.target.target_speed = 0.999 * cfg.world.area_side / cfg.timing.time_step;
+        assert!(cfg.validate().is_ok());
     }
 
     #[test]

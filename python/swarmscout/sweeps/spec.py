@@ -195,6 +195,13 @@ def _check_durations(value: Any, source: str) -> tuple[float, ...]:
     return tuple(out)
 
 
+def _as_number(v: Any) -> Any:
+    """``v`` with its numbers as floats (booleans are not numbers), for comparing values."""
+    if isinstance(v, list):
+        return [_as_number(x) for x in v]
+    return float(v) if isinstance(v, (int, float)) and not isinstance(v, bool) else v
+
+
 def _check_axis(name: str, values: list[Any], where: str, source: str) -> list[Any]:
     if name not in field_names():
         close = [f for f in field_names() if f.startswith(name[:3])]
@@ -215,7 +222,8 @@ def _check_axis(name: str, values: list[Any], where: str, source: str) -> list[A
                 f"invalid sweep ({source}): {where}.{name}: `{v}` is a nested list or table",
                 f"{name} takes a single value, or a flat list of values to vary",
             )
-    seen = [json.dumps(v, sort_keys=True) for v in values]
+    # 4 and 4.0 are one value (the scenario reads both as 4): compare numbers as numbers
+    seen = [json.dumps(_as_number(v), sort_keys=True) for v in values]
     if len(set(seen)) != len(seen):
         raise ScenarioError(
             f"invalid sweep ({source}): {where}.{name}: `{values}` repeats a value",
