@@ -85,17 +85,17 @@ def ns3(
     netanim: Optional[Path] = typer.Option(None, "--netanim", help="NetAnim's XML animation (per run likewise)."),
     keep: Optional[Path] = typer.Option(None, "--keep", help="Folder for each simulated run's trace, events and "
                                         "senders files (run-K.ns2, run-K.events.json, run-K.senders.txt)."),
+    force: bool = typer.Option(False, "--force", help="Replace the runs.parquet an earlier run left in --out."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
 ) -> None:
     """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
     from rich.progress import Progress
 
-    from ..ns3.replay import ReplayOptions, ReplayOutputs, replay_runs, write_table
+    from ..ns3.build import find_ns3
+    from ..ns3.replay import ReplayOptions, ReplayOutputs, check_replay, output_folder, replay_runs, write_table
     from ..ns3.study import table_text
     from ..ns3.summary import summarize
 
-    runs = check_runs(runs)
-    seed = check_seed(seed)
     opts = ReplayOptions(routing=routing, standard=standard, channel=channel, retry=retry,  # type: ignore[arg-type]
                          interval=interval, senders=senders, warmup=warmup, rng_run=rng_run,
                          window=window).check()  # type: ignore[arg-type]
@@ -103,11 +103,15 @@ def ns3(
         raise SwarmscoutError(f"--out: `{out}` is a file, not a folder", "give a folder path with --out")
     outputs = ReplayOutputs(pcap=pcap, ascii=ascii_, flowmon=flowmon, netanim=netanim, keep=keep).check("--")
     sc = build_scenario(scenario, set_)
-    with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
-        task = bar.add_task(f"ns-3 {routing}", total=runs)
-        df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
-                         progress=lambda k: bar.advance(task, k), outputs=outputs)
-    path = write_table(df, out / "runs.parquet", sc, seed, df.attrs["ns3_version"])
+    req, td, jobs = check_replay(sc, runs, seed, td, first_run=first_run, jobs=jobs, cli=True)
+    runs, seed = req.runs, req.seed
+    find_ns3()  # before the folder is made: a missing ns-3 leaves nothing behind
+    with output_folder(out, force) as table:
+        with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
+            task = bar.add_task(f"ns-3 {routing}", total=runs)
+            df = replay_runs(sc, runs, seed, td, opts, first_run=first_run, jobs=jobs,
+                             progress=lambda k: bar.advance(task, k), outputs=outputs)
+        path = write_table(df, table, sc, seed, df.attrs["ns3_version"])
     sys.stdout.write(table_text(summarize(df)))
     err_console().print(f"runs: {path}")
     if any(v is not None for v in (pcap, ascii_, flowmon, netanim, keep)):
@@ -130,9 +134,11 @@ def study(
     """The disc model against ns-3's routing over a sweep's points: p_notify and delays (full table in summary.csv)."""
     from ..ns3.study import load_study_sweep, run_study, table_text, write_figures
 
-    study = load_study_sweep(sweep_file, runs=None if runs is None else check_runs(runs),
-                             seed=None if seed is None else check_seed(seed))
-    summary = run_study(out, first_run=check_seed(first_run), jobs=jobs, study=study,
+    from ..ns3.replay import check_jobs
+
+    study = load_study_sweep(sweep_file, runs=None if runs is None else check_runs(runs, "--runs"),
+                             seed=None if seed is None else check_seed(seed, "--seed"))
+    summary = run_study(out, first_run=check_seed(first_run, "--first-run"), jobs=check_jobs(jobs, "--jobs"), study=study,
                         say=lambda s: err_console().print(s, highlight=False, markup=False))
     summary.to_csv(out / "summary.csv", index=False)
     figures = write_figures(summary, out / "figures")

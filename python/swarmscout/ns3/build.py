@@ -2,9 +2,9 @@
 
 ns-3 comes from the PyPI wheel ``ns3`` (``pip install 'swarmscout[ns3]'``), which carries
 ns-3's shared libraries and headers. The replay is a small C++ program (``replay.cc`` beside
-this file) compiled once against them with the system's C++ compiler and cached under
-``$SWARMSCOUT_CACHE`` (default ``~/.cache/swarmscout``), keyed by the source and the ns-3
-build; every run is then one process of it. (The wheel's own Python bindings compile ns-3's
+this file) compiled once against them with the system's C++ compiler (``$CXX``, a command with
+flags if need be; default g++) and cached under ``$SWARMSCOUT_CACHE`` (default
+``~/.cache/swarmscout``), keyed by the source, the ns-3 build and ``$CXX``; every run is then one process of it. (The wheel's own Python bindings compile ns-3's
 headers with cppyy at every import, about 10 s per process, which parallel replays would pay
 again and again.)
 """
@@ -14,6 +14,8 @@ from __future__ import annotations
 import fcntl
 import hashlib
 import os
+import pwd
+import shlex
 import shutil
 import subprocess
 import sys
@@ -21,7 +23,7 @@ from dataclasses import dataclass
 from importlib import metadata
 from pathlib import Path
 
-from ..errors import SwarmscoutError
+from ..errors import SwarmscoutError, environment_error
 
 __all__ = ["Ns3", "find_ns3", "replay_binary"]
 
@@ -57,7 +59,43 @@ def find_ns3() -> Ns3:
 
 
 def _cache_dir() -> Path:
-    return Path(os.environ.get("SWARMSCOUT_CACHE") or Path.home() / ".cache" / "swarmscout")
+    """``$SWARMSCOUT_CACHE``, else ``~/.cache/swarmscout``; ``~`` is ``$HOME`` if it is an absolute
+    path, else the user's home in the password database (an empty or relative ``HOME`` would
+    put the cache in ``/`` or the working folder)."""
+    explicit = os.environ.get("SWARMSCOUT_CACHE", "").strip()
+    if explicit:
+        return Path(explicit).absolute()
+    home = os.environ.get("HOME", "")
+    if not os.path.isabs(home):
+        try:
+            home = pwd.getpwuid(os.getuid()).pw_dir
+        except KeyError:
+            home = ""
+    if not os.path.isabs(home):
+        raise SwarmscoutError("no folder for the ns-3 replay's build cache: HOME is not an absolute path "
+                              f"(`{os.environ.get('HOME', '')[:80]}`) and the user has no home",
+                              "set SWARMSCOUT_CACHE=FOLDER (or HOME)")
+    return Path(home) / ".cache" / "swarmscout"
+
+
+def _compiler() -> list[str]:
+    """The C++ compiler command: ``$CXX`` split as a shell would (a compiler with flags, say
+    ``g++ -O1`` or ``ccache g++``), else g++ or c++ from the PATH."""
+    raw = os.environ.get("CXX", "").strip()
+    if not raw:
+        cxx = shutil.which("g++") or shutil.which("c++")
+        if not cxx:
+            raise SwarmscoutError("no C++ compiler found to build the ns-3 replay", "install g++ (apt-get install g++) or set CXX")
+        return [cxx]
+    try:
+        cmd = shlex.split(raw)
+    except ValueError as err:
+        raise SwarmscoutError(f"CXX: `{raw[:200]}` is not a command ({err})",
+                              "set CXX to a compiler and its flags, e.g. CXX=g++ or CXX=\"g++ -O1\"") from None
+    if shutil.which(cmd[0]) is None:
+        raise SwarmscoutError(f"CXX: the compiler `{cmd[0][:200]}` (of CXX=`{raw[:200]}`) is not found",
+                              "install it, or set CXX to a compiler on the PATH, e.g. CXX=g++")
+    return cmd
 
 
 def replay_binary(ns3: Ns3 | None = None, netanim: bool = False) -> Path:
@@ -67,15 +105,19 @@ def replay_binary(ns3: Ns3 | None = None, netanim: bool = False) -> Path:
     ns3 = ns3 or find_ns3()
     src = SOURCE.read_bytes()
     flavour = "-netanim" if netanim else ""
-    key = hashlib.sha256(src + str(ns3.include).encode() + ns3.version.encode() + flavour.encode()).hexdigest()[:16]
+    # a compiler set in CXX (with its flags) makes its own build; the default one keeps its key
+    chosen = os.environ.get("CXX", "").strip()
+    blob = src + str(ns3.include).encode() + ns3.version.encode() + flavour.encode()
+    key = hashlib.sha256(blob + (b"\0" + chosen.encode() if chosen else b"")).hexdigest()[:16]
     cache = _cache_dir()
     exe = cache / f"swarmscout-replay{flavour}-ns{ns3.version}-{key}"
     if exe.is_file():
         return exe
-    cxx = os.environ.get("CXX") or shutil.which("g++") or shutil.which("c++")
-    if not cxx:
-        raise SwarmscoutError("no C++ compiler found to build the ns-3 replay", "install g++ (apt-get install g++) or set CXX")
-    cache.mkdir(parents=True, exist_ok=True)
+    cxx = _compiler()
+    try:
+        cache.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise environment_error(err, f"cannot create the build cache `{cache}`", path=cache) from None
     with open(cache / ".lock", "w") as lock:  # parallel callers compile once
         fcntl.flock(lock, fcntl.LOCK_EX)
         if exe.is_file():
@@ -88,10 +130,14 @@ def replay_binary(ns3: Ns3 | None = None, netanim: bool = False) -> Path:
             # replay never calls it, so its symbols may stay unresolved
             extra = ["-DSWARMSCOUT_NETANIM", "-Wl,--allow-shlib-undefined"]
             libs.append(f"-lns{ns3.version}-netanim")
-        cmd = [cxx, "-std=c++20", "-O2", "-ffp-contract=off", *extra, "-o", str(tmp), str(SOURCE), f"-I{ns3.include}",
+        cmd = [*cxx, "-std=c++20", "-O2", "-ffp-contract=off", *extra, "-o", str(tmp), str(SOURCE), f"-I{ns3.include}",
                f"-L{ns3.lib}", f"-Wl,-rpath,{ns3.lib}", *libs]
-        print(f"building the ns-3 replay program (once): {' '.join(cmd[:2])} ...", file=sys.stderr)
-        proc = subprocess.run(cmd, capture_output=True, text=True)
+        print(f"building the ns-3 replay program (once): {shlex.join(cmd[:len(cxx) + 1])} ...", file=sys.stderr)
+        try:
+            proc = subprocess.run(cmd, capture_output=True, text=True)
+        except OSError as err:
+            raise SwarmscoutError(f"CXX: cannot run the compiler `{cxx[0]}`: {err.strerror or err}",
+                                  "set CXX to a C++ compiler you may run, e.g. CXX=g++") from None
         if proc.returncode != 0:
             tmp.unlink(missing_ok=True)
             raise SwarmscoutError(f"compiling the ns-3 replay failed:\n{proc.stderr[-2000:]}",

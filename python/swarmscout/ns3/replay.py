@@ -45,26 +45,96 @@ import subprocess
 import tempfile
 import time
 from concurrent.futures import ThreadPoolExecutor
+from contextlib import contextmanager, suppress
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any, Callable, Literal
+from typing import Any, Callable, Iterator, Literal
 
 import numpy as np
 import pandas as pd
 
-from ..errors import SwarmscoutError
+from .. import limits
+from ..errors import ResultsError, ScenarioError, SwarmscoutError, environment_error
 from ..recording import Recording, record
-from ..scenario import Scenario, check_runs, check_seed, make_scenario
+from ..scenario import RunRequest, Scenario, check_durations, check_runs, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
 from .mobility import atomic_write, engine_route, mission_end, waypoints, write_events, write_mobility
 
-__all__ = ["ROUTINGS", "ReplayOptions", "ReplayOutputs", "replay_recording", "replay_run", "replay_runs", "write_table"]
+__all__ = ["MIN_INTERVAL", "ROUTINGS", "ReplayOptions", "ReplayOutputs", "check_jobs", "check_replay", "check_replayed",
+           "check_td",
+           "output_folder", "replay_recording", "replay_request", "replay_run", "replay_runs", "write_table"]
 
 ROUTINGS = ("olsr", "aodv", "dsdv")
 STANDARDS = ("80211a", "80211b", "80211g", "80211n")
 CHANNELS = ("disc", "log-distance")
 RETRIES = ("interval", "once", "backoff")
 SENDERS = ("detector", "knowers")
+#: The shortest retry interval (s): one packet per millisecond and sender. ns-3 counts time in
+#: nanoseconds, so a shorter interval would soon be zero ticks (a replay that never ends), and
+#: an 802.11 frame with its acknowledgement takes a good part of a millisecond anyway; with it,
+#: a replay sends at most (simulated seconds) x 1000 packets per sender.
+MIN_INTERVAL = 1e-3
+
+#: Scenario fields the replay does not model, each refused when set to something other than
+#: the value that makes it absent: field -> (is it set?, why the replay cannot honour it).
+NOT_REPLAYED: dict[str, tuple[Callable[[Any], bool], str]] = {
+    "drone_comm_ranges": (lambda v: v is not None,
+                          "ns-3's channel gives every drone the one range comm_range"),
+    "radio": (lambda v: v != "disc",
+              "the replay's links are ns-3's channel (disc or log-distance, the --channel option), "
+              "not the engine's radio model; use radio = \"disc\""),
+    "targets": (lambda v: v != 1, "the replay follows one target per run"),
+    "false_alarm_rate": (lambda v: v != 0, "the replay sends the true target's notification only, "
+                         "no false reports"),
+}
+#: Realism fields the replay models: the flights, joins, departures and sensing are the
+#: recording's (its trace and its detection instants), so ns-3 sees them as the engine had them.
+REPLAYED = ("drone_speeds", "drone_join_times", "battery_time", "drone_sensing_ranges", "detection_model",
+            "detection_p0", "detection_falloff", "target_speed")
+#: Realism fields that only matter with a refused value of another field (the radio's).
+ONLY_WITH = {name: "radio" for name in ("tx_power_dbm", "path_loss_ref_db", "path_loss_ref_distance",
+                                         "path_loss_exponent", "shadowing_sigma_db", "rx_threshold_dbm", "link_width")}
+
+
+def check_replayed(scenario: Scenario) -> Scenario:
+    """``scenario``, or a [`ScenarioError`][swarmscout.errors.ScenarioError] naming the first field set to what the
+    ns-3 replay does not model (``NOT_REPLAYED``): ns-3 would otherwise deliver over links
+    the engine never had."""
+    for name, (is_set, why) in NOT_REPLAYED.items():
+        value = getattr(scenario, name)
+        if is_set(value):
+            shown = json.dumps(value) if not isinstance(value, str) else value
+            raise ScenarioError(f"{name}: `{shown[:80]}` is not modelled by the ns-3 replay ({why})",
+                                f"leave {name} at its default ({_default(name)}) to replay in ns-3",
+                                fields=[name], value=shown[:80], allowed=str(_default(name)))
+    return scenario
+
+
+def _default(name: str) -> Any:
+    default = Scenario.model_fields[name].default
+    return "unset" if default is None else json.dumps(default)
+
+
+def check_td(td: Any, name: str = "td") -> float:
+    """The target duration t_d (s) of a replay: a finite number > 0, or a
+    [`ScenarioError`][swarmscout.errors.ScenarioError] naming ``name``."""
+    try:
+        return check_durations([td], name)[0]
+    except ScenarioError as err:
+        raise ScenarioError(f"{name}: `{str(td)[:80]}` is not allowed", "t_d is a finite number of seconds > 0",
+                            fields=[name], value=str(td)[:80], allowed="a finite number > 0") from None
+
+
+def check_jobs(jobs: Any, name: str = "jobs") -> int:
+    """The number of parallel ns-3 processes: None (every core) or a whole number from 1 to
+    the thread limit of [`swarmscout.limits`][swarmscout.limits]."""
+    if jobs is None:
+        return limits.cores()
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise ScenarioError(f"{name}: `{jobs}` is not allowed",
+                            f"{name} is a whole number >= 1 (parallel ns-3 processes; leave it out for every core)",
+                            fields=[name])
+    return limits.check_threads(jobs, name)
 
 
 @dataclass(frozen=True)
@@ -94,8 +164,10 @@ class ReplayOptions:
             v = getattr(self, name)
             if v not in allowed:
                 raise SwarmscoutError(f"{name}: `{v}` is not allowed", f"choose one of {', '.join(allowed)}")
-        if self.interval is not None and not (math.isfinite(self.interval) and self.interval > 0):
-            raise SwarmscoutError(f"interval: `{self.interval}` is not allowed", "a retry interval in seconds, > 0")
+        if self.interval is not None and (isinstance(self.interval, bool) or not isinstance(self.interval, (int, float))
+                                          or not (math.isfinite(self.interval) and self.interval >= MIN_INTERVAL)):
+            raise SwarmscoutError(f"interval: `{str(self.interval)[:80]}` is not allowed",
+                                  f"a finite retry interval in seconds, >= {MIN_INTERVAL:g} (one packet per millisecond)")
         if not (math.isfinite(self.warmup) and self.warmup >= 0):
             raise SwarmscoutError(f"warmup: `{self.warmup}` is not allowed", "seconds, >= 0")
         check_seed(self.rng_run)
@@ -106,6 +178,76 @@ class ReplayOptions:
                 f"window: `route` needs the disc channel and interval retries (not {self.channel}, {self.retry})",
                 "with another channel or retry policy use window = detection")
         return self
+
+
+#: The least an ns-3 replay process costs (s): its start-up, measured at 0.09 s (docs/ns3.md).
+NS3_START_S = 0.05
+#: Resident memory of one ns-3 replay process at its start (bytes; measured: about 60 MB).
+NS3_PROCESS_BYTES = 60e6
+#: Bytes of one run's row in the table (about 30 columns, with pandas' overhead).
+ROW_BYTES = 1000
+
+
+def replay_request(parts: list[tuple[Scenario, int]], jobs: int, option: str = "runs") -> limits.Request:
+    """The request of replaying ``runs`` runs of each ``(scenario, runs)`` of ``parts`` on ``jobs``
+    processes, sized and checked by [`swarmscout.limits`][swarmscout.limits] before any run: its work
+    (each run's recording, drone-increments, and an ns-3 process's start-up at the engine's
+    best speed: a lower bound) and its memory (the rows, and a recording and an ns-3 process
+    per job)."""
+    work = memory = 0.0
+    total = 0
+    for sc, runs in parts:
+        frames = limits.mission_increments(sc) + 1
+        work += float(runs) * (frames * sc.drones + NS3_START_S * limits.BEST_DRONE_INCREMENTS_PER_S)
+        memory = max(memory, min(float(runs), jobs) * (frames * limits.frame_bytes(sc.drones) + NS3_PROCESS_BYTES))
+        total += runs
+    memory += float(total) * ROW_BYTES
+    what = f"{total} ns-3 replay(s)" + (f" over {len(parts)} chunks" if len(parts) > 1 else "")
+    return limits.check(limits.Request(what, work, memory, option, jobs,
+                                       ", drones, or mission_time / time_step (increments)"))
+
+
+@contextmanager
+def output_folder(out: str | Path, force: bool = False, flag: str = "--out") -> Iterator[Path]:
+    """Claim the folder ``out`` for a replay's ``runs.parquet`` (its path is yielded): refused if
+    it is a file, if it holds a ``runs.parquet`` already (unless ``force``), or if another
+    replay holds it (a lock on ``out/.lock``, by ``filelock``, as a sweep's results folder). A
+    folder made here and left empty (the run failed) is removed."""
+    from filelock import FileLock, Timeout
+
+    out = Path(out)
+    table = out / "runs.parquet"
+
+    def refuse() -> None:
+        if out.exists() and not out.is_dir():
+            raise ResultsError(f"{flag}: `{out}` is a file, not a folder", f"give a folder path with {flag}")
+        if table.is_symlink() or (table.exists() and not table.is_file()):
+            raise ResultsError(f"{flag}: `{table}` is not a regular file", f"give another {flag} folder")
+        if table.exists() and not force:
+            raise ResultsError(f"{flag}: `{out}` holds the runs.parquet of an earlier run",
+                               f"give another {flag} folder, or --force to replace that table")
+
+    refuse()
+    made = not out.exists()
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise environment_error(err, f"cannot create the folder `{out}`", path=out) from None
+    lock = FileLock(str(out / ".lock"))
+    try:
+        lock.acquire(timeout=0)
+    except Timeout:
+        raise ResultsError(f"{flag}: another ns-3 replay is writing into `{out}` right now",
+                           f"wait for it to finish, or give another {flag} folder") from None
+    try:
+        refuse()  # again under the lock: a replay that held it may have written its table meanwhile
+        yield table
+    finally:
+        lock.release()
+        if made and not table.exists():
+            (out / ".lock").unlink(missing_ok=True)
+            with suppress(OSError):
+                out.rmdir()
 
 
 @dataclass(frozen=True)
@@ -232,7 +374,8 @@ def replay_recording(
     the files to write besides (if the run is simulated)."""
     opts = opts.check()
     outputs = (outputs or ReplayOutputs()).check()
-    sc = rec.scenario_model()
+    td = check_td(td)
+    sc = check_replayed(rec.scenario_model())
     t0 = rec.target_start
     engine_ok = math.isfinite(rec.t_notify) and rec.t_notify - t0 <= td
     row: dict[str, Any] = dict(
@@ -302,6 +445,24 @@ def replay_run(scenario: Scenario | dict[str, Any], seed: int, run: int, td: flo
     return replay_recording(rec, td, opts, **kw)
 
 
+def check_replay(scenario: Scenario, runs: Any, seed: Any, td: Any, *, first_run: Any = 0, jobs: Any = None,
+                 cli: bool = False) -> tuple[RunRequest, float, int]:
+    """Check a replay of ``runs`` runs before any of it starts: the scenario's fields
+    ([`check_replayed`][swarmscout.ns3.replay.check_replayed]), the run request (as ``simulate``'s), t_d, the jobs, and
+    its size ([`replay_request`][swarmscout.ns3.replay.replay_request]). Returns the request, t_d and the jobs;
+    ``cli``: errors name the command line's options (``--td``)."""
+    def name(n: str) -> str:
+        return f"--{n.replace('_', '-')}" if cli else n
+
+    td = check_td(td, name("td"))
+    runs = check_runs(runs, name("runs"))
+    req = RunRequest.check(check_replayed(scenario), runs, seed, first_run=first_run, target_durations=[td],
+                           run_name=name("first_run"), duration_name=name("td"))
+    jobs = check_jobs(jobs, name("jobs"))
+    replay_request([(scenario, req.runs)], jobs, name("runs"))
+    return req, td, jobs
+
+
 def replay_runs(
     scenario: Scenario, runs: int, seed: int, td: float, opts: ReplayOptions = ReplayOptions(), *,
     first_run: int = 0, jobs: int | None = None, progress: Callable[[int], None] | None = None,
@@ -311,14 +472,13 @@ def replay_runs(
     default: the machine's cores); one row per run, in run order, the same for any ``jobs``.
     ``outputs``: the files to write besides, named per run when there are several
     (``ReplayOutputs.for_run``)."""
-    runs = check_runs(runs)
-    seed = check_seed(seed)
-    first_run = check_seed(first_run)
+    req, td, jobs = check_replay(scenario, runs, seed, td, first_run=first_run, jobs=jobs)
+    runs, seed, first_run = req.runs, req.seed, req.first_run
     opts = opts.check()
     outputs = (outputs or ReplayOutputs()).check()
     ns3 = find_ns3()
     exe = replay_binary(ns3, netanim=outputs.netanim is not None)
-    jobs = jobs or os.cpu_count() or 1
+    jobs = min(jobs, runs)
 
     def one(k: int) -> dict[str, Any]:
         run = first_run + k

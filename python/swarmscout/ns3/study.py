@@ -28,7 +28,7 @@ from ..errors import ScenarioError, SwarmscoutError
 from ..scenario import make_scenario, read_toml
 from ..sweeps.spec import Sweep, parse_sweep
 from .replay import ROUTINGS as ALL_ROUTINGS
-from .replay import ReplayOptions, replay_runs, write_table
+from .replay import ReplayOptions, check_jobs, check_replayed, replay_request, replay_runs, write_table
 from .summary import summarize
 
 __all__ = ["DEFAULT_SWEEP", "Ns3Study", "PLANNERS", "DRONES", "COMM_RANGES", "ROUTINGS", "TD", "run_study", "explain",
@@ -123,6 +123,11 @@ def _claim_folder(out: Path, study: Ns3Study) -> None:
     if meta.is_file():
         have = json.loads(meta.read_text())
         if have.get("fingerprint") != want["fingerprint"]:
+            theirs = (have.get("sweep") or {}).get("sweep", {}).get("seed") if isinstance(have, dict) else None
+            if theirs is not None and theirs != study.sweep.seed:
+                raise SwarmscoutError(f"--seed: `{out}` holds a study of seed {theirs}, not {study.sweep.seed}",
+                                      f"give another --out folder for seed {study.sweep.seed}, or --seed {theirs} "
+                                      "to extend that study")
             raise SwarmscoutError(f"--out: `{out}` holds a study of another grid or other options",
                                   "give another --out folder, or the sweep file that folder was made with")
         return
@@ -142,6 +147,10 @@ def run_study(out: Path, runs: int | None = None, seed: int | None = None, first
     if runs is not None or seed is not None:
         study = replace(study, sweep=study.sweep.with_settings(runs, seed))
     sw = study.sweep
+    jobs = check_jobs(jobs)
+    for point in sw.points:
+        check_replayed(point.scenario)
+    replay_request([(p.scenario, sw.runs * len(sw.target_durations) * len(study.routings)) for p in sw.points], jobs)
     _claim_folder(out, study)
     for point in sw.points:
         sc = point.scenario
