@@ -63,19 +63,19 @@ def test_a_huge_replay_is_sized_before_it_starts(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("values, field", [
-    (["drone_comm_ranges=[500, 800, 900]"], "drone_comm_ranges"),
-    (["radio=probabilistic"], "radio"),
-    (["radio=log_distance", "shadowing_sigma_db=4"], "radio"),
-    (["targets=2"], "targets"),
-    (["false_alarm_rate=0.001"], "false_alarm_rate"),
+    (dict(drone_comm_ranges=[500.0, 800.0, 900.0]), "drone_comm_ranges"),
+    (dict(radio="probabilistic"), "radio"),
+    (dict(radio="log_distance", shadowing_sigma_db=4.0), "radio"),
+    (dict(targets=2), "targets"),
+    (dict(false_alarm_rate=0.001), "false_alarm_rate"),
 ])
 def test_fields_the_replay_does_not_model_are_refused(tmp_path, capsys, values, field):
-    sets = sum((["--set", v] for v in values), [])
+    sets = sum((["--set", f"{k}={v if isinstance(v, str) else json.dumps(v)}"] for k, v in values.items()), [])
     _refused(capsys, ["ns3", *SMALL, *sets, "--out", str(tmp_path / "o")],
              [f"{field}:", "not modelled by the ns-3 replay", f"leave {field} at its default"])
     assert list(tmp_path.iterdir()) == []
     with pytest.raises(ScenarioError, match=f"^{field}: ") as err:
-        replay_run(dict(drones=3, mission_time=300.0, **dict(v.split("=") for v in values)), 0, 0, 200.0)
+        replay_run(dict(drones=3, mission_time=300.0, **values), 0, 0, 200.0)
     assert err.value.field == field
 
 
