@@ -11,6 +11,7 @@ import pwd
 import subprocess
 import sys
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -19,7 +20,14 @@ from swarmscout.errors import ScenarioError, SwarmscoutError
 from swarmscout.ns3 import build
 from swarmscout.ns3.mobility import Waypoints, write_mobility
 from swarmscout.ns3.replay import (
-    MIN_INTERVAL, NOT_REPLAYED, ONLY_WITH, REPLAYED, ReplayOptions, check_replayed, replay_run, replay_runs,
+    MIN_INTERVAL,
+    NOT_REPLAYED,
+    ONLY_WITH,
+    REPLAYED,
+    ReplayOptions,
+    check_replayed,
+    replay_run,
+    replay_runs,
 )
 from swarmscout.recording import record
 from swarmscout.scenario import field_reference, make_scenario
@@ -113,8 +121,7 @@ def test_a_replay_of_modelled_realism_follows_the_recording():
 def test_the_shortest_interval_ends_with_a_bounded_number_of_packets(tmp_path):
     """At MIN_INTERVAL a sender out of range sends one packet per millisecond, and the replay ends."""
     bs = [1000.0, 1000.0]
-    wp = Waypoints(times=[pd.Series([0.0, 20.0]).to_numpy()] * 2,
-                   points=[pd.DataFrame([[31000.0, 1000.0]] * 2).to_numpy(), pd.DataFrame([bs, bs]).to_numpy()],
+    wp = Waypoints(times=[np.array([0.0, 20.0])] * 2, points=[np.array([[31000.0, 1000.0]] * 2), np.array([bs, bs])],
                    end=20.0, area_side=2000.0)
     trace = write_mobility(wp, tmp_path / "far.ns2", "ns2")
     (tmp_path / "s.txt").write_text("0 0.0\n")

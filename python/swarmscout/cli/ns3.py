@@ -132,9 +132,8 @@ def study(
     out: Path = typer.Option(Path("results/ns3-study"), "--out", help="Results folder (resumable)."),
 ) -> None:
     """The disc model against ns-3's routing over a sweep's points: p_notify and delays (full table in summary.csv)."""
-    from ..ns3.study import load_study_sweep, run_study, table_text, write_figures
-
     from ..ns3.replay import check_jobs
+    from ..ns3.study import load_study_sweep, run_study, table_text, write_figures
 
     study = load_study_sweep(sweep_file, runs=None if runs is None else check_runs(runs, "--runs"),
                              seed=None if seed is None else check_seed(seed, "--seed"))

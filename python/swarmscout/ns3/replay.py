@@ -120,7 +120,7 @@ def check_td(td: Any, name: str = "td") -> float:
     [`ScenarioError`][swarmscout.errors.ScenarioError] naming ``name``."""
     try:
         return check_durations([td], name)[0]
-    except ScenarioError as err:
+    except ScenarioError:
         raise ScenarioError(f"{name}: `{str(td)[:80]}` is not allowed", "t_d is a finite number of seconds > 0",
                             fields=[name], value=str(td)[:80], allowed="a finite number > 0") from None
 
