@@ -137,7 +137,8 @@ def study(
 
     study = load_study_sweep(sweep_file, runs=None if runs is None else check_runs(runs, "--runs"),
                              seed=None if seed is None else check_seed(seed, "--seed"))
-    summary = run_study(out, first_run=check_seed(first_run, "--first-run"), jobs=check_jobs(jobs, "--jobs"), study=study,
+    jobs = None if jobs is None else check_jobs(jobs, "--jobs")
+    summary = run_study(out, first_run=check_seed(first_run, "--first-run"), jobs=jobs, study=study,
                         say=lambda s: err_console().print(s, highlight=False, markup=False))
     summary.to_csv(out / "summary.csv", index=False)
     figures = write_figures(summary, out / "figures")
