@@ -214,6 +214,7 @@ def test_a_study_of_another_seed_is_refused_in_the_same_folder(tmp_path, capsys)
     (["--jobs", "-1"], ["--jobs", "-1", "whole number >= 1"]),
     (["--jobs", "0"], ["--jobs", "`0`"]),
     (["--runs", "100000000"], ["100000000", "ns-3 replay(s)"]),
+    (["--first-run", str(2**64 - 1)], ["first_run", str(2**64 - 1)]),
 ])
 def test_bad_study_arguments_exit_2_and_write_nothing(tmp_path, capsys, args, words):
     sweep = tmp_path / "s.toml"

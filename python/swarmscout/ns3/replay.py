@@ -182,8 +182,8 @@ class ReplayOptions:
 
 #: The least an ns-3 replay process costs (s): its start-up, measured at 0.09 s (docs/ns3.md).
 NS3_START_S = 0.05
-#: Resident memory of one ns-3 replay process at its start (bytes; measured: about 60 MB).
-NS3_PROCESS_BYTES = 60e6
+#: Resident memory of one ns-3 replay process (bytes; measured: 44 MB at its peak with 16 nodes, OLSR).
+NS3_PROCESS_BYTES = 45e6
 #: Bytes of one run's row in the table (about 30 columns, with pandas' overhead).
 ROW_BYTES = 1000
 

@@ -28,7 +28,7 @@ from ..errors import ScenarioError, SwarmscoutError
 from ..scenario import make_scenario, read_toml
 from ..sweeps.spec import Sweep, parse_sweep
 from .replay import ROUTINGS as ALL_ROUTINGS
-from .replay import ReplayOptions, check_jobs, check_replayed, replay_request, replay_runs, write_table
+from .replay import ReplayOptions, check_jobs, check_replay, replay_request, replay_runs, write_table
 from .summary import summarize
 
 __all__ = ["DEFAULT_SWEEP", "Ns3Study", "PLANNERS", "DRONES", "COMM_RANGES", "ROUTINGS", "TD", "run_study", "explain",
@@ -148,8 +148,9 @@ def run_study(out: Path, runs: int | None = None, seed: int | None = None, first
         study = replace(study, sweep=study.sweep.with_settings(runs, seed))
     sw = study.sweep
     jobs = check_jobs(jobs)
-    for point in sw.points:
-        check_replayed(point.scenario)
+    for point in sw.points:  # every chunk's request, before the folder is claimed
+        for td in sw.target_durations:
+            check_replay(point.scenario, sw.runs, sw.seed, td, first_run=first_run, jobs=jobs)
     replay_request([(p.scenario, sw.runs * len(sw.target_durations) * len(study.routings)) for p in sw.points], jobs)
     _claim_folder(out, study)
     for point in sw.points:
