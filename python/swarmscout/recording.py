@@ -14,8 +14,10 @@ from __future__ import annotations
 
 import json
 import math
+import struct
 import warnings
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -33,6 +35,12 @@ _ARRAYS = (
 )
 _SCALARS = ("seed", "run", "target_start", "target_end", "t_detect", "detector", "t_notify", "immediate")
 FORMAT_VERSION = 1
+
+
+class RecordingError(SwarmscoutError, ValueError):
+    """A recording file (``.npz``) cannot be read: it is not one, or what it holds is
+    inconsistent, out of range or not finite. The message names the file, the entry, the value
+    and what is allowed."""
 
 
 @dataclass
@@ -169,21 +177,35 @@ class Recording:
 
     @classmethod
     def load(cls, path: str | Path) -> "Recording":
-        """Read a recording written by [`save`][swarmscout.recording.Recording.save]."""
+        """Read a recording written by [`save`][swarmscout.recording.Recording.save].
+
+        Everything in the file is checked before it is used: the arrays' sizes (declared in the
+        file, before any is read), dtypes, shapes, finiteness and ranges, the references between
+        them (drone and frame indices, hop counts of at most the number of drones), the
+        metadata's keys and types, and the scenario (through [`Scenario`][swarmscout.Scenario]).
+        A file that fails raises [`RecordingError`][swarmscout.recording.RecordingError] naming it.
+        """
         p = Path(path)
         if not p.is_file():
-            raise SwarmscoutError(f"recording file `{p}` does not exist", "write one with --save-recording FILE.npz")
+            raise RecordingError(f"recording file `{p}` does not exist or is not a regular file",
+                                 "write one with --save-recording FILE.npz")
         try:
             with np.load(p, allow_pickle=False) as z:
-                scenario = json.loads(str(z["scenario_json"]))
-                meta = json.loads(str(z["meta_json"]))
+                if not isinstance(z, np.lib.npyio.NpzFile):
+                    raise ValueError("it is a single array, not an .npz archive")
+                _check_members(p, z)
+                scenario = json.loads(str(z["scenario_json"][()]))
+                meta = json.loads(str(z["meta_json"][()]))
                 arrays = {k: z[k] for k in _ARRAYS}
-        except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile) as err:
-            raise SwarmscoutError(f"`{p}` is not a swarmscout recording: {err}",
-                                  "give a .npz written by --save-recording (Recording.save)") from None
-        meta.pop("format_version", None)
-        meta = {k: (math.inf if v == "inf" else math.nan if v is None else v) for k, v in meta.items()}
-        return cls(scenario=scenario, **arrays, **meta)
+        except SwarmscoutError:
+            raise
+        except _READ_ERRORS as err:
+            raise RecordingError(f"`{p}` is not a swarmscout recording: {_short(err)}",
+                                 "give a .npz written by --save-recording (Recording.save)") from None
+        scenario = _checked_scenario(p, scenario)
+        arrays = _checked_arrays(p, arrays)
+        _check_extent(p, scenario, arrays)
+        return cls(scenario=scenario, **arrays, **_checked_meta(p, meta, arrays))
 
     # --- building -----------------------------------------------------------------
     @classmethod
@@ -220,6 +242,196 @@ class Recording:
             headings=headings, decision_frames=decision_frames, hops=hops, link_offsets=offsets,
             links=links, **events,
         )
+
+
+#: What reading a file that is not an .npz recording can raise (numpy, zipfile, zlib, json).
+_READ_ERRORS = (OSError, ValueError, KeyError, EOFError, TypeError, AttributeError, IndexError, RecursionError,
+                NotImplementedError, zipfile.BadZipFile, zlib.error, struct.error)
+#: The dtype kinds each array may have in a file, and the dtype it is read as.
+_FLOATS, _INTS = "fiu", "iu"
+_DTYPES = {
+    "times": (_FLOATS, np.float64), "positions": (_FLOATS, np.float64), "headings": (_FLOATS, np.float64),
+    "target": (_FLOATS, np.float64), "decision_frames": (_INTS, np.int64), "hops": (_INTS, np.int32),
+    "link_offsets": (_INTS, np.int64), "links": (_INTS, np.int32), "route": (_INTS, np.int32),
+    "knowers": ("b", np.bool_),
+}
+#: The number of dimensions of each array.
+_NDIM = {"times": 1, "positions": 3, "headings": 2, "target": 1, "decision_frames": 1, "hops": 2,
+         "link_offsets": 1, "links": 2, "route": 1, "knowers": 2}
+#: The metadata a recording holds: key -> kind (``int``, ``time`` (a number, ``"inf"`` or None
+#: for NaN), ``bool``).
+_META = {"seed": "int", "run": "int", "target_start": "time", "target_end": "time", "t_detect": "time",
+         "detector": "int", "t_notify": "time", "immediate": "bool"}
+
+
+def _short(v: Any, most: int = 80) -> str:
+    """``v`` as shown in an error: at most ``most`` characters."""
+    text = str(v)
+    return text if len(text) <= most else text[: most - 3] + "..."
+
+
+def _bad(p: Path, what: str, allowed: str) -> RecordingError:
+    return RecordingError(f"recording `{p}`: {what}", allowed)
+
+
+def _check_members(p: Path, z: Any) -> None:
+    """The archive's entries, and the size of each array as its header declares it, before any
+    is read: a small compressed file can declare arrays of any size."""
+    names = set(z.files)
+    want = {*_ARRAYS, "scenario_json", "meta_json"}
+    if names != want:
+        missing, extra = sorted(want - names), sorted(names - want)
+        raise _bad(p, (f"missing {', '.join(missing)}" if missing else "")
+                   + ("; " if missing and extra else "") + (f"unexpected {_short(', '.join(extra))}" if extra else ""),
+                   "a recording holds exactly " + ", ".join(sorted(want)))
+    total = 0
+    for name in sorted(want):
+        with z.zip.open(f"{name}.npy") as fp:
+            version = np.lib.format.read_magic(fp)
+            read = np.lib.format.read_array_header_1_0 if version == (1, 0) else np.lib.format.read_array_header_2_0
+            shape, _, dtype = read(fp)
+        total += math.prod(shape) * dtype.itemsize
+    # held twice at the peak: as read, and as converted to the Recording's dtypes
+    limits.check(limits.Request(f"its arrays of {total:.4g} bytes", 0.0, 2.0 * total, f"recording `{p}`"))
+
+
+def _checked_scenario(p: Path, scenario: Any) -> dict[str, Any]:
+    if not isinstance(scenario, dict):
+        raise _bad(p, f"scenario_json: `{_short(scenario)}` is not a table of fields", "the scenario's fields as a JSON object")
+    try:
+        make_scenario(scenario, source=f"recording `{p}`")
+    except SwarmscoutError as err:
+        raise RecordingError(f"recording `{p}`: its scenario is not valid: {err.message}", err.hint) from None
+    return scenario
+
+
+def _checked_arrays(p: Path, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The arrays as the Recording's dtypes, once their dtypes, shapes and values fit together."""
+    out: dict[str, np.ndarray] = {}
+    for name in _ARRAYS:
+        a = raw[name]
+        kinds, dtype = _DTYPES[name]
+        if a.dtype.kind not in kinds:
+            allowed = {"fiu": "numbers", "iu": "integers", "b": "booleans"}[kinds]
+            raise _bad(p, f"{name} has dtype {_short(a.dtype)}", f"{name} holds {allowed}")
+        if a.ndim != _NDIM[name]:
+            raise _bad(p, f"{name} has shape {_short(a.shape)}", f"{name} has {_NDIM[name]} dimension(s)")
+        if dtype is np.float64:
+            with np.errstate(all="ignore"):
+                conv = a.astype(np.float64)
+            if not np.isfinite(conv).all():
+                raise _bad(p, f"{name} holds `{_short(conv[~np.isfinite(conv)][0])}`", f"{name} holds finite numbers")
+        elif dtype is np.bool_:
+            conv = a.astype(np.bool_)
+        else:
+            info = np.iinfo(dtype)
+            if a.size and (int(a.min()) < info.min or int(a.max()) > info.max):
+                raise _bad(p, f"{name} holds `{_short(a.max() if int(a.max()) > info.max else a.min())}`",
+                           f"{name} holds {dtype.__name__} values")
+            conv = a.astype(dtype)
+        out[name] = conv
+    f, n = (out["positions"].shape[0], out["positions"].shape[1])
+    d = out["decision_frames"].shape[0]
+    shapes = {"times": (f,), "positions": (f, n, 2), "headings": (f, n), "hops": (d, n), "link_offsets": (d + 1,),
+              "knowers": (f, n), "target": (2,)}
+    for name, want in shapes.items():
+        if out[name].shape != want:
+            raise _bad(p, f"{name} has shape {out[name].shape}, and the positions are {out['positions'].shape}",
+                       f"{name} has shape {want} (F frames, N drones, D decisions)")
+    if f < 1 or n < 1:
+        raise _bad(p, f"it has {f} frame(s) of {n} drone(s)", "a recording has at least one frame and one drone")
+    if out["links"].shape[1:] != (2,):
+        raise _bad(p, f"links has shape {out['links'].shape}", "links is (E, 2): pairs of drones")
+    times, frames, offsets = out["times"], out["decision_frames"], out["link_offsets"]
+    _ordered(p, "times", times, "frame times from 0 on, never decreasing")
+    if times[0] < 0:
+        raise _bad(p, f"times starts at `{times[0]}`", "frame times from 0 on, never decreasing")
+    _ordered(p, "decision_frames", frames, "frame indices, never decreasing")
+    _within(p, "decision_frames", frames, 0, f - 1, "frame indices")
+    if offsets[0] != 0 or offsets[-1] != len(out["links"]):
+        raise _bad(p, f"link_offsets runs from {offsets[0]} to {offsets[-1]}, and there are {len(out['links'])} links",
+                   "link_offsets runs from 0 to the number of links")
+    _ordered(p, "link_offsets", offsets, "offsets into links, never decreasing")
+    _within(p, "links", out["links"], 0, n - 1, "drone indices")
+    if len(out["links"]) and not (out["links"][:, 0] < out["links"][:, 1]).all():
+        raise _bad(p, "links holds a pair (i, j) with i >= j", "each link is a pair of drones i < j")
+    hops = out["hops"]
+    if hops.size and not ((hops == -1) | ((hops >= 1) & (hops <= n))).all():
+        bad = hops[~((hops == -1) | ((hops >= 1) & (hops <= n)))][0]
+        raise _bad(p, f"hops holds `{bad}`", f"hop counts are -1 (no route) or 1 to the number of drones ({n})")
+    if len(out["route"]) > n:
+        raise _bad(p, f"route has {len(out['route'])} drones", f"a route has at most the number of drones ({n})")
+    _within(p, "route", out["route"], 0, n - 1, "drone indices")
+    return out
+
+
+def _check_extent(p: Path, scenario: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
+    """The drones of the scenario, and positions near its area (the viewers scale them to it)."""
+    sc = make_scenario(scenario, source=f"recording `{p}`")
+    n = arrays["positions"].shape[1]
+    if sc.drones != n:
+        raise _bad(p, f"its scenario has {sc.drones} drones and its positions {n}", "one drone per column of positions")
+    side = sc.area_side
+    for name in ("positions", "target"):
+        a = arrays[name]
+        if (a < -side).any() or (a > 2 * side).any():
+            v = a.min() if (a < -side).any() else a.max()
+            raise _bad(p, f"{name} holds `{v}`, far outside the area of side {side:g} m",
+                       f"{name} lie within the area (from {-side:g} to {2 * side:g} m at most)")
+
+
+def _ordered(p: Path, name: str, a: np.ndarray, allowed: str) -> None:
+    if len(a) > 1 and (np.diff(a) < 0).any():
+        raise _bad(p, f"{name} decreases", f"{name} holds {allowed}")
+
+
+def _within(p: Path, name: str, a: np.ndarray, lo: int, hi: int, what: str) -> None:
+    if a.size and (a.min() < lo or a.max() > hi):
+        v = a.min() if a.min() < lo else a.max()
+        raise _bad(p, f"{name} holds `{v}`", f"{name} holds {what} from {lo} to {hi}")
+
+
+def _checked_meta(p: Path, meta: Any, arrays: dict[str, np.ndarray]) -> dict[str, Any]:
+    """The metadata's values, once each key is known and each value of its kind and range."""
+    if not isinstance(meta, dict):
+        raise _bad(p, f"meta_json: `{_short(meta)}` is not a table", "the metadata as a JSON object")
+    meta = dict(meta)
+    version = meta.pop("format_version", FORMAT_VERSION)
+    if isinstance(version, bool) or version != FORMAT_VERSION:
+        raise _bad(p, f"format_version `{_short(version)}`", f"this swarmscout reads format_version {FORMAT_VERSION}")
+    extra = sorted(set(meta) - set(_META))
+    if extra:
+        raise _bad(p, f"meta_json: unknown key(s) {_short(', '.join(map(str, extra)))}", "its keys are " + ", ".join(_META))
+    n = int(arrays["positions"].shape[1]) if arrays["positions"].ndim == 3 else 0
+    out: dict[str, Any] = {}
+    for key, value in meta.items():
+        kind = _META[key]
+        if kind == "bool":
+            if not isinstance(value, bool):
+                raise _bad(p, f"{key} is `{_short(value)}`", f"{key} is true or false")
+            out[key] = value
+        elif kind == "int":
+            if key in ("seed", "run"):
+                try:
+                    out[key] = check_seed(value, key)
+                except SwarmscoutError as err:
+                    raise _bad(p, f"{key} is `{_short(value)}`", err.hint or "") from None
+            elif isinstance(value, bool) or not isinstance(value, int) or not -1 <= value < n:
+                raise _bad(p, f"{key} is `{_short(value)}`", f"{key} is -1 (none) or a drone index below {n}")
+            else:
+                out[key] = value
+        else:
+            t = math.inf if value == "inf" else math.nan if value is None else value
+            if isinstance(t, bool) or not isinstance(t, (int, float)) or (math.isinf(t) and key != "target_end"):
+                raise _bad(p, f"{key} is `{_short(value)}`",
+                           f"{key} is a number of seconds" + (', or "inf"' if key == "target_end" else ", or null (none)"))
+            if math.isnan(t) and key in ("target_start", "target_end"):
+                raise _bad(p, f"{key} is null", f"{key} is a number of seconds")
+            out[key] = float(t)
+    if out.get("target_end", math.inf) < out.get("target_start", 0.0):
+        raise _bad(p, f"target_end {out['target_end']} is before target_start {out.get('target_start', 0.0)}",
+                   "the target ends after it appears")
+    return out
 
 
 def _notify_route(sc: Scenario, times: np.ndarray, positions: np.ndarray, knowers: np.ndarray,
@@ -341,7 +553,7 @@ def synthetic_recording(n_drones: int = 5, seconds: float = 60.0, seed: int = 0)
             break
     return Recording.from_positions(sc, times, pos, head, seed=seed, run=0, target_start=0.0, **best)
 
-__all__ = ["Recording", "default_decision_frames", "links_and_hops", "synthetic_recording"]
+__all__ = ["Recording", "RecordingError", "default_decision_frames", "links_and_hops", "synthetic_recording"]
 
 
 def record(

@@ -45,11 +45,13 @@ def hop_colors(levels: int) -> list[tuple[str, str]]:
 def hop_cmap(levels: int):
     """A discrete colour map of ``levels`` hop counts (1 = linked to the BS), one
     ``HOP_PALETTE`` colour each (used with a ``BoundaryNorm`` of ``levels`` bins); the counts
-    beyond the palette share its last colour."""
+    beyond the palette share its last colour (its "N+" entry), so ``levels`` is at most the
+    palette's length."""
     from matplotlib import colors
 
     hexes = [h for _, h in HOP_PALETTE]
-    return colors.ListedColormap([hexes[min(k, len(hexes) - 1)] for k in range(max(levels, 1))], name="hops")
+    # sized by the palette, not by the hop counts of the input
+    return colors.ListedColormap(hexes[: max(1, min(levels, len(hexes)))], name="hops")
 
 
 def select_frames(rec: Recording, max_frames: int = 300, every: int | None = None) -> np.ndarray:

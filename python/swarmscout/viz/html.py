@@ -8,8 +8,10 @@ The file needs no server and no network: open it in a browser. It has play/pause
 
 from __future__ import annotations
 
+import html
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -68,10 +70,22 @@ def viewer_data(rec: Recording, *, max_frames: int = 1000, trail: float = 60.0, 
 
 def render_html(rec: Recording, **kwargs: Any) -> str:
     """The viewer page as one string."""
-    data = json.dumps(viewer_data(rec, **kwargs), separators=(",", ":"), allow_nan=False)
-    data = data.replace("</", "<\\/")  # never close the <script> early
-    title = f"swarmscout mission: seed {rec.seed}, run {rec.run}"
-    return TEMPLATE.replace("__TITLE__", title).replace("__DATA__", data)
+    data = script_json(viewer_data(rec, **kwargs))
+    title = html.escape(f"swarmscout mission: seed {rec.seed}, run {rec.run}")
+    # one pass, so that neither filling can put a placeholder into the other
+    return re.sub("__TITLE__|__DATA__", lambda m: title if m[0] == "__TITLE__" else data, TEMPLATE)
+
+
+#: What JSON embedded in a ``<script>`` element must not hold as such: ``<`` and ``>`` (which
+#: could end the element or open a comment, ``</script>``, ``<!--``), ``&``, and the two line
+#: separators older JavaScript did not take in strings. JSON reads each ``\\uXXXX`` back as it was.
+_SCRIPT_ESCAPES = {c: f"\\u{ord(c):04x}" for c in "<>&\u2028\u2029"}
+
+
+def script_json(value: Any) -> str:
+    """``value`` as JSON safe to put inside a ``<script>`` element, whatever its strings hold."""
+    text = json.dumps(value, separators=(",", ":"), allow_nan=False)
+    return text.translate(str.maketrans(_SCRIPT_ESCAPES))
 
 
 def write_html(rec: Recording, out_path: str | Path, *, max_frames: int = 1000, fps: int = 15,
