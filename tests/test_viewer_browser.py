@@ -315,3 +315,33 @@ def test_hop_colours_are_distinct_in_a_screenshot(browser: int, tmp_path: Path) 
     assert swatches == ["rgb({}, {}, {})".format(*_rgb(h).tolist()) for _, h in HOP_PALETTE[:7]]
     assert dt.errors() == [], dt.errors()
     dt.ws.close()
+
+
+#: Strings a recording's metadata could hold, each trying to run a script or to break the page.
+HOSTILE = {
+    "seed": "</title><script>window.__pwned = 'seed'</script><title>",
+    "run": "<img src=x onerror=\"window.__pwned = 'run'\">",
+    "planner": "<!--<script></script><script>window.__pwned = 'planner'</script>\u2028&amp;]]>",
+}
+
+
+def test_hostile_metadata_runs_no_script_and_the_viewer_draws(browser: int, tmp_path: Path) -> None:
+    # a Recording built in Python is not checked as a file is on load (that refuses these
+    # strings): the page must be safe whatever it is handed
+    rec = synthetic_recording(n_drones=5, seconds=40, seed=4)
+    rec.seed, rec.run = HOSTILE["seed"], HOSTILE["run"]
+    rec.scenario = {**rec.scenario, "planner": HOSTILE["planner"]}
+    page = write_html(rec, tmp_path / "hostile.html")
+    dt = _open(browser, page.as_uri())
+    assert dt.eval("window.__pwned === undefined"), dt.eval("String(window.__pwned)")
+    assert dt.eval("document.title") == f"swarmscout mission: seed {HOSTILE['seed']}, run {HOSTILE['run']}"
+    assert dt.eval("document.querySelectorAll('script').length") == 2  # the data and the viewer's own code
+    assert dt.eval("document.querySelectorAll('img').length") == 0
+    assert _text(dt, "title") == (f"{HOSTILE['planner']} planner, 5 drones, seed {HOSTILE['seed']} run {HOSTILE['run']}")
+    assert dt.eval("window.swarmscout.nFrames") == len(select_frames(rec, 1000))
+    assert dt.eval(f"window.swarmscout.setFrame({len(select_frames(rec, 1000)) - 1})") > 0
+    img, _ = _canvas_shot(dt)
+    drawn = (np.asarray(img) < 250).any(axis=2).mean()
+    assert drawn > 0.01, drawn  # the canvas shows the mission, not a blank page
+    assert dt.errors() == [], dt.errors()
+    dt.ws.close()
