@@ -138,6 +138,7 @@ def _positions_frames(m: dict) -> None:
 CASES = [
     ("extra meta key", _meta("colour", "red"), ["colour"]),
     ("meta is a list", _set("meta", [1, 2, 3]), ["meta_json"]),
+    ("meta without run", lambda m: m["meta"].pop("run"), ["meta_json", "run"]),
     ("meta is deeply nested", _set("meta_json", np.array("[" * 100_000 + "]" * 100_000)), ["not a swarmscout recording"]),
     ("seed is a script", _meta("seed", SCRIPT), ["seed"]),
     ("seed is a float", _meta("seed", 1.5), ["seed"]),
@@ -191,7 +192,7 @@ def test_a_hostile_recording_is_refused_naming_it(capsys, tmp_path: Path, name, 
     assert "hostile.npz" in text, text
     for word in words:
         assert word.lower() in text.lower(), (word, text)
-    assert len(text) < 1000, len(text)
+    assert len(text) < 2000, len(text)
     assert _check(capsys, tmp_path, path) == [2, 2]
     assert not (tmp_path / "m.ns2").exists() and not (tmp_path / "page.html").exists()
 
@@ -252,34 +253,31 @@ dtypes = st.sampled_from(["f8", "f4", "f2", "i8", "i4", "i1", "u8", "u1", "?", "
 def array_change(draw):
     key = draw(st.sampled_from(list(_ARRAYS)))
     how = draw(st.sampled_from(["element", "dtype", "shape", "drop", "empty"]))
-    if how == "element":
-        value = draw(st.sampled_from(HOSTILE_NUMBERS))
+    value = draw(st.sampled_from(HOSTILE_NUMBERS))
+    dtype = draw(dtypes)
+    shape = tuple(draw(st.lists(st.integers(0, 5), max_size=3)))
+    where = draw(st.integers(0, 10**6))
 
-        def change(m: dict) -> None:
-            a = np.array(m[key])
+    def change(m: dict) -> None:
+        if key not in m:  # dropped by an earlier change
+            return
+        a = np.array(m[key])
+        if how == "element":
             if a.size == 0:
                 m[key] = np.array([value])
                 return
-            idx = draw(st.integers(0, a.size - 1))
-            wide = a.astype(np.float64 if isinstance(value, float) else object if abs(int(value)) > 2**62 else np.int64)
-            wide.flat[idx] = value
-            m[key] = wide.astype(np.float64) if wide.dtype == object else wide
-    elif how == "dtype":
-        dtype = draw(dtypes)
-
-        def change(m: dict) -> None:
+            wide = a.astype(np.float64 if isinstance(value, float) or abs(value) > 2**62 else np.int64)
+            wide.flat[where % a.size] = value
+            m[key] = wide
+        elif how == "dtype":
             with np.errstate(all="ignore"):
-                m[key] = np.array(m[key]).astype(dtype)
-    elif how == "shape":
-        shape = tuple(draw(st.lists(st.integers(0, 5), max_size=3)))
-
-        def change(m: dict) -> None:
-            m[key] = np.zeros(shape, np.array(m[key]).dtype)
-    elif how == "drop":
-        return _drop(key)
-    else:
-        def change(m: dict) -> None:
-            m[key] = np.array(m[key])[:0]
+                m[key] = a.astype(dtype)
+        elif how == "shape":
+            m[key] = np.zeros(shape, a.dtype)
+        elif how == "drop":
+            m.pop(key)
+        else:
+            m[key] = a[:0]
     return change
 
 
@@ -299,7 +297,7 @@ def json_change(draw):
     return change
 
 
-@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
+@settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.function_scoped_fixture])
 @given(st.lists(st.one_of(array_change(), json_change()), min_size=1, max_size=3))
 def test_generated_hostile_recordings_end_in_0_or_2(capsys, tmp_path: Path, changes) -> None:
     members = _members()

@@ -27,7 +27,7 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import SwarmscoutError, environment_error
-from .scenario import RunRequest, Scenario, make_scenario
+from .scenario import RunRequest, Scenario, check_seed, make_scenario
 
 _ARRAYS = (
     "times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links",
@@ -190,9 +190,11 @@ class Recording:
             raise RecordingError(f"recording file `{p}` does not exist or is not a regular file",
                                  "write one with --save-recording FILE.npz")
         try:
-            with np.load(p, allow_pickle=False) as z:
+            # opened here, so that it is closed whatever numpy makes of it
+            with open(p, "rb") as fh:
+                z = np.load(fh, allow_pickle=False)
                 if not isinstance(z, np.lib.npyio.NpzFile):
-                    raise ValueError("it is a single array, not an .npz archive")
+                    raise ValueError("it holds a single array, not an .npz archive of them")
                 _check_members(p, z)
                 scenario = json.loads(str(z["scenario_json"][()]))
                 meta = json.loads(str(z["meta_json"][()]))
@@ -301,7 +303,7 @@ def _checked_scenario(p: Path, scenario: Any) -> dict[str, Any]:
     try:
         make_scenario(scenario, source=f"recording `{p}`")
     except SwarmscoutError as err:
-        raise RecordingError(f"recording `{p}`: its scenario is not valid: {err.message}", err.hint) from None
+        raise RecordingError(err.message, err.hint) from None  # the message names the file
     return scenario
 
 
@@ -399,9 +401,10 @@ def _checked_meta(p: Path, meta: Any, arrays: dict[str, np.ndarray]) -> dict[str
     version = meta.pop("format_version", FORMAT_VERSION)
     if isinstance(version, bool) or version != FORMAT_VERSION:
         raise _bad(p, f"format_version `{_short(version)}`", f"this swarmscout reads format_version {FORMAT_VERSION}")
-    extra = sorted(set(meta) - set(_META))
-    if extra:
-        raise _bad(p, f"meta_json: unknown key(s) {_short(', '.join(map(str, extra)))}", "its keys are " + ", ".join(_META))
+    extra, missing = sorted(set(meta) - set(_META)), [k for k in _META if k not in meta]
+    if extra or missing:
+        what = f"unknown key(s) {_short(', '.join(map(str, extra)))}" if extra else f"no {', '.join(missing)}"
+        raise _bad(p, f"meta_json: {what}", "its keys are " + ", ".join(_META))
     n = int(arrays["positions"].shape[1]) if arrays["positions"].ndim == 3 else 0
     out: dict[str, Any] = {}
     for key, value in meta.items():
