@@ -309,29 +309,7 @@ def _checked_scenario(p: Path, scenario: Any) -> dict[str, Any]:
 
 def _checked_arrays(p: Path, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
     """The arrays as the Recording's dtypes, once their dtypes, shapes and values fit together."""
-    out: dict[str, np.ndarray] = {}
-    for name in _ARRAYS:
-        a = raw[name]
-        kinds, dtype = _DTYPES[name]
-        if a.dtype.kind not in kinds:
-            allowed = {"fiu": "numbers", "iu": "integers", "b": "booleans"}[kinds]
-            raise _bad(p, f"{name} has dtype {_short(a.dtype)}", f"{name} holds {allowed}")
-        if a.ndim != _NDIM[name]:
-            raise _bad(p, f"{name} has shape {_short(a.shape)}", f"{name} has {_NDIM[name]} dimension(s)")
-        if dtype is np.float64:
-            with np.errstate(all="ignore"):
-                conv = a.astype(np.float64)
-            if not np.isfinite(conv).all():
-                raise _bad(p, f"{name} holds `{_short(conv[~np.isfinite(conv)][0])}`", f"{name} holds finite numbers")
-        elif dtype is np.bool_:
-            conv = a.astype(np.bool_)
-        else:
-            info = np.iinfo(dtype)
-            if a.size and (int(a.min()) < info.min or int(a.max()) > info.max):
-                raise _bad(p, f"{name} holds `{_short(a.max() if int(a.max()) > info.max else a.min())}`",
-                           f"{name} holds {dtype.__name__} values")
-            conv = a.astype(dtype)
-        out[name] = conv
+    out = {name: _converted(p, name, raw[name]) for name in _ARRAYS}
     f, n = (out["positions"].shape[0], out["positions"].shape[1])
     d = out["decision_frames"].shape[0]
     shapes = {"times": (f,), "positions": (f, n, 2), "headings": (f, n), "hops": (d, n), "link_offsets": (d + 1,),
@@ -344,6 +322,35 @@ def _checked_arrays(p: Path, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray
         raise _bad(p, f"it has {f} frame(s) of {n} drone(s)", "a recording has at least one frame and one drone")
     if out["links"].shape[1:] != (2,):
         raise _bad(p, f"links has shape {out['links'].shape}", "links is (E, 2): pairs of drones")
+    _check_references(p, out, f, n)
+    return out
+
+
+def _converted(p: Path, name: str, a: np.ndarray) -> np.ndarray:
+    """Array ``name`` as the Recording's dtype, once its dtype kind, dimensions and values allow it."""
+    kinds, dtype = _DTYPES[name]
+    if a.dtype.kind not in kinds:
+        allowed = {"fiu": "numbers", "iu": "integers", "b": "booleans"}[kinds]
+        raise _bad(p, f"{name} has dtype {_short(a.dtype)}", f"{name} holds {allowed}")
+    if a.ndim != _NDIM[name]:
+        raise _bad(p, f"{name} has shape {_short(a.shape)}", f"{name} has {_NDIM[name]} dimension(s)")
+    if dtype is np.bool_:
+        return a.astype(np.bool_)
+    if dtype is np.float64:
+        with np.errstate(all="ignore"):
+            conv = a.astype(np.float64)
+        if not np.isfinite(conv).all():
+            raise _bad(p, f"{name} holds `{_short(conv[~np.isfinite(conv)][0])}`", f"{name} holds finite numbers")
+        return conv
+    info = np.iinfo(dtype)
+    if a.size and (int(a.min()) < info.min or int(a.max()) > info.max):
+        raise _bad(p, f"{name} holds `{_short(a.max() if int(a.max()) > info.max else a.min())}`",
+                   f"{name} holds {dtype.__name__} values")
+    return a.astype(dtype)
+
+
+def _check_references(p: Path, out: dict[str, np.ndarray], f: int, n: int) -> None:
+    """Times and indices in order and in range: frames below F, drones below N, hop counts to N."""
     times, frames, offsets = out["times"], out["decision_frames"], out["link_offsets"]
     _ordered(p, "times", times, "frame times from 0 on, never decreasing")
     if times[0] < 0:
@@ -358,13 +365,12 @@ def _checked_arrays(p: Path, raw: dict[str, np.ndarray]) -> dict[str, np.ndarray
     if len(out["links"]) and not (out["links"][:, 0] < out["links"][:, 1]).all():
         raise _bad(p, "links holds a pair (i, j) with i >= j", "each link is a pair of drones i < j")
     hops = out["hops"]
-    if hops.size and not ((hops == -1) | ((hops >= 1) & (hops <= n))).all():
-        bad = hops[~((hops == -1) | ((hops >= 1) & (hops <= n)))][0]
-        raise _bad(p, f"hops holds `{bad}`", f"hop counts are -1 (no route) or 1 to the number of drones ({n})")
+    wrong = ~((hops == -1) | ((hops >= 1) & (hops <= n)))
+    if wrong.any():
+        raise _bad(p, f"hops holds `{hops[wrong][0]}`", f"hop counts are -1 (no route) or 1 to the number of drones ({n})")
     if len(out["route"]) > n:
         raise _bad(p, f"route has {len(out['route'])} drones", f"a route has at most the number of drones ({n})")
     _within(p, "route", out["route"], 0, n - 1, "drone indices")
-    return out
 
 
 def _check_extent(p: Path, scenario: dict[str, Any], arrays: dict[str, np.ndarray]) -> None:
@@ -405,36 +411,37 @@ def _checked_meta(p: Path, meta: Any, arrays: dict[str, np.ndarray]) -> dict[str
     if extra or missing:
         what = f"unknown key(s) {_short(', '.join(map(str, extra)))}" if extra else f"no {', '.join(missing)}"
         raise _bad(p, f"meta_json: {what}", "its keys are " + ", ".join(_META))
-    n = int(arrays["positions"].shape[1]) if arrays["positions"].ndim == 3 else 0
-    out: dict[str, Any] = {}
-    for key, value in meta.items():
-        kind = _META[key]
-        if kind == "bool":
-            if not isinstance(value, bool):
-                raise _bad(p, f"{key} is `{_short(value)}`", f"{key} is true or false")
-            out[key] = value
-        elif kind == "int":
-            if key in ("seed", "run"):
-                try:
-                    out[key] = check_seed(value, key)
-                except SwarmscoutError as err:
-                    raise _bad(p, f"{key} is `{_short(value)}`", err.hint or "") from None
-            elif isinstance(value, bool) or not isinstance(value, int) or not -1 <= value < n:
-                raise _bad(p, f"{key} is `{_short(value)}`", f"{key} is -1 (none) or a drone index below {n}")
-            else:
-                out[key] = value
-        else:
-            t = math.inf if value == "inf" else math.nan if value is None else value
-            if isinstance(t, bool) or not isinstance(t, (int, float)) or (math.isinf(t) and key != "target_end"):
-                raise _bad(p, f"{key} is `{_short(value)}`",
-                           f"{key} is a number of seconds" + (', or "inf"' if key == "target_end" else ", or null (none)"))
-            if math.isnan(t) and key in ("target_start", "target_end"):
-                raise _bad(p, f"{key} is null", f"{key} is a number of seconds")
-            out[key] = float(t)
+    n = int(arrays["positions"].shape[1])
+    out = {key: _meta_value(p, key, value, n) for key, value in meta.items()}
     if out.get("target_end", math.inf) < out.get("target_start", 0.0):
         raise _bad(p, f"target_end {out['target_end']} is before target_start {out.get('target_start', 0.0)}",
                    "the target ends after it appears")
     return out
+
+
+def _meta_value(p: Path, key: str, value: Any, n: int) -> Any:
+    """Metadata ``key``'s value, of its kind and in its range (``n``: the number of drones)."""
+    kind = _META[key]
+    if kind == "bool":
+        if not isinstance(value, bool):
+            raise _bad(p, f"{key} is `{_short(value)}`", f"{key} is true or false")
+        return value
+    if key in ("seed", "run"):
+        try:
+            return check_seed(value, key)
+        except SwarmscoutError as err:
+            raise _bad(p, f"{key} is `{_short(value)}`", err.hint or "") from None
+    if kind == "int":
+        if isinstance(value, bool) or not isinstance(value, int) or not -1 <= value < n:
+            raise _bad(p, f"{key} is `{_short(value)}`", f"{key} is -1 (none) or a drone index below {n}")
+        return value
+    t = math.inf if value == "inf" else math.nan if value is None else value
+    if isinstance(t, bool) or not isinstance(t, (int, float)) or (math.isinf(t) and key != "target_end"):
+        raise _bad(p, f"{key} is `{_short(value)}`",
+                   f"{key} is a number of seconds" + (', or "inf"' if key == "target_end" else ", or null (none)"))
+    if math.isnan(t) and key in ("target_start", "target_end"):
+        raise _bad(p, f"{key} is null", f"{key} is a number of seconds")
+    return float(t)
 
 
 def _notify_route(sc: Scenario, times: np.ndarray, positions: np.ndarray, knowers: np.ndarray,
