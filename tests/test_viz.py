@@ -271,3 +271,21 @@ def test_cli_animate_without_run_picks_the_whole_mission_run(cli: typer.Typer, t
 
     expected = whole_mission_run(Scenario(), 0)
     assert f"showing run {expected} of seed 0" in res.output + (res.stderr or "")
+
+
+def test_colour_tables_are_sized_by_the_palette_not_the_hop_counts() -> None:
+    from swarmscout.viz._common import HOP_PALETTE, hop_cmap, hop_colors
+
+    huge = 2**31 - 1  # a hop count read from a file: the tables stop at the palette's "N+" colour
+    assert hop_cmap(huge).N == len(HOP_PALETTE) == len(hop_colors(huge))
+    assert hop_cmap(3).N == 3 and hop_cmap(0).N == 1
+    rec = chain_recording(3)
+    rec.hops = np.full_like(rec.hops, huge)
+    scene = animate_mod.MissionScene(rec, dpi=40)
+    try:
+        scene.draw(0)
+        assert scene.levels == len(HOP_PALETTE) and scene.cmap.N == len(HOP_PALETTE)
+    finally:
+        import matplotlib.pyplot as plt
+
+        plt.close(scene.fig)
