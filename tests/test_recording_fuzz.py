@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, event, given, settings
 from hypothesis import strategies as st
 
 from swarmscout.cli import main
@@ -305,6 +305,7 @@ def test_generated_hostile_recordings_end_in_0_or_2(capsys, tmp_path: Path, chan
         change(members)
     path = _write(tmp_path / "fuzz.npz", members)
     codes = _check(capsys, tmp_path, path)
+    event(f"animate {codes[0]}, export {codes[1]}")  # --hypothesis-show-statistics: how many were accepted
     assert codes != [2, 0]  # export may refuse a seed or run other than the one asked for; never the reverse
     if codes[0] == 0:  # accepted: everything in it is finite and in range
         rec = Recording.load(path)
