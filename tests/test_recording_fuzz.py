@@ -164,6 +164,7 @@ CASES = [
     ("position far outside", _element("positions", (3, 1, 1), 1e300), ["positions"]),
     ("NaN time", _element("times", (2,), np.nan), ["times"]),
     ("times decrease", _element("times", (2,), -1.0), ["times"]),
+    ("a frame time repeated", _element("times", (2,), float(BASE.times[1])), ["times"]),
     ("NaN target", _element("target", (0,), np.nan), ["target"]),
     ("NaN heading", _element("headings", (1, 1), np.nan), ["headings"]),
     ("positions as text", _set("positions", np.full((41, 4, 2), "x")), ["positions", "dtype"]),

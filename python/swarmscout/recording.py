@@ -352,9 +352,10 @@ def _converted(p: Path, name: str, a: np.ndarray) -> np.ndarray:
 def _check_references(p: Path, out: dict[str, np.ndarray], f: int, n: int) -> None:
     """Times and indices in order and in range: frames below F, drones below N, hop counts to N."""
     times, frames, offsets = out["times"], out["decision_frames"], out["link_offsets"]
-    _ordered(p, "times", times, "frame times from 0 on, never decreasing")
+    if len(times) > 1 and (np.diff(times) <= 0).any():
+        raise _bad(p, "times does not increase from frame to frame", "frame times from 0 on, each after the one before")
     if times[0] < 0:
-        raise _bad(p, f"times starts at `{times[0]}`", "frame times from 0 on, never decreasing")
+        raise _bad(p, f"times starts at `{times[0]}`", "frame times from 0 on, each after the one before")
     _ordered(p, "decision_frames", frames, "frame indices, never decreasing")
     _within(p, "decision_frames", frames, 0, f - 1, "frame indices")
     if offsets[0] != 0 or offsets[-1] != len(out["links"]):
