@@ -30,3 +30,23 @@ def err_console() -> "Console":
     from rich.console import Console
 
     return Console(stderr=True, no_color=bool(os.environ.get("NO_COLOR")), soft_wrap=True)
+
+
+def _neutral(ch: str) -> str:
+    """A control character as its escape (``\\x1b``), so that a name cannot drive the terminal."""
+    return ch if ch in "\n\t" else ch.encode("unicode_escape").decode("ascii")
+
+
+def plain(text: object) -> str:
+    """User-provided text for a terminal: control characters (escape sequences, hyperlinks) and
+    characters that cannot be encoded (a non-UTF-8 file name's surrogates) shown as escapes."""
+    import unicodedata
+
+    return "".join(_neutral(c) if unicodedata.category(c) in ("Cc", "Cs") else c for c in str(text))
+
+
+def safe(text: object) -> str:
+    """User-provided text for a rich console: [`plain`][swarmscout.console.plain], markup escaped."""
+    from rich.markup import escape
+
+    return escape(plain(text))

@@ -12,6 +12,7 @@ import pandas as pd
 from . import engine
 from ._version import __version__
 from .errors import SwarmscoutError, environment_error
+from .outputs import check_output, check_outputs
 
 
 def records_metadata(scenario: Any, seed: int) -> dict[str, str]:
@@ -30,8 +31,10 @@ def write_records(records: pd.DataFrame, path: str | Path, scenario: Any, seed: 
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    p = Path(path)
+    p = check_output(path, "--out")
     sidecar = sidecar_path(p)
+    if p.suffix.lower() == ".csv":
+        check_outputs(("--out", p), ("the records' sidecar", sidecar))
     if p.suffix.lower() == ".csv" and sidecar.exists() and not _is_sidecar(sidecar):
         raise SwarmscoutError(
             f"`{p}` would overwrite `{sidecar}`, its metadata sidecar, which holds something else",

@@ -27,6 +27,7 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import SwarmscoutError, environment_error
+from .outputs import check_output
 from .scenario import RunRequest, Scenario, check_seed, make_scenario
 
 _ARRAYS = (
@@ -164,6 +165,7 @@ class Recording:
         p = Path(path)
         if p.suffix != ".npz":
             raise SwarmscoutError(f"recording file `{p}` must end in .npz", "for example mission.npz")
+        check_output(p, "--save-recording")
         meta = {k: _jsonable(getattr(self, k)) for k in _SCALARS}
         meta["format_version"] = FORMAT_VERSION
         arrays = {k: getattr(self, k) for k in _ARRAYS}

@@ -21,7 +21,7 @@ except ImportError:  # pragma: no cover - older typer on plain click
     from click import exceptions as _cx  # type: ignore[no-redef]
 
 from .._version import __version__
-from ..console import err_console
+from ..console import err_console, plain, safe
 from ..errors import Interrupted, SwarmscoutError, environment_error
 from . import bench, info, ns3, reproduce, run, study, sweep, viz
 
@@ -105,9 +105,9 @@ for _old in MOVED:
 
 
 def _print_error(message: str) -> None:
-    err_console().print(f"[bold red]error:[/] {message}", highlight=False, markup=True) if not os.environ.get(
+    err_console().print(f"[bold red]error:[/] {safe(message)}", highlight=False, markup=True) if not os.environ.get(
         "NO_COLOR"
-    ) else print(f"error: {message}", file=sys.stderr)
+    ) else print(f"error: {plain(message)}", file=sys.stderr)
 
 
 def main(argv: Optional[list[str]] = None) -> int:
@@ -119,9 +119,7 @@ def main(argv: Optional[list[str]] = None) -> int:
             print(f"interrupted{': ' + Interrupted.last if Interrupted.last else ''}", file=sys.stderr)
         return rv if isinstance(rv, int) else 0
     except SwarmscoutError as err:
-        from rich.markup import escape
-
-        _print_error(escape(str(err)))
+        _print_error(str(err))
         return 2
     except typer.Exit as err:
         return err.exit_code
@@ -132,20 +130,16 @@ def main(argv: Optional[list[str]] = None) -> int:
         print(f"interrupted{': ' + str(err) if str(err) else ''}", file=sys.stderr)
         return 130
     except (OSError, MemoryError) as err:  # the machine's, not a bug: the path and what to do
-        from rich.markup import escape
-
-        _print_error(escape(str(environment_error(err))))
+        _print_error(str(environment_error(err)))
         return 2
     except ValueError as err:
         pydantic = sys.modules.get("pydantic")
         if pydantic is None or not isinstance(err, pydantic.ValidationError):
             return _internal(err)
         # a scenario built from options (bench, studies): name the field
-        from rich.markup import escape
-
         from ..scenario import explain_validation
 
-        _print_error(escape(str(explain_validation(err, "options"))))
+        _print_error(str(explain_validation(err, "options")))
         return 2
     except Exception as err:
         return _internal(err)
@@ -153,9 +147,7 @@ def main(argv: Optional[list[str]] = None) -> int:
 
 def _internal(err: Exception) -> int:
     """A bug: short message, traceback only on request."""
-    from rich.markup import escape
-
     if os.environ.get("SWARMSCOUT_DEBUG"):
         raise err
-    _print_error(escape(f"internal error: {type(err).__name__}: {err}") + "\n  hint: rerun with SWARMSCOUT_DEBUG=1 for the traceback, and please report it")
+    _print_error(f"internal error: {type(err).__name__}: {err}" + "\n  hint: rerun with SWARMSCOUT_DEBUG=1 for the traceback, and please report it")
     return 3

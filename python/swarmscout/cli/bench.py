@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from ..console import err_console, out_console
+from ..console import err_console, out_console, safe
 from ..errors import SwarmscoutError
 
 
@@ -89,7 +89,7 @@ def bench(
         from ..bench import plot as draw
 
         draw(res, plot)
-        err.print(f"plot written to {plot}")
+        err.print(safe(f"plot written to {plot}"))
     if as_json:
         print(json.dumps(res, indent=2, default=lambda x: None if isinstance(x, float) and math.isnan(x) else x))
         return

@@ -9,7 +9,7 @@ from typing import Optional
 
 import typer
 
-from ..console import err_console
+from ..console import err_console, safe
 from ..errors import SwarmscoutError
 from ..scenario import check_runs, check_seed
 from .run import build_scenario
@@ -55,7 +55,7 @@ def export(
     write_mobility(rec, out, fmt)
     write_events(rec, ev)
     params = f"\nparams: {bonnmotion_name(out)}.params" if fmt == "bonnmotion" else ""
-    err_console().print(f"mobility ({fmt}): {out}{params}\nevents: {ev}")
+    err_console().print(safe(f"mobility ({fmt}): {out}{params}\nevents: {ev}"))
 
 
 def ns3(
@@ -113,7 +113,7 @@ def ns3(
                              progress=lambda k: bar.advance(task, k), outputs=outputs)
         path = write_table(df, table, sc, seed, df.attrs["ns3_version"])
     sys.stdout.write(table_text(summarize(df)))
-    err_console().print(f"runs: {path}")
+    err_console().print(safe(f"runs: {path}"))
     if any(v is not None for v in (pcap, ascii_, flowmon, netanim, keep)):
         done = int(df["simulated"].sum())
         err_console().print(f"outputs: written for the {done} simulated run(s) of {runs}" if done else
@@ -143,8 +143,8 @@ def study(
     summary.to_csv(out / "summary.csv", index=False)
     figures = write_figures(summary, out / "figures")
     for p in figures:
-        err_console().print(f"figure: {p}", highlight=False)
+        err_console().print(safe(f"figure: {p}"), highlight=False)
     if not figures:
         err_console().print("figures: drawn for grids over planner, drones and comm_range at one t_d only", highlight=False)
     sys.stdout.write(table_text(summary, study.sweep.varied))
-    err_console().print(f"full table: {out / 'summary.csv'}", highlight=False)
+    err_console().print(safe(f"full table: {out / 'summary.csv'}"), highlight=False)

@@ -10,7 +10,7 @@ from typing import Any, Optional
 
 import typer
 
-from ..console import err_console, out_console
+from ..console import err_console, out_console, safe
 from ..errors import SwarmscoutError
 from ..scenario import Scenario, check_durations, load_scenario, make_scenario, parse_assignments
 
@@ -94,7 +94,7 @@ def run(
         return
     print_summary(summary, title=f"{sc.planner}, {sc.drones} drones, r_c = {sc.comm_range:g} m, {runs} runs, seed {seed}")
     if out is not None:
-        err_console().print(f"records written to {out}")
+        err_console().print(safe(f"records written to {out}"))
 
 
 def _fmt(v: float, lo: float, hi: float, prob: bool) -> str:

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from ..console import err_console, out_console
+from ..console import err_console, out_console, safe
 from ..scenario import check_runs, check_seed
 
 
@@ -60,9 +60,9 @@ def hybrid(
                   r.winner)
     out_console().print(t)
     err = err_console()
-    err.print(f"tables: {out / 'comparison.csv'}, {out / 'aggregate.csv'}")
+    err.print(safe(f"tables: {out / 'comparison.csv'}, {out / 'aggregate.csv'}"))
     for p in figs:
-        err.print(f"figure: {p}")
+        err.print(safe(f"figure: {p}"))
 
 
 def readings(

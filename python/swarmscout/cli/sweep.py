@@ -9,6 +9,7 @@ from typing import TYPE_CHECKING, Optional
 
 import typer
 
+from ..console import safe
 from ..errors import SwarmscoutError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -109,7 +110,7 @@ def sweep_command(
     if len(res.aggregate):
         console.print(summary_table(res.aggregate, res.sweep.varied))
         if len(res.aggregate) > MAX_ROWS:
-            console.print(f"... {len(res.aggregate) - MAX_ROWS} more rows" + (f" in {out}/aggregate.csv" if out else ""))
+            console.print(safe(f"... {len(res.aggregate) - MAX_ROWS} more rows" + (f" in {out}/aggregate.csv" if out else "")))
     if not quiet:
         where = f"; tables in {out}/ (runs.parquet, aggregate.parquet, aggregate.csv)" if out else ""
         print(

@@ -45,6 +45,7 @@ from typing import Any, Iterator
 import numpy as np
 
 from ..errors import SwarmscoutError
+from ..outputs import check_output
 from ..recording import Recording
 
 __all__ = ["FORMATS", "Waypoints", "bonnmotion_name", "engine_route", "events", "events_path", "waypoints",
@@ -277,10 +278,10 @@ def csv_lines(wp: Waypoints) -> Iterator[str]:
             yield f"{node},{_num(t)},{_num(x)},{_num(y)}"
 
 
-def atomic_write(path: str | Path, text: str, *, gz: bool = False) -> Path:
+def atomic_write(path: str | Path, text: str, *, gz: bool = False, option: str = "-o") -> Path:
     """Write ``text`` to a temporary file beside ``path``, then rename it into place, so that
     an interrupted write never leaves a partial file under the final name."""
-    p = Path(path)
+    p = check_output(path, option)
     if p.parent and not p.parent.exists():
         raise SwarmscoutError(f"-o: the folder `{p.parent}` does not exist", "create it first")
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent or ".")

@@ -55,6 +55,7 @@ import pandas as pd
 
 from .. import limits
 from ..errors import ResultsError, ScenarioError, SwarmscoutError, environment_error
+from ..outputs import check_output
 from ..recording import Recording, record
 from ..scenario import RunRequest, Scenario, check_durations, check_runs, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
@@ -335,6 +336,7 @@ class ReplayOutputs:
 
 def _install(src: Path, dst: Path) -> None:
     """Move a file ns-3 wrote to its final name (through a temporary name beside it)."""
+    check_output(dst, "--out")
     dst.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{dst.name}.", suffix=".tmp", dir=dst.parent)
     os.close(fd)
@@ -508,7 +510,7 @@ def write_table(df: pd.DataFrame, path: str | Path, scenario: Scenario, seed: in
 
     from .._version import __version__
 
-    p = Path(path)
+    p = check_output(path, "--out")
     p.parent.mkdir(parents=True, exist_ok=True)
     table = pa.Table.from_pandas(df, preserve_index=False)
     meta = {"swarmscout.version": __version__, "swarmscout.scenario": json.dumps(scenario.model_dump()),

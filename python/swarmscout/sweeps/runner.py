@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from .._version import __version__
+from ..console import safe
 from ..errors import EngineError, Interrupted, ResultsError, ScenarioError
 from ..planners import planner_reacts_to_detection
 from ..scenario import RunRequest
@@ -190,7 +191,7 @@ def run_sweep(
                         + f", on {executor.describe()}",
                         file=sys.stderr,
                     )
-                with SweepProgress(len(specs) + skipped, skipped, enabled=progress, label=sw.name) as bar:
+                with SweepProgress(len(specs) + skipped, skipped, enabled=progress, label=safe(sw.name)) as bar:
                     for res in executor.map_tasks(run_task, specs):
                         src = res.frame if res.frame is not None else Path(res.path or "")
                         parts.setdefault(res.point, []).append((res.first_run, res.end_run, src))

@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable
 
 from ..errors import EngineError, ResultsError
+from ..outputs import check_output
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -178,6 +179,7 @@ def write_table_atomic(table: Any, final: Path) -> None:
     """Write a pyarrow table to ``final`` via a unique temporary name and ``os.replace``."""
     import pyarrow.parquet as pq
 
+    check_output(final, "--out")
     tmp = final.with_name(f".{final.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     try:
         pq.write_table(table, tmp)
@@ -194,6 +196,7 @@ def write_table_atomic(table: Any, final: Path) -> None:
 
 def write_bytes_atomic(data: bytes, final: Path) -> None:
     """Write bytes to ``final`` atomically (temporary name + ``os.replace``)."""
+    check_output(final, "--out")
     tmp = final.with_name(f".{final.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     try:
         with open(tmp, "wb") as fh:

@@ -18,6 +18,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from matplotlib.patches import Circle, Patch, Rectangle  # noqa: E402
 
 from ..errors import SwarmscoutError  # noqa: E402
+from ..outputs import check_output  # noqa: E402
 from ..recording import Recording  # noqa: E402
 from ._common import COLORS, HOP_PALETTE, bs_radius, coverage_first_time, hop_cmap, hop_levels, select_frames, sensing_radius  # noqa: E402
 
@@ -208,6 +209,7 @@ def animate(rec: Recording, out_path: str | Path, *, fps: int = 15, every: int |
     ``every``-th frame; ``trail`` is the length of the drone trails (s).
     """
     out = check_animation_options(out_path, fps=fps, every=every, max_frames=max_frames, trail=trail, dpi=dpi)
+    check_output(out, "-o/--output")
     suffix = out.suffix.lower()
     if suffix == ".html":
         from .html import write_html

@@ -20,6 +20,7 @@ import pandas as pd  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
 from ..errors import SwarmscoutError  # noqa: E402
+from ..outputs import check_output  # noqa: E402
 from ..paper.analytic import ideal_mobile  # noqa: E402
 from ..recording import Recording  # noqa: E402
 from ._common import COLORS, coverage_first_time, covered_fraction  # noqa: E402
@@ -32,7 +33,7 @@ STYLE = {
 
 def _finish(fig: Figure, path: str | Path | None) -> Figure:
     if path is not None:
-        fig.savefig(path, dpi=150)
+        fig.savefig(check_output(path, "-o/--output"), dpi=150)
     return fig
 
 

@@ -18,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import SwarmscoutError
+from ..outputs import check_output
 from ..recording import Recording
 from ._common import COLORS, bs_radius, coverage_first_time, hop_colors, hop_levels, select_frames, sensing_radius
 from ._viewer_template import TEMPLATE
@@ -94,5 +95,6 @@ def write_html(rec: Recording, out_path: str | Path, *, max_frames: int = 1000, 
     out = Path(out_path)
     if out.suffix.lower() != ".html":
         raise SwarmscoutError(f"cannot write `{out}` as a viewer", "use a file name ending in .html")
+    check_output(out, "-o/--output")
     out.write_text(render_html(rec, max_frames=max_frames, trail=trail), encoding="utf-8")
     return out
