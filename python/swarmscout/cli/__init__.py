@@ -116,7 +116,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         Interrupted.last = ""
         rv = app(args=argv, standalone_mode=False)
         if rv == 130:  # typer's answer to Ctrl-C
-            print(f"interrupted{': ' + Interrupted.last if Interrupted.last else ''}", file=sys.stderr)
+            print(f"interrupted{': ' + plain(Interrupted.last) if Interrupted.last else ''}", file=sys.stderr)
         return rv if isinstance(rv, int) else 0
     except SwarmscoutError as err:
         _print_error(str(err))
@@ -127,7 +127,7 @@ def main(argv: Optional[list[str]] = None) -> int:
         err.show()
         return err.exit_code or 2
     except (typer.Abort, KeyboardInterrupt) as err:
-        print(f"interrupted{': ' + str(err) if str(err) else ''}", file=sys.stderr)
+        print(f"interrupted{': ' + plain(err) if str(err) else ''}", file=sys.stderr)
         return 130
     except (OSError, MemoryError) as err:  # the machine's, not a bug: the path and what to do
         _print_error(str(environment_error(err)))

@@ -11,6 +11,7 @@ import typer
 
 from ..console import err_console, safe
 from ..errors import SwarmscoutError
+from ..outputs import check_outputs
 from ..scenario import check_runs, check_seed
 from .run import build_scenario
 
@@ -39,6 +40,9 @@ def export(
     if fmt not in FORMATS:
         raise SwarmscoutError(f"--format: `{fmt}` is not a mobility format", f"choose one of {', '.join(FORMATS)}")
     seed = check_seed(seed)
+    ev = events or events_path(out, fmt)
+    check_outputs(("-o/--out", out), ("--events", ev),
+                  ("-o/--out (its BonnMotion .params)", Path(f"{bonnmotion_name(out)}.params") if fmt == "bonnmotion" else None))
     if isinstance(run, bool) or run < 0:
         raise SwarmscoutError(f"--run: `{run}` is not a run", "runs are numbered 0, 1, 2, ...")
     if recording is not None:
@@ -51,7 +55,6 @@ def export(
                 f"pass --seed {rec.seed} --run {rec.run}, or export from the scenario")
     else:
         rec = record(build_scenario(scenario, set_), seed=seed, run=run, target_duration=target_duration)
-    ev = events or events_path(out, fmt)
     write_mobility(rec, out, fmt)
     write_events(rec, ev)
     params = f"\nparams: {bonnmotion_name(out)}.params" if fmt == "bonnmotion" else ""

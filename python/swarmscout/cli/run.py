@@ -12,6 +12,7 @@ import typer
 
 from ..console import err_console, out_console, safe
 from ..errors import SwarmscoutError
+from ..outputs import check_output
 from ..scenario import Scenario, check_durations, load_scenario, make_scenario, parse_assignments
 
 DEFAULT_TD = "300,1200,2400"
@@ -70,6 +71,8 @@ def run(
     durations = parse_td(td)
     if out is not None and out.suffix.lower() not in (".parquet", ".csv"):
         raise SwarmscoutError(f"--out: `{out}` has an unknown extension", "use a .parquet or .csv file name")
+    if out is not None:
+        check_output(out, "--out")  # before the runs, not after
     sc = build_scenario(scenario, set_)
     kwargs = dict(threads=threads, progress=not quiet and not as_json, target_durations=durations)
     if out is not None:  # a table to write: pandas

@@ -10,6 +10,7 @@ from typing import Annotated, Optional
 import typer
 
 from ..errors import SwarmscoutError
+from ..outputs import check_output, check_outputs
 from ..scenario import Scenario, load_scenario, make_scenario, parse_assignments
 
 PLOT_KINDS = ("coverage", "routes", "cdf", "missed")
@@ -64,6 +65,7 @@ def animate(
         raise SwarmscoutError(f"cannot write `{output}`: unknown format `{output.suffix or '(none)'}`",
                               "use -o mission.gif, -o mission.mp4 or -o mission.html")
     check_animation_options(output, fps=fps, max_frames=max_frames, trail=trail, dpi=dpi)
+    check_outputs(("-o/--output", output), ("--save-recording", save_recording))
     if recording is not None:
         if scenario is not None or set_:
             raise SwarmscoutError("--recording replays a saved run: it takes no scenario or --set",
@@ -106,6 +108,7 @@ def plot(
         raise SwarmscoutError(f"unknown plot `{kind}`", "KIND is one of " + ", ".join(PLOT_KINDS))
     if output.suffix.lower() not in (".png", ".pdf", ".svg"):
         raise SwarmscoutError(f"cannot write `{output}`: unknown image format", "use .png, .pdf or .svg")
+    check_output(output, "-o/--output")
     if not output.parent.is_dir():
         raise SwarmscoutError(f"cannot write `{output}`: folder `{output.parent}` does not exist", "create it first, or write elsewhere")
     if td is not None and not (math.isfinite(td) and td > 0):

@@ -12,7 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Callable, Mapping
 
 from .._version import __version__
-from ..console import safe
+from ..console import plain, safe
 from ..errors import EngineError, Interrupted, ResultsError, ScenarioError
 from ..planners import planner_reacts_to_detection
 from ..scenario import RunRequest
@@ -186,7 +186,7 @@ def run_sweep(
                 specs = [replace(s, threads=executor.engine_threads) for s in specs]
                 if progress:
                     print(
-                        f"{sw.name}: {len(sw.points)} points x {sw.runs} runs, {len(specs)} tasks to run"
+                        f"{plain(sw.name)}: {len(sw.points)} points x {sw.runs} runs, {len(specs)} tasks to run"
                         + (f", {skipped} already done" if skipped else "")
                         + f", on {executor.describe()}",
                         file=sys.stderr,

@@ -33,6 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
 from ..errors import ResultsError, environment_error
+from ..outputs import check_readable_file
 from .tasks import TASK_FORMAT, parse_task_file_name, verify_task_file, write_bytes_atomic, write_table_atomic
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -119,6 +120,7 @@ class ResultsFolder:
             shutil.rmtree(stage, ignore_errors=True)
 
     def _check_manifest(self, manifest: Path) -> None:
+        check_readable_file(manifest, f"results folder `{self.root}`: manifest.json")  # a FIFO would hang
         try:
             data = json.loads(manifest.read_text())
             if not isinstance(data, dict):
