@@ -65,15 +65,29 @@ def test_run_out_writes_a_new_path_and_replaces_a_regular_file(capsys, tmp_path)
     assert out.read_bytes() == first and stat.S_ISREG(os.lstat(out).st_mode)
 
 
-@pytest.mark.parametrize("device", ["/dev/null", "/dev/full"])
-def test_export_events_to_a_device_node_is_refused_and_the_node_kept(capsys, tmp_path, device):
-    before = os.lstat(device)
+def device_node(tmp_path: Path, name: str, minor: int) -> str:
+    """A real character device: a fresh node of the kernel's null (minor 3) or full (minor 7)
+    device in ``tmp_path`` where we may make one (root), else the system's own."""
+    node = tmp_path / name
+    try:
+        os.mknod(node, stat.S_IFCHR | 0o666, os.makedev(1, minor))
+    except PermissionError:
+        return f"/dev/{name}"
+    return str(node)
+
+
+@pytest.mark.parametrize(("name", "minor"), [("null", 3), ("full", 7)])
+def test_export_events_to_a_device_node_is_refused_and_the_node_kept(capsys, tmp_path, name, minor):
+    device = device_node(tmp_path, name, minor)
     code, _, err = cli(capsys, "export", *SMALL, "-o", tmp_path / "m.ns2", "--events", device)
     assert code == 2, err
     assert "--events" in err and device in err and "character device" in err
     after = os.lstat(device)
-    assert stat.S_ISCHR(after.st_mode) and after.st_rdev == before.st_rdev
+    assert stat.S_ISCHR(after.st_mode) and after.st_rdev == os.makedev(1, minor)
     assert not (tmp_path / "m.ns2").exists()  # refused before anything was written
+    code, _, err = cli(capsys, *RUN, "--out", device)
+    assert code == 2 and "--out" in err
+    assert stat.S_ISCHR(os.lstat(device).st_mode)
 
 
 @pytest.mark.parametrize("kind", ["a FIFO", "a symbolic link", "a folder"])
