@@ -21,13 +21,14 @@ True
 
 from __future__ import annotations
 
+import numbers
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from . import engine
+from . import engine, limits
 from .errors import ScenarioError
 from .scenario import RunRequest, Scenario, make_scenario
 
@@ -97,11 +98,12 @@ class Mission:
                 "choose a built-in planner and steer it with set_headings(), or run a Python planner "
                 "with simulate(..., planner=obj)",
             )
-        if isinstance(target, bool) or not isinstance(target, int) or not 0 <= target < scenario.targets:
+        if isinstance(target, bool) or not isinstance(target, numbers.Integral) or not 0 <= target < scenario.targets:
             raise ScenarioError(
                 f"target: `{target}` is not a target of this scenario",
                 f"targets are numbered 0 to {scenario.targets - 1}",
             )
+        target = int(target)
         req, target_duration = RunRequest.one_run(scenario, seed, run, target_duration)
         self.scenario = scenario
         self.seed = req.seed
@@ -118,9 +120,10 @@ class Mission:
         if increments is None:
             self._m.step_decisions(1)
             return
-        if isinstance(increments, bool) or not isinstance(increments, int) or increments < 0:
+        if isinstance(increments, bool) or not isinstance(increments, numbers.Integral) or increments < 0:
             raise ScenarioError(f"increments: `{increments}` is not allowed", "a whole number >= 0")
-        self._m.step_increments(increments)
+        # a mission has at most T / t_i increments: more only run it to its end
+        self._m.step_increments(min(int(increments), limits.mission_increments(self.scenario) + 1))
 
     def run(self) -> None:
         """Run to the end (the mission's end, or notification without ``until_end``)."""

@@ -11,9 +11,9 @@ from typing import Any
 import numpy as np
 from gymnasium import spaces
 
-from .. import engine
+from .. import engine, limits
 from ..errors import ActionError, ScenarioError
-from ..scenario import Scenario, load_scenario, make_scenario
+from ..scenario import RunRequest, Scenario, load_scenario, make_scenario
 
 #: The default team reward of one decision period (every drone gets the same), as the engine
 #: defines it.
@@ -121,8 +121,9 @@ def _whole(name: str, v: Any, lo: int, hint: str) -> int:
 
 
 def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: int, neighbours: int,
-               rewards: Any, target_duration: float | None) -> EnvSpec:
-    """Check the scenario and the options into an [`EnvSpec`][swarmscout.env._common.EnvSpec]."""
+               rewards: Any, target_duration: float | None, num_envs: int = 1) -> EnvSpec:
+    """Check the scenario and the options into an [`EnvSpec`][swarmscout.env._common.EnvSpec], sized for
+    ``num_envs`` missions before anything is allocated."""
     sc = _scenario(scenario, fields)
     if action not in ACTIONS:
         raise ScenarioError(f"action: `{action!r}` is not allowed", "`continuous` (a heading in [-pi, pi]) or `discrete`")
@@ -137,9 +138,27 @@ def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: 
         isinstance(target_duration, (int, float)) and math.isfinite(target_duration) and target_duration > 0
     ):
         raise ScenarioError(f"target_duration: `{target_duration}` is not allowed", "t_d is in seconds, > 0")
+    RunRequest.check(sc, 1, 0, run_name="run", duration_name="target_duration",
+                     target_durations=None if target_duration is None else [target_duration])
+    _size(sc, num_envs, headings, neighbours)
     low = np.array([f[2] for f in OWN_FEATURES] + [f[2] for f in NEIGHBOUR_FEATURES] * neighbours, np.float32)
     high = np.array([f[3] for f in OWN_FEATURES] + [f[3] for f in NEIGHBOUR_FEATURES] * neighbours, np.float32)
     return EnvSpec(sc, action, headings, neighbours, _rewards(rewards), target_duration, low, high)
+
+
+#: Bytes per drone, mission and observation feature: the observation (float32), the bounds of
+#: the observation spaces (low and high, per mission in a vector environment) and the copy a
+#: step returns.
+OBS_FEATURE_BYTES = 4 * 4
+
+
+def _size(sc: Scenario, num_envs: int, headings: int, neighbours: int) -> None:
+    """Refuse environments whose arrays cannot fit in memory (before allocating them)."""
+    dim = len(OWN_FEATURES) + len(NEIGHBOUR_FEATURES) * neighbours
+    per_drone = dim * OBS_FEATURE_BYTES + limits.MISSION_DRONE_BYTES
+    memory = float(num_envs) * sc.drones * per_drone + 8.0 * headings
+    what = f"{num_envs} environment(s) of {sc.drones} drones x {dim} features and {headings} headings"
+    limits.check(limits.Request(what, 0.0, memory, "num_envs, neighbours, headings", 1, ", or drones"))
 
 
 class Missions:

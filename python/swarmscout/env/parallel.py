@@ -46,7 +46,9 @@ class Episodes:
             self.seed = int(drawn) % 2**63
             self.run = 0
         else:
-            self.run += 1
+            from ..scenario import check_seed
+
+            self.run = check_seed(self.run + 1, "run")
         if options and "run" in options:
             from ..scenario import check_seed
 

@@ -9,8 +9,9 @@ from gymnasium.utils import seeding
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from .. import limits
 from ..errors import ActionError, ScenarioError
-from ..scenario import check_seed
+from ..scenario import MAX_SEED, check_seed
 from ._common import EnvSpec, Missions, build_spec
 from .parallel import _nearest_heading
 
@@ -35,10 +36,9 @@ class SearchVectorEnv(VectorEnv):
                  threads: int = 0, **fields: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ScenarioError(f"num_envs: `{num_envs!r}` is not allowed", "a whole number >= 1")
-        if isinstance(threads, bool) or not isinstance(threads, (int, np.integer)) or threads < 0:
-            raise ScenarioError(f"threads: `{threads!r}` is not allowed", "a whole number >= 0 (0: every core)")
+        threads = limits.check_threads(threads)
         self.spec_: EnvSpec = build_spec(scenario, fields, action=action, headings=headings, neighbours=neighbours,
-                                         rewards=rewards, target_duration=target_duration)
+                                         rewards=rewards, target_duration=target_duration, num_envs=int(num_envs))
         self.num_envs = int(num_envs)
         self.render_mode = None
         self.single_observation_space = self.spec_.team_obs_space()
@@ -59,6 +59,9 @@ class SearchVectorEnv(VectorEnv):
             seeds = [check_seed(s) for s in seed]
         else:
             s0 = check_seed(seed)
+            if s0 + self.num_envs - 1 > MAX_SEED:
+                raise ScenarioError(f"seed: `{s0}` + {self.num_envs - 1} (one seed per environment) goes past {MAX_SEED}",
+                                    f"seed is at most {MAX_SEED - self.num_envs + 1} with {self.num_envs} environments")
             self._np_random, _ = seeding.np_random(s0)
             seeds = [s0 + i for i in range(self.num_envs)]
         self._m.reset(seeds, [0] * self.num_envs)
