@@ -143,7 +143,8 @@ def _search(dt: DevTools, query: str) -> tuple[str, list[str]]:
     while True:
         meta = dt.eval("document.querySelector('.md-search-result__meta')?.textContent || ''")
         links = dt.eval("[...document.querySelectorAll('.md-search-result__item > a')].map(a => a.href)")
-        if links or time.time() > deadline:
+        # the results are listed a moment before the count line says how many
+        if (links and "matching" in meta) or time.time() > deadline:
             return meta, links
         time.sleep(0.1)
 
