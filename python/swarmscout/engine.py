@@ -18,7 +18,7 @@ from __future__ import annotations
 from functools import cache
 from typing import TYPE_CHECKING, Any
 
-from .errors import EngineError, SwarmscoutError
+from .errors import EngineError, StateError, SwarmscoutError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
@@ -48,6 +48,8 @@ __all__ = [
     "simulate",
     "simulate_batch_py",
     "simulate_py",
+    "restore_vec_missions",
+    "state_versions",
     "vec_missions",
     "version",
 ]
@@ -342,3 +344,26 @@ def vec_missions(config: dict[str, Any], num_envs: int, neighbours: int, rewards
         raise
     except ValueError as err:
         raise EngineError(f"the engine refused the environment: {err}") from None
+
+
+def state_versions() -> tuple[int, str]:
+    """``(format version, engine version)`` of the environment states this engine saves and
+    reads (``VecMissions.state()``, which pickling and copying the environments use)."""
+    fmt, eng = _core().state_versions()
+    return int(fmt), str(eng)
+
+
+def restore_vec_missions(state: bytes) -> Any:
+    """The ``VecMissions`` of a state saved by ``VecMissions.state()`` (pickling and copying
+    call this), replayed by the engine to where they stood. A state of another format or
+    engine version, or bytes that are not a whole state, raise a
+    [`StateError`][swarmscout.errors.StateError] naming the versions or the damage."""
+    if not isinstance(state, (bytes, bytearray, memoryview)):
+        raise StateError(f"state: `{type(state).__name__}` is not an environment state",
+                         "the bytes of VecMissions.state() (as pickle stores them)")
+    try:
+        return _core().vec_missions_from_state(bytes(state))
+    except ValueError as err:
+        fmt, eng = state_versions()
+        raise StateError(str(err), f"restore states saved by swarmscout {eng} (state format version {fmt}); "
+                         "save the environment again with this version") from None

@@ -50,6 +50,12 @@ class ActionError(SwarmscoutError, ValueError):
     environment cannot be stepped now (not reset, or its episode is over)."""
 
 
+class StateError(SwarmscoutError, ValueError):
+    """A saved environment state (what pickling or copying a ``swarmscout.env`` environment
+    stores) cannot be restored: it comes from another state format or engine version (the
+    message names both), or its bytes are damaged or truncated."""
+
+
 class EngineError(SwarmscoutError, RuntimeError):
     """The simulation engine refused or failed a request."""
 

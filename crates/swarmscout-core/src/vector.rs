@@ -131,6 +131,9 @@ struct Slot {
     grid: Grid,
     hops: Vec<i32>,
     near: Vec<u128>,
+    /// The headings given to each step of the current episode (N per step), as the caller
+    /// passed them: with the seed and run, the mission's state (see [`VecMissions::state`]).
+    log: Vec<f64>,
 }
 
 /// What one step writes for one mission.
@@ -198,6 +201,7 @@ impl VecMissions {
                 grid: Grid::default(),
                 hops: Vec::new(),
                 near: Vec::new(),
+                log: Vec::new(),
             })
             .collect();
         Ok(VecMissions {
@@ -255,6 +259,9 @@ impl VecMissions {
         }
         check_len("obs", obs.len(), ne * n * d)?;
         check_len("planned", planned.len(), ne * n)?;
+        for slot in &mut self.slots {
+            slot.log.clear();
+        }
         let (cfg, kind, td, opts) = (&self.cfg, self.kind, self.target_duration, self.opts);
         let mut slots = std::mem::take(&mut self.slots);
         self.install(|| {
@@ -299,6 +306,7 @@ impl VecMissions {
             check_len(name, len, ne)?;
         }
         self.check_actions(actions)?;
+        self.log_actions(actions);
         let (cfg, kind, td, opts) = (&self.cfg, self.kind, self.target_duration, self.opts);
         let mut slots = std::mem::take(&mut self.slots);
         self.install(|| {
@@ -348,6 +356,192 @@ impl VecMissions {
             }
         }
         Ok(())
+    }
+}
+
+/// The first bytes of every saved [`VecMissions`] state.
+pub const STATE_MAGIC: &[u8; 8] = b"SWSCVEC\0";
+/// The version of the saved state's byte format; a state of another version is refused.
+pub const STATE_FORMAT: u32 = 1;
+/// The engine version that saves and reads states (replaying a mission on another engine
+/// version could give other results, so its states are refused too).
+pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");
+
+/// A saved state that cannot be read.
+#[derive(Clone, Debug, PartialEq)]
+pub enum StateError {
+    /// Saved by another format or engine version.
+    Version { format: u32, engine: String },
+    /// Not a state, damaged or truncated (what is wrong, in words).
+    Corrupt(String),
+}
+
+impl std::fmt::Display for StateError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            StateError::Version { format, engine } => write!(
+                f,
+                "state: saved in format version {format} by engine {engine}; this engine {ENGINE_VERSION} reads format version {STATE_FORMAT} saved by engine {ENGINE_VERSION} only"
+            ),
+            StateError::Corrupt(what) => write!(f, "state: not a readable environment state ({what})"),
+        }
+    }
+}
+
+/// One mission of a saved state.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct SavedSlot {
+    started: bool,
+    seed: u64,
+    run: u64,
+    ended: bool,
+    log: Vec<f64>,
+}
+
+/// Everything a state holds after its header: the scenario, the options and every mission.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct Saved {
+    cfg: Config,
+    target_duration: Option<f64>,
+    neighbours: u64,
+    rewards: (f64, f64, f64),
+    autoreset: bool,
+    threads: u64,
+    slots: Vec<SavedSlot>,
+}
+
+fn corrupt(what: impl std::fmt::Display) -> StateError {
+    StateError::Corrupt(what.to_string())
+}
+
+impl VecMissions {
+    /// Remember each running mission's headings of this step (a mission that restarts now
+    /// begins a new episode, whose headings are not used).
+    fn log_actions(&mut self, actions: &[f64]) {
+        let n = self.drones();
+        for (slot, a) in self.slots.iter_mut().zip(actions.chunks(n)) {
+            if slot.ended {
+                slot.log.clear();
+            } else {
+                slot.log.extend_from_slice(a);
+            }
+        }
+    }
+
+    /// The state of every mission as bytes: [`STATE_MAGIC`], [`STATE_FORMAT`] (u32, little
+    /// endian), the engine version (u16 length, UTF-8), then (postcard) the scenario, the
+    /// options and, per mission, its seed, run and the headings of each step of its episode
+    /// so far. [`from_state`](Self::from_state) replays them: the simulation is deterministic,
+    /// so the missions it gives are bit for bit these.
+    pub fn state(&self) -> Vec<u8> {
+        let saved = Saved {
+            cfg: (*self.cfg).clone(),
+            target_duration: self.target_duration,
+            neighbours: self.opts.neighbours as u64,
+            rewards: (self.opts.rewards.notify, self.opts.rewards.detect, self.opts.rewards.step),
+            autoreset: self.opts.autoreset,
+            threads: self.opts.threads as u64,
+            slots: self
+                .slots
+                .iter()
+                .map(|s| SavedSlot {
+                    started: s.m.is_some(),
+                    seed: s.seed,
+                    run: s.run,
+                    ended: s.ended,
+                    log: s.log.clone(),
+                })
+                .collect(),
+        };
+        let mut out = STATE_MAGIC.to_vec();
+        out.extend_from_slice(&STATE_FORMAT.to_le_bytes());
+        out.extend_from_slice(&(ENGINE_VERSION.len() as u16).to_le_bytes());
+        out.extend_from_slice(ENGINE_VERSION.as_bytes());
+        postcard::to_extend(&saved, out).unwrap_or_default()
+    }
+
+    /// The missions of a [`state`](Self::state), replayed to where they stood. Refuses a
+    /// state of another format or engine version, and bytes that are not a whole, consistent
+    /// state, with a [`StateError`] (never a panic).
+    pub fn from_state(bytes: &[u8]) -> Result<Self, StateError> {
+        let rest = bytes
+            .strip_prefix(STATE_MAGIC.as_slice())
+            .ok_or_else(|| corrupt("it does not begin with the environment state's marker"))?;
+        let truncated = || corrupt("the header is truncated");
+        let format = u32::from_le_bytes(rest.get(..4).ok_or_else(truncated)?.try_into().map_err(|_| truncated())?);
+        let len = u16::from_le_bytes(rest.get(4..6).ok_or_else(truncated)?.try_into().map_err(|_| truncated())?) as usize;
+        let engine = rest.get(6..6 + len).ok_or_else(truncated)?;
+        let engine = String::from_utf8_lossy(engine).into_owned();
+        if format != STATE_FORMAT || engine != ENGINE_VERSION {
+            return Err(StateError::Version { format, engine });
+        }
+        let saved: Saved = match postcard::take_from_bytes(&rest[6 + len..]) {
+            Ok((saved, [])) => saved,
+            Ok((_, extra)) => return Err(corrupt(format!("{} bytes after its end", extra.len()))),
+            Err(e) => return Err(corrupt(format!("damaged or truncated: {e}"))),
+        };
+        saved.cfg.validate().map_err(|e| corrupt(format!("its scenario: {e}")))?;
+        let opts = EnvOptions {
+            neighbours: usize::try_from(saved.neighbours).map_err(corrupt)?,
+            rewards: Rewards {
+                notify: saved.rewards.0,
+                detect: saved.rewards.1,
+                step: saved.rewards.2,
+            },
+            autoreset: saved.autoreset,
+            threads: usize::try_from(saved.threads).map_err(corrupt)?,
+        };
+        if opts.neighbours > saved.cfg.team.drones.max(1) * 64 || opts.threads > 4096 {
+            return Err(corrupt("its options are out of range"));
+        }
+        let mut v = VecMissions::new(saved.cfg, saved.slots.len(), saved.target_duration, opts).map_err(corrupt)?;
+        let (n, d) = (v.drones(), v.obs_dim());
+        for (i, s) in saved.slots.iter().enumerate() {
+            let bad = |what: &str| corrupt(format!("mission {i}: {what}"));
+            if s.log.len() % n.max(1) != 0 {
+                return Err(bad("a step without one heading per drone"));
+            }
+            if !s.log.iter().all(|h| h.is_finite() && (-PI..=PI).contains(h)) {
+                return Err(bad("a heading outside [-pi, pi]"));
+            }
+            if !s.started && (s.ended || !s.log.is_empty()) {
+                return Err(bad("steps of a mission never started"));
+            }
+        }
+        let (cfg, kind, td) = (v.cfg.clone(), v.kind, v.target_duration);
+        let mut slots = std::mem::take(&mut v.slots);
+        let replayed: Result<(), StateError> = v.install(|| {
+            slots.par_iter_mut().zip(&saved.slots).enumerate().try_for_each(|(i, (slot, s))| {
+                slot.seed = s.seed;
+                slot.run = s.run;
+                if !s.started {
+                    return Ok(());
+                }
+                slot.start(&cfg, kind, td);
+                let (mut obs, mut planned) = (vec![0f32; n * d], vec![0f64; n]);
+                let (mut reward, mut terminated, mut truncated) = (0.0, false, false);
+                for a in s.log.chunks(n) {
+                    if slot.ended {
+                        return Err(corrupt(format!("mission {i}: steps after its episode ended")));
+                    }
+                    let out = Out {
+                        obs: &mut obs,
+                        planned: &mut planned,
+                        reward: &mut reward,
+                        terminated: &mut terminated,
+                        truncated: &mut truncated,
+                    };
+                    slot.step(&cfg, kind, td, &opts, a, out);
+                }
+                if slot.ended != s.ended {
+                    return Err(corrupt(format!("mission {i}: its end does not match its steps")));
+                }
+                slot.log.clone_from(&s.log);
+                Ok(())
+            })
+        });
+        v.slots = slots;
+        replayed.map(|()| v)
     }
 }
 
@@ -649,5 +843,74 @@ mod tests {
         a[6] = 3.5;
         assert!(v.step(&a, &mut obs, &mut planned, &mut r, &mut te, &mut tr).is_err());
         assert!(VecMissions::new(Config::paper("static", 4), 1, None, opts(0)).is_err());
+    }
+
+    /// A saved state, restored, steps on exactly as the original (through an autoreset); a
+    /// state of another version, truncated or damaged is refused, never a panic.
+    #[test]
+    fn a_restored_state_steps_on_bit_for_bit() {
+        let ne = 3;
+        let mut cfg = Config::paper("connectivity", 5);
+        cfg.world.mission_time = 60.0;
+        let mut v = VecMissions::new(
+            cfg,
+            ne,
+            None,
+            EnvOptions {
+                autoreset: true,
+                ..opts(1)
+            },
+        )
+        .unwrap();
+        let (n, d) = (v.drones(), v.obs_dim());
+        let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
+        let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
+        v.reset(&[7, 8, 9], &[0; 3], &mut obs, &mut planned).unwrap();
+        let mut ends = 0;
+        let mut step = 0usize;
+        let turn = |step: usize, p: &[f64]| -> Vec<f64> {
+            p.iter()
+                .enumerate()
+                .map(|(i, &h)| if (i + step) % 3 == 0 { wrap_angle(h + 0.3) } else { h })
+                .collect()
+        };
+        while ends < 2 {
+            let a = turn(step, &planned);
+            v.step(&a, &mut obs, &mut planned, &mut r, &mut te, &mut tr).unwrap();
+            ends += te.iter().chain(&tr).filter(|&&b| b).count();
+            step += 1;
+        }
+        let state = v.state();
+        let mut w = VecMissions::from_state(&state).unwrap();
+        assert_eq!(w.state(), state);
+        let (mut obs2, mut planned2) = (obs.clone(), planned.clone());
+        let (mut r2, mut te2, mut tr2) = (r.clone(), te.clone(), tr.clone());
+        for k in 0..70 {
+            let a = turn(step + k, &planned);
+            v.step(&a, &mut obs, &mut planned, &mut r, &mut te, &mut tr).unwrap();
+            w.step(&a, &mut obs2, &mut planned2, &mut r2, &mut te2, &mut tr2).unwrap();
+            assert!(obs.iter().zip(&obs2).all(|(a, b)| a.to_bits() == b.to_bits()), "step {k}");
+            assert!(planned.iter().zip(&planned2).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert!(r.iter().zip(&r2).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!((&te, &tr), (&te2, &tr2));
+            assert_eq!(v.episodes(), w.episodes());
+            for e in 0..ne {
+                let (a, b) = (v.mission_mut(e).unwrap().record(), w.mission_mut(e).unwrap().record());
+                assert!(a.same_bits(&b), "mission {e} at step {k}");
+            }
+        }
+        let mut other = state.clone();
+        other[8] = 2;
+        let err = VecMissions::from_state(&other).err().unwrap();
+        assert!(matches!(err, StateError::Version { format: 2, .. }), "{err}");
+        assert!(err.to_string().contains("format version 2") && err.to_string().contains("format version 1"), "{err}");
+        for cut in (0..state.len()).step_by(17) {
+            assert!(VecMissions::from_state(&state[..cut]).is_err(), "cut at {cut}");
+        }
+        for at in (0..state.len()).step_by(29) {
+            let mut bad = state.clone();
+            bad[at] ^= 0x5a;
+            let _ = VecMissions::from_state(&bad);
+        }
     }
 }

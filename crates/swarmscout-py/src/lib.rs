@@ -578,6 +578,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<vector::PyVecMissions>()?;
     m.add_function(wrap_pyfunction!(vector::observation_features, m)?)?;
     m.add_function(wrap_pyfunction!(vector::default_rewards, m)?)?;
+    m.add_function(wrap_pyfunction!(vector::vec_missions_from_state, m)?)?;
+    m.add_function(wrap_pyfunction!(vector::state_versions, m)?)?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     Ok(())
 }

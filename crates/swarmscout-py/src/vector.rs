@@ -7,10 +7,11 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 
 use swarmscout_core::vector::{
-    EnvOptions, Feature, Rewards, VecMissions, NEIGHBOUR, NEIGHBOUR_FEATURES, OWN, OWN_FEATURES,
+    EnvOptions, Feature, Rewards, VecMissions, ENGINE_VERSION, NEIGHBOUR, NEIGHBOUR_FEATURES, OWN, OWN_FEATURES,
+    STATE_FORMAT,
 };
 
-use pyo3::types::PyDict;
+use pyo3::types::{PyBytes, PyDict, PyTuple};
 
 use crate::{enter, observation, parse, records_dict};
 
@@ -34,6 +35,25 @@ pub fn default_rewards(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
     d.set_item("detect", r.detect)?;
     d.set_item("step", r.step)?;
     Ok(d)
+}
+
+/// The missions of a state saved by `VecMissions.state()` (how pickling restores them); a
+/// state of another version, or bytes that are not one, raise ValueError with the reason.
+#[pyfunction]
+pub fn vec_missions_from_state(py: Python<'_>, state: &[u8]) -> PyResult<PyVecMissions> {
+    let v = enter(py, || VecMissions::from_state(state).map_err(|e| e.to_string()))?;
+    let mut me = PyVecMissions {
+        v,
+        b: Buffers::default(),
+    };
+    me.sizes();
+    Ok(me)
+}
+
+/// `(format version, engine version)` of the states this engine saves and reads.
+#[pyfunction]
+pub fn state_versions() -> (u32, &'static str) {
+    (STATE_FORMAT, ENGINE_VERSION)
 }
 
 /// The engine's buffers of one step, copied to the caller's arrays afterwards.
@@ -168,6 +188,20 @@ impl PyVecMissions {
     #[staticmethod]
     fn layout() -> (usize, usize) {
         (OWN_FEATURES, NEIGHBOUR_FEATURES)
+    }
+
+    /// Every mission's state as bytes, versioned (the engine's format: see
+    /// `swarmscout_core::vector::VecMissions::state`).
+    fn state<'py>(&self, py: Python<'py>) -> Bound<'py, PyBytes> {
+        PyBytes::new(py, &self.v.state())
+    }
+
+    /// Pickling and copying: the missions are rebuilt from their state by
+    /// `swarmscout.engine.restore_vec_missions` (which names a refused state's versions).
+    fn __reduce__<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let restore = py.import("swarmscout.engine")?.getattr("restore_vec_missions")?;
+        let args = PyTuple::new(py, [self.state(py)])?;
+        PyTuple::new(py, [restore, args.into_any()])
     }
 
     /// `(seed, run)` of each mission's current episode.

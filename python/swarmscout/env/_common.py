@@ -26,7 +26,19 @@ _FEATURES = engine.observation_features()
 OWN_FEATURES = _FEATURES[0]
 NEIGHBOUR_FEATURES = _FEATURES[1]
 
-ACTIONS = ("continuous", "discrete")
+ACTIONS = ("continuous", "unit", "discrete")
+
+#: The largest heading magnitude taken as +-pi: ``float32(pi)`` (3.1415927410125732, just above
+#: ``math.pi``), what a float32 policy clipped to +-pi gives. A heading in [-pi, pi] is taken
+#: as it is; one with ``pi < |a| <= float32(pi)`` as +-pi; anything else is refused.
+PI32 = float(np.float32(math.pi))
+
+#: The allowed range of each continuous action, in words (ActionError's hint).
+_RANGES = {
+    "continuous": f"a heading in [-pi, pi] rad = [{-math.pi!r}, {math.pi!r}]; up to float32 rounding "
+                  f"(|a| <= float32(pi) = {PI32!r}) is taken as +-pi",
+    "unit": "a number in [-1.0, 1.0], the heading divided by pi (heading = a * pi rad)",
+}
 
 
 def feature_names(neighbours: int) -> list[str]:
@@ -76,12 +88,26 @@ class EnvSpec:
     def drone_action_space(self) -> spaces.Space:
         if self.discrete:
             return spaces.Discrete(self.headings)
-        return spaces.Box(-math.pi, math.pi, shape=(1,), dtype=np.float64)
+        return self._box((1,))
 
     def team_action_space(self) -> spaces.Space:
         if self.discrete:
             return spaces.MultiDiscrete(np.full(self.drones, self.headings, dtype=np.int64))
-        return spaces.Box(-math.pi, math.pi, shape=(self.drones,), dtype=np.float64)
+        return self._box((self.drones,))
+
+    def _box(self, shape: tuple[int, ...]) -> spaces.Box:
+        if self.action == "unit":
+            return spaces.Box(-1.0, 1.0, shape=shape, dtype=np.float32)
+        return spaces.Box(-math.pi, math.pi, shape=shape, dtype=np.float64)
+
+    def planner_actions(self, planned: np.ndarray) -> np.ndarray:
+        """The actions that give the planner's headings ``planned`` (rad, in [-pi, pi]): the
+        headings themselves, ``planned / pi`` (float64, replayed exactly) with
+        ``action="unit"``, the nearest of the K headings with ``action="discrete"``."""
+        if self.discrete:
+            step = 2 * np.pi / self.headings
+            return np.rint((np.asarray(planned) + np.pi) / step).astype(np.int64) % self.headings
+        return planned / math.pi if self.action == "unit" else planned.copy()
 
 
 def _scenario(scenario: Any, fields: dict[str, Any]) -> Scenario:
@@ -126,7 +152,9 @@ def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: 
     ``num_envs`` missions before anything is allocated."""
     sc = _scenario(scenario, fields)
     if action not in ACTIONS:
-        raise ScenarioError(f"action: `{action!r}` is not allowed", "`continuous` (a heading in [-pi, pi]) or `discrete`")
+        raise ScenarioError(f"action: `{action!r}` is not allowed",
+                            "`continuous` (a heading in [-pi, pi] rad), `unit` (the heading / pi, in [-1, 1]) or "
+                            "`discrete` (one of K headings)")
     headings = _whole("headings", headings, 2, "the number K of discrete headings, a whole number >= 2")
     neighbours = _whole("neighbours", neighbours, 0, "neighbour slots per drone, a whole number >= 0")
     if sc.planner == "python":
@@ -193,22 +221,28 @@ class Missions:
         flat index ``i`` in an error."""
         if self.spec.discrete:
             return self._discrete(actions, shape, who)
+        unit = self.spec.action == "unit"
         try:
             a = np.asarray(actions, dtype=np.float64)
         except (TypeError, ValueError):
-            raise ActionError(f"action: `{actions!r}` is not an array of headings",
-                              f"shape {shape}, headings in [-pi, pi] rad") from None
+            raise ActionError(f"action: `{actions!r}` is not an array of {'unit actions' if unit else 'headings'}",
+                              f"shape {shape}, each {_RANGES[self.spec.action]}") from None
         if a.shape != shape:
             if a.size == math.prod(shape) and a.ndim == len(shape) + 1 and a.shape[-1] == 1:
                 a = a.reshape(shape)
             else:
-                raise ActionError(f"action: shape {a.shape} is not {shape}", "one heading (rad) per drone")
-        bad = ~(np.abs(a) <= math.pi)  # NaN is bad too
+                raise ActionError(f"action: shape {a.shape} is not {shape}", "one action per drone")
+        bad = ~(np.abs(a) <= (1.0 if unit else PI32))  # NaN is bad too
         if bad.any():
             i = int(np.flatnonzero(bad.reshape(-1))[0])
-            raise ActionError(f"action of {who(i)}: `{a.reshape(-1)[i]}` is not a heading in [-pi, pi] rad",
-                              "headings are finite angles in radians, in [-pi, pi]")
-        return np.ascontiguousarray(a)
+            what = "a unit action in [-1, 1]" if unit else "a heading in [-pi, pi] rad"
+            raise ActionError(f"action of {who(i)}: `{float(a.reshape(-1)[i])!r}` is not {what}",
+                              f"each action is {_RANGES[self.spec.action]}")
+        if unit:
+            # the planner's headings, replayed as planned / pi, are the planner's, exactly
+            planned = self.planned.reshape(shape)
+            return np.where(a == planned / math.pi, planned, a * math.pi)
+        return np.clip(a, -math.pi, math.pi)
 
     def _discrete(self, actions: Any, shape: tuple[int, ...], who: Any) -> np.ndarray:
         a = np.asarray(actions)

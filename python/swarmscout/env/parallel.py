@@ -148,13 +148,13 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
 
     def planner_actions(self) -> dict[str, Any]:
         """The reference policy: each agent's action that gives the heading the scenario's
-        built-in planner chooses now (continuous actions; with ``action="discrete"``, the
-        nearest of the K headings). Played back, the continuous ones give exactly the
-        records of ``simulate`` for the same seed and run."""
-        p = self._m.planned[0]
+        built-in planner chooses now (continuous actions; with ``action="unit"`` the heading
+        / pi, float64; with ``action="discrete"``, the nearest of the K headings). Played
+        back, the continuous and unit ones give exactly the records of ``simulate`` for the
+        same seed and run."""
+        p = self.spec.planner_actions(self._m.planned[0])
         if self.spec.discrete:
-            k = _nearest_heading(p, self.spec.headings)
-            return {a: int(k[i]) for i, a in enumerate(self.possible_agents)}
+            return {a: int(p[i]) for i, a in enumerate(self.possible_agents)}
         return {a: np.array([p[i]]) for i, a in enumerate(self.possible_agents)}
 
     def state(self) -> np.ndarray:
@@ -167,9 +167,3 @@ def _stack(actions: list[Any], discrete: bool) -> np.ndarray:
         return np.asarray(actions) if discrete else np.asarray(actions, dtype=np.float64)
     except (TypeError, ValueError):
         raise ActionError("actions: not one heading per agent", "each action is a heading (rad), shape (1,) or a number") from None
-
-
-def _nearest_heading(h: np.ndarray, k: int) -> np.ndarray:
-    """The index of the discrete heading nearest to each of ``h`` (rad)."""
-    step = 2 * np.pi / k
-    return np.rint((np.asarray(h) + np.pi) / step).astype(np.int64) % k

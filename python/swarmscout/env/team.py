@@ -10,7 +10,7 @@ import numpy as np
 from ..errors import ActionError
 from . import _render
 from ._common import EnvSpec, Missions, build_spec
-from .parallel import RENDER_MODES, Episodes, _check_render_mode, _nearest_heading
+from .parallel import RENDER_MODES, Episodes, _check_render_mode
 
 
 class SearchEnv(_render.Rendering, gymnasium.Env):
@@ -73,8 +73,8 @@ class SearchEnv(_render.Rendering, gymnasium.Env):
 
     def planner_action(self) -> np.ndarray:
         """The reference policy: the action that gives every drone the heading the scenario's
-        built-in planner chooses now (with ``action="discrete"``: the nearest of the K
-        headings). Played back, the continuous one gives exactly ``simulate``'s records."""
-        p = self._m.planned[0].copy()
-        return _nearest_heading(p, self.spec_.headings) if self.spec_.discrete else p
+        built-in planner chooses now (``action="unit"``: the heading / pi, float64;
+        ``action="discrete"``: the nearest of the K headings). Played back, the continuous and
+        unit ones give exactly ``simulate``'s records."""
+        return self.spec_.planner_actions(self._m.planned[0])
 

@@ -13,7 +13,6 @@ from .. import limits
 from ..errors import ActionError, ScenarioError
 from ..scenario import MAX_SEED, check_seed
 from ._common import EnvSpec, Missions, build_spec
-from .parallel import _nearest_heading
 
 
 class SearchVectorEnv(VectorEnv):
@@ -94,9 +93,9 @@ class SearchVectorEnv(VectorEnv):
 
     def planner_actions(self) -> np.ndarray:
         """The reference policy: the actions (num_envs, N) that give every drone the heading the
-        scenario's built-in planner chooses now (``action="discrete"``: the nearest of the K)."""
-        p = self._m.planned.copy()
-        return _nearest_heading(p, self.spec_.headings) if self.spec_.discrete else p
+        scenario's built-in planner chooses now (``action="unit"``: the heading / pi, float64;
+        ``action="discrete"``: the nearest of the K)."""
+        return self.spec_.planner_actions(self._m.planned)
 
     def episodes(self) -> list[tuple[int, int]]:
         """``(seed, run)`` of each mission's current episode."""
