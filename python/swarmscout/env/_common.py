@@ -206,11 +206,14 @@ class Missions:
         self.truncated = np.zeros(num_envs, np.uint8)
         self._out = (self.obs, self.planned, self.rewards, self.terminated, self.truncated)
         self._table = spec.heading_table()
+        #: Per mission, whether the last step's headings were the planner's, every drone's.
+        self.by_planner = np.ones(num_envs, bool)
 
     def reset(self, seeds: list[int], runs: list[int]) -> None:
         self.v.reset(seeds, runs, self._out)
 
     def step(self, headings: np.ndarray) -> None:
+        self.by_planner = (headings == self.planned).all(axis=1)
         try:
             self.v.step(headings, self._out)
         except ValueError as err:

@@ -124,7 +124,7 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
         h = self._m.headings(a.reshape(self._shape), self._shape, lambda i: self.possible_agents[i])
         self._m.step(h)
         if self.render_mode is not None:
-            self._remember()
+            self._remember(stepped=True)
         obs, infos = self._observations(), self._infos()
         rew = float(self._m.rewards[0])
         term, trunc = bool(self._m.terminated[0]), bool(self._m.truncated[0])

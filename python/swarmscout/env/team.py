@@ -63,7 +63,7 @@ class SearchEnv(_render.Rendering, gymnasium.Env):
         term, trunc = bool(self._m.terminated[0]), bool(self._m.truncated[0])
         self._running = not (term or trunc)
         if self.render_mode is not None:
-            self._remember()
+            self._remember(stepped=True)
             if self.render_mode == "human":
                 self.render()
         return self._m.obs[0].copy(), float(self._m.rewards[0]), term, trunc, self._info()

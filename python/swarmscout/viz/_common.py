@@ -89,12 +89,22 @@ def coverage_first_time(rec: Recording, cells: int = 160, path_step: float | Non
     entry time into each chord's swept disc (a capsule) is solved exactly.
     """
     side, r = rec.area_side, sensing_radius(rec)
+    first = np.full((cells, cells), np.inf)
+    stamp_coverage(first, rec.positions, rec.times, side, r, path_step)
+    return first
+
+
+def stamp_coverage(first: np.ndarray, positions: np.ndarray, times: np.ndarray, side: float, r: float,
+                   path_step: float | None = None) -> None:
+    """Lower ``first`` (the raster of [`coverage_first_time`][swarmscout.viz._common.coverage_first_time]) to the
+    time each cell centre first fell inside a sensing disc of radius ``r`` along the paths
+    ``positions`` (frames, drones, 2) at ``times``: stamping a path piece by piece, frame pair
+    by frame pair, gives the same raster every time it is done so."""
+    cells = first.shape[0]
     step = path_step or r / 10.0
     c = (np.arange(cells) + 0.5) * side / cells
-    first = np.full((cells, cells), np.inf)
-    pos, times = rec.positions, rec.times
-    for i in range(rec.n_drones):
-        p = pos[:, i]
+    for i in range(positions.shape[1]):
+        p = positions[:, i]
         along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))])
         keys = np.unique(np.concatenate([
             np.searchsorted(along, np.arange(0.0, along[-1] + step, step)), [0, len(p) - 1]
@@ -102,7 +112,6 @@ def coverage_first_time(rec: Recording, cells: int = 160, path_step: float | Non
         _stamp_point(first, c, p[keys[0]], times[keys[0]], r, side / cells)
         for a, b in zip(keys[:-1], keys[1:]):
             _stamp_capsule(first, c, p[a], p[b], times[a], times[b], r, side / cells)
-    return first
 
 
 def _window(c: np.ndarray, lo: float, hi: float) -> slice:

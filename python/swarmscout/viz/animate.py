@@ -41,11 +41,12 @@ def ffmpeg_available() -> bool:
 class MissionScene:
     """The matplotlib figure of one mission, redrawn frame by frame with [`draw`][swarmscout.viz.animate.MissionScene.draw]."""
 
-    def __init__(self, rec: Recording, *, trail: float = 60.0, dpi: int = 80, cells: int = 160) -> None:
+    def __init__(self, rec: Recording, *, trail: float = 60.0, dpi: int = 80, cells: int = 160,
+                 levels: int | None = None) -> None:
         self.rec, self.trail = rec, trail
         side, self.r = rec.area_side, sensing_radius(rec)
         self.first = coverage_first_time(rec, cells)
-        most = hop_levels(rec)
+        most = levels or hop_levels(rec)  # hop counts on the colour bar (default: the recording's)
         self.levels = min(most, len(HOP_PALETTE))  # one colour per hop count; the last one for more
         self.cmap = hop_cmap(self.levels)
         self.norm = colors.BoundaryNorm(np.arange(0.5, self.levels + 1.5), self.levels, clip=True)
