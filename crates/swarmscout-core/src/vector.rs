@@ -438,7 +438,11 @@ impl VecMissions {
             cfg: (*self.cfg).clone(),
             target_duration: self.target_duration,
             neighbours: self.opts.neighbours as u64,
-            rewards: (self.opts.rewards.notify, self.opts.rewards.detect, self.opts.rewards.step),
+            rewards: (
+                self.opts.rewards.notify,
+                self.opts.rewards.detect,
+                self.opts.rewards.step,
+            ),
             autoreset: self.opts.autoreset,
             threads: self.opts.threads as u64,
             slots: self
@@ -468,8 +472,18 @@ impl VecMissions {
             .strip_prefix(STATE_MAGIC.as_slice())
             .ok_or_else(|| corrupt("it does not begin with the environment state's marker"))?;
         let truncated = || corrupt("the header is truncated");
-        let format = u32::from_le_bytes(rest.get(..4).ok_or_else(truncated)?.try_into().map_err(|_| truncated())?);
-        let len = u16::from_le_bytes(rest.get(4..6).ok_or_else(truncated)?.try_into().map_err(|_| truncated())?) as usize;
+        let format = u32::from_le_bytes(
+            rest.get(..4)
+                .ok_or_else(truncated)?
+                .try_into()
+                .map_err(|_| truncated())?,
+        );
+        let len = u16::from_le_bytes(
+            rest.get(4..6)
+                .ok_or_else(truncated)?
+                .try_into()
+                .map_err(|_| truncated())?,
+        ) as usize;
         let engine = rest.get(6..6 + len).ok_or_else(truncated)?;
         let engine = String::from_utf8_lossy(engine).into_owned();
         if format != STATE_FORMAT || engine != ENGINE_VERSION {
@@ -480,7 +494,10 @@ impl VecMissions {
             Ok((_, extra)) => return Err(corrupt(format!("{} bytes after its end", extra.len()))),
             Err(e) => return Err(corrupt(format!("damaged or truncated: {e}"))),
         };
-        saved.cfg.validate().map_err(|e| corrupt(format!("its scenario: {e}")))?;
+        saved
+            .cfg
+            .validate()
+            .map_err(|e| corrupt(format!("its scenario: {e}")))?;
         let opts = EnvOptions {
             neighbours: usize::try_from(saved.neighbours).map_err(corrupt)?,
             rewards: Rewards {
@@ -511,34 +528,38 @@ impl VecMissions {
         let (cfg, kind, td) = (v.cfg.clone(), v.kind, v.target_duration);
         let mut slots = std::mem::take(&mut v.slots);
         let replayed: Result<(), StateError> = v.install(|| {
-            slots.par_iter_mut().zip(&saved.slots).enumerate().try_for_each(|(i, (slot, s))| {
-                slot.seed = s.seed;
-                slot.run = s.run;
-                if !s.started {
-                    return Ok(());
-                }
-                slot.start(&cfg, kind, td);
-                let (mut obs, mut planned) = (vec![0f32; n * d], vec![0f64; n]);
-                let (mut reward, mut terminated, mut truncated) = (0.0, false, false);
-                for a in s.log.chunks(n) {
-                    if slot.ended {
-                        return Err(corrupt(format!("mission {i}: steps after its episode ended")));
+            slots
+                .par_iter_mut()
+                .zip(&saved.slots)
+                .enumerate()
+                .try_for_each(|(i, (slot, s))| {
+                    slot.seed = s.seed;
+                    slot.run = s.run;
+                    if !s.started {
+                        return Ok(());
                     }
-                    let out = Out {
-                        obs: &mut obs,
-                        planned: &mut planned,
-                        reward: &mut reward,
-                        terminated: &mut terminated,
-                        truncated: &mut truncated,
-                    };
-                    slot.step(&cfg, kind, td, &opts, a, out);
-                }
-                if slot.ended != s.ended {
-                    return Err(corrupt(format!("mission {i}: its end does not match its steps")));
-                }
-                slot.log.clone_from(&s.log);
-                Ok(())
-            })
+                    slot.start(&cfg, kind, td);
+                    let (mut obs, mut planned) = (vec![0f32; n * d], vec![0f64; n]);
+                    let (mut reward, mut terminated, mut truncated) = (0.0, false, false);
+                    for a in s.log.chunks(n) {
+                        if slot.ended {
+                            return Err(corrupt(format!("mission {i}: steps after its episode ended")));
+                        }
+                        let out = Out {
+                            obs: &mut obs,
+                            planned: &mut planned,
+                            reward: &mut reward,
+                            terminated: &mut terminated,
+                            truncated: &mut truncated,
+                        };
+                        slot.step(&cfg, kind, td, &opts, a, out);
+                    }
+                    if slot.ended != s.ended {
+                        return Err(corrupt(format!("mission {i}: its end does not match its steps")));
+                    }
+                    slot.log.clone_from(&s.log);
+                    Ok(())
+                })
         });
         v.slots = slots;
         replayed.map(|()| v)
@@ -888,8 +909,12 @@ mod tests {
         for k in 0..70 {
             let a = turn(step + k, &planned);
             v.step(&a, &mut obs, &mut planned, &mut r, &mut te, &mut tr).unwrap();
-            w.step(&a, &mut obs2, &mut planned2, &mut r2, &mut te2, &mut tr2).unwrap();
-            assert!(obs.iter().zip(&obs2).all(|(a, b)| a.to_bits() == b.to_bits()), "step {k}");
+            w.step(&a, &mut obs2, &mut planned2, &mut r2, &mut te2, &mut tr2)
+                .unwrap();
+            assert!(
+                obs.iter().zip(&obs2).all(|(a, b)| a.to_bits() == b.to_bits()),
+                "step {k}"
+            );
             assert!(planned.iter().zip(&planned2).all(|(a, b)| a.to_bits() == b.to_bits()));
             assert!(r.iter().zip(&r2).all(|(a, b)| a.to_bits() == b.to_bits()));
             assert_eq!((&te, &tr), (&te2, &tr2));
@@ -903,7 +928,10 @@ mod tests {
         other[8] = 2;
         let err = VecMissions::from_state(&other).err().unwrap();
         assert!(matches!(err, StateError::Version { format: 2, .. }), "{err}");
-        assert!(err.to_string().contains("format version 2") && err.to_string().contains("format version 1"), "{err}");
+        assert!(
+            err.to_string().contains("format version 2") && err.to_string().contains("format version 1"),
+            "{err}"
+        );
         for cut in (0..state.len()).step_by(17) {
             assert!(VecMissions::from_state(&state[..cut]).is_err(), "cut at {cut}");
         }
