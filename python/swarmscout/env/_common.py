@@ -178,12 +178,16 @@ def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: 
 #: the observation spaces (low and high, per mission in a vector environment) and the copy a
 #: step returns.
 OBS_FEATURE_BYTES = 4 * 4
+#: Bytes per drone, mission and step of an episode: the heading the engine keeps (float64).
+HEADING_LOG_BYTES = 8
 
 
 def _size(sc: Scenario, num_envs: int, headings: int, neighbours: int) -> None:
     """Refuse environments whose arrays cannot fit in memory (before allocating them)."""
     dim = len(OWN_FEATURES) + len(NEIGHBOUR_FEATURES) * neighbours
-    per_drone = dim * OBS_FEATURE_BYTES + limits.MISSION_DRONE_BYTES
+    # the engine keeps each step's headings of the episode (the state that copies replay)
+    steps = math.ceil(float(sc.mission_time) / float(sc.decision_period))
+    per_drone = dim * OBS_FEATURE_BYTES + limits.MISSION_DRONE_BYTES + HEADING_LOG_BYTES * steps
     memory = float(num_envs) * sc.drones * per_drone + 8.0 * headings
     what = f"{num_envs} environment(s) of {sc.drones} drones x {dim} features and {headings} headings"
     limits.check(limits.Request(what, 0.0, memory, "num_envs, neighbours, headings", 1, ", or drones"))
