@@ -468,32 +468,7 @@ impl VecMissions {
     /// state of another format or engine version, and bytes that are not a whole, consistent
     /// state, with a [`StateError`] (never a panic).
     pub fn from_state(bytes: &[u8]) -> Result<Self, StateError> {
-        let rest = bytes
-            .strip_prefix(STATE_MAGIC.as_slice())
-            .ok_or_else(|| corrupt("it does not begin with the environment state's marker"))?;
-        let truncated = || corrupt("the header is truncated");
-        let format = u32::from_le_bytes(
-            rest.get(..4)
-                .ok_or_else(truncated)?
-                .try_into()
-                .map_err(|_| truncated())?,
-        );
-        let len = u16::from_le_bytes(
-            rest.get(4..6)
-                .ok_or_else(truncated)?
-                .try_into()
-                .map_err(|_| truncated())?,
-        ) as usize;
-        let engine = rest.get(6..6 + len).ok_or_else(truncated)?;
-        let engine = String::from_utf8_lossy(engine).into_owned();
-        if format != STATE_FORMAT || engine != ENGINE_VERSION {
-            return Err(StateError::Version { format, engine });
-        }
-        let saved: Saved = match postcard::take_from_bytes(&rest[6 + len..]) {
-            Ok((saved, [])) => saved,
-            Ok((_, extra)) => return Err(corrupt(format!("{} bytes after its end", extra.len()))),
-            Err(e) => return Err(corrupt(format!("damaged or truncated: {e}"))),
-        };
+        let saved = read_state(bytes)?;
         saved
             .cfg
             .validate()
@@ -512,7 +487,7 @@ impl VecMissions {
             return Err(corrupt("its options are out of range"));
         }
         let mut v = VecMissions::new(saved.cfg, saved.slots.len(), saved.target_duration, opts).map_err(corrupt)?;
-        let (n, d) = (v.drones(), v.obs_dim());
+        let n = v.drones();
         for (i, s) in saved.slots.iter().enumerate() {
             let bad = |what: &str| corrupt(format!("mission {i}: {what}"));
             if s.log.len() % n.max(1) != 0 {
@@ -525,44 +500,77 @@ impl VecMissions {
                 return Err(bad("steps of a mission never started"));
             }
         }
-        let (cfg, kind, td) = (v.cfg.clone(), v.kind, v.target_duration);
         let mut slots = std::mem::take(&mut v.slots);
-        let replayed: Result<(), StateError> = v.install(|| {
+        let replayed = v.install(|| {
             slots
                 .par_iter_mut()
                 .zip(&saved.slots)
                 .enumerate()
-                .try_for_each(|(i, (slot, s))| {
-                    slot.seed = s.seed;
-                    slot.run = s.run;
-                    if !s.started {
-                        return Ok(());
-                    }
-                    slot.start(&cfg, kind, td);
-                    let (mut obs, mut planned) = (vec![0f32; n * d], vec![0f64; n]);
-                    let (mut reward, mut terminated, mut truncated) = (0.0, false, false);
-                    for a in s.log.chunks(n) {
-                        if slot.ended {
-                            return Err(corrupt(format!("mission {i}: steps after its episode ended")));
-                        }
-                        let out = Out {
-                            obs: &mut obs,
-                            planned: &mut planned,
-                            reward: &mut reward,
-                            terminated: &mut terminated,
-                            truncated: &mut truncated,
-                        };
-                        slot.step(&cfg, kind, td, &opts, a, out);
-                    }
-                    if slot.ended != s.ended {
-                        return Err(corrupt(format!("mission {i}: its end does not match its steps")));
-                    }
-                    slot.log.clone_from(&s.log);
-                    Ok(())
-                })
+                .try_for_each(|(i, (slot, s))| v.replay(slot, s).map_err(|e| corrupt(format!("mission {i}: {e}"))))
         });
         v.slots = slots;
         replayed.map(|()| v)
+    }
+
+    /// Mission `slot` as `s` saved it: started on its seed and run, then stepped with each
+    /// step's headings.
+    fn replay(&self, slot: &mut Slot, s: &SavedSlot) -> Result<(), &'static str> {
+        let (n, d) = (self.drones(), self.obs_dim());
+        slot.seed = s.seed;
+        slot.run = s.run;
+        if !s.started {
+            return Ok(());
+        }
+        slot.start(&self.cfg, self.kind, self.target_duration);
+        let (mut obs, mut planned) = (vec![0f32; n * d], vec![0f64; n]);
+        let (mut reward, mut terminated, mut truncated) = (0.0, false, false);
+        for a in s.log.chunks(n) {
+            if slot.ended {
+                return Err("steps after its episode ended");
+            }
+            let out = Out {
+                obs: &mut obs,
+                planned: &mut planned,
+                reward: &mut reward,
+                terminated: &mut terminated,
+                truncated: &mut truncated,
+            };
+            slot.step(&self.cfg, self.kind, self.target_duration, &self.opts, a, out);
+        }
+        if slot.ended != s.ended {
+            return Err("its end does not match its steps");
+        }
+        slot.log.clone_from(&s.log);
+        Ok(())
+    }
+}
+
+/// The saved part of a state after its header, checked: [`STATE_MAGIC`], then the format and
+/// engine versions (which must be this engine's), then one whole [`Saved`].
+fn read_state(bytes: &[u8]) -> Result<Saved, StateError> {
+    let rest = bytes
+        .strip_prefix(STATE_MAGIC.as_slice())
+        .ok_or_else(|| corrupt("it does not begin with the environment state's marker"))?;
+    let truncated = || corrupt("the header is truncated");
+    let format = rest
+        .get(..4)
+        .and_then(|b| b.try_into().ok())
+        .map(u32::from_le_bytes)
+        .ok_or_else(truncated)?;
+    let len = rest
+        .get(4..6)
+        .and_then(|b| b.try_into().ok())
+        .map(u16::from_le_bytes)
+        .ok_or_else(truncated)? as usize;
+    let engine = rest.get(6..6 + len).ok_or_else(truncated)?;
+    let engine = String::from_utf8_lossy(engine).into_owned();
+    if format != STATE_FORMAT || engine != ENGINE_VERSION {
+        return Err(StateError::Version { format, engine });
+    }
+    match postcard::take_from_bytes(&rest[6 + len..]) {
+        Ok((saved, [])) => Ok(saved),
+        Ok((_, extra)) => Err(corrupt(format!("{} bytes after its end", extra.len()))),
+        Err(e) => Err(corrupt(format!("damaged or truncated: {e}"))),
     }
 }
 
@@ -892,7 +900,13 @@ mod tests {
         let turn = |step: usize, p: &[f64]| -> Vec<f64> {
             p.iter()
                 .enumerate()
-                .map(|(i, &h)| if (i + step) % 3 == 0 { wrap_angle(h + 0.3) } else { h })
+                .map(|(i, &h)| {
+                    if (i + step).is_multiple_of(3) {
+                        wrap_angle(h + 0.3)
+                    } else {
+                        h
+                    }
+                })
                 .collect()
         };
         while ends < 2 {
