@@ -878,21 +878,16 @@ mod tests {
     /// state of another version, truncated or damaged is refused, never a panic.
     #[test]
     fn a_restored_state_steps_on_bit_for_bit() {
-        let ne = 3;
-        let mut cfg = Config::paper("connectivity", 5);
+        let (ne, n) = (3, 5);
+        let mut cfg = Config::paper("connectivity", n);
         cfg.world.mission_time = 60.0;
-        let mut v = VecMissions::new(
-            cfg,
-            ne,
-            None,
-            EnvOptions {
-                autoreset: true,
-                ..opts(1)
-            },
-        )
-        .unwrap();
-        let (n, d) = (v.drones(), v.obs_dim());
-        let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
+        let restarting = EnvOptions {
+            autoreset: true,
+            ..opts(1)
+        };
+        let mut v = VecMissions::new(cfg, ne, None, restarting).unwrap();
+        let mut obs = vec![0f32; ne * n * v.obs_dim()];
+        let mut planned = vec![0f64; ne * n];
         let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
         v.reset(&[7, 8, 9], &[0; 3], &mut obs, &mut planned).unwrap();
         let mut ends = 0;

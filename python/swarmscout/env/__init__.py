@@ -51,8 +51,8 @@ ENV_ID = "swarmscout/Search-v0"
 
 def parallel_env(scenario: Any = None, **fields: Any) -> SearchParallelEnv:
     """The PettingZoo environment of ``scenario`` (plus ``fields``). Options among the
-    keyword arguments: ``action`` (``"continuous"``: a heading in [-pi, pi] rad;
-    ``"discrete"``: one of ``headings`` = K headings), ``neighbours`` (K nearest neighbour
+    keyword arguments: ``action`` (``"continuous"``: a heading in [-pi, pi] rad; ``"unit"``:
+    the heading / pi in [-1, 1], float32; ``"discrete"``: one of ``headings`` = K headings), ``neighbours`` (K nearest neighbour
     slots, default 4), ``rewards`` (a dict overriding [`DEFAULT_REWARDS`][swarmscout.env._common.DEFAULT_REWARDS]),
     ``target_duration`` (t_d, only for ``target_start = "uniform"``), ``render_mode``
     (``"rgb_array"`` or ``"human"``)."""
