@@ -334,8 +334,9 @@ def vec_missions(config: dict[str, Any], num_envs: int, neighbours: int, rewards
                  autoreset: bool, threads: int, target_duration: float | None) -> Any:
     """The engine's missions stepped together (``swarmscout._core.VecMissions``, the engine
     side of [`swarmscout.env`][swarmscout.env]): ``reset(seeds, runs, out)``, ``step(actions, out)`` with
-    ``out = (obs, planned, rewards, terminated, truncated)`` numpy arrays it writes into, and
-    ``snapshot(i)``. A refused configuration is an [`EngineError`][swarmscout.errors.EngineError]; ``reset`` and
+    ``out = (obs, planned, rewards, terminated, truncated)`` numpy arrays it writes into,
+    ``snapshot(i)``, and ``state()`` (the versioned bytes that pickling and copying use; see
+    [`restore_vec_missions`][swarmscout.engine.restore_vec_missions]). A refused configuration is an [`EngineError`][swarmscout.errors.EngineError]; ``reset`` and
     ``step`` raise ``ValueError``, which their caller reports (it checks the actions first)."""
     notify, detect, step = rewards
     try:
