@@ -481,10 +481,13 @@ impl VecMissions {
                 step: saved.rewards.2,
             },
             autoreset: saved.autoreset,
-            threads: usize::try_from(saved.threads).map_err(corrupt)?,
+            // the results do not depend on the thread count: at most this machine's cores
+            threads: usize::try_from(saved.threads)
+                .map_err(corrupt)?
+                .min(std::thread::available_parallelism().map_or(1, std::num::NonZero::get)),
         };
-        if opts.neighbours > saved.cfg.team.drones.max(1) * 64 || opts.threads > 4096 {
-            return Err(corrupt("its options are out of range"));
+        if opts.neighbours > 1 << 16 {
+            return Err(corrupt("its neighbour slots are out of range"));
         }
         let mut v = VecMissions::new(saved.cfg, saved.slots.len(), saved.target_duration, opts).map_err(corrupt)?;
         let n = v.drones();

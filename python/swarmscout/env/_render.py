@@ -132,7 +132,8 @@ class Frames:
         scene.rec = rec
         while self.stamped < rec.n_frames:  # the path of each decision period, once
             k = self.stamped
-            stamp_coverage(scene.first, rec.positions[k - 1:k + 1], rec.times[k - 1:k + 1], rec.area_side, scene.r)
+            stamp_coverage(scene.first, rec.positions[k - 1:k + 1], rec.times[k - 1:k + 1], rec.area_side, scene.r,
+                           start=False)
             self.stamped += 1
         canvas = scene.fig.canvas
         dynamic = [a for a in scene.draw(rec.n_frames - 1) if a is not scene.cov] + [scene.events]

@@ -95,11 +95,12 @@ def coverage_first_time(rec: Recording, cells: int = 160, path_step: float | Non
 
 
 def stamp_coverage(first: np.ndarray, positions: np.ndarray, times: np.ndarray, side: float, r: float,
-                   path_step: float | None = None) -> None:
+                   path_step: float | None = None, *, start: bool = True) -> None:
     """Lower ``first`` (the raster of [`coverage_first_time`][swarmscout.viz._common.coverage_first_time]) to the
     time each cell centre first fell inside a sensing disc of radius ``r`` along the paths
     ``positions`` (frames, drones, 2) at ``times``: stamping a path piece by piece, frame pair
-    by frame pair, gives the same raster every time it is done so."""
+    by frame pair, gives the same raster every time it is done so (``start=False``: the first
+    positions are already stamped, as the end of the piece before)."""
     cells = first.shape[0]
     step = path_step or r / 10.0
     c = (np.arange(cells) + 0.5) * side / cells
@@ -109,7 +110,8 @@ def stamp_coverage(first: np.ndarray, positions: np.ndarray, times: np.ndarray, 
         keys = np.unique(np.concatenate([
             np.searchsorted(along, np.arange(0.0, along[-1] + step, step)), [0, len(p) - 1]
         ]).clip(0, len(p) - 1))
-        _stamp_point(first, c, p[keys[0]], times[keys[0]], r, side / cells)
+        if start:
+            _stamp_point(first, c, p[keys[0]], times[keys[0]], r, side / cells)
         for a, b in zip(keys[:-1], keys[1:]):
             _stamp_capsule(first, c, p[a], p[b], times[a], times[b], r, side / cells)
 
