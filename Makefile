@@ -17,7 +17,7 @@ $(PY):
 	$(PIP) install --quiet --upgrade pip
 
 $(STAMP): $(PY) $(SOURCES)
-	$(PIP) install --quiet -e '.[test,ray,docs]'
+	$(PIP) install --quiet -e '.[test,ray,docs,train]'
 	touch $(STAMP) $(DEMO_STAMP)
 
 $(DEMO_STAMP): $(PY) $(SOURCES)

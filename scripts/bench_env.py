@@ -33,6 +33,11 @@ env = DroneSwarmSearch(grid_size=40, drone_amount=n, timestep_limit=200, person_
 env.reset(seed=0)
 k = env.action_space(env.agents[0]).n
 rng = np.random.default_rng(0)
+for _ in range(20):  # DSSE compiles its functions with numba at their first calls: not timed
+    env.step(dict(zip(env.agents, rng.integers(0, k, len(env.agents)).tolist())))
+    if not env.agents:
+        env.reset()
+env.reset(seed=0)
 steps, t0 = 0, time.perf_counter()
 while time.perf_counter() - t0 < seconds:
     acts = dict(zip(env.agents, rng.integers(0, k, len(env.agents)).tolist()))
@@ -92,6 +97,47 @@ def bench_vector(n: int, seconds: float, envs: int, threads: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
+    """Microseconds per step of the PettingZoo env and the team env with random headings, and
+    of the engine's step underneath (the same missions, stepped without the env's API), in
+    alternating chunks of ``chunk`` steps; the medians over the chunks, and the median
+    difference between an env's chunk and the engine's next to it: the env's per-step
+    overhead."""
+    import swarmscout.env as senv
+
+    rng = np.random.default_rng(0)
+    pool = rng.uniform(-np.pi, np.pi, (64, n))
+    pz, team = senv.parallel_env(drones=n), senv.SearchEnv(drones=n)
+    acts = [dict(zip(pz.possible_agents, p[:, None])) for p in pool]
+    raw = [np.ascontiguousarray(p[None]) for p in pool]
+    m = team._m
+    pz.reset(seed=0)
+    team.reset(seed=0)
+    runs = {
+        "pettingzoo": (lambda k: pz.step(acts[k]), lambda: not pz.agents, pz.reset),
+        "engine": (lambda k: m.step(raw[k]), lambda: m.terminated[0] or m.truncated[0], team.reset),
+        "team": (lambda k: team.step(pool[k]), lambda: not team._running, team.reset),
+    }
+
+    def timed(step, ended, reset) -> float:
+        t0 = time.perf_counter()
+        for k in range(chunk):
+            step(k % 64)
+            if ended():
+                reset()
+        return (time.perf_counter() - t0) / chunk * 1e6
+
+    t: dict[str, list[float]] = {"pettingzoo": [], "team": [], "engine": []}
+    for _ in range(max(1, steps // chunk)):
+        for name, run in runs.items():
+            t[name].append(timed(*run))
+    e = np.array(t["engine"])
+    out = {k: float(np.median(v)) for k, v in t.items()}
+    out["pettingzoo_overhead"] = float(np.median(np.array(t["pettingzoo"]) - e))
+    out["team_overhead"] = float(np.median(np.array(t["team"]) - e))
+    return out
+
+
 def run_other(python: str, code: str, *args: object) -> float | None:
     out = subprocess.run([python, "-c", code, *map(str, args)], capture_output=True, text=True,
                          env={**os.environ, "SDL_VIDEODRIVER": "dummy", "PYGAME_HIDE_SUPPORT_PROMPT": "1"})
@@ -110,7 +156,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--dsse-python", help="the interpreter of a virtual environment with DSSE installed")
     ap.add_argument("--vmas-python", help="the interpreter of a virtual environment with vmas installed")
     ap.add_argument("--json", help="also write the figures to this file")
+    ap.add_argument("--overhead", type=int, metavar="STEPS",
+                    help="instead: microseconds per step of the PettingZoo and team envs and of the engine's step "
+                         "under them (STEPS steps each, one line of JSON per team size)")
     a = ap.parse_args(argv)
+    if a.overhead:
+        for n in a.drones:
+            print(json.dumps({"drones": n, **{k: round(v, 2) for k, v in step_times(n, a.overhead).items()}}))
+        return 0
     rows = []
     for n in a.drones:
         row = {"drones": n}

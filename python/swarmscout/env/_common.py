@@ -40,6 +40,10 @@ _RANGES = {
     "unit": "a number in [-1.0, 1.0], the heading divided by pi (heading = a * pi rad)",
 }
 
+#: The team observation's layouts: (N, D), or flattened to (N * D,) for model builders that
+#: take a vector (drone i's features at [i * D, (i + 1) * D)).
+OBSERVATIONS = ("stacked", "flat")
+
 
 def feature_names(neighbours: int) -> list[str]:
     """The name of each observation feature of one drone, in order."""
@@ -61,6 +65,7 @@ class EnvSpec:
     target_duration: float | None
     low: np.ndarray = field(repr=False)
     high: np.ndarray = field(repr=False)
+    observation: str = "stacked"
 
     @property
     def drones(self) -> int:
@@ -81,9 +86,18 @@ class EnvSpec:
     def drone_obs_space(self) -> spaces.Box:
         return spaces.Box(self.low, self.high, dtype=np.float32)
 
+    @property
+    def flat(self) -> bool:
+        return self.observation == "flat"
+
     def team_obs_space(self) -> spaces.Box:
         n = self.drones
-        return spaces.Box(np.tile(self.low, (n, 1)), np.tile(self.high, (n, 1)), dtype=np.float32)
+        reps = n if self.flat else (n, 1)
+        return spaces.Box(np.tile(self.low, reps), np.tile(self.high, reps), dtype=np.float32)
+
+    def team_obs(self, obs: np.ndarray) -> np.ndarray:
+        """A copy of the (..., N, D) observations in the layout of ``observation``."""
+        return obs.reshape(*obs.shape[:-2], -1).copy() if self.flat else obs.copy()
 
     def drone_action_space(self) -> spaces.Space:
         if self.discrete:
@@ -147,7 +161,7 @@ def _whole(name: str, v: Any, lo: int, hint: str) -> int:
 
 
 def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: int, neighbours: int,
-               rewards: Any, target_duration: float | None, num_envs: int = 1) -> EnvSpec:
+               rewards: Any, target_duration: float | None, num_envs: int = 1, observation: str = "stacked") -> EnvSpec:
     """Check the scenario and the options into an [`EnvSpec`][swarmscout.env._common.EnvSpec], sized for
     ``num_envs`` missions before anything is allocated."""
     sc = _scenario(scenario, fields)
@@ -155,6 +169,9 @@ def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: 
         raise ScenarioError(f"action: `{action!r}` is not allowed",
                             "`continuous` (a heading in [-pi, pi] rad), `unit` (the heading / pi, in [-1, 1]) or "
                             "`discrete` (one of K headings)")
+    if observation not in OBSERVATIONS:
+        raise ScenarioError(f"observation: `{observation!r}` is not allowed",
+                            "`stacked` (the team's observation as (N, D)) or `flat` (as (N * D,))")
     headings = _whole("headings", headings, 2, "the number K of discrete headings, a whole number >= 2")
     neighbours = _whole("neighbours", neighbours, 0, "neighbour slots per drone, a whole number >= 0")
     if sc.planner == "python":
@@ -171,7 +188,7 @@ def build_spec(scenario: Any, fields: dict[str, Any], *, action: str, headings: 
     _size(sc, num_envs, headings, neighbours)
     low = np.array([f[2] for f in OWN_FEATURES] + [f[2] for f in NEIGHBOUR_FEATURES] * neighbours, np.float32)
     high = np.array([f[3] for f in OWN_FEATURES] + [f[3] for f in NEIGHBOUR_FEATURES] * neighbours, np.float32)
-    return EnvSpec(sc, action, headings, neighbours, _rewards(rewards), target_duration, low, high)
+    return EnvSpec(sc, action, headings, neighbours, _rewards(rewards), target_duration, low, high, observation)
 
 
 #: Bytes per drone, mission and observation feature: the observation (float32), the bounds of
@@ -223,9 +240,14 @@ class Missions:
         except ValueError as err:
             raise ActionError(str(err)) from None
 
+    def act(self, actions: Any, shape: tuple[int, ...], who: Any) -> None:
+        """Step every mission with ``actions``, checked by [`headings`][swarmscout.env._common.Missions.headings]."""
+        self.step(self.headings(actions, shape, who))
+
     def headings(self, actions: Any, shape: tuple[int, ...], who: Any) -> np.ndarray:
         """The headings (float64, ``shape``) of ``actions``, checked; ``who(i)`` names the
-        flat index ``i`` in an error."""
+        flat index ``i`` in an error. One reduction checks the range; the element at fault is
+        looked for only when it fails."""
         if self.spec.discrete:
             return self._discrete(actions, shape, who)
         unit = self.spec.action == "unit"
@@ -239,8 +261,10 @@ class Missions:
                 a = a.reshape(shape)
             else:
                 raise ActionError(f"action: shape {a.shape} is not {shape}", "one action per drone")
-        bad = ~(np.abs(a) <= (1.0 if unit else PI32))  # NaN is bad too
-        if bad.any():
+        lim = 1.0 if unit else PI32
+        top = float(np.abs(a).max()) if a.size else 0.0
+        if not top <= lim:  # NaN is bad too
+            bad = ~(np.abs(a) <= lim)
             i = int(np.flatnonzero(bad.reshape(-1))[0])
             what = "a unit action in [-1, 1]" if unit else "a heading in [-pi, pi] rad"
             raise ActionError(f"action of {who(i)}: `{float(a.reshape(-1)[i])!r}` is not {what}",
@@ -249,7 +273,7 @@ class Missions:
             # the planner's headings, replayed as planned / pi, are the planner's, exactly
             planned = self.planned.reshape(shape)
             return np.where(a == planned / math.pi, planned, a * math.pi)
-        return np.clip(a, -math.pi, math.pi)
+        return np.clip(a, -math.pi, math.pi) if top > math.pi else np.ascontiguousarray(a)
 
     def _discrete(self, actions: Any, shape: tuple[int, ...], who: Any) -> np.ndarray:
         a = np.asarray(actions)

@@ -74,6 +74,7 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
         self.possible_agents = [f"drone_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._index = {a: i for i, a in enumerate(self.possible_agents)}
+        self._agent_set = frozenset(self.possible_agents)
         self._obs_space = self.spec.drone_obs_space()
         self._act_spaces = {a: self.spec.drone_action_space() for a in self.possible_agents}
         self.observation_spaces = {a: self._obs_space for a in self.possible_agents}
@@ -109,20 +110,16 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
     def step(self, actions: dict[str, Any]) -> tuple[dict, dict, dict, dict, dict]:
         if not self.agents:
             raise ActionError("step: the episode is over (or not started)", "call reset() first")
-        missing = [a for a in self.agents if a not in actions]
-        extra = [a for a in actions if a not in self._index]
-        if missing or extra:
-            raise ActionError(f"actions: {'no action for ' + ', '.join(missing) if missing else ''}"
-                              f"{'; ' if missing and extra else ''}{'unknown agents ' + ', '.join(map(str, extra)) if extra else ''}",
-                              f"one action per agent of env.agents ({len(self.agents)})")
+        keys = getattr(actions, "keys", None)
+        if keys is None or keys() != self._agent_set:  # agents is every possible agent while it runs
+            self._check_agents(actions)
         a = _stack([actions[x] for x in self.possible_agents], self.spec.discrete)
         n = len(self.possible_agents)
         if a.shape not in ((n,), (n, 1)):
             raise ActionError(f"actions: shape {a.shape[1:]} per agent is not allowed",
                               "each action is one heading index" if self.spec.discrete else
                               "each action is one heading (rad), shape (1,) or a number")
-        h = self._m.headings(a.reshape(self._shape), self._shape, lambda i: self.possible_agents[i])
-        self._m.step(h)
+        self._m.act(a.reshape(self._shape), self._shape, lambda i: self.possible_agents[i])
         if self.render_mode is not None:
             self._remember(stepped=True)
         obs, infos = self._observations(), self._infos()
@@ -138,13 +135,22 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
             self.render()
         return obs, rewards, terminations, truncations, infos
 
+    def _check_agents(self, actions: Any) -> None:
+        if not hasattr(actions, "keys"):
+            raise ActionError(f"actions: `{actions!r}` is not a dict", f"one action per agent of env.agents ({len(self.agents)})")
+        missing = [a for a in self.agents if a not in actions]
+        extra = [a for a in actions if a not in self._index]
+        if missing or extra:
+            raise ActionError(f"actions: {'no action for ' + ', '.join(missing) if missing else ''}"
+                              f"{'; ' if missing and extra else ''}{'unknown agents ' + ', '.join(map(str, extra)) if extra else ''}",
+                              f"one action per agent of env.agents ({len(self.agents)})")
+
     def _observations(self) -> dict[str, np.ndarray]:
         o = self._m.obs[0].copy()
         return dict(zip(self.possible_agents, o))
 
     def _infos(self) -> dict[str, dict[str, Any]]:
-        p = self._m.planned[0]
-        return {a: {"planner_heading": float(p[i])} for i, a in enumerate(self.possible_agents)}
+        return {a: {"planner_heading": h} for a, h in zip(self.possible_agents, self._m.planned[0].tolist())}
 
     def planner_actions(self) -> dict[str, Any]:
         """The reference policy: each agent's action that gives the heading the scenario's

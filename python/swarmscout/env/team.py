@@ -16,16 +16,17 @@ from .parallel import RENDER_MODES, Episodes, _check_render_mode
 class SearchEnv(_render.Rendering, gymnasium.Env):
     """The team as one agent: the action is every drone's heading (``Box(-pi, pi, (N,))``, or
     ``MultiDiscrete([K] * N)`` with ``action="discrete"``), the observation every drone's
-    observation stacked (N, D). One step = one decision period. Same options as
+    observation stacked (N, D) (flattened to (N * D,) with ``observation="flat"``). One step = one
+    decision period. Same options as
     [`swarmscout.env.parallel_env`][swarmscout.env.parallel_env]; see docs/rl.md."""
 
     metadata = {"render_modes": list(RENDER_MODES), "render_fps": 10}
 
     def __init__(self, scenario: Any = None, *, action: str = "continuous", headings: int = 8, neighbours: int = 4,
                  rewards: dict[str, float] | None = None, target_duration: float | None = None,
-                 render_mode: str | None = None, **fields: Any) -> None:
+                 render_mode: str | None = None, observation: str = "stacked", **fields: Any) -> None:
         self.spec_: EnvSpec = build_spec(scenario, fields, action=action, headings=headings, neighbours=neighbours,
-                                         rewards=rewards, target_duration=target_duration)
+                                         rewards=rewards, target_duration=target_duration, observation=observation)
         self.render_mode = _check_render_mode(render_mode)
         self.observation_space = self.spec_.team_obs_space()
         self.action_space = self.spec_.team_action_space()
@@ -49,7 +50,7 @@ class SearchEnv(_render.Rendering, gymnasium.Env):
         if self.render_mode is not None:
             self._history = _render.History(self.spec_.scenario.model_dump(), s, r)
             self._remember()
-        return self._m.obs[0].copy(), self._info()
+        return self.spec_.team_obs(self._m.obs[0]), self._info()
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict]:
         if not self._running:
@@ -58,15 +59,14 @@ class SearchEnv(_render.Rendering, gymnasium.Env):
             a = np.asarray(action)
         except (TypeError, ValueError):
             raise ActionError(f"action: `{action!r}` is not an array", f"one heading per drone, shape {self._shape[1:]}") from None
-        h = self._m.headings(a[None], self._shape, lambda i: f"drone {i}")
-        self._m.step(h)
+        self._m.act(a[None], self._shape, lambda i: f"drone {i}")
         term, trunc = bool(self._m.terminated[0]), bool(self._m.truncated[0])
         self._running = not (term or trunc)
         if self.render_mode is not None:
             self._remember(stepped=True)
             if self.render_mode == "human":
                 self.render()
-        return self._m.obs[0].copy(), float(self._m.rewards[0]), term, trunc, self._info()
+        return self.spec_.team_obs(self._m.obs[0]), float(self._m.rewards[0]), term, trunc, self._info()
 
     def _info(self) -> dict[str, Any]:
         return {"planner_headings": self._m.planned[0].copy()}

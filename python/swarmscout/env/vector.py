@@ -32,12 +32,13 @@ class SearchVectorEnv(VectorEnv):
 
     def __init__(self, num_envs: int, scenario: Any = None, *, action: str = "continuous", headings: int = 8,
                  neighbours: int = 4, rewards: dict[str, float] | None = None, target_duration: float | None = None,
-                 threads: int = 0, **fields: Any) -> None:
+                 threads: int = 0, observation: str = "stacked", **fields: Any) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, (int, np.integer)) or num_envs < 1:
             raise ScenarioError(f"num_envs: `{num_envs!r}` is not allowed", "a whole number >= 1")
         threads = limits.check_threads(threads)
         self.spec_: EnvSpec = build_spec(scenario, fields, action=action, headings=headings, neighbours=neighbours,
-                                         rewards=rewards, target_duration=target_duration, num_envs=int(num_envs))
+                                         rewards=rewards, target_duration=target_duration, num_envs=int(num_envs),
+                                        observation=observation)
         self.num_envs = int(num_envs)
         self.render_mode = None
         self.single_observation_space = self.spec_.team_obs_space()
@@ -65,17 +66,16 @@ class SearchVectorEnv(VectorEnv):
             seeds = [s0 + i for i in range(self.num_envs)]
         self._m.reset(seeds, [0] * self.num_envs)
         self._started = True
-        return self._m.obs.copy(), self._infos(None)
+        return self.spec_.team_obs(self._m.obs), self._infos(None)
 
     def step(self, actions: Any) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict]:
         if not self._started:
             raise ActionError("step: the environment is not reset yet", "call reset() first")
         n = self.spec_.drones
-        h = self._m.headings(actions, self._shape, lambda i: f"drone {i % n} of environment {i // n}")
-        self._m.step(h)
+        self._m.act(actions, self._shape, lambda i: f"drone {i % n} of environment {i // n}")
         m = self._m
         ended = (m.terminated | m.truncated).astype(bool)
-        return (m.obs.copy(), m.rewards.copy(), m.terminated.astype(bool), m.truncated.astype(bool),
+        return (self.spec_.team_obs(m.obs), m.rewards.copy(), m.terminated.astype(bool), m.truncated.astype(bool),
                 self._infos(ended))
 
     def _infos(self, ended: np.ndarray | None) -> dict[str, Any]:
