@@ -32,7 +32,10 @@ from . import engine, limits
 from .errors import ScenarioError
 from .scenario import RunRequest, Scenario, make_scenario
 
-__all__ = ["Mission", "Observation"]
+__all__ = ["Mission", "NetworkViews", "Observation"]
+
+#: The columns of a neighbour table row (see [`NetworkViews`][swarmscout.mission.NetworkViews]).
+VIEW_COLUMNS = ("id", "x", "y", "heading", "speed", "t", "knows")
 
 
 @dataclass(frozen=True)
@@ -69,6 +72,23 @@ class Observation:
     notified: bool
 
 
+@dataclass(frozen=True)
+class NetworkViews:
+    """What each drone knows under ``network = "protocol"`` (units: m, rad, m/s, s).
+
+    ``neighbours[i]`` is drone ``i``'s table: an array of shape (k, 7), one row per drone it
+    knows of, columns ``id, x, y, heading, speed, t, knows`` (the state that drone had at time
+    ``t``, when it sent what ``i`` heard; ``knows`` is 1.0 or 0.0). ``next_hop[i]`` is drone
+    ``i``'s next hop toward the base station: a drone index, -2 for the base station itself,
+    -1 for no route; ``hops[i]`` its hop count to the base station (1 through the base
+    station, -1 without a route).
+    """
+
+    neighbours: list[np.ndarray]
+    next_hop: np.ndarray
+    hops: np.ndarray
+
+
 class Mission:
     """Run ``run`` of ``scenario`` with ``seed``, steppable.
 
@@ -76,6 +96,26 @@ class Mission:
     t_d (s), needed only when ``target_start = "uniform"``. ``until_end``: go on to the
     mission's end after the base station is notified (the record does not change); otherwise
     the mission is [`done`][swarmscout.mission.Mission.done] at notification, as Monte Carlo runs are.
+
+    ``network_views`` (scenarios with ``network = "protocol"``): ``"engine"`` (the default) has
+    the engine's protocol model compute every drone's view; ``"external"`` has the caller give
+    them (a network simulator in the loop). Then, at each decision instant, before
+    [`planned_headings`][swarmscout.mission.Mission.planned_headings] or [`step`][swarmscout.mission.Mission.step]:
+    [`set_views`][swarmscout.mission.Mission.set_views] with each drone's neighbour table and route;
+    [`learn`][swarmscout.mission.Mission.learn] when a message told drones of the target; and
+    [`deliver_notification`][swarmscout.mission.Mission.deliver_notification] when the base
+    station received the notification (the engine then never notifies by itself).
+    [`next_decision_time`][swarmscout.mission.Mission.next_decision_time] says up to when the next
+    ``step()`` runs, and [`views`][swarmscout.mission.Mission.views] reads the views back.
+
+    >>> m = Mission(Scenario(drones=3, network="protocol", mission_time=60), network_views="external")
+    >>> m.next_decision_time()
+    2.0
+    >>> m.set_views(neighbours=[[(1, 2000.0, 2100.0, 0.0, 5.0, 0.0, False)], [], []],
+    ...             next_hop=[-2, -1, -1], hops=[1, -1, -1])
+    >>> m.step()
+    >>> m.views().next_hop.tolist()
+    [-2, -1, -1]
     """
 
     def __init__(
@@ -87,6 +127,7 @@ class Mission:
         target: int = 0,
         target_duration: float | None = None,
         until_end: bool = False,
+        network_views: str = "engine",
     ) -> None:
         if scenario is None:
             scenario = Scenario()
@@ -108,9 +149,20 @@ class Mission:
         self.scenario = scenario
         self.seed = req.seed
         self.run_index = req.first_run
+        if network_views not in ("engine", "external"):
+            raise ScenarioError(
+                f"network_views: `{network_views}` is not allowed", "`engine` (the default) or `external`"
+            )
+        if network_views == "external" and scenario.network != "protocol":
+            raise ScenarioError(
+                f"network_views: `external` needs network = `protocol`; this scenario has network = `{scenario.network}`",
+                "set network = `protocol` in the scenario, or leave network_views at `engine`",
+            )
         self._m = engine.EngineMission(
             engine.engine_config(scenario), self.seed, self.run_index, target, target_duration, bool(until_end)
         )
+        if network_views == "external":
+            self._m.use_external_views()
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -188,6 +240,59 @@ class Mission:
             ) from None
         self._m.set_headings(h.tolist())
 
+    # --- the protocol network's views (network = "protocol") ---------------------------------
+
+    def views(self) -> NetworkViews:
+        """Every drone's view now (see [`NetworkViews`][swarmscout.mission.NetworkViews]): the engine's protocol
+        model's, or with ``network_views="external"`` the last ones given to
+        [`set_views`][swarmscout.mission.Mission.set_views]."""
+        tables, next_hop, hops = _engine_call(self._m.views)
+        return NetworkViews(
+            neighbours=[np.array(t, dtype=np.float64).reshape(-1, len(VIEW_COLUMNS)) for t in tables],
+            next_hop=np.asarray(next_hop, dtype=np.int64),
+            hops=np.asarray(hops, dtype=np.int64),
+        )
+
+    def set_views(self, neighbours: Any, next_hop: Any, hops: Any) -> None:
+        """The views the next decision reads (``network_views="external"``): ``neighbours[i]``
+        drone ``i``'s table, rows ``(id, x, y, heading, speed, t, knows)`` (an array of shape
+        (k, 7) or a list of tuples: the state drone ``id`` had at time ``t`` as ``i`` heard it);
+        ``next_hop[i]`` its next hop toward the base station (a drone, -2 for the base
+        station, -1 for none) and ``hops[i]`` its hop count (-1 without a route). The coverage
+        planner reads the tables; the connectivity planner predicts routes over the positions in
+        them; detect-then-deliver heads for ``next_hop``. Call it at a decision instant before
+        [`planned_headings`][swarmscout.mission.Mission.planned_headings] or [`step`][swarmscout.mission.Mission.step]; the views hold until replaced."""
+        try:
+            tables = [
+                [(int(r[0]), float(r[1]), float(r[2]), float(r[3]), float(r[4]), float(r[5]), bool(r[6])) for r in t]
+                for t in neighbours
+            ]
+            nh = [int(v) for v in np.asarray(next_hop).reshape(-1)]
+            hp = [int(v) for v in np.asarray(hops).reshape(-1)]
+        except (TypeError, ValueError, IndexError, OverflowError):
+            raise ScenarioError(
+                "views: neighbours, next_hop or hops is not of the form asked for",
+                "neighbours: per drone a list of rows (id, x, y, heading, speed, t, knows); next_hop, hops: one "
+                "whole number per drone",
+            ) from None
+        _engine_call(self._m.set_views, tables, nh, hp)
+
+    def learn(self, knows: Any) -> None:
+        """The drones where ``knows`` is true learnt of the target from a message the network
+        simulator delivered (``network_views="external"``): they know from now on."""
+        _engine_call(self._m.learn, [bool(k) for k in np.asarray(knows).reshape(-1)])
+
+    def deliver_notification(self, t: float, hops: int) -> None:
+        """The base station received the notification at mission time ``t`` (s, between the
+        first detection and now) after ``hops`` hops (``network_views="external"``): the
+        record takes it, and the mission is [`done`][swarmscout.mission.Mission.done] unless ``until_end``."""
+        _engine_call(self._m.deliver_notification, float(t), int(hops))
+
+    def next_decision_time(self) -> float:
+        """Mission time (s) of the next decision instant: where the next [`step`][swarmscout.mission.Mission.step] stops (a
+        join, leave or boundary turn may cut a period short; the mission's end at the latest)."""
+        return float(self._m.next_decision_time())
+
     def record(self) -> pd.DataFrame:
         """The run's record so far (final once [`done`][swarmscout.mission.Mission.done]): one row with the columns of
         [`swarmscout.simulate`][swarmscout.simulate]."""
@@ -199,3 +304,11 @@ class Mission:
             f"Mission({self.scenario.planner}, {self.scenario.drones} drones, seed {self.seed}, "
             f"run {self.run_index}, {state})"
         )
+
+
+def _engine_call(f: Any, *args: Any) -> Any:
+    """``f(*args)`` with the engine's refusals as [`ScenarioError`][swarmscout.errors.ScenarioError]s."""
+    try:
+        return f(*args)
+    except ValueError as e:
+        raise ScenarioError(str(e), "see Mission's documentation of the protocol network's views") from None

@@ -135,6 +135,14 @@ crate::options! {
         Probabilistic = "probabilistic",
     }
 
+    /// What each drone knows of the others and of the routes.
+    NetworkModel {
+        /// Exact and instant knowledge of every drone and route (the paper).
+        Ideal = "ideal",
+        /// Each drone's own view, learnt from hello and topology messages.
+        Protocol = "protocol",
+    }
+
     /// Which drones can talk, for notification.
     Radio {
         /// A link within the range (the paper).
@@ -249,6 +257,30 @@ crate::scenario_fields! {
             "Immediate notification: a route at the detection `instant` (positions interpolated), or at the end of the detection increment.";
     }
 
+    /// What each drone knows: the paper's oracle, or a routing protocol's messages.
+    network: NetworkConfig {
+        network: NetworkModel = NetworkModel::Ideal, "", Bounds::NONE, Realism,
+            "`ideal`: every drone knows the exact position and heading of every drone in range and the exact shortest-hop routes, at once (the paper); `protocol`: each drone knows only what hello and topology messages told it (see docs/network.md), and notifies along its own routes.";
+        hello_interval: f64 = 2.0, "s", Bounds::closed(0.01, 3600.0), Realism,
+            "Protocol network: time between two hellos of a drone (OLSR's HELLO_INTERVAL); each hello is sent up to jitter x interval early, uniformly (OLSR's MAXJITTER).";
+        jitter: f64 = 0.25, "", Bounds::closed(0.0, 0.5), Realism,
+            "Protocol network: the largest advance of a hello or topology message, as a fraction of its interval (dimensionless; OLSR: 1/4).";
+        neighbor_hold_time: f64 = 6.0, "s", POSITIVE, Realism,
+            "Protocol network: a neighbour not heard for this long is dropped from the table (OLSR's NEIGHB_HOLD_TIME, three hellos).";
+        tc_interval: f64 = 5.0, "s", Bounds::closed(0.01, 3600.0), Realism,
+            "Protocol network: time between two topology messages of a drone, flooded over the links that exist (OLSR's TC_INTERVAL).";
+        tc_hold_time: f64 = 15.0, "s", POSITIVE, Realism,
+            "Protocol network: a drone's topology message is forgotten after this long (OLSR's TOP_HOLD_TIME, three intervals).";
+        per_hop_delay: f64 = 0.005, "s", Bounds::closed(0.0, 10.0), Realism,
+            "Protocol network: time a message takes over one link (topology floods and notifications).";
+        message_loss: f64 = 0.0, "", UNIT, Realism,
+            "Protocol network: probability that one reception of a message (hello, topology or notification, per link) is lost (dimensionless).";
+        notify_retry_interval: f64 = 1.0, "s", Bounds::closed(0.01, 3600.0), Realism,
+            "Protocol network: a drone that knows of the target sends the notification along its own routes again after this long, until the BS has it.";
+        dead_reckoning: bool = false, "", Bounds::NONE, Realism,
+            "Protocol network: whether a drone moves what it heard of another forward along the heard heading and speed to the decision instant (otherwise it uses the heard position).";
+    }
+
     /// The target: when it appears, how many, how it moves.
     target: TargetConfig {
         target_start: TargetStart = TargetStart::Zero, "", Bounds::NONE, Chosen,
@@ -303,6 +335,7 @@ impl Default for Config {
             sensing: Sensing::default(),
             links: LinkConfig::default(),
             notify: Notify::default(),
+            network: NetworkConfig::default(),
             target: TargetConfig::default(),
             planners: PlannerParams::default(),
         }
@@ -334,6 +367,48 @@ impl Config {
         self.check_timing()?;
         self.check_ranges()?;
         self.check_radio()?;
+        self.check_network()?;
+        Ok(())
+    }
+
+    /// The protocol network's fields are set only with `network = "protocol"`, which models
+    /// neither false alarms nor several targets.
+    fn check_network(&self) -> Result<(), ConfigError> {
+        let net = &self.network;
+        if net.network == NetworkModel::Ideal {
+            let default = serde_json::to_value(NetworkConfig::default()).unwrap_or_default();
+            let given = serde_json::to_value(net).unwrap_or_default();
+            if let Some((name, value)) = given
+                .as_object()
+                .into_iter()
+                .flatten()
+                .find(|(k, v)| default.get(k.as_str()) != Some(v))
+            {
+                return Err(ConfigError::custom(
+                    &[name.as_str(), "network"],
+                    value,
+                    format!("{name}: `{value}` is used only by the protocol network; set network = `protocol` as well, or leave {name} unset"),
+                    "unset with network = `ideal`",
+                ));
+            }
+            return Ok(());
+        }
+        if self.sensing.false_alarm_rate > 0.0 {
+            return Err(ConfigError::custom(
+                &["false_alarm_rate", "network"],
+                self.sensing.false_alarm_rate,
+                "false_alarm_rate: the protocol network does not carry false alarms; use false_alarm_rate = 0 with network = `protocol`",
+                "0 with network = `protocol`",
+            ));
+        }
+        if self.target.targets > 1 {
+            return Err(ConfigError::custom(
+                &["targets", "network"],
+                self.target.targets,
+                "targets: with network = `protocol` the notification messages of one target change the views of the next; use targets = 1",
+                "targets = 1 with network = `protocol`",
+            ));
+        }
         Ok(())
     }
 

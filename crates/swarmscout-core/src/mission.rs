@@ -10,9 +10,11 @@
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
-use crate::config::{Config, DetectionModel, Radio, TargetStart};
+use crate::config::{Config, DetectionModel, NetworkModel, Radio, TargetStart};
+use crate::network::protocol::{Views, NO_ROUTE};
 use crate::pipeline::detect::Keys;
 use crate::pipeline::launch::launch;
+use crate::pipeline::protocol::Protocol;
 use crate::pipeline::roster::Roster;
 use crate::pipeline::Workspace;
 use crate::planners::{AnyPlanner, Planner, PlannerKind};
@@ -158,6 +160,8 @@ pub struct Mission<P: Planner = AnyPlanner> {
     pending: Option<bool>,
     /// Whether the last increment began with a decision.
     last_decided: bool,
+    /// The protocol network (`network = "protocol"`), or `None` for the ideal network.
+    pub(crate) proto: Option<Box<Protocol>>,
 }
 
 /// Checks a request before any run starts: the scenario, what it asks of its built-in planner,
@@ -281,6 +285,14 @@ pub fn check_planner(cfg: &Config, is_static: bool, reacts_to_detection: bool) -
             ));
         }
     }
+    if is_static && cfg.network.network == NetworkModel::Protocol {
+        return Err(ConfigError::custom(
+            &["network", "planner"],
+            name,
+            format!("network: the `{name}` planner places drones once and never decides, so no view can matter; use network = `ideal`"),
+            "network = `ideal` with a static planner",
+        ));
+    }
     if cfg.target.targets > 1 && reacts_to_detection {
         return Err(ConfigError::custom(
             &["targets", "planner"],
@@ -370,6 +382,7 @@ impl<P: Planner> Mission<P> {
             next_event: roster.as_ref().map_or(u64::MAX, |r| r.next_event(0)),
             ..Progress::default()
         };
+        let proto = (cfg.network.network == NetworkModel::Protocol).then(|| Box::new(Protocol::new(&cfg, seed, run)));
         Mission {
             cfg,
             planner,
@@ -387,6 +400,7 @@ impl<P: Planner> Mission<P> {
             period: None,
             pending: None,
             last_decided: false,
+            proto,
         }
     }
 
@@ -430,10 +444,17 @@ impl<P: Planner> Mission<P> {
         let te = self.setup.time_at(inc + 1);
         let dt = te - ts;
         self.advance(ts, te, dt);
+        if self.proto.is_some() {
+            self.exchange(inc, te);
+        }
         if te >= self.target.start {
             if !self.progress.notified {
                 let sensing = self.detect(inc, ts, te, dt);
-                self.progress.notified = self.notify(inc, te, sensing);
+                self.progress.notified = if self.proto.is_some() {
+                    self.notify_protocol(inc, te, sensing)
+                } else {
+                    self.notify(inc, te, sensing)
+                };
             }
             if !self.progress.false_notified {
                 let new_false = self.false_alarms(inc, ts, te);
@@ -666,4 +687,138 @@ impl<P: Planner> Mission<P> {
     pub fn links(&mut self) -> Vec<(u32, u32)> {
         with_links!(self, |net, xs, ys, links| net.links(xs, ys, links))
     }
+
+    // --- protocol network: views from outside -----------------------------------------------
+
+    fn protocol(&mut self) -> Result<&mut Protocol, String> {
+        self.proto.as_deref_mut().ok_or_else(|| {
+            "network: this mission's scenario has network = `ideal`; views exist only with network = `protocol`"
+                .to_string()
+        })
+    }
+
+    fn external(&mut self) -> Result<&mut Protocol, String> {
+        let p = self.protocol()?;
+        if p.model.is_some() {
+            return Err("views: this mission computes its own views; call use_external_views() first".into());
+        }
+        Ok(p)
+    }
+
+    /// From now on the views are given from outside ([`set_views`](Self::set_views)) instead
+    /// of the engine's protocol model, and only [`deliver_notification`](Self::deliver_notification)
+    /// notifies the BS. Only before the first step, with `network = "protocol"`.
+    pub fn use_external_views(&mut self) -> Result<(), String> {
+        if self.progress.step > 0 || self.period.is_some() || self.pending.is_some() {
+            return Err("views: use_external_views() must come before the mission's first step".into());
+        }
+        let n = self.swarm.len();
+        let p = self.protocol()?;
+        p.model = None;
+        p.views = Views::empty(n);
+        Ok(())
+    }
+
+    /// Whether the views are given from outside.
+    pub fn external_views(&self) -> bool {
+        self.proto.as_ref().is_some_and(|p| p.model.is_none())
+    }
+
+    /// Every drone's view now: the engine's (computed now), or the last one given from outside.
+    pub fn views(&mut self) -> Result<&Views, String> {
+        let t = self.time();
+        let p = self.protocol()?;
+        if let Some(m) = p.model.as_mut() {
+            m.views(t, &mut p.views);
+        }
+        Ok(&p.views)
+    }
+
+    /// The views the next decision reads (external views only; before that decision's headings
+    /// are asked for or applied).
+    pub fn set_views(&mut self, views: Views) -> Result<(), String> {
+        let n = self.swarm.len();
+        if self.pending.is_some() {
+            return Err(
+                "views: the decision that starts now was already made (planned_headings/due); set the views before it"
+                    .into(),
+            );
+        }
+        views.check(n)?;
+        self.external()?.views = views;
+        Ok(())
+    }
+
+    /// The drones in `knows` learnt of the target from outside (a message the network
+    /// simulator delivered): they know from now on. Drones not taking part are ignored.
+    pub fn learn(&mut self, knows: &[bool]) -> Result<(), String> {
+        let n = self.swarm.len();
+        if knows.len() != n {
+            return Err(format!("knows: {} values for {n} drones", knows.len()));
+        }
+        self.external()?;
+        for i in 0..n {
+            if knows[i] && self.work.active[i] && !self.work.knows[i] {
+                self.work.knows[i] = true;
+            }
+        }
+        Ok(())
+    }
+
+    /// The BS received the notification at mission time `t` (s) after `hops` hops (external
+    /// views): the record takes it, and the mission is over unless it runs to its end. `t`
+    /// lies between the first detection and now.
+    pub fn deliver_notification(&mut self, t: f64, hops: i64) -> Result<(), String> {
+        self.external()?;
+        if !self.progress.detected {
+            return Err("deliver_notification: no drone has detected the target yet".into());
+        }
+        if self.progress.notified {
+            return Err("deliver_notification: the BS is already notified".into());
+        }
+        let t_detect = self.target.start + self.rec.t_detect;
+        let now = self.time();
+        if !(t.is_finite() && t >= t_detect - 1e-9 && t <= now + 1e-9) {
+            return Err(format!(
+                "deliver_notification: t = `{t}` s is not between the detection ({t_detect} s) and now ({now} s)"
+            ));
+        }
+        if hops < 1 {
+            return Err(format!(
+                "deliver_notification: hops = `{hops}`; a delivery takes at least 1 hop"
+            ));
+        }
+        self.rec.t_notify = t - self.target.start;
+        self.rec.hops = hops;
+        self.rec.immediate = self.rec.t_notify == self.rec.t_detect;
+        self.progress.notified = true;
+        if !self.opts.until_end && self.period.is_none() {
+            self.progress.finished = true;
+        }
+        Ok(())
+    }
+
+    /// Mission time of the next decision instant (s): the end of the period under way, or, at
+    /// a decision instant, of the period that starts now (if no join, leave or boundary turn
+    /// cuts it short); the mission's end at the latest.
+    pub fn next_decision_time(&self) -> f64 {
+        let end = match self.period {
+            Some(p) => p.start + p.len,
+            None => {
+                let step = self.progress.step;
+                let wait = self.work.timer.iter().copied().min().unwrap_or(1).max(1) as u64;
+                (step
+                    + if self.pending.is_some() || self.work.timer.contains(&0) {
+                        self.setup.k as u64
+                    } else {
+                        wait
+                    })
+                .min(self.progress.next_event.max(step + 1))
+            }
+        };
+        self.setup.time_at(end.min(self.setup.n_steps))
+    }
 }
+
+/// `next_hop` of [`Views`] for a drone with no route.
+pub const NO_ROUTE_HOP: i64 = NO_ROUTE;

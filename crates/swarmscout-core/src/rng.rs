@@ -29,6 +29,10 @@ pub enum Key {
     Link2 = 14,
     /// The stream of a run's further targets (`targets` > 1).
     Target = 15,
+    /// How early a protocol message (hello, topology) is sent (`network = "protocol"`).
+    Jitter = 16,
+    /// Whether one reception of a protocol message or notification is lost.
+    Message = 17,
 }
 
 /// A 64-bit hash of `(seed, run, key, counter, a, b)`: SplitMix64's finaliser chained over the

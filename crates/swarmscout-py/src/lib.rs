@@ -12,6 +12,7 @@ use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use swarmscout_core::network::protocol::{Heard, Views};
 use swarmscout_core::planners::{Planner, PlannerKind};
 use swarmscout_core::record::{columns, ColumnType, Values};
 use swarmscout_core::swarm::Swarm;
@@ -336,7 +337,69 @@ impl PyMission {
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
         records_dict(py, &[self.m.record()])
     }
+
+    /// Views from outside from now on (protocol network, before the first step).
+    fn use_external_views(&mut self) -> PyResult<()> {
+        self.m.use_external_views().map_err(PyValueError::new_err)
+    }
+
+    /// Every drone's view now: `(tables, next_hop, hops)`, each table a list of rows
+    /// `(id, x, y, heading, speed, t, knows)`.
+    #[allow(clippy::type_complexity)]
+    fn views(&mut self) -> PyResult<(Vec<Vec<HeardRow>>, Vec<i64>, Vec<i64>)> {
+        let v = self.m.views().map_err(PyValueError::new_err)?;
+        let tables = v
+            .heard
+            .iter()
+            .map(|t| {
+                t.iter()
+                    .map(|h| (h.id, h.x, h.y, h.heading, h.speed, h.t, h.knows))
+                    .collect()
+            })
+            .collect();
+        Ok((tables, v.next_hop.clone(), v.hops.clone()))
+    }
+
+    /// The views the next decision reads (external views).
+    fn set_views(&mut self, tables: Vec<Vec<HeardRow>>, next_hop: Vec<i64>, hops: Vec<i64>) -> PyResult<()> {
+        let heard = tables
+            .into_iter()
+            .map(|t| {
+                t.into_iter()
+                    .map(|(id, x, y, heading, speed, t, knows)| Heard {
+                        id,
+                        x,
+                        y,
+                        heading,
+                        speed,
+                        t,
+                        knows,
+                    })
+                    .collect()
+            })
+            .collect();
+        let views = Views { heard, next_hop, hops };
+        self.m.set_views(views).map_err(PyValueError::new_err)
+    }
+
+    /// These drones know of the target from now on (external views).
+    fn learn(&mut self, knows: Vec<bool>) -> PyResult<()> {
+        self.m.learn(&knows).map_err(PyValueError::new_err)
+    }
+
+    /// The BS received the notification at `t` after `hops` hops (external views).
+    fn deliver_notification(&mut self, t: f64, hops: i64) -> PyResult<()> {
+        self.m.deliver_notification(t, hops).map_err(PyValueError::new_err)
+    }
+
+    /// Mission time of the next decision instant (s).
+    fn next_decision_time(&self) -> f64 {
+        self.m.next_decision_time()
+    }
 }
+
+/// One row of a neighbour table: `(id, x, y, heading, speed, t, knows)`.
+type HeardRow = (u32, f64, f64, f64, f64, f64, bool);
 
 /// A planner written in Python: the core `Planner` trait, calling back into the adapter
 /// object of `swarmscout.planners` (`begin(run, x, y, heading, speed)` at each run's start,

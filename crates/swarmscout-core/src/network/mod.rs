@@ -4,6 +4,7 @@
 //! the breadth-first searches, which are generic over the radio model ([`crate::radio::Links`]).
 
 mod grid;
+pub mod protocol;
 mod search;
 
 pub use grid::Grid;

@@ -18,13 +18,19 @@ impl<P: Planner> Mission<P> {
         }
         if any_due {
             w.headings.copy_from_slice(&self.swarm.heading);
+            let t = self.setup.time_at(self.progress.step);
+            if self.proto.is_some() {
+                self.decide_from_views(t);
+                return true;
+            }
             let view = View {
                 cfg: &self.cfg,
-                t: self.setup.time_at(self.progress.step),
+                t,
                 swarm: &self.swarm,
                 due: &w.due,
                 knows: &w.knows,
                 bs: self.cfg.bs(),
+                next_hop: None,
             };
             self.planner.decide(&view, &mut w.headings, &mut self.rng);
         }

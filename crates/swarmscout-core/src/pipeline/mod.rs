@@ -11,6 +11,7 @@
 //! | move | [`motion`] | every increment, per stepped drone (after keeping it inside): it flies straight on |
 //! | detect | [`detect`] | every increment: who senses the target (then, after notify, false alarms) |
 //! | notify | [`notify`] | every increment: routes to the base station (then for false alarms) |
+//! | protocol | [`protocol`] | `network = "protocol"`: messages every increment, decisions from views, notification along own routes |
 //! | coast | [`coast`] | at the end of a period: coasting drones fly it in one move |
 //!
 //! Each stage is a method on [`Mission`](crate::Mission) that reads and writes the mission's
@@ -24,6 +25,7 @@ pub(crate) mod detect;
 pub(crate) mod launch;
 pub(crate) mod motion;
 pub(crate) mod notify;
+pub(crate) mod protocol;
 pub(crate) mod roster;
 
 use crate::config::Config;

@@ -1,7 +1,8 @@
 //! Detect-then-deliver: coverage-based planning (paper Fig. 1) until the drone knows of the
 //! target, then it seeks a route to the BS: it heads for its next hop in the current routing
 //! table (shortest-hop routes at the current positions), or for the BS when it has no route.
-//! It reacts to detection: its trajectories depend on who knows.
+//! It reacts to detection: its trajectories depend on who knows. Under the protocol network
+//! the next hop is the drone's own route table's.
 //!
 //! With `info = "component"` the drone also counts as knowing when it is connected, now, to
 //! a drone that knows (the engine spreads knowledge only when it checks for a route).
@@ -46,9 +47,18 @@ impl Planner for DetectThenDeliver {
                 continue;
             }
             if self.knows[i] {
-                let (gx, gy) = match self.net.next_hop(i, &s.x, &s.y, cfg.links.comm_range, nearest) {
-                    Some(Some(j)) => (s.x[j], s.y[j]),
-                    Some(None) | None => (bx, by),
+                // the drone's own route table under the protocol network; the routes over
+                // the snapshot otherwise
+                let hop = match view.next_hop {
+                    Some(table) => usize::try_from(table[i]).ok(),
+                    None => self
+                        .net
+                        .next_hop(i, &s.x, &s.y, cfg.links.comm_range, nearest)
+                        .flatten(),
+                };
+                let (gx, gy) = match hop {
+                    Some(j) => (s.x[j], s.y[j]),
+                    None => (bx, by),
                 };
                 let (dx, dy) = (gx - s.x[i], gy - s.y[i]);
                 if dx != 0.0 || dy != 0.0 {

@@ -24,7 +24,9 @@ use crate::config::Config;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
-/// What a planner sees at a decision time: one snapshot of the whole swarm.
+/// What a planner sees at a decision time: one snapshot of the swarm as the deciding drones
+/// know it. With the ideal network that is the truth, for every due drone at once; with the
+/// protocol network, one due drone's own view (the drones it heard of, as heard).
 pub struct View<'a> {
     pub cfg: &'a Config,
     /// Mission time (s).
@@ -36,6 +38,11 @@ pub struct View<'a> {
     pub knows: &'a [bool],
     /// Base station position.
     pub bs: (f64, f64),
+    /// Under `network = "protocol"`, the deciding drone's route: `next_hop[i]` is its next hop
+    /// toward the BS (a drone, [`crate::network::protocol::BS_HOP`] or
+    /// [`crate::network::protocol::NO_ROUTE`]); `None` with the ideal network, where planners
+    /// search the routes over `swarm` themselves.
+    pub next_hop: Option<&'a [i64]>,
 }
 
 /// A distributed path planner: every drone runs it at its decision times.

@@ -1,0 +1,557 @@
+//! The protocol network (`network = "protocol"`): what each drone knows of the others and of
+//! the routes, learnt from messages instead of read from the truth.
+//!
+//! - Every drone (and the BS) sends a hello every `hello_interval`, up to `jitter` of it early
+//!   (OLSR's jitter), with its position, heading, speed and whether it knows of the target. The
+//!   drones the radio links to it at that instant receive it, each reception lost with
+//!   probability `message_loss`; an entry not refreshed within `neighbor_hold_time` expires.
+//! - Every drone sends a topology message every `tc_interval` with its state and its neighbour
+//!   table; it is flooded over the links that exist at its sending instant, each drone relaying
+//!   it once, `per_hop_delay` per hop, each reception lossy; it expires after `tc_hold_time`.
+//! - A drone's routes are the shortest-hop paths over the links it knows: its own neighbour
+//!   table and the neighbour tables of the topology messages it holds.
+//!
+//! [`Views`] is what the planners and notifications read, whoever fills it: the [`Model`] here,
+//! or the outside (a network simulator), through the same type.
+
+use crate::config::{Config, NetworkConfig};
+use crate::radio::Links;
+use crate::rng::{key_uniform, Key};
+
+/// `next_hop` of a drone without a route to the BS.
+pub const NO_ROUTE: i64 = -1;
+/// `next_hop` of a drone whose next hop is the BS itself.
+pub const BS_HOP: i64 = -2;
+
+/// What a drone heard of drone `id`: that drone's state at the instant `t` it sent it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Heard {
+    pub id: u32,
+    /// Position (m), heading (rad) and speed (m/s) at `t`.
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub speed: f64,
+    /// When the state was the sender's (mission time, s).
+    pub t: f64,
+    /// Whether the sender knew of the target.
+    pub knows: bool,
+}
+
+/// Every drone's view: what it heard of the other drones, and its route to the BS.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Views {
+    /// For each drone, the drones it knows of (its neighbour table and, beyond it, the
+    /// originators of the topology messages it holds), each once, in index order.
+    pub heard: Vec<Vec<Heard>>,
+    /// For each drone, its next hop toward the BS: a drone index, [`BS_HOP`] or [`NO_ROUTE`].
+    pub next_hop: Vec<i64>,
+    /// For each drone, its hop count to the BS over its route (-1: no route).
+    pub hops: Vec<i64>,
+}
+
+impl Views {
+    /// `n` drones that know of nobody and have no route.
+    pub fn empty(n: usize) -> Self {
+        Views {
+            heard: vec![Vec::new(); n],
+            next_hop: vec![NO_ROUTE; n],
+            hops: vec![-1; n],
+        }
+    }
+
+    /// Checks views given from outside for `n` drones: one table and one route per drone,
+    /// known drone indices, finite states, a next hop that is a drone, the BS or none.
+    pub fn check(&self, n: usize) -> Result<(), String> {
+        if self.heard.len() != n || self.next_hop.len() != n || self.hops.len() != n {
+            return Err(format!(
+                "views: {} neighbour tables, {} next hops and {} hop counts for {n} drones; give one of each per drone",
+                self.heard.len(),
+                self.next_hop.len(),
+                self.hops.len()
+            ));
+        }
+        for (i, table) in self.heard.iter().enumerate() {
+            for h in table {
+                if h.id as usize >= n || h.id as usize == i {
+                    return Err(format!(
+                        "neighbours: drone {i} lists drone `{}`; entries name another drone, 0 to {}",
+                        h.id,
+                        n - 1
+                    ));
+                }
+                if ![h.x, h.y, h.heading, h.speed, h.t].iter().all(|v| v.is_finite()) || h.speed < 0.0 {
+                    return Err(format!(
+                        "neighbours: drone {i}'s entry for drone {} is not a finite state (x, y, heading, speed >= 0, t)",
+                        h.id
+                    ));
+                }
+            }
+        }
+        for (i, (&nh, &h)) in self.next_hop.iter().zip(&self.hops).enumerate() {
+            let ok_hop = nh == NO_ROUTE || nh == BS_HOP || (0..n as i64).contains(&nh) && nh != i as i64;
+            if !ok_hop {
+                return Err(format!(
+                    "next_hop: `{nh}` for drone {i}; a next hop is another drone (0 to {}), -2 for the BS, or -1 for no route",
+                    n - 1
+                ));
+            }
+            let ok_count = match nh {
+                NO_ROUTE => h == -1,
+                BS_HOP => h == 1,
+                _ => h >= 2,
+            };
+            if !ok_count {
+                return Err(format!(
+                    "hops: `{h}` for drone {i} with next hop `{nh}`; -1 without a route, 1 through the BS, >= 2 through a drone"
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+/// A topology message: its originator's state and its neighbour table at the sending instant.
+#[derive(Clone, Copy, Debug)]
+struct Tc {
+    state: Heard,
+    /// Its neighbours are `ids[start .. start + len]` in [`Model::ids`].
+    start: u32,
+    len: u32,
+    /// Whether the BS was among them.
+    bs: bool,
+}
+
+/// The kinds of message, for their random draws.
+#[derive(Clone, Copy)]
+enum Kind {
+    Hello = 1,
+    Topology = 2,
+    Notification = 3,
+}
+
+/// The key word of a draw for message kind `kind` from `from` (a drone, or the BS as `n`).
+#[inline]
+fn word(kind: Kind, from: usize, relay: usize) -> u64 {
+    ((kind as u64) << 42) | ((relay as u64) << 21) | from as u64
+}
+
+const NONE: u32 = u32::MAX;
+
+/// The engine's protocol model: every drone's neighbour table and topology messages.
+#[derive(Clone, Debug)]
+pub struct Model {
+    n: usize,
+    p: NetworkConfig,
+    seed: u64,
+    run: u64,
+    /// `hello[i * (n + 1) + j]`: the last hello drone `i` received from `j` (`j = n`: the BS).
+    hello: Vec<Option<Heard>>,
+    /// `tc[i * n + j]`: the latest topology message from `j` that drone `i` holds (in `msgs`).
+    tc: Vec<u32>,
+    msgs: Vec<Tc>,
+    ids: Vec<u32>,
+    /// The next hello and topology message of each drone (and, for hellos, of the BS, last).
+    next_hello: Vec<f64>,
+    hello_seq: Vec<u64>,
+    next_tc: Vec<f64>,
+    tc_seq: Vec<u64>,
+    /// Scratch of the searches.
+    queue: Vec<usize>,
+    seen: Vec<bool>,
+    first: Vec<i64>,
+    depth: Vec<i64>,
+}
+
+impl Model {
+    pub fn new(cfg: &Config, seed: u64, run: u64) -> Self {
+        let n = cfg.team.drones;
+        let p = cfg.network.clone();
+        let mut m = Model {
+            n,
+            p,
+            seed,
+            run,
+            hello: vec![None; n * (n + 1)],
+            tc: vec![NONE; n * n],
+            msgs: Vec::new(),
+            ids: Vec::new(),
+            next_hello: vec![0.0; n + 1],
+            hello_seq: vec![0; n + 1],
+            next_tc: vec![0.0; n],
+            tc_seq: vec![0; n],
+            queue: Vec::with_capacity(n + 1),
+            seen: vec![false; n + 1],
+            first: vec![NO_ROUTE; n + 1],
+            depth: vec![0; n + 1],
+        };
+        for i in 0..=n {
+            m.next_hello[i] = m.emission(Kind::Hello, i, 0);
+        }
+        for i in 0..n {
+            m.next_tc[i] = m.emission(Kind::Topology, i, 0);
+        }
+        m
+    }
+
+    /// When message `seq` of `kind` from `from` is sent: the end of its interval, up to
+    /// `jitter` of the interval early.
+    fn emission(&self, kind: Kind, from: usize, seq: u64) -> f64 {
+        let every = match kind {
+            Kind::Topology => self.p.tc_interval,
+            _ => self.p.hello_interval,
+        };
+        let u = key_uniform(self.seed, self.run, Key::Jitter, seq, word(kind, from, 0), 0);
+        (seq + 1) as f64 * every - self.p.jitter * every * u
+    }
+
+    /// Whether one reception (`seq` of `kind` from `from`, relayed by `relay`, at `to`) is lost.
+    #[inline]
+    fn lost(&self, kind: Kind, seq: u64, from: usize, relay: usize, to: usize) -> bool {
+        self.p.message_loss > 0.0
+            && key_uniform(
+                self.seed,
+                self.run,
+                Key::Message,
+                seq,
+                word(kind, from, relay),
+                to as u64,
+            ) < self.p.message_loss
+    }
+
+    /// Whether hop `relay -> to` of notification `seq` from drone `from` is lost.
+    #[inline]
+    pub fn notification_lost(&self, seq: u64, from: usize, relay: usize, to: usize) -> bool {
+        self.lost(Kind::Notification, seq, from, relay, to)
+    }
+
+    /// The message due now is not sent (its sender has not joined, or has left): only its
+    /// schedule moves on.
+    pub fn skip(&mut self, hello: bool, from: usize) {
+        if hello {
+            self.hello_seq[from] += 1;
+            self.next_hello[from] = self.emission(Kind::Hello, from, self.hello_seq[from]);
+        } else {
+            self.tc_seq[from] += 1;
+            self.next_tc[from] = self.emission(Kind::Topology, from, self.tc_seq[from]);
+        }
+    }
+
+    /// The earliest message sent before `te` (drone or BS, and its time), if any.
+    pub fn next_emission(&self, te: f64) -> Option<(bool, usize, f64)> {
+        let mut best: Option<(bool, usize, f64)> = None;
+        for (i, &t) in self.next_hello.iter().enumerate() {
+            if t < te && best.is_none_or(|b| t < b.2) {
+                best = Some((true, i, t));
+            }
+        }
+        for (i, &t) in self.next_tc.iter().enumerate() {
+            if t < te && best.is_none_or(|b| t < b.2) {
+                best = Some((false, i, t));
+            }
+        }
+        best
+    }
+
+    /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`; `xs, ys` are every drone's positions at `t`, `knows` who knows. Returns
+    /// whether a receiver newly learnt of the target (under `spread`).
+    #[allow(clippy::too_many_arguments)]
+    pub fn hello<L: Links>(
+        &mut self,
+        from: usize,
+        me: Heard,
+        xs: &[f64],
+        ys: &[f64],
+        links: &L,
+        knows: &mut [bool],
+        spread: bool,
+    ) -> bool {
+        let n = self.n;
+        let seq = self.hello_seq[from];
+        self.hello_seq[from] += 1;
+        self.next_hello[from] = self.emission(Kind::Hello, from, seq + 1);
+        let mut learnt = false;
+        let (bx, by) = links.bs();
+        for j in 0..n {
+            if j == from || !links.active(j) {
+                continue;
+            }
+            let linked = if from == n {
+                links.bs_link(j, d2(xs[j], ys[j], bx, by))
+            } else {
+                links.link(from, j, d2(xs[from], ys[from], xs[j], ys[j]))
+            };
+            if !linked || self.lost(Kind::Hello, seq, from, from, j) {
+                continue;
+            }
+            self.hello[j * (n + 1) + from] = Some(me);
+            if spread && from < n && me.knows && !knows[j] {
+                knows[j] = true;
+                learnt = true;
+            }
+        }
+        learnt
+    }
+
+    /// Drone `from` sends its topology message at `me.t`, flooded over the links then.
+    #[allow(clippy::too_many_arguments)]
+    pub fn topology<L: Links>(
+        &mut self,
+        from: usize,
+        me: Heard,
+        xs: &[f64],
+        ys: &[f64],
+        links: &L,
+        knows: &mut [bool],
+        spread: bool,
+    ) -> bool {
+        let (n, t) = (self.n, me.t);
+        let seq = self.tc_seq[from];
+        self.tc_seq[from] += 1;
+        self.next_tc[from] = self.emission(Kind::Topology, from, seq + 1);
+        let start = self.ids.len() as u32;
+        for j in 0..n {
+            if self.fresh_hello(from, j, t) {
+                self.ids.push(j as u32);
+            }
+        }
+        let msg = Tc {
+            state: me,
+            start,
+            len: self.ids.len() as u32 - start,
+            bs: self.fresh_hello(from, n, t),
+        };
+        let id = self.msgs.len() as u32;
+        self.msgs.push(msg);
+        // flood: every drone that receives it relays it once; arrival `per_hop_delay` per hop
+        // (the message is stamped with its originator's time, so arrival only orders nothing)
+        let mut learnt = false;
+        self.seen.iter_mut().for_each(|s| *s = false);
+        self.queue.clear();
+        self.queue.push(from);
+        self.seen[from] = true;
+        let mut head = 0;
+        while head < self.queue.len() {
+            let r = self.queue[head];
+            head += 1;
+            for k in 0..n {
+                if self.seen[k] || !links.active(k) || !links.link(r, k, d2(xs[r], ys[r], xs[k], ys[k])) {
+                    continue;
+                }
+                if self.lost(Kind::Topology, seq, from, r, k) {
+                    continue;
+                }
+                self.seen[k] = true;
+                self.queue.push(k);
+                let slot = &mut self.tc[k * n + from];
+                if *slot == NONE || self.msgs[*slot as usize].state.t <= t {
+                    *slot = id;
+                }
+                if spread && me.knows && !knows[k] {
+                    knows[k] = true;
+                    learnt = true;
+                }
+            }
+        }
+        learnt
+    }
+
+    #[inline]
+    fn fresh_hello(&self, i: usize, j: usize, t: f64) -> bool {
+        self.hello[i * (self.n + 1) + j].is_some_and(|h| t - h.t <= self.p.neighbor_hold_time)
+    }
+
+    #[inline]
+    fn fresh_tc(&self, i: usize, j: usize, t: f64) -> Option<&Tc> {
+        let id = self.tc[i * self.n + j];
+        (id != NONE)
+            .then(|| &self.msgs[id as usize])
+            .filter(|m| t - m.state.t <= self.p.tc_hold_time)
+    }
+
+    /// What drone `i` knows of the others at `t`: for each drone, the newest of its hello and
+    /// its topology message, if either is still held; into `out`.
+    pub fn heard(&self, i: usize, t: f64, out: &mut Vec<Heard>) {
+        out.clear();
+        for j in 0..self.n {
+            if j == i {
+                continue;
+            }
+            let h = self
+                .fresh_hello(i, j, t)
+                .then(|| self.hello[i * (self.n + 1) + j])
+                .flatten();
+            let c = self.fresh_tc(i, j, t).map(|m| m.state);
+            let best = match (h, c) {
+                (Some(a), Some(b)) => Some(if b.t > a.t { b } else { a }),
+                (a, b) => a.or(b),
+            };
+            if let Some(e) = best {
+                out.push(e);
+            }
+        }
+    }
+
+    /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).
+    pub fn route(&mut self, i: usize, t: f64) -> (i64, i64) {
+        let n = self.n;
+        if self.fresh_hello(i, n, t) {
+            return (BS_HOP, 1);
+        }
+        // breadth-first from i: a node's known links are its own table (i) or the neighbour
+        // list of its topology message, and the lists that name it (links are symmetric)
+        self.seen.iter_mut().for_each(|s| *s = false);
+        self.queue.clear();
+        self.queue.push(i);
+        self.seen[i] = true;
+        self.first[i] = NO_ROUTE;
+        let mut head = 0;
+        while head < self.queue.len() {
+            let u = self.queue[head];
+            head += 1;
+            for v in 0..n {
+                if self.seen[v] || !self.knows_link(i, u, v, t) {
+                    continue;
+                }
+                self.seen[v] = true;
+                self.first[v] = if u == i { v as i64 } else { self.first[u] };
+                self.depth[v] = if u == i { 1 } else { self.depth[u] + 1 };
+                if self.reaches_bs(i, v, t) {
+                    return (self.first[v], self.depth[v] + 1);
+                }
+                self.queue.push(v);
+            }
+        }
+        (NO_ROUTE, -1)
+    }
+
+    /// Whether drone `i` knows of a link `u - v` at `t`.
+    fn knows_link(&self, i: usize, u: usize, v: usize, t: f64) -> bool {
+        let lists = |a: usize, b: usize| {
+            if a == i {
+                return self.fresh_hello(i, b, t);
+            }
+            self.fresh_tc(i, a, t)
+                .is_some_and(|m| self.ids[m.start as usize..(m.start + m.len) as usize].contains(&(b as u32)))
+        };
+        lists(u, v) || lists(v, u)
+    }
+
+    /// Whether drone `i` knows that drone `v` links to the BS at `t`.
+    fn reaches_bs(&self, i: usize, v: usize, t: f64) -> bool {
+        self.fresh_tc(i, v, t).is_some_and(|m| m.bs)
+    }
+
+    /// Every drone's view at `t` (their tables and routes), into `views`.
+    pub fn views(&mut self, t: f64, views: &mut Views) {
+        let n = self.n;
+        views.heard.resize(n, Vec::new());
+        views.next_hop.resize(n, NO_ROUTE);
+        views.hops.resize(n, -1);
+        for i in 0..n {
+            let mut table = std::mem::take(&mut views.heard[i]);
+            self.heard(i, t, &mut table);
+            views.heard[i] = table;
+            let (nh, h) = self.route(i, t);
+            views.next_hop[i] = nh;
+            views.hops[i] = h;
+        }
+    }
+}
+
+#[inline]
+fn d2(x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+    let (dx, dy) = (x1 - x0, y1 - y0);
+    dx * dx + dy * dy
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::radio::Disc;
+
+    fn cfg(n: usize) -> Config {
+        let mut c = Config::paper("coverage", n);
+        c.network.network = crate::config::NetworkModel::Protocol;
+        c
+    }
+
+    fn state(id: usize, x: f64, y: f64, t: f64) -> Heard {
+        Heard {
+            id: id as u32,
+            x,
+            y,
+            heading: 0.0,
+            speed: 0.0,
+            t,
+            knows: false,
+        }
+    }
+
+    #[test]
+    fn a_chain_learns_its_route_from_hellos_and_topology() {
+        // BS at (2000, 2000); drones 900 m apart in a line away from it
+        let c = cfg(3);
+        let links = Disc::of(&c);
+        let xs = [2900.0, 3800.0, 3950.0];
+        let ys = [2000.0; 3];
+        let mut m = Model::new(&c, 1, 0);
+        let mut knows = [false; 3];
+        let mut views = Views::empty(3);
+        m.views(0.0, &mut views);
+        assert_eq!(views.next_hop, [NO_ROUTE; 3]);
+        for round in 0..2 {
+            let t = 1.0 + round as f64;
+            m.hello(3, state(3, 0.0, 0.0, t), &xs, &ys, &links, &mut knows, false);
+            for i in 0..3 {
+                m.hello(i, state(i, xs[i], ys[i], t), &xs, &ys, &links, &mut knows, false);
+            }
+            for i in 0..3 {
+                m.topology(i, state(i, xs[i], ys[i], t), &xs, &ys, &links, &mut knows, false);
+            }
+        }
+        m.views(2.0, &mut views);
+        assert_eq!(views.next_hop, [BS_HOP, 0, 1]);
+        assert_eq!(views.hops, [1, 2, 3]);
+        assert_eq!(views.heard[2].iter().map(|h| h.id).collect::<Vec<_>>(), [0, 1]);
+        assert!(views.check(3).is_ok());
+        // after the hold times, nothing is left
+        m.views(2.0 + c.network.tc_hold_time + 0.1, &mut views);
+        assert_eq!(views.next_hop, [NO_ROUTE; 3]);
+        assert!(views.heard.iter().all(|h| h.is_empty()));
+    }
+
+    #[test]
+    fn every_reception_is_lost_with_a_loss_of_one() {
+        let mut c = cfg(3);
+        c.network.message_loss = 1.0;
+        let links = Disc::of(&c);
+        let (xs, ys) = ([2000.0, 2100.0, 2200.0], [2000.0; 3]);
+        let mut m = Model::new(&c, 1, 0);
+        let mut knows = [true, false, false];
+        for i in 0..3 {
+            let mut s = state(i, xs[i], ys[i], 1.0);
+            s.knows = knows[i];
+            m.hello(i, s, &xs, &ys, &links, &mut knows, true);
+            m.topology(i, s, &xs, &ys, &links, &mut knows, true);
+        }
+        let mut views = Views::empty(3);
+        m.views(1.0, &mut views);
+        assert!(views.heard.iter().all(|h| h.is_empty()));
+        assert_eq!(knows, [true, false, false]);
+    }
+
+    #[test]
+    fn views_from_outside_are_checked() {
+        let mut v = Views::empty(2);
+        assert!(v.check(2).is_ok());
+        assert!(v.check(3).unwrap_err().contains("for 3 drones"));
+        v.next_hop[0] = 0;
+        assert!(v.check(2).unwrap_err().starts_with("next_hop"));
+        v.next_hop[0] = BS_HOP;
+        assert!(v.check(2).unwrap_err().starts_with("hops"));
+        v.hops[0] = 1;
+        v.heard[1].push(state(1, 0.0, 0.0, 0.0));
+        assert!(v.check(2).unwrap_err().starts_with("neighbours"));
+    }
+}

@@ -1,0 +1,288 @@
+//! Protocol network (`network = "protocol"`): the messages of every increment, the planners'
+//! decisions from each drone's own view, and notification along the drones' own routes. The
+//! views come from the engine's model ([`crate::network::protocol::Model`]) or from outside
+//! ([`Mission::use_external_views`]); the rest is the same code for both.
+
+use super::detect::Sensing;
+use crate::config::{Config, Info};
+use crate::mission::{radio_links, Mission};
+use crate::network::protocol::{Heard, Model, Views, BS_HOP, NO_ROUTE};
+use crate::planners::{Planner, View};
+use crate::radio::Links;
+use crate::rng::Rng;
+use crate::swarm::Swarm;
+
+/// A mission's protocol network: its views, who sends the notification when, and the
+/// scratch of the decisions.
+pub(crate) struct Protocol {
+    /// The engine's model; `None` when the views are given from outside.
+    pub model: Option<Model>,
+    pub views: Views,
+    /// When each drone that knows sends the notification next (infinity: it does not know).
+    pub next_try: Vec<f64>,
+    /// Notifications sent so far (the counter of their random draws).
+    pub tries: u64,
+    /// The deciding drone's picture of the swarm, and its scratch.
+    belief: Swarm,
+    knows: Vec<bool>,
+    due: Vec<bool>,
+    headings: Vec<f64>,
+    /// Where a drone that the deciding drone knows nothing of is placed: beyond every range.
+    park: f64,
+}
+
+impl Protocol {
+    pub fn new(cfg: &Config, seed: u64, run: u64) -> Self {
+        let n = cfg.team.drones;
+        let far = cfg
+            .max_comm_range()
+            .max(cfg.links.comm_range)
+            .max(cfg.sensing.sensing_range)
+            .max(cfg.links.bs_range);
+        let side = cfg.world.area_side;
+        Protocol {
+            model: Some(Model::new(cfg, seed, run)),
+            views: Views::empty(n),
+            next_try: vec![f64::INFINITY; n],
+            tries: 0,
+            belief: Swarm::at(n, 0.0, 0.0),
+            knows: vec![false; n],
+            due: vec![false; n],
+            headings: vec![0.0; n],
+            park: -(side + 4.0 * (far + side)),
+        }
+    }
+
+    /// Drone `i`'s picture of the swarm at `t` from its view: itself as it is, the drones it
+    /// heard of as heard (moved on along the heard heading and speed with `dead_reckoning`),
+    /// every other drone parked beyond every range.
+    fn believe(&mut self, cfg: &Config, t: f64, truth: &Swarm, knows: &[bool], i: usize) {
+        let b = &mut self.belief;
+        for j in 0..b.len() {
+            b.x[j] = self.park;
+            b.y[j] = self.park;
+            b.speed[j] = 0.0;
+            self.knows[j] = false;
+            self.due[j] = false;
+        }
+        for h in &self.views.heard[i] {
+            let j = h.id as usize;
+            b.set_heading(j, h.heading);
+            b.speed[j] = h.speed;
+            let d = if cfg.network.dead_reckoning {
+                h.speed * (t - h.t)
+            } else {
+                0.0
+            };
+            b.x[j] = h.x + d * b.ux[j];
+            b.y[j] = h.y + d * b.uy[j];
+            self.knows[j] = h.knows;
+        }
+        b.x[i] = truth.x[i];
+        b.y[i] = truth.y[i];
+        b.heading[i] = truth.heading[i];
+        b.ux[i] = truth.ux[i];
+        b.uy[i] = truth.uy[i];
+        b.speed[i] = truth.speed[i];
+        self.knows[i] = knows[i];
+        self.due[i] = true;
+    }
+
+    /// The headings of the due drones, each from its own view (in index order, so the
+    /// planner's random draws come in the order of one decision over the truth).
+    #[allow(clippy::too_many_arguments)]
+    pub fn decide<P: Planner>(
+        &mut self,
+        cfg: &Config,
+        t: f64,
+        truth: &Swarm,
+        due: &[bool],
+        knows: &[bool],
+        planner: &mut P,
+        headings: &mut [f64],
+        rng: &mut Rng,
+    ) {
+        let routes = planner.reacts_to_detection();
+        if let Some(model) = self.model.as_mut() {
+            for i in (0..truth.len()).filter(|&i| due[i]) {
+                model.heard(i, t, &mut self.views.heard[i]);
+                if routes && knows[i] {
+                    (self.views.next_hop[i], self.views.hops[i]) = model.route(i, t);
+                }
+            }
+        }
+        for i in 0..truth.len() {
+            if !due[i] {
+                continue;
+            }
+            self.believe(cfg, t, truth, knows, i);
+            self.headings.copy_from_slice(&self.belief.heading);
+            let view = View {
+                cfg,
+                t,
+                swarm: &self.belief,
+                due: &self.due,
+                knows: &self.knows,
+                bs: cfg.bs(),
+                next_hop: Some(&self.views.next_hop),
+            };
+            planner.decide(&view, &mut self.headings, rng);
+            headings[i] = self.headings[i];
+        }
+    }
+}
+
+impl<P: Planner> Mission<P> {
+    /// The protocol messages sent in increment `inc`, `[ts, te)`, in time order (engine views).
+    pub(crate) fn exchange(&mut self, inc: u64, te: f64) {
+        let Some(p) = self.proto.as_deref_mut() else {
+            return;
+        };
+        let Some(model) = p.model.as_mut() else {
+            return;
+        };
+        let spread = self.cfg.notify.info == Info::Component;
+        let n = self.swarm.len();
+        let w = &mut self.work;
+        while let Some((hello, from, t)) = model.next_emission(te) {
+            w.positions_at(&self.swarm, t);
+            let s = &self.swarm;
+            let me = if from < n {
+                Heard {
+                    id: from as u32,
+                    x: w.ix[from],
+                    y: w.iy[from],
+                    heading: s.heading[from],
+                    speed: s.speed[from],
+                    t,
+                    knows: w.knows[from],
+                }
+            } else {
+                let (bx, by) = self.cfg.bs();
+                Heard {
+                    id: from as u32,
+                    x: bx,
+                    y: by,
+                    heading: 0.0,
+                    speed: 0.0,
+                    t,
+                    knows: false,
+                }
+            };
+            let sends = from == n || w.active[from];
+            radio_links!(self, &w.active, inc, |links| {
+                match (hello, sends) {
+                    (true, true) => model.hello(from, me, &w.ix, &w.iy, links, &mut w.knows, spread),
+                    (false, true) => model.topology(from, me, &w.ix, &w.iy, links, &mut w.knows, spread),
+                    (h, false) => {
+                        model.skip(h, from);
+                        false
+                    }
+                }
+            });
+        }
+    }
+
+    /// Notification of increment `inc` (ending at `te`) over the protocol network: every
+    /// drone that knows sends it along its own route when its retry time comes; returns
+    /// whether the BS has it.
+    pub(crate) fn notify_protocol(&mut self, inc: u64, te: f64, sensing: Sensing) -> bool {
+        let n = self.swarm.len();
+        let first_at = sensing.first.map(|f| f.t_check);
+        let retry = self.cfg.network.notify_retry_interval;
+        let per_hop = self.cfg.network.per_hop_delay;
+        let Some(p) = self.proto.as_deref_mut() else {
+            return false;
+        };
+        let w = &mut self.work;
+        for i in 0..n {
+            if w.knows[i] && w.active[i] && p.next_try[i] == f64::INFINITY {
+                p.next_try[i] = first_at.unwrap_or(te);
+            }
+        }
+        let Some(model) = p.model.as_mut() else {
+            return false;
+        };
+        let s = &self.swarm;
+        let mut best: Option<(f64, i64, bool)> = None;
+        radio_links!(self, &w.active, inc, |links| {
+            let (bx, by) = links.bs();
+            for i in 0..n {
+                while w.knows[i] && w.active[i] && p.next_try[i] <= te {
+                    let t0 = p.next_try[i];
+                    p.next_try[i] = t0 + retry;
+                    let seq = p.tries;
+                    p.tries += 1;
+                    // hop by hop, each drone forwarding along its own route as it stands
+                    let (mut cur, mut t, mut hops) = (i, t0, 0i64);
+                    let delivered = loop {
+                        if hops > n as i64 {
+                            break None;
+                        }
+                        let (nh, _) = model.route(cur, t);
+                        if nh == NO_ROUTE {
+                            break None;
+                        }
+                        let at = |j: usize| {
+                            let d = s.speed[j] * (t - w.at[j]);
+                            (w.ax[j] + d * s.ux[j], w.ay[j] + d * s.uy[j])
+                        };
+                        let (xc, yc) = at(cur);
+                        let (to, linked) = if nh == BS_HOP {
+                            (n, links.bs_link(cur, dist2(xc, yc, bx, by)))
+                        } else {
+                            let j = nh as usize;
+                            let (xj, yj) = at(j);
+                            (j, links.active(j) && links.link(cur, j, dist2(xc, yc, xj, yj)))
+                        };
+                        if !linked || model.notification_lost(seq, i, cur, to) {
+                            break None;
+                        }
+                        t += per_hop;
+                        hops += 1;
+                        if nh == BS_HOP {
+                            break Some(t);
+                        }
+                        cur = nh as usize;
+                    };
+                    if let Some(t) = delivered {
+                        if best.is_none_or(|b| t < b.0) {
+                            best = Some((t, hops, first_at == Some(t0)));
+                        }
+                    }
+                }
+            }
+        });
+        match best {
+            Some((t, hops, immediate)) => {
+                self.rec.t_notify = t - self.target.start;
+                self.rec.hops = hops;
+                self.rec.immediate = immediate;
+                true
+            }
+            None => false,
+        }
+    }
+
+    /// The headings of this decision from each due drone's view.
+    pub(crate) fn decide_from_views(&mut self, t: f64) {
+        let p = self.proto.as_deref_mut().expect("a protocol network");
+        let w = &mut self.work;
+        p.decide(
+            &self.cfg,
+            t,
+            &self.swarm,
+            &w.due,
+            &w.knows,
+            &mut self.planner,
+            &mut w.headings,
+            &mut self.rng,
+        );
+    }
+}
+
+#[inline]
+fn dist2(x0: f64, y0: f64, x1: f64, y1: f64) -> f64 {
+    let (dx, dy) = (x1 - x0, y1 - y0);
+    dx * dx + dy * dy
+}
