@@ -74,6 +74,7 @@ nav:
       - Architecture: architecture.md
       - Planners: planners.md
       - Realism: realism.md
+      - The network, ideal or protocol: network.md
       - Reproduction of the paper: reproduction.md
       - The hybrid study: hybrid.md
       - Performance: performance.md

@@ -10,8 +10,12 @@ from swarmscout.cli import main
 
 def test_run_bench_reports_every_part(tmp_path):
     res = run_bench(drones=(4,), planners=("coverage",), runs=20, repeats=2, reference_budget=0.2,
-                    scaling=(10, 60), reproduce=False, python_drones=4, python_runs=20)
+                    scaling=(10, 60), reproduce=False, python_drones=4, python_runs=20, network_drones=4)
     (row,) = res["rates"]
+    # the protocol network side by side with the ideal one
+    (net,) = res["network"]
+    assert net["drones"] == 4 and net["ideal"] > 0 and net["protocol"] > 0
+    assert net["cost"] == net["ideal"] / net["protocol"]
     # the Python planners side by side with the built-in one, on 1 and 2 threads
     py = res["python_planners"]
     assert [(r["form"], r["threads"]) for r in py] == [
@@ -29,12 +33,13 @@ def test_run_bench_reports_every_part(tmp_path):
 
 def test_bench_cli_json(capsys):
     code = main(["bench", "--drones", "3", "--runs", "10", "--repeats", "1", "--reference-budget", "0",
-                 "--scaling", "10", "--no-reproduce", "--python-drones", "3", "--python-runs", "10", "--json"])
+                 "--scaling", "10", "--no-reproduce", "--python-drones", "3", "--python-runs", "10", "--network-drones", "3", "--json"])
     out, err = capsys.readouterr()
     assert code == 0, err
     doc = json.loads(out)
     assert doc["rates"][0]["drones"] == 3 and doc["machine"]["cores"] >= 1
     assert {r["planner"] for r in doc["python_planners"]} == {"coverage", "NumpyCoverage", "BatchCoverage"}
+    assert [(r["planner"], r["drones"]) for r in doc["network"]] == [("coverage", 3), ("connectivity", 3)]
 
 
 def test_bench_bad_list_is_a_clear_error(capsys):

@@ -144,6 +144,22 @@ def python_planner_rates(drones: int = 26, runs: int = 400, repeats: int = 3, th
     return rows
 
 
+def network_rates(planners: Sequence[str], drones: int = 26, runs: int = 2000, repeats: int = 3,
+                  progress: Any = None) -> list[dict[str, Any]]:
+    """The protocol network against the ideal one at the paper's point, side by side: runs per
+    second of each (all cores) and the protocol's cost as a multiple of the ideal's."""
+    say = progress or (lambda msg: None)
+    rows = []
+    for planner in planners:
+        say(f"network ideal and protocol, {planner} {drones} drones ({runs} runs x {repeats})")
+        ideal = engine_rate(paper_point(planner, drones), runs, repeats)
+        prot = engine_rate(paper_point(planner, drones, network="protocol"), runs, repeats)
+        rows.append({"planner": planner, "drones": drones, "runs": runs, "ideal": ideal.median,
+                     "protocol": prot.median, "protocol_min": prot.low, "protocol_max": prot.high,
+                     "cost": ideal.median / prot.median})
+    return rows
+
+
 def reference_rate(scenario: Scenario, budget_s: float = 20.0, max_runs: int = 40, seed: int = 1) -> Rate:
     """Runs per second of the numpy reference, over as many runs as fit in ``budget_s`` (at least one)."""
     out = Rate(scenario.planner, scenario.drones, 0)
@@ -287,8 +303,10 @@ def run_bench(
     with_growth: bool = False,
     python_drones: int = 26,
     python_runs: int = 400,
+    network_drones: int = 26,
 ) -> dict[str, Any]:
-    """Everything `swarmscout bench` prints, as a dict (``python_drones = 0``: no Python planners)."""
+    """Everything `swarmscout bench` prints, as a dict (``python_drones = 0``: no Python planners;
+    ``network_drones = 0``: no ideal-against-protocol network table)."""
     say = progress or (lambda msg: None)
     rows = []
     for planner in planners:
@@ -309,10 +327,11 @@ def run_bench(
             scale.append({"planner": planner, **asdict(scaling_point(planner, n))})
     python = (python_planner_rates(python_drones, python_runs, repeats, progress=progress)
               if python_drones > 0 else [])
+    network = network_rates(planners, network_drones, runs, repeats, progress) if network_drones > 0 else []
     grow = growth() if with_growth else None
     quick = None
     if reproduce:
         say("reproduce --quick")
         quick = quick_reproduce_seconds()
-    return {"machine": machine(), "rates": rows, "python_planners": python, "scaling": scale, "growth": grow,
-            "reproduce_quick_s": quick}
+    return {"machine": machine(), "rates": rows, "python_planners": python, "network": network, "scaling": scale,
+            "growth": grow, "reproduce_quick_s": quick}

@@ -29,7 +29,7 @@ import numpy as np
 import pandas as pd
 
 from . import engine, limits
-from .errors import ScenarioError
+from .errors import EngineError, ScenarioError
 from .scenario import RunRequest, Scenario, make_scenario
 
 __all__ = ["Mission", "NetworkViews", "Observation"]
@@ -310,5 +310,5 @@ def _engine_call(f: Any, *args: Any) -> Any:
     """``f(*args)`` with the engine's refusals as [`ScenarioError`][swarmscout.errors.ScenarioError]s."""
     try:
         return f(*args)
-    except ValueError as e:
+    except (ValueError, EngineError) as e:
         raise ScenarioError(str(e), "see Mission's documentation of the protocol network's views") from None

@@ -4,7 +4,7 @@
 //! With `best` instead, the readings of scenarios/paper_best_reading.toml (decisions at every
 //! 0.2 s increment, predictions moving only the neighbours, ...).
 //! One thread unless the environment variable `T` gives another count (0: all cores); `RC`
-//! sets r_c (m).
+//! sets r_c (m); `NET=protocol` runs the protocol network.
 use swarmscout_core::config::{
     DecisionEvery, Detection, Info, InitialHeading, LastContactPoint, PredictBoundary, PredictMoves,
 };
@@ -35,6 +35,9 @@ fn main() {
         cfg.planners.predict_boundary = PredictBoundary::Clip;
         cfg.planners.last_contact_point = LastContactPoint::NeighborPosition;
         cfg.notify.info = Info::Component;
+    }
+    if std::env::var("NET").as_deref() == Ok("protocol") {
+        cfg.network.network = swarmscout_core::config::NetworkModel::Protocol;
     }
     if let Some(rc) = std::env::var("RC").ok().and_then(|s| s.parse::<f64>().ok()) {
         cfg.links.comm_range = rc;

@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 
 use crate::config::{Config, DetectionModel, NetworkModel, Radio, TargetStart};
-use crate::network::protocol::{Views, NO_ROUTE};
+use crate::network::protocol::Views;
 use crate::pipeline::detect::Keys;
 use crate::pipeline::launch::launch;
 use crate::pipeline::protocol::Protocol;
@@ -819,6 +819,3 @@ impl<P: Planner> Mission<P> {
         self.setup.time_at(end.min(self.setup.n_steps))
     }
 }
-
-/// `next_hop` of [`Views`] for a drone with no route.
-pub const NO_ROUTE_HOP: i64 = NO_ROUTE;

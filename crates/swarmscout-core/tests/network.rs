@@ -109,7 +109,11 @@ fn external_views_are_what_the_planners_read() {
     m.set_views(views.clone()).unwrap();
     assert_eq!(m.views().unwrap(), &views);
     let h = m.planned_headings().unwrap().to_vec();
-    assert!((swarmscout_core::math::cos(h[0]) + 1.0).abs() < 1e-3, "drone 0 heads {}", h[0]);
+    assert!(
+        (swarmscout_core::math::cos(h[0]) + 1.0).abs() < 1e-3,
+        "drone 0 heads {}",
+        h[0]
+    );
     assert_eq!(h[1], m.swarm().heading[1]);
     assert!(m.deliver_notification(m.time(), 1).is_err(), "nothing detected yet");
     assert_eq!(m.next_decision_time(), m.time() + cfg.timing.decision_period);

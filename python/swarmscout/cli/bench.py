@@ -34,11 +34,13 @@ def _check_planners(text: Optional[str], plist: tuple[str, ...], reference_budge
         raise SwarmscoutError(f"--reference-budget: `{reference_budget}` is not allowed", "a finite number of seconds >= 0")
 
 
-def _check_counts(runs: int, repeats: int, python_drones: int, python_runs: int) -> None:
+def _check_counts(runs: int, repeats: int, python_drones: int, python_runs: int, network_drones: int = 0) -> None:
     if runs < 1 or repeats < 1:
         raise SwarmscoutError(f"runs `{runs}` and repeats `{repeats}` must be >= 1")
     if python_drones < 0 or python_runs < 1:
         raise SwarmscoutError(f"--python-drones `{python_drones}` must be >= 0 and --python-runs `{python_runs}` >= 1")
+    if network_drones < 0:
+        raise SwarmscoutError(f"--network-drones: `{network_drones}` must be >= 0")
 
 
 def _python_table(rows: list[dict]) -> "object":
@@ -57,6 +59,19 @@ def _python_table(rows: list[dict]) -> "object":
     return t
 
 
+def _network_table(rows: list[dict]) -> "object":
+    from rich.table import Table
+
+    t = Table(title="ideal and protocol network side by side (paper point, all cores): runs per second",
+              title_justify="left")
+    for col in ("planner", "drones", "runs", "ideal runs/s", "protocol runs/s", "protocol cost (x ideal)"):
+        t.add_column(col, justify="right")
+    for r in rows:
+        t.add_row(r["planner"], str(r["drones"]), str(r["runs"]), f"{r['ideal']:.0f}",
+                  f"{r['protocol']:.0f} ({r['protocol_min']:.0f} to {r['protocol_max']:.0f})", f"{r['cost']:.2f}")
+    return t
+
+
 def bench(
     drones: str = typer.Option("6,26,100,1000", help="Team sizes for runs per second (paper's area, r_c = 1000 m)."),
     runs: int = typer.Option(2000, help="Runs per measurement (a tenth above 100 drones)."),
@@ -69,13 +84,14 @@ def bench(
     plot: Optional[str] = typer.Option(None, help="Also measure growth with runs and mission time, and plot to this PNG."),
     python_drones: int = typer.Option(26, help="Team size of the Python planners' side-by-side table (0: skip it)."),
     python_runs: int = typer.Option(400, help="Runs per measurement of the Python planners (a tenth per mission)."),
+    network_drones: int = typer.Option(26, help="Team size of the ideal-against-protocol network table (0: skip it)."),
 ) -> None:
     """Measure the engine: runs/s per planner and team size, against the numpy reference."""
     from rich.table import Table
 
     from ..bench import run_bench
 
-    _check_counts(runs, repeats, python_drones, python_runs)
+    _check_counts(runs, repeats, python_drones, python_runs, network_drones)
     plist = tuple(p.strip() for p in (planners or "").split(",") if p.strip())
     _check_planners(planners, plist, reference_budget)
     err = err_console()
@@ -83,7 +99,7 @@ def bench(
         drones=_ints(drones, "--drones"), planners=plist, runs=runs, repeats=repeats,
         reference_budget=reference_budget, scaling=_ints(scaling, "--scaling") if scaling else (),
         reproduce=reproduce, progress=lambda m: err.print(f"[dim]{m}[/]"), with_growth=plot is not None,
-        python_drones=python_drones, python_runs=python_runs,
+        python_drones=python_drones, python_runs=python_runs, network_drones=network_drones,
     )
     if plot:
         from ..bench import plot as draw
@@ -107,6 +123,8 @@ def bench(
     out.print(t)
     if res["python_planners"]:
         out.print(_python_table(res["python_planners"]))
+    if res["network"]:
+        out.print(_network_table(res["network"]))
     if res["scaling"]:
         s = Table(title="cost per drone per increment, constant density, 1 thread", title_justify="left")
         for col in ("planner", "drones", "area side (m)", "ns / drone / increment"):

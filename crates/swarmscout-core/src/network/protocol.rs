@@ -115,9 +115,8 @@ impl Views {
 #[derive(Clone, Copy, Debug)]
 struct Tc {
     state: Heard,
-    /// Its neighbours are `ids[start .. start + len]` in [`Model::ids`].
+    /// Its neighbours: the bits of `words[start .. start + Model::width]` in [`Model::words`].
     start: u32,
-    len: u32,
     /// Whether the BS was among them.
     bs: bool,
 }
@@ -150,7 +149,9 @@ pub struct Model {
     /// `tc[i * n + j]`: the latest topology message from `j` that drone `i` holds (in `msgs`).
     tc: Vec<u32>,
     msgs: Vec<Tc>,
-    ids: Vec<u32>,
+    /// The neighbour sets of the messages, `width` 64-bit words each.
+    words: Vec<u64>,
+    width: usize,
     /// The next hello and topology message of each drone (and, for hellos, of the BS, last).
     next_hello: Vec<f64>,
     hello_seq: Vec<u64>,
@@ -175,7 +176,8 @@ impl Model {
             hello: vec![None; n * (n + 1)],
             tc: vec![NONE; n * n],
             msgs: Vec::new(),
-            ids: Vec::new(),
+            words: Vec::new(),
+            width: n.div_ceil(64),
             next_hello: vec![0.0; n + 1],
             hello_seq: vec![0; n + 1],
             next_tc: vec![0.0; n],
@@ -309,16 +311,16 @@ impl Model {
         let seq = self.tc_seq[from];
         self.tc_seq[from] += 1;
         self.next_tc[from] = self.emission(Kind::Topology, from, seq + 1);
-        let start = self.ids.len() as u32;
+        let start = self.words.len();
+        self.words.resize(start + self.width, 0);
         for j in 0..n {
             if self.fresh_hello(from, j, t) {
-                self.ids.push(j as u32);
+                self.words[start + j / 64] |= 1 << (j % 64);
             }
         }
         let msg = Tc {
             state: me,
-            start,
-            len: self.ids.len() as u32 - start,
+            start: start as u32,
             bs: self.fresh_hello(from, n, t),
         };
         let id = self.msgs.len() as u32;
@@ -343,17 +345,25 @@ impl Model {
                 }
                 self.seen[k] = true;
                 self.queue.push(k);
-                let slot = &mut self.tc[k * n + from];
-                if *slot == NONE || self.msgs[*slot as usize].state.t <= t {
-                    *slot = id;
-                }
-                if spread && me.knows && !knows[k] {
-                    knows[k] = true;
-                    learnt = true;
-                }
+                learnt |= self.receive_tc(k, from, id, spread, knows);
             }
         }
         learnt
+    }
+
+    /// Drone `k` receives topology message `id` from `from`; returns whether it newly learnt
+    /// of the target (under `spread`).
+    fn receive_tc(&mut self, k: usize, from: usize, id: u32, spread: bool, knows: &mut [bool]) -> bool {
+        let state = self.msgs[id as usize].state;
+        let slot = &mut self.tc[k * self.n + from];
+        if *slot == NONE || self.msgs[*slot as usize].state.t <= state.t {
+            *slot = id;
+        }
+        if spread && state.knows && !knows[k] {
+            knows[k] = true;
+            return true;
+        }
+        false
     }
 
     #[inline]
@@ -432,7 +442,7 @@ impl Model {
                 return self.fresh_hello(i, b, t);
             }
             self.fresh_tc(i, a, t)
-                .is_some_and(|m| self.ids[m.start as usize..(m.start + m.len) as usize].contains(&(b as u32)))
+                .is_some_and(|m| self.words[m.start as usize + b / 64] & (1 << (b % 64)) != 0)
         };
         lists(u, v) || lists(v, u)
     }

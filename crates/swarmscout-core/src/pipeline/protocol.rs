@@ -27,6 +27,8 @@ pub(crate) struct Protocol {
     knows: Vec<bool>,
     due: Vec<bool>,
     headings: Vec<f64>,
+    /// The unit vector of the last heading seen of each drone (most tables hold the same one).
+    unit: Vec<(f64, f64, f64)>,
     /// Where a drone that the deciding drone knows nothing of is placed: beyond every range.
     park: f64,
 }
@@ -49,6 +51,7 @@ impl Protocol {
             knows: vec![false; n],
             due: vec![false; n],
             headings: vec![0.0; n],
+            unit: vec![(f64::NAN, 0.0, 0.0); n],
             park: -(side + 4.0 * (far + side)),
         }
     }
@@ -67,7 +70,12 @@ impl Protocol {
         }
         for h in &self.views.heard[i] {
             let j = h.id as usize;
-            b.set_heading(j, h.heading);
+            let u = &mut self.unit[j];
+            if u.0.to_bits() != h.heading.to_bits() {
+                let (sn, cs) = crate::math::sin_cos(h.heading);
+                *u = (h.heading, cs, sn);
+            }
+            (b.heading[j], b.ux[j], b.uy[j]) = *u;
             b.speed[j] = h.speed;
             let d = if cfg.network.dead_reckoning {
                 h.speed * (t - h.t)
