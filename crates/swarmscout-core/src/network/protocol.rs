@@ -137,6 +137,16 @@ fn word(kind: Kind, from: usize, relay: usize) -> u64 {
 
 const NONE: u32 = u32::MAX;
 
+/// The medium of one message: every drone's position at its sending instant, the radio then,
+/// and who knows of the target (updated when `spread`: knowledge travels in the messages).
+pub struct Air<'a, L> {
+    pub xs: &'a [f64],
+    pub ys: &'a [f64],
+    pub links: &'a L,
+    pub knows: &'a mut [bool],
+    pub spread: bool,
+}
+
 /// The engine's protocol model: every drone's neighbour table and topology messages.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -162,6 +172,9 @@ pub struct Model {
     seen: Vec<bool>,
     first: Vec<i64>,
     depth: Vec<i64>,
+    /// A bit matrix of links, `width` words per drone, and a bit set of drones.
+    adj: Vec<u64>,
+    bits: Vec<u64>,
 }
 
 impl Model {
@@ -186,6 +199,8 @@ impl Model {
             seen: vec![false; n + 1],
             first: vec![NO_ROUTE; n + 1],
             depth: vec![0; n + 1],
+            adj: Vec::new(),
+            bits: Vec::new(),
         };
         for i in 0..=n {
             m.next_hello[i] = m.emission(Kind::Hello, i, 0);
@@ -255,20 +270,10 @@ impl Model {
         best
     }
 
-    /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`; `xs, ys` are every drone's positions at `t`, `knows` who knows. Returns
-    /// whether a receiver newly learnt of the target (under `spread`).
-    #[allow(clippy::too_many_arguments)]
-    pub fn hello<L: Links>(
-        &mut self,
-        from: usize,
-        me: Heard,
-        xs: &[f64],
-        ys: &[f64],
-        links: &L,
-        knows: &mut [bool],
-        spread: bool,
-    ) -> bool {
-        let n = self.n;
+    /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`,
+    /// over `air`. Returns whether a receiver newly learnt of the target (under `air.spread`).
+    pub fn hello<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
+        let (n, xs, ys, links) = (self.n, air.xs, air.ys, air.links);
         let seq = self.hello_seq[from];
         self.hello_seq[from] += 1;
         self.next_hello[from] = self.emission(Kind::Hello, from, seq + 1);
@@ -287,27 +292,17 @@ impl Model {
                 continue;
             }
             self.hello[j * (n + 1) + from] = Some(me);
-            if spread && from < n && me.knows && !knows[j] {
-                knows[j] = true;
+            if air.spread && from < n && me.knows && !air.knows[j] {
+                air.knows[j] = true;
                 learnt = true;
             }
         }
         learnt
     }
 
-    /// Drone `from` sends its topology message at `me.t`, flooded over the links then.
-    #[allow(clippy::too_many_arguments)]
-    pub fn topology<L: Links>(
-        &mut self,
-        from: usize,
-        me: Heard,
-        xs: &[f64],
-        ys: &[f64],
-        links: &L,
-        knows: &mut [bool],
-        spread: bool,
-    ) -> bool {
-        let (n, t) = (self.n, me.t);
+    /// Drone `from` sends its topology message at `me.t`, flooded over `air`'s links then.
+    pub fn topology<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
+        let (n, t, xs, ys, links) = (self.n, me.t, air.xs, air.ys, air.links);
         let seq = self.tc_seq[from];
         self.tc_seq[from] += 1;
         self.next_tc[from] = self.emission(Kind::Topology, from, seq + 1);
@@ -325,27 +320,41 @@ impl Model {
         };
         let id = self.msgs.len() as u32;
         self.msgs.push(msg);
-        // flood: every drone that receives it relays it once; arrival `per_hop_delay` per hop
-        // (the message is stamped with its originator's time, so arrival only orders nothing)
+        // flood: every drone that receives it relays it once, over the links of the instant
+        // (each pair's link decided once)
+        let w = self.width;
+        self.adj.clear();
+        self.adj.resize(n * w, 0);
+        for a in (0..n).filter(|&a| links.active(a)) {
+            for b in (a + 1..n).filter(|&b| links.active(b)) {
+                if links.link(a, b, d2(xs[a], ys[a], xs[b], ys[b])) {
+                    self.adj[a * w + b / 64] |= 1 << (b % 64);
+                    self.adj[b * w + a / 64] |= 1 << (a % 64);
+                }
+            }
+        }
         let mut learnt = false;
-        self.seen.iter_mut().for_each(|s| *s = false);
+        self.bits.clear();
+        self.bits.resize(w, 0);
+        self.bits[from / 64] |= 1 << (from % 64);
         self.queue.clear();
         self.queue.push(from);
-        self.seen[from] = true;
         let mut head = 0;
         while head < self.queue.len() {
             let r = self.queue[head];
             head += 1;
-            for k in 0..n {
-                if self.seen[k] || !links.active(k) || !links.link(r, k, d2(xs[r], ys[r], xs[k], ys[k])) {
-                    continue;
+            for word in 0..w {
+                let mut fresh = self.adj[r * w + word] & !self.bits[word];
+                while fresh != 0 {
+                    let k = word * 64 + fresh.trailing_zeros() as usize;
+                    fresh &= fresh - 1;
+                    if self.lost(Kind::Topology, seq, from, r, k) {
+                        continue;
+                    }
+                    self.bits[word] |= 1 << (k % 64);
+                    self.queue.push(k);
+                    learnt |= self.receive_tc(k, from, id, air.spread, air.knows);
                 }
-                if self.lost(Kind::Topology, seq, from, r, k) {
-                    continue;
-                }
-                self.seen[k] = true;
-                self.queue.push(k);
-                learnt |= self.receive_tc(k, from, id, spread, knows);
             }
         }
         learnt
@@ -404,52 +413,67 @@ impl Model {
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).
     pub fn route(&mut self, i: usize, t: f64) -> (i64, i64) {
-        let n = self.n;
+        let (n, w) = (self.n, self.width);
         if self.fresh_hello(i, n, t) {
             return (BS_HOP, 1);
         }
-        // breadth-first from i: a node's known links are its own table (i) or the neighbour
-        // list of its topology message, and the lists that name it (links are symmetric)
+        // the links i knows: its own table, and the neighbour lists of the topology messages
+        // it holds (links are symmetric); `bits`: the drones it knows to link to the BS
+        self.adj.clear();
+        self.adj.resize(n * w, 0);
+        self.bits.clear();
+        self.bits.resize(w, 0);
+        for j in 0..n {
+            if j != i && self.fresh_hello(i, j, t) {
+                self.adj[i * w + j / 64] |= 1 << (j % 64);
+                self.adj[j * w + i / 64] |= 1 << (i % 64);
+            }
+        }
+        for u in (0..n).filter(|&u| u != i) {
+            let Some(m) = self.fresh_tc(i, u, t).copied() else {
+                continue;
+            };
+            if m.bs {
+                self.bits[u / 64] |= 1 << (u % 64);
+            }
+            for word in 0..w {
+                let mut list = self.words[m.start as usize + word];
+                self.adj[u * w + word] |= list;
+                while list != 0 {
+                    let v = word * 64 + list.trailing_zeros() as usize;
+                    list &= list - 1;
+                    self.adj[v * w + u / 64] |= 1 << (u % 64);
+                }
+            }
+        }
+        // breadth-first from i, in index order within each drone's links
         self.seen.iter_mut().for_each(|s| *s = false);
         self.queue.clear();
         self.queue.push(i);
         self.seen[i] = true;
-        self.first[i] = NO_ROUTE;
         let mut head = 0;
         while head < self.queue.len() {
             let u = self.queue[head];
             head += 1;
-            for v in 0..n {
-                if self.seen[v] || !self.knows_link(i, u, v, t) {
-                    continue;
+            for word in 0..w {
+                let mut next = self.adj[u * w + word];
+                while next != 0 {
+                    let v = word * 64 + next.trailing_zeros() as usize;
+                    next &= next - 1;
+                    if self.seen[v] {
+                        continue;
+                    }
+                    self.seen[v] = true;
+                    self.first[v] = if u == i { v as i64 } else { self.first[u] };
+                    self.depth[v] = if u == i { 1 } else { self.depth[u] + 1 };
+                    if self.bits[v / 64] & (1 << (v % 64)) != 0 {
+                        return (self.first[v], self.depth[v] + 1);
+                    }
+                    self.queue.push(v);
                 }
-                self.seen[v] = true;
-                self.first[v] = if u == i { v as i64 } else { self.first[u] };
-                self.depth[v] = if u == i { 1 } else { self.depth[u] + 1 };
-                if self.reaches_bs(i, v, t) {
-                    return (self.first[v], self.depth[v] + 1);
-                }
-                self.queue.push(v);
             }
         }
         (NO_ROUTE, -1)
-    }
-
-    /// Whether drone `i` knows of a link `u - v` at `t`.
-    fn knows_link(&self, i: usize, u: usize, v: usize, t: f64) -> bool {
-        let lists = |a: usize, b: usize| {
-            if a == i {
-                return self.fresh_hello(i, b, t);
-            }
-            self.fresh_tc(i, a, t)
-                .is_some_and(|m| self.words[m.start as usize + b / 64] & (1 << (b % 64)) != 0)
-        };
-        lists(u, v) || lists(v, u)
-    }
-
-    /// Whether drone `i` knows that drone `v` links to the BS at `t`.
-    fn reaches_bs(&self, i: usize, v: usize, t: f64) -> bool {
-        self.fresh_tc(i, v, t).is_some_and(|m| m.bs)
     }
 
     /// Every drone's view at `t` (their tables and routes), into `views`.
@@ -512,12 +536,19 @@ mod tests {
         assert_eq!(views.next_hop, [NO_ROUTE; 3]);
         for round in 0..2 {
             let t = 1.0 + round as f64;
-            m.hello(3, state(3, 0.0, 0.0, t), &xs, &ys, &links, &mut knows, false);
+            let mut air = Air {
+                xs: &xs,
+                ys: &ys,
+                links: &links,
+                knows: &mut knows,
+                spread: false,
+            };
+            m.hello(3, state(3, 0.0, 0.0, t), &mut air);
             for i in 0..3 {
-                m.hello(i, state(i, xs[i], ys[i], t), &xs, &ys, &links, &mut knows, false);
+                m.hello(i, state(i, xs[i], ys[i], t), &mut air);
             }
             for i in 0..3 {
-                m.topology(i, state(i, xs[i], ys[i], t), &xs, &ys, &links, &mut knows, false);
+                m.topology(i, state(i, xs[i], ys[i], t), &mut air);
             }
         }
         m.views(2.0, &mut views);
@@ -542,8 +573,15 @@ mod tests {
         for i in 0..3 {
             let mut s = state(i, xs[i], ys[i], 1.0);
             s.knows = knows[i];
-            m.hello(i, s, &xs, &ys, &links, &mut knows, true);
-            m.topology(i, s, &xs, &ys, &links, &mut knows, true);
+            let mut air = Air {
+                xs: &xs,
+                ys: &ys,
+                links: &links,
+                knows: &mut knows,
+                spread: true,
+            };
+            m.hello(i, s, &mut air);
+            m.topology(i, s, &mut air);
         }
         let mut views = Views::empty(3);
         m.views(1.0, &mut views);

@@ -6,7 +6,7 @@
 use super::detect::Sensing;
 use crate::config::{Config, Info};
 use crate::mission::{radio_links, Mission};
-use crate::network::protocol::{Heard, Model, Views, BS_HOP, NO_ROUTE};
+use crate::network::protocol::{Air, Heard, Model, Views, BS_HOP, NO_ROUTE};
 use crate::planners::{Planner, View};
 use crate::radio::Links;
 use crate::rng::Rng;
@@ -178,14 +178,22 @@ impl<P: Planner> Mission<P> {
                 }
             };
             let sends = from == n || w.active[from];
+            if !sends {
+                model.skip(hello, from);
+                continue;
+            }
             radio_links!(self, &w.active, inc, |links| {
-                match (hello, sends) {
-                    (true, true) => model.hello(from, me, &w.ix, &w.iy, links, &mut w.knows, spread),
-                    (false, true) => model.topology(from, me, &w.ix, &w.iy, links, &mut w.knows, spread),
-                    (h, false) => {
-                        model.skip(h, from);
-                        false
-                    }
+                let mut air = Air {
+                    xs: &w.ix,
+                    ys: &w.iy,
+                    links,
+                    knows: &mut w.knows,
+                    spread,
+                };
+                if hello {
+                    model.hello(from, me, &mut air)
+                } else {
+                    model.topology(from, me, &mut air)
                 }
             });
         }

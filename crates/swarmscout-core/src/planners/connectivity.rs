@@ -118,6 +118,21 @@ impl Connectivity {
         let s = view.swarm;
         let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
         predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
+        // one drone's own view (protocol network): its hop counts are all it needs, and a
+        // search that stops at it finds them (and those of every drone nearer the BS)
+        let own = view.next_hop.and_then(|_| view.due.iter().position(|&d| d));
+        if let Some(i) = own {
+            let h = self
+                .net
+                .hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i);
+            self.next_hops.clear();
+            self.next_hops.resize(s.len(), -1);
+            self.next_hops[i] = h;
+            predict(s, ti, side, clip, &mut self.px, &mut self.py);
+            self.net
+                .hops_to_bs_near_until(&self.px, &self.py, &links, slack(cfg, ti), i);
+            return;
+        }
         let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, slack(cfg, ts));
         self.next_hops.clear();
         self.next_hops.extend_from_slice(hops);
