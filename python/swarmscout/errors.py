@@ -6,11 +6,36 @@ each into a one-paragraph message on stderr and a non-zero exit, never a traceba
 
 from __future__ import annotations
 
+import re
+
+#: The most characters of a value an error message echoes (the rest is counted, not shown).
+ECHO_LIMIT = 200
+
+_QUOTED = re.compile(r"`([^`]{%d,})`" % (ECHO_LIMIT + 1), re.S)
+
+
+def shorten(text: str, limit: int = ECHO_LIMIT) -> str:
+    """``text`` cut to ``limit`` characters, saying how long it was: how a message echoes a
+    value it was given."""
+    if len(text) <= limit:
+        return text
+    return f"{text[:limit]}... ({len(text)} characters)"
+
+
+def _short_quotes(text: str) -> str:
+    """Every `quoted` value of a message cut with [`shorten`][swarmscout.errors.shorten], then
+    the whole message cut too (a value echoed without quotes)."""
+    text = _QUOTED.sub(lambda m: f"`{shorten(m.group(1))}`", text)
+    return shorten(text, 50 * ECHO_LIMIT)
+
 
 class SwarmscoutError(Exception):
-    """Base class of every error swarmscout raises on purpose."""
+    """Base class of every error swarmscout raises on purpose. A value the message or hint
+    quotes (between backticks) is cut to [`ECHO_LIMIT`][swarmscout.errors.ECHO_LIMIT] characters."""
 
     def __init__(self, message: str, hint: str | None = None) -> None:
+        message = _short_quotes(str(message))
+        hint = None if hint is None else _short_quotes(str(hint))
         super().__init__(message)
         self.message = message
         self.hint = hint
@@ -41,7 +66,7 @@ class ScenarioError(SwarmscoutError, ValueError):
         super().__init__(message, hint)
         self.fields = tuple(fields)
         self.field = self.fields[0] if self.fields else None
-        self.value = value
+        self.value = None if value is None else shorten(str(value))
         self.allowed = allowed
 
 

@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import json
+import numbers
 import os
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 
 from . import engine
@@ -98,10 +100,36 @@ def read_records(path: str | Path) -> pd.DataFrame:
         raise SwarmscoutError(f"records file `{p}` does not exist", READ_HINT)
     try:
         if p.suffix.lower() == ".csv":
-            return restore_dtypes(pd.read_csv(p))
-        return pd.read_parquet(p)
+            records = restore_dtypes(pd.read_csv(p))
+        else:
+            records = pd.read_parquet(p)
+    except SwarmscoutError as err:
+        raise SwarmscoutError(f"cannot read records `{p}`: {err.message}", READ_HINT) from None
     except Exception as err:  # pyarrow raises several types
         raise SwarmscoutError(f"cannot read records `{p}`: {err}", READ_HINT) from None
+    check_records(records, f"records `{p}`")
+    return records
+
+
+def check_records(records: pd.DataFrame, source: str) -> None:
+    """Refuse records whose engine columns (``engine.record_schema()``, and ``t_d``) are not
+    what ``simulate`` writes: numbers (no text), and no infinity (a time that never happened
+    is empty, NaN)."""
+    columns = [(name, kind) for name, kind, _ in engine.record_schema()] + [("t_d", "float")]
+    for name, kind in columns:
+        if name not in records.columns or kind == "bool":
+            continue
+        col = records[name]
+        if not pd.api.types.is_numeric_dtype(col.dtype) or pd.api.types.is_bool_dtype(col.dtype):
+            bad = next((v for v in col if not isinstance(v, numbers.Real) or isinstance(v, bool)), col.iloc[0])
+            raise SwarmscoutError(f"{source}: column `{name}` holds `{bad!r}`, not a number",
+                                  "the columns of per-run records are numbers (an empty time is NaN)")
+        values = col.to_numpy(dtype=float, na_value=np.nan)
+        inf = np.isinf(values)
+        if inf.any():
+            row = int(np.flatnonzero(inf)[0])
+            raise SwarmscoutError(f"{source}: column `{name}` holds `{values[row]}` (row {row})",
+                                  "record values are finite numbers (a time that never happened is empty, NaN)")
 
 
 def restore_dtypes(records: pd.DataFrame) -> pd.DataFrame:

@@ -50,6 +50,26 @@ def check_output(path: str | Path, option: str = "output") -> Path:
     return p
 
 
+def check_output_folder(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a ``Path`` if it may be a results folder: one that does not exist yet, or
+    that is a folder itself. A symbolic link (to a folder or not) is refused as for files,
+    and so is anything else that is not a folder."""
+    p = Path(path)
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return p
+    except OSError as err:
+        raise SwarmscoutError(f"{option}: cannot use `{p}` as a folder ({err.strerror})", "give another path") from None
+    if not stat.S_ISDIR(st.st_mode):
+        raise SwarmscoutError(
+            f"{option}: `{p}` exists and is {_kind(st.st_mode)}, not a folder",
+            "swarmscout writes results into new folders or folders it made, never through a symbolic link: "
+            "give another path",
+        )
+    return p
+
+
 def check_readable_file(path: str | Path, what: str) -> Path:
     """``path`` if it is a regular file (read without blocking: a FIFO would hang a reader)."""
     p = Path(path)

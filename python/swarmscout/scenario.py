@@ -400,11 +400,33 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ScenarioError(f"scenario file `{p}` does not exist", "give the path of a .toml file")
     try:
         with p.open("rb") as fh:
-            return tomllib.load(fh)
+            data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"scenario file `{p}` is not valid TOML: {err}") from None
+    except RecursionError:
+        raise ScenarioError(f"scenario file `{p}` nests its values too deeply to read",
+                            f"no value nests deeper than {MAX_NESTING} lists or tables") from None
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(f"scenario file `{p}` cannot be read: {err}") from None
+    check_nesting(data, f"scenario file `{p}`")
+    return data
+
+
+#: The deepest a TOML value may nest lists and tables (a sweep's list of per-drone lists is 3).
+MAX_NESTING = 16
+
+
+def check_nesting(value: Any, source: str) -> None:
+    """Refuse a value that nests lists or tables deeper than [`MAX_NESTING`][swarmscout.scenario.MAX_NESTING]
+    (looked at without recursion, so that no depth can overflow Python's stack)."""
+    stack = [(value, 0)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, (list, dict)):
+            if depth >= MAX_NESTING:
+                raise ScenarioError(f"{source}: a value nests lists or tables more than {MAX_NESTING} deep",
+                                    "scenario and sweep values are numbers, strings, lists of them or tables")
+            stack.extend((x, depth + 1) for x in (v.values() if isinstance(v, dict) else v))
 
 
 def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
@@ -425,6 +447,10 @@ def parse_assignment(text: str) -> tuple[str, Any]:
         raise ScenarioError(f"--set `{text}` has no field name", "for example --set drones=6")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
+        check_nesting(value, f"--set {key}")
+    except RecursionError:
+        raise ScenarioError(f"--set {key}: the value nests too deeply to read",
+                            f"no value nests deeper than {MAX_NESTING} lists or tables") from None
     except tomllib.TOMLDecodeError:
         if raw.lower() in ("nan", "+nan", "-nan", "inf", "+inf", "-inf"):
             value = float(raw)

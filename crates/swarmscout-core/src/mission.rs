@@ -519,6 +519,11 @@ impl<P: Planner> Mission<P> {
 
     // --- steering ---------------------------------------------------------------------------
 
+    /// The most increments one decision period can last.
+    pub fn decision_increments(&self) -> u64 {
+        u64::from(self.setup.k)
+    }
+
     /// Whether the mission stands at a decision instant (not inside a period).
     pub fn at_decision(&self) -> bool {
         self.period.is_none()

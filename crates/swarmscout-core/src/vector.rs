@@ -417,8 +417,21 @@ impl Slot {
             *o.truncated = true;
         }
         *o.reward = reward;
-        self.ended = m.is_done();
         self.observe(opts, o.obs, o.planned);
+        if *o.terminated {
+            self.finish();
+        }
+        self.ended = *o.terminated || *o.truncated;
+    }
+
+    /// The agents' episode ends at the true notification, but with false alarms the mission
+    /// goes on until one reaches the BS as well (its record's `t_false_notify`): the planner
+    /// flies it there, so that the record is the one `simulate` writes for the same headings.
+    /// The observations stay those of the notification instant.
+    fn finish(&mut self) {
+        if let Some(m) = self.m.as_mut() {
+            while m.step_decision() {}
+        }
     }
 
     /// The observations now (the features of [`OWN`], then of [`NEIGHBOUR`] per slot), and the
@@ -553,7 +566,19 @@ mod tests {
     /// (with autoreset: each mission's first episode is read in the step where it ends).
     #[test]
     fn planner_headings_replay_the_mission() {
-        let cfg = Config::paper("connectivity", 8);
+        replay_the_mission(Config::paper("connectivity", 8));
+    }
+
+    /// With false alarms the mission goes on after the true notification, to the false one:
+    /// the record is still the planner's mission's, `t_false_notify` included.
+    #[test]
+    fn planner_headings_replay_the_mission_with_false_alarms() {
+        let mut cfg = Config::paper("connectivity", 8);
+        cfg.sensing.false_alarm_rate = 1e-3;
+        replay_the_mission(cfg);
+    }
+
+    fn replay_the_mission(cfg: Config) {
         let ne = 5;
         let mut v = VecMissions::new(
             cfg.clone(),

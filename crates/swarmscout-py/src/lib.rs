@@ -5,7 +5,7 @@
 use std::panic::{catch_unwind, AssertUnwindSafe};
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::sync::{mpsc, Arc};
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
@@ -99,6 +99,64 @@ fn enter_interruptible<T: Send>(
             "internal engine error (please report): the worker thread vanished",
         )),
     }
+}
+
+/// How many increments an engine call on the calling thread does between two looks for
+/// Ctrl-C and [`interrupt`] (see [`Poll`]).
+const POLL_INCREMENTS: u64 = 64;
+
+/// Looks for Ctrl-C (`Python::check_signals`) and for [`interrupt`] at most every [`POLL`],
+/// for engine work done on the calling thread with the GIL released, in small steps (a
+/// mission stepped from Python: spawning a thread per call would cost more than the call).
+struct Poll {
+    epoch: u64,
+    next: Instant,
+}
+
+impl Poll {
+    fn new() -> Self {
+        Poll {
+            epoch: INTERRUPTS.load(Ordering::SeqCst),
+            next: Instant::now() + POLL,
+        }
+    }
+
+    /// The signal's exception (KeyboardInterrupt) once the call is to stop.
+    fn check(&mut self) -> PyResult<()> {
+        let now = Instant::now();
+        if now < self.next {
+            return Ok(());
+        }
+        self.next = now + POLL;
+        if INTERRUPTS.load(Ordering::SeqCst) != self.epoch {
+            return Err(PyKeyboardInterrupt::new_err("interrupted"));
+        }
+        Python::attach(|py| py.check_signals())
+    }
+}
+
+/// Run `f(poll)` on the calling thread without the GIL; `f` calls `poll.check()` often and
+/// stops at its error. A Rust panic becomes a Python RuntimeError.
+fn enter_polling<T: Send>(py: Python<'_>, f: impl FnOnce(&mut Poll) -> PyResult<T> + Send) -> PyResult<T> {
+    match py.detach(|| catch_unwind(AssertUnwindSafe(|| f(&mut Poll::new())))) {
+        Ok(out) => out,
+        Err(panic) => Err(panic_message(panic)),
+    }
+}
+
+/// Up to `k` increments of `m`, looking for a stop every [`POLL_INCREMENTS`]; how many were done.
+fn increments_polling(m: &mut Mission, k: u64, poll: &mut Poll) -> PyResult<u64> {
+    let mut done = 0;
+    while done < k {
+        if done % POLL_INCREMENTS == 0 {
+            poll.check()?;
+        }
+        if !m.step_increment() {
+            break;
+        }
+        done += 1;
+    }
+    Ok(done)
 }
 
 /// Stop every interruptible engine call running now (in any thread), soon: each raises
@@ -277,16 +335,42 @@ impl PyMission {
         Ok(PyMission { m })
     }
 
-    /// Advance up to `k` increments; returns how many were done.
+    /// Advance up to `k` increments; returns how many were done. Ctrl-C and `interrupt()`
+    /// stop it within a fraction of a second (KeyboardInterrupt, the mission left mid-way).
     fn step_increments(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
         let m = &mut self.m;
-        enter(py, move || Ok((0..k).take_while(|_| m.step_increment()).count() as u64))
+        enter_polling(py, move |poll| increments_polling(m, k, poll))
     }
 
-    /// Advance up to `k` decision periods; returns how many were done.
+    /// Advance up to `k` decision periods; returns how many were done. Stops as
+    /// [`step_increments`](Self::step_increments) does.
     fn step_decisions(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
         let m = &mut self.m;
-        enter(py, move || Ok((0..k).take_while(|_| m.step_decision()).count() as u64))
+        enter_polling(py, move |poll| {
+            let mut done = 0;
+            while done < k {
+                poll.check()?;
+                if m.decision_increments() <= POLL_INCREMENTS {
+                    if !m.step_decision() {
+                        break;
+                    }
+                } else {
+                    // a long period: its increments one by one, with looks for a stop
+                    if !m.step_increment() {
+                        break;
+                    }
+                    let mut i: u64 = 1;
+                    while !m.at_decision() && m.step_increment() {
+                        i += 1;
+                        if i % POLL_INCREMENTS == 0 {
+                            poll.check()?;
+                        }
+                    }
+                }
+                done += 1;
+            }
+            Ok(done)
+        })
     }
 
     /// Run to the end (Ctrl-C stops it, leaving the mission mid-way).
@@ -353,12 +437,23 @@ struct PyPlanner {
     /// Set with `error`: the run stops soon instead of going on without Python (Ctrl-C
     /// inside the planner's code, say).
     stop: Arc<AtomicBool>,
+    /// [`INTERRUPTS`] when the runs started: `interrupt()` from another thread stops them.
+    epoch: u64,
 }
 
 impl PyPlanner {
     fn fail(&mut self, e: PyErr) {
         self.error = Some(e);
         self.stop.store(true, Ordering::Relaxed);
+    }
+
+    /// Ctrl-C or `interrupt()` since the runs started (looked for at every call into Python,
+    /// so that a long run stops at its next decision).
+    fn interrupted(&self, py: Python<'_>) -> PyResult<()> {
+        if INTERRUPTS.load(Ordering::SeqCst) != self.epoch {
+            return Err(PyKeyboardInterrupt::new_err("interrupted"));
+        }
+        py.check_signals()
     }
 }
 
@@ -373,6 +468,7 @@ impl Planner for PyPlanner {
         }
         let run = self.run;
         let res = Python::attach(|py| -> PyResult<()> {
+            self.interrupted(py)?;
             self.adapter.bind(py).call_method1(
                 "begin",
                 (
@@ -402,6 +498,7 @@ impl Planner for PyPlanner {
         let s = view.swarm;
         let n = s.len();
         let res = Python::attach(|py| -> PyResult<Vec<u8>> {
+            self.interrupted(py)?;
             let out = self.adapter.bind(py).call_method1(
                 "decide",
                 (
@@ -473,6 +570,7 @@ fn simulate_py<'py>(
         run: first_run,
         error: None,
         stop: stop.clone(),
+        epoch: INTERRUPTS.load(Ordering::SeqCst),
     };
     let out = catch_unwind(AssertUnwindSafe(|| {
         run_sequential_until(
@@ -485,8 +583,8 @@ fn simulate_py<'py>(
             |p, run| p.run = run,
             |p| match p.error.take() {
                 Some(e) => Err(e),
-                // let Ctrl-C through between runs
-                None => py.check_signals(),
+                // let Ctrl-C and interrupt() through between runs
+                None => p.interrupted(py),
             },
             &stop,
         )

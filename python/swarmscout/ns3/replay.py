@@ -55,7 +55,7 @@ import pandas as pd
 
 from .. import limits
 from ..errors import ResultsError, ScenarioError, SwarmscoutError, environment_error
-from ..outputs import check_output
+from ..outputs import check_output, check_output_folder
 from ..recording import Recording, record
 from ..scenario import RunRequest, Scenario, check_durations, check_runs, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
@@ -222,6 +222,7 @@ def output_folder(out: str | Path, force: bool = False, flag: str = "--out") -> 
     def refuse() -> None:
         if out.exists() and not out.is_dir():
             raise ResultsError(f"{flag}: `{out}` is a file, not a folder", f"give a folder path with {flag}")
+        check_output_folder(out, flag)
         if table.is_symlink() or (table.exists() and not table.is_file()):
             raise ResultsError(f"{flag}: `{table}` is not a regular file", f"give another {flag} folder")
         if table.exists() and not force:

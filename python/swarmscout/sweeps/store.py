@@ -33,7 +33,7 @@ from typing import TYPE_CHECKING, Any
 
 from .._version import __version__
 from ..errors import ResultsError, environment_error
-from ..outputs import check_readable_file
+from ..outputs import check_output_folder, check_readable_file
 from .tasks import TASK_FORMAT, parse_task_file_name, verify_task_file, write_bytes_atomic, write_table_atomic
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -75,6 +75,7 @@ class ResultsFolder:
         """Check the folder belongs to this sweep (or is new), lock it and write the manifest."""
         if self.root.exists() and not self.root.is_dir():
             raise ResultsError(f"results folder `{self.root}` is a file", "give a folder path with --out")
+        check_output_folder(self.root, "--out")
         if not self.root.exists():
             self._create(task_runs)
         manifest = self.root / MANIFEST
