@@ -20,8 +20,8 @@ from swarmscout.planners import PythonPlanner
 #: One mission of 25 million increments, each with a decision, the target appearing near the
 #: end: a minute or more of stepping.
 LONG = dict(drones=8, time_step=0.0001, decision_period=0.0001, target_start="fixed", target_start_time=2400.0)
-#: One decision period of 1.2 million increments.
-LONG_PERIOD = dict(drones=8, time_step=0.001, decision_period=1200.0, target_start="fixed", target_start_time=2400.0)
+#: One decision period of 19 million increments (several seconds).
+LONG_PERIOD = dict(drones=8, time_step=0.0001, decision_period=1900.0, target_start="fixed", target_start_time=2400.0)
 
 #: How long after the stop the call must have returned (s).
 WITHIN = 1.0
@@ -67,7 +67,7 @@ def test_mission_step_one_long_period_stops_on_interrupt() -> None:
     m = Mission(Scenario(**LONG_PERIOD), seed=1)
     took = _interrupted_after(m.step)
     assert took < WITHIN, took
-    assert 0 < m.time < 1200 and not m.at_decision
+    assert 0 < m.time < 1900 and not m.at_decision
 
 
 def test_stepping_by_decisions_and_increments_is_the_run() -> None:
@@ -143,13 +143,13 @@ def test_ctrl_c_stops_within_a_second(what: str) -> None:
         assert proc.poll() is None
         t0 = time.perf_counter()
         proc.send_signal(signal.SIGINT)
-        out, err = proc.communicate(timeout=30)
+        line = proc.stdout.readline().strip()  # the call has returned
         took = time.perf_counter() - t0
+        out, err = proc.communicate(timeout=30)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    assert proc.returncode == 130, (out, err)
-    assert "interrupted" in out
+    assert line == "interrupted" and proc.returncode == 130, (line, out, err)
     assert took < WITHIN, took
 
