@@ -12,6 +12,7 @@ import re
 ECHO_LIMIT = 200
 
 _QUOTED = re.compile(r"`([^`]{%d,})`" % (ECHO_LIMIT + 1), re.S)
+_SHORTENED = re.compile(r"[^`]{0,%d}\.\.\. \(\d+ characters\)" % ECHO_LIMIT, re.S)
 
 
 def shorten(text: str, limit: int = ECHO_LIMIT) -> str:
@@ -25,7 +26,7 @@ def shorten(text: str, limit: int = ECHO_LIMIT) -> str:
 def _short_quotes(text: str) -> str:
     """Every `quoted` value of a message cut with [`shorten`][swarmscout.errors.shorten], then
     the whole message cut too (a value echoed without quotes)."""
-    text = _QUOTED.sub(lambda m: f"`{shorten(m.group(1))}`", text)
+    text = _QUOTED.sub(lambda m: m.group(0) if _SHORTENED.fullmatch(m.group(1)) else f"`{shorten(m.group(1))}`", text)
     return shorten(text, 50 * ECHO_LIMIT)
 
 

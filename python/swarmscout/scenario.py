@@ -399,10 +399,18 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     if not p.is_file():
         raise ScenarioError(f"scenario file `{p}` does not exist", "give the path of a .toml file")
     try:
+        size = p.stat().st_size
+        if size > MAX_TOML_BYTES:
+            raise ScenarioError(f"scenario file `{p}` is {size} bytes, more than a scenario or sweep needs",
+                                f"scenario and sweep files are at most {MAX_TOML_BYTES // 2**20} MiB")
         with p.open("rb") as fh:
             data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"scenario file `{p}` is not valid TOML: {err}") from None
+    except ScenarioError:
+        raise
+    except ValueError as err:  # a whole number of thousands of digits
+        raise ScenarioError(f"scenario file `{p}` holds a value that cannot be read: {err}") from None
     except RecursionError:
         raise ScenarioError(f"scenario file `{p}` nests its values too deeply to read",
                             f"no value nests deeper than {MAX_NESTING} lists or tables") from None
@@ -411,6 +419,9 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     check_nesting(data, f"scenario file `{p}`")
     return data
 
+
+#: The largest scenario or sweep file read (per-drone lists of 10,000 drones take well under 1 MiB).
+MAX_TOML_BYTES = 8 * 2**20
 
 #: The deepest a TOML value may nest lists and tables (a sweep's list of per-drone lists is 3).
 MAX_NESTING = 16
@@ -456,6 +467,10 @@ def parse_assignment(text: str) -> tuple[str, Any]:
             value = float(raw)
         else:
             value = raw
+    except ScenarioError:
+        raise
+    except ValueError as err:  # a whole number of thousands of digits
+        raise ScenarioError(f"--set {key}: the value cannot be read: {err}") from None
     return key, value
 
 

@@ -51,6 +51,36 @@ def _import_jobqueue() -> Any:
     return dask_jobqueue
 
 
+class _SubmitFailed(RuntimeError):
+    """sbatch refused a worker job (its message is kept and shown by the executor)."""
+
+
+def _not_submit_failure(record: logging.LogRecord) -> bool:
+    """A log filter: drop the traceback the event loop logs for a refused job."""
+    return not (record.exc_info and isinstance(record.exc_info[1], _SubmitFailed))
+
+
+def _job_class(jobqueue: Any, errors: list[str]) -> Any:
+    """dask-jobqueue's SLURM job, keeping the message of every ``sbatch`` that failed in
+    ``errors`` (dask-jobqueue only logs it, with a traceback, and the cluster then waits for
+    workers that never come)."""
+    for name in ("tornado.application", "asyncio", "distributed.deploy.spec"):
+        logger = logging.getLogger(name)
+        if _not_submit_failure not in logger.filters:
+            logger.addFilter(_not_submit_failure)
+
+    class Job(jobqueue.SLURMCluster.job_cls):  # type: ignore[misc, name-defined]
+        async def _submit_job(self, script_filename: str) -> Any:
+            try:
+                return await super()._submit_job(script_filename)
+            except RuntimeError as err:
+                text = str(err)
+                errors.append(text.split("stderr:", 1)[-1].strip() or text)
+                raise _SubmitFailed(errors[-1]) from None
+
+    return Job
+
+
 class SlurmExecutor(DaskExecutor):
     """Runs tasks on Dask workers started by SLURM batch jobs.
 
@@ -132,6 +162,8 @@ class SlurmExecutor(DaskExecutor):
                  "interface": interface, "local_directory": local_directory, "log_directory": log_directory}
         options.update({k: v for k, v in given.items() if v is not None})
         options.update(cluster_options)
+        self._submit_errors: list[str] = []
+        options.setdefault("job_cls", _job_class(jobqueue, self._submit_errors))
         self.retries = retries
         self.jobs = int(jobs)
         self.start_timeout = float(start_timeout)
@@ -143,9 +175,24 @@ class SlurmExecutor(DaskExecutor):
         except (ValueError, TypeError) as err:
             raise SwarmscoutError(f"the SLURM cluster options are not accepted: {err}",
                                   "see `swarmscout sweep --help` and docs/scaling.md") from None
-        self._cluster.scale(jobs=self.jobs)
-        self.client = distributed.Client(self._cluster)
+        try:
+            self._cluster.scale(jobs=self.jobs)
+            self.client = distributed.Client(self._cluster)
+        except Exception as err:  # an sbatch that failed at once leaves the cluster unstarted
+            self._cluster.close()
+            self._raise_submit_errors()
+            raise SwarmscoutError(f"the SLURM cluster did not start: {err}",
+                                  "check that this machine reaches the SLURM controller (sinfo)") from None
         self.engine_threads = max(1, cores // processes)
+
+    def _raise_submit_errors(self) -> None:
+        """sbatch's own message, once it refused a worker job."""
+        if self._submit_errors:
+            raise SwarmscoutError(
+                f"sbatch refused the worker job: {self._submit_errors[0]}",
+                "check that this machine can submit jobs (sinfo, SLURM_CONF, --partition, --account), "
+                "or use --backend dask --scheduler ADDRESS",
+            )
 
     def job_script(self) -> str:
         """The batch script submitted for each job (as ``sbatch`` receives it)."""
@@ -173,6 +220,7 @@ class SlurmExecutor(DaskExecutor):
 
     def _check_jobs(self, state: dict[str, float]) -> None:
         """Resubmit the jobs when none is left; fail when workers never come."""
+        self._raise_submit_errors()
         now = time.monotonic()
         if now - state["checked"] < 2.0:
             return
