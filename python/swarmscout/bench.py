@@ -17,6 +17,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from typing import Any, Sequence
 
+from .outputs import check_output
 from .planners import BatchPlanner, PythonPlanner
 from .scenario import Scenario
 from .simulation import simulate
@@ -245,7 +246,7 @@ def plot(result: dict[str, Any], path: str) -> None:
     for ax in axes:
         ax.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=150)
+    fig.savefig(check_output(path, "--plot"), dpi=150)
     plt.close(fig)
 
 

@@ -70,6 +70,20 @@ def check_output_folder(path: str | Path, option: str = "--out") -> Path:
     return p
 
 
+def make_output_folder(path: str | Path, option: str = "--out") -> Path:
+    """``path`` checked with [`check_output_folder`][swarmscout.outputs.check_output_folder], then
+    made (with its parents) if it is new: where a command writes its figures and tables, each of
+    them then checked with [`check_output`][swarmscout.outputs.check_output]."""
+    p = check_output_folder(path, option)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        from .errors import environment_error
+
+        raise environment_error(err, f"{option}: cannot create the folder `{p}`", path=p) from None
+    return p
+
+
 def check_readable_file(path: str | Path, what: str) -> Path:
     """``path`` if it is a regular file (read without blocking: a FIFO would hang a reader)."""
     p = Path(path)

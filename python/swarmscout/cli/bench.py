@@ -76,6 +76,10 @@ def bench(
     from ..bench import run_bench
 
     _check_counts(runs, repeats, python_drones, python_runs)
+    if plot:  # before the (long) measurements, not after
+        from ..outputs import check_output
+
+        check_output(plot, "--plot")
     plist = tuple(p.strip() for p in (planners or "").split(",") if p.strip())
     _check_planners(planners, plist, reference_budget)
     err = err_console()

@@ -11,7 +11,7 @@ import typer
 
 from ..console import err_console, safe
 from ..errors import SwarmscoutError
-from ..outputs import check_outputs
+from ..outputs import check_output, check_outputs
 from ..scenario import check_runs, check_seed
 from .run import build_scenario
 
@@ -143,7 +143,7 @@ def study(
     jobs = None if jobs is None else check_jobs(jobs, "--jobs")
     summary = run_study(out, first_run=check_seed(first_run, "--first-run"), jobs=jobs, study=study,
                         say=lambda s: err_console().print(s, highlight=False, markup=False))
-    summary.to_csv(out / "summary.csv", index=False)
+    summary.to_csv(check_output(out / "summary.csv", "--out"), index=False)
     figures = write_figures(summary, out / "figures")
     for p in figures:
         err_console().print(safe(f"figure: {p}"), highlight=False)

@@ -10,6 +10,7 @@ from typing import Any, Optional
 import typer
 
 from ..errors import SwarmscoutError
+from ..outputs import check_output
 from ..scenario import Scenario, load_scenario, make_scenario, parse_assignments
 
 BACKENDS = ("local", "dask")
@@ -102,7 +103,7 @@ def _print_result(res: Any, wall: float) -> None:
             print(f"fig{f}: {p}")
     print(f"aggregate: {res.out / 'aggregate.csv'}")
     frame = claims_frame(res.claims)
-    claims_csv = res.out / "claims.csv"
+    claims_csv = check_output(res.out / "claims.csv", "--out")
     frame.to_csv(claims_csv, index=False)
     print(f"claims: {claims_csv}")
     print(f"\nThe paper's claims (docs/model.md section 11), {res.aggregate['runs'].max()} runs per point:")

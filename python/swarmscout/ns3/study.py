@@ -25,8 +25,10 @@ from typing import Any, Callable
 import pandas as pd
 
 from ..errors import ScenarioError, SwarmscoutError
+from ..outputs import check_output, check_output_folder, make_output_folder
 from ..scenario import make_scenario, read_toml
 from ..sweeps.spec import Sweep, parse_sweep
+from ..sweeps.tasks import write_bytes_atomic
 from .replay import ROUTINGS as ALL_ROUTINGS
 from .replay import ReplayOptions, check_jobs, check_replay, replay_request, replay_runs, write_table
 from .summary import summarize
@@ -120,6 +122,8 @@ def _claim_folder(out: Path, study: Ns3Study) -> None:
             "ns3": {"routing": list(study.routings), **asdict(study.options)}}
     if out.exists() and not out.is_dir():
         raise SwarmscoutError(f"--out: `{out}` is a file, not a folder", "give a folder path with --out")
+    check_output_folder(out)
+    check_output(meta, "--out")
     if meta.is_file():
         have = json.loads(meta.read_text())
         if have.get("fingerprint") != want["fingerprint"]:
@@ -134,8 +138,8 @@ def _claim_folder(out: Path, study: Ns3Study) -> None:
     if any((out / "runs").glob("*.parquet")):
         raise SwarmscoutError(f"--out: `{out}` holds runs without study.json (an older layout)",
                               "give another --out folder")
-    out.mkdir(parents=True, exist_ok=True)
-    meta.write_text(json.dumps(want, indent=1, default=str) + "\n")
+    make_output_folder(out)
+    write_bytes_atomic((json.dumps(want, indent=1, default=str) + "\n").encode(), check_output(meta, "--out"))
 
 
 def run_study(out: Path, runs: int | None = None, seed: int | None = None, first_run: int = 0, jobs: int | None = None,
@@ -202,7 +206,7 @@ def write_figures(summary: pd.DataFrame, folder: Path) -> list[Path]:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    folder.mkdir(parents=True, exist_ok=True)
+    make_output_folder(folder)
     paths = []
     ranges = sorted(summary["comm_range"].unique())
     routings = list(dict.fromkeys(summary["routing"]))
@@ -233,7 +237,7 @@ def write_figures(summary: pd.DataFrame, folder: Path) -> list[Path]:
         axes[0][0].set_ylabel(label)
         axes[0][-1].legend(fontsize=7)
         fig.tight_layout()
-        p = folder / f"ns3_{what}.png"
+        p = check_output(folder / f"ns3_{what}.png", "--out")
         fig.savefig(p, dpi=110)
         plt.close(fig)
         paths.append(p)

@@ -24,6 +24,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import SwarmscoutError
+from ..outputs import check_output, make_output_folder
 from .analytic import ideal_mobile, static_border_corrected, static_eq1
 from .grid import FIG3_DRONES, FIG4_TD, FIG56_TD, baseline_params
 
@@ -357,8 +358,8 @@ def write_figure(fig: "Figure", data: pd.DataFrame, out: str | Path, name: str) 
     import matplotlib.pyplot as plt
 
     out = Path(out)
-    out.mkdir(parents=True, exist_ok=True)
-    paths = [out / f"{name}.png", out / f"{name}.pdf", out / f"{name}.csv"]
+    make_output_folder(out)
+    paths = [check_output(out / f"{name}.{ext}", "--out") for ext in ("png", "pdf", "csv")]
     fig.savefig(paths[0], dpi=200)
     fig.savefig(paths[1])
     data.to_csv(paths[2], index=False)

@@ -49,6 +49,7 @@ import pandas as pd
 
 from .. import engine
 from ..errors import SwarmscoutError
+from ..outputs import check_output, make_output_folder
 from ..scenario import Scenario, make_scenario
 from .claims import HOLDS, PARTLY, UNCHECKED, Claim, check_claims
 from .grid import FULL_DRONES, FULL_RUNS, FULL_TD, QUICK_DRONES, QUICK_TD
@@ -593,10 +594,10 @@ def run_readings_study(
         table = pd.concat([morris_table, search], ignore_index=True)
         front = pareto_front(table)
         if out_path is not None:  # the search's tables before the (long) confirmation
-            out_path.mkdir(parents=True, exist_ok=True)
-            table.to_csv(out_path / "evaluations.csv", index=False)
-            effects.to_csv(out_path / "effects.csv", index=False)
-            front.to_csv(out_path / "pareto.csv", index=False)
+            make_output_folder(out_path)
+            table.to_csv(check_output(out_path / "evaluations.csv", "--out"), index=False)
+            effects.to_csv(check_output(out_path / "effects.csv", "--out"), index=False)
+            front.to_csv(check_output(out_path / "pareto.csv", "--out"), index=False)
         keys = candidates(front, plan.confirm)
         by_key = {row["key"]: row for _, row in table.drop_duplicates("key").iterrows()}
         confirm_readings = [(f"candidate {i + 1}", {f: by_key[k][f] for f in FACTOR_NAMES}) for i, k in enumerate(keys)]
@@ -662,14 +663,14 @@ def make_plan(quick: bool = False, confirm_grid: str | None = None, confirm_defa
 
 def write_tables(res: ReadingsStudy, out: Path) -> list[Path]:
     """evaluations.csv, effects.csv, pareto.csv, confirmed.csv and best_reading.toml under ``out``."""
-    out.mkdir(parents=True, exist_ok=True)
+    make_output_folder(out)
     paths = []
     for name, frame in (("evaluations", res.evaluations), ("effects", res.effects), ("pareto", res.front),
                         ("confirmed", res.confirmed), ("tension", tension(res.evaluations).reset_index())):
-        p = out / f"{name}.csv"
+        p = check_output(out / f"{name}.csv", "--out")
         frame.to_csv(p, index=False)
         paths.append(p)
-    p = out / "best_reading.toml"
+    p = check_output(out / "best_reading.toml", "--out")
     p.write_text(scenario_toml(res.best))
     paths.append(p)
     return paths
@@ -772,7 +773,7 @@ def write_figures(res: ReadingsStudy, out: Path) -> list[Path]:
                           res.evaluations, res.front, res.confirmed,
                           f"{len(res.plan.confirm_drones)} N_m x 9 points, {res.plan.confirm_runs} runs, "
                           f"seed {res.confirm_seed}"))):
-        p = out / f"{name}.png"
+        p = check_output(out / f"{name}.png", "--out")
         fig.savefig(p, dpi=150)
         plt.close(fig)
         paths.append(p)

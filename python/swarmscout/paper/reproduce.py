@@ -18,6 +18,7 @@ from typing import Any
 import pandas as pd
 
 from ..errors import SwarmscoutError
+from ..outputs import check_output, make_output_folder
 from ..scenario import check_runs, check_seed
 from ..sweeps import get_executor, sweep
 from .claims import check_claims
@@ -86,9 +87,9 @@ def run_sweeps(
     table["comm_range"] = table["comm_range"].astype(float)
     table = table.sort_values(["planner", "comm_range", "drones", "t_d"], kind="stable").reset_index(drop=True)
     if out is not None:
-        Path(out).mkdir(parents=True, exist_ok=True)
-        table.to_csv(Path(out) / "aggregate.csv", index=False)
-        table.to_parquet(Path(out) / "aggregate.parquet", index=False)
+        make_output_folder(out)
+        table.to_csv(check_output(Path(out) / "aggregate.csv", "--out"), index=False)
+        table.to_parquet(check_output(Path(out) / "aggregate.parquet", "--out"), index=False)
     return table
 
 

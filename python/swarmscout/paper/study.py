@@ -18,6 +18,7 @@ import numpy as np
 import pandas as pd
 
 from ..metrics import mean_interval, summarize
+from ..outputs import check_output, make_output_folder
 from ..sweeps import sweep
 
 DRONES: tuple[int, ...] = (6, 10, 15, 26, 40)
@@ -75,9 +76,9 @@ def run_study(
     aggregate = summarize_labels(records, target_durations)
     table = compare(records, target_durations)
     if out_path:
-        out_path.mkdir(parents=True, exist_ok=True)
-        aggregate.to_csv(out_path / "aggregate.csv", index=False)
-        table.to_csv(out_path / "comparison.csv", index=False)
+        make_output_folder(out_path)
+        aggregate.to_csv(check_output(out_path / "aggregate.csv", "--out"), index=False)
+        table.to_csv(check_output(out_path / "comparison.csv", "--out"), index=False)
     return StudyResult(records, aggregate, table, out_path)
 
 
@@ -174,7 +175,7 @@ def write_figures(result: StudyResult, out: Path) -> list[Path]:
         for metric in ("p_success", "time_mission"):
             fig = figure_weights(result.aggregate, td, metric)
             p = out / f"hybrid_{metric}_td{td:g}.png"
-            fig.savefig(p, dpi=150)
+            fig.savefig(check_output(p, "--out"), dpi=150)
             plt.close(fig)
             paths.append(p)
     return paths
