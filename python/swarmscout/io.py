@@ -51,7 +51,8 @@ def write_records(records: pd.DataFrame, path: str | Path, scenario: Any, seed: 
         if p.suffix.lower() == ".parquet":
             table = pa.Table.from_pandas(records, preserve_index=False)
             table = table.replace_schema_metadata({**(table.schema.metadata or {}), **{k.encode(): v.encode() for k, v in meta.items()}})
-            pq.write_table(table, tmp)
+            with open(tmp, "wb") as fh:  # a file object: pyarrow takes only UTF-8 path names
+                pq.write_table(table, fh)
         elif p.suffix.lower() == ".csv":
             records.to_csv(tmp, index=False)
             sidecar.write_text(json.dumps(meta, indent=2))
@@ -102,7 +103,8 @@ def read_records(path: str | Path) -> pd.DataFrame:
         if p.suffix.lower() == ".csv":
             records = restore_dtypes(pd.read_csv(p))
         else:
-            records = pd.read_parquet(p)
+            with p.open("rb") as fh:
+                records = pd.read_parquet(fh)
     except SwarmscoutError as err:
         raise SwarmscoutError(f"cannot read records `{p}`: {err.message}", READ_HINT) from None
     except Exception as err:  # pyarrow raises several types

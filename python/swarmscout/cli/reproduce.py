@@ -9,6 +9,7 @@ from typing import Any, Optional
 
 import typer
 
+from ..console import plain
 from ..errors import SwarmscoutError
 from ..outputs import check_output
 from ..scenario import Scenario, load_scenario, make_scenario, parse_assignments
@@ -100,12 +101,12 @@ def _print_result(res: Any, wall: float) -> None:
 
     for f, paths in res.files.items():
         for p in paths:
-            print(f"fig{f}: {p}")
-    print(f"aggregate: {res.out / 'aggregate.csv'}")
+            print(plain(f"fig{f}: {p}"))
+    print(plain(f"aggregate: {res.out / 'aggregate.csv'}"))
     frame = claims_frame(res.claims)
     claims_csv = check_output(res.out / "claims.csv", "--out")
     frame.to_csv(claims_csv, index=False)
-    print(f"claims: {claims_csv}")
+    print(plain(f"claims: {claims_csv}"))
     print(f"\nThe paper's claims (docs/model.md section 11), {res.aggregate['runs'].max()} runs per point:")
     for c in res.claims:
         print(f"  {c.number}. {c.verdict:>13}: {c.text}")

@@ -8,7 +8,7 @@ from typing import Optional
 
 import typer
 
-from ..console import err_console, out_console, safe
+from ..console import err_console, out_console, plain, safe
 from ..scenario import check_runs, check_seed
 
 
@@ -26,7 +26,7 @@ def _print_readings(res, out: Path, figs: list[Path]) -> None:
     o.print(claims_markdown(res.best_claims), markup=False, highlight=False)
     err = err_console()
     for p in sorted(out.glob("*.csv")) + [out / "best_reading.toml", *figs]:
-        err.print(f"wrote {p}", highlight=False, markup=False)
+        err.print(plain(f"wrote {p}"), highlight=False, markup=False)
 
 
 def hybrid(

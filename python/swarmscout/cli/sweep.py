@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING, Optional
 
 import typer
 
-from ..console import safe
+from ..console import plain, safe
 from ..errors import SwarmscoutError
 
 if TYPE_CHECKING:  # pragma: no cover
@@ -114,7 +114,7 @@ def sweep_command(
     if not quiet:
         where = f"; tables in {out}/ (runs.parquet, aggregate.parquet, aggregate.csv)" if out else ""
         print(
-            f"{len(res.sweep.points)} points x {res.sweep.runs} runs: {res.tasks_run} tasks run, "
-            f"{res.tasks_skipped} resumed{where}",
+            plain(f"{len(res.sweep.points)} points x {res.sweep.runs} runs: {res.tasks_run} tasks run, "
+                  f"{res.tasks_skipped} resumed{where}"),
             file=sys.stderr,
         )

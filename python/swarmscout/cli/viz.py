@@ -9,6 +9,7 @@ from typing import Annotated, Optional
 
 import typer
 
+from ..console import plain
 from ..errors import SwarmscoutError
 from ..outputs import check_output, check_outputs
 from ..scenario import Scenario, load_scenario, make_scenario, parse_assignments
@@ -39,7 +40,7 @@ def _load_recording(path: Path):
 
 
 def _say(msg: str) -> None:
-    print(msg, file=sys.stderr)
+    print(plain(msg), file=sys.stderr)
 
 
 def animate(

@@ -520,7 +520,8 @@ def write_table(df: pd.DataFrame, path: str | Path, scenario: Scenario, seed: in
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     os.close(fd)
     try:
-        pq.write_table(table, tmp)
+        with open(tmp, "wb") as fh:  # a file object: pyarrow takes only UTF-8 path names
+            pq.write_table(table, fh)
         os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)

@@ -106,6 +106,11 @@ def load_study_sweep(path: str | Path | None = None, runs: int | None = None, se
     return Ns3Study(sweep=sweep, routings=routings, options=opts)
 
 
+def _read_parquet(path: Path) -> pd.DataFrame:
+    with open(path, "rb") as fh:  # a file object: pyarrow takes only UTF-8 path names
+        return pd.read_parquet(fh)
+
+
 def _label(params: dict[str, Any]) -> str:
     text = "-".join(f"{v:g}" if isinstance(v, float) else str(v) for v in params.values())
     return "".join(c if c.isalnum() or c in "-._" else "_" for c in text)[:80]
@@ -188,7 +193,7 @@ def load_study(out: Path) -> pd.DataFrame:
     files = sorted((out / "runs").glob("*.parquet"))
     if not files:
         return pd.DataFrame()
-    df = pd.concat([pd.read_parquet(f) for f in files], ignore_index=True)
+    df = pd.concat([_read_parquet(f) for f in files], ignore_index=True)
     keys = ["point" if "point" in df else "planner", "drones", "comm_range", "t_d", "routing", "seed", "run"]
     return df.drop_duplicates(keys).reset_index(drop=True)
 

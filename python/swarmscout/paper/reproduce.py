@@ -89,7 +89,8 @@ def run_sweeps(
     if out is not None:
         make_output_folder(out)
         table.to_csv(check_output(Path(out) / "aggregate.csv", "--out"), index=False)
-        table.to_parquet(check_output(Path(out) / "aggregate.parquet", "--out"), index=False)
+        with open(check_output(Path(out) / "aggregate.parquet", "--out"), "wb") as fh:
+            table.to_parquet(fh, index=False)
     return table
 
 

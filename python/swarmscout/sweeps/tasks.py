@@ -182,7 +182,8 @@ def write_table_atomic(table: Any, final: Path) -> None:
     check_output(final, "--out")
     tmp = final.with_name(f".{final.name}.{os.getpid()}.{uuid.uuid4().hex[:8]}.tmp")
     try:
-        pq.write_table(table, tmp)
+        with open(tmp, "wb") as fh:  # file objects: pyarrow takes only UTF-8 path names
+            pq.write_table(table, fh)
         fd = os.open(tmp, os.O_RDONLY)
         try:
             os.fsync(fd)
@@ -239,7 +240,8 @@ def read_task_metadata(path: Path) -> dict[str, Any]:
     import pyarrow.parquet as pq
 
     try:
-        meta = pq.read_schema(path).metadata or {}
+        with open(path, "rb") as fh:
+            meta = pq.read_schema(fh).metadata or {}
         data = json.loads(meta[METADATA_KEY])
         if not isinstance(data, dict):
             raise ValueError("the metadata is not a table")
@@ -268,7 +270,8 @@ def verify_task_file(path: Path, expect: dict[str, Any], read_data: bool = True)
     if not read_data:
         return None
     try:
-        frame = pq.read_table(path).to_pandas()
+        with open(path, "rb") as fh:
+            frame = pq.read_table(fh).to_pandas()
     except Exception as err:  # noqa: BLE001 - a damaged file is reported the same way whatever pyarrow raises
         raise _bad(path, f"is damaged ({type(err).__name__}: {err})") from None
     if len(frame) != meta.get("rows"):
