@@ -148,7 +148,7 @@ fn enter_polling<T: Send>(py: Python<'_>, f: impl FnOnce(&mut Poll) -> PyResult<
 fn increments_polling(m: &mut Mission, k: u64, poll: &mut Poll) -> PyResult<u64> {
     let mut done = 0;
     while done < k {
-        if done % POLL_INCREMENTS == 0 {
+        if done.is_multiple_of(POLL_INCREMENTS) {
             poll.check()?;
         }
         if !m.step_increment() {
@@ -362,7 +362,7 @@ impl PyMission {
                     let mut i: u64 = 1;
                     while !m.at_decision() && m.step_increment() {
                         i += 1;
-                        if i % POLL_INCREMENTS == 0 {
+                        if i.is_multiple_of(POLL_INCREMENTS) {
                             poll.check()?;
                         }
                     }
