@@ -29,11 +29,9 @@ def _kind(mode: int) -> str:
     return _KINDS.get(stat.S_IFMT(mode), "not a regular file")
 
 
-def check_output(path: str | Path, option: str = "output") -> Path:
-    """``path`` as a ``Path`` if it may be written; else a `SwarmscoutError` naming ``option``.
-
-    Refused: a symbolic link (never followed), or anything that exists and is not a regular file.
-    """
+def _check_existing(path: str | Path, option: str, allowed: int, what: str, policy: str) -> Path:
+    """``path`` if nothing is there, or something of file type ``allowed`` (``stat.S_IFREG``,
+    ``stat.S_IFDIR``) that is not a link; else a `SwarmscoutError` naming ``option``."""
     p = Path(path)
     try:
         st = os.lstat(p)
@@ -41,33 +39,25 @@ def check_output(path: str | Path, option: str = "output") -> Path:
         return p
     except OSError as err:  # a path too long, a component that is a file, no permission
         raise SwarmscoutError(f"{option}: cannot write `{p}` ({err.strerror})", "give another path") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise SwarmscoutError(
-            f"{option}: `{p}` exists and is {_kind(st.st_mode)}",
-            "swarmscout writes only new paths or regular files, and never through a symbolic link: "
-            "give another path",
-        )
+    if stat.S_IFMT(st.st_mode) != allowed:
+        raise SwarmscoutError(f"{option}: `{p}` exists and is {_kind(st.st_mode)}{what}",
+                              f"swarmscout writes {policy}, and never through a symbolic link: give another path")
     return p
+
+
+def check_output(path: str | Path, option: str = "output") -> Path:
+    """``path`` as a ``Path`` if it may be written; else a `SwarmscoutError` naming ``option``.
+
+    Refused: a symbolic link (never followed), or anything that exists and is not a regular file.
+    """
+    return _check_existing(path, option, stat.S_IFREG, "", "only new paths or regular files")
 
 
 def check_output_folder(path: str | Path, option: str = "--out") -> Path:
     """``path`` as a ``Path`` if it may be a results folder: one that does not exist yet, or
     that is a folder itself. A symbolic link (to a folder or not) is refused as for files,
     and so is anything else that is not a folder."""
-    p = Path(path)
-    try:
-        st = os.lstat(p)
-    except FileNotFoundError:
-        return p
-    except OSError as err:
-        raise SwarmscoutError(f"{option}: cannot use `{p}` as a folder ({err.strerror})", "give another path") from None
-    if not stat.S_ISDIR(st.st_mode):
-        raise SwarmscoutError(
-            f"{option}: `{p}` exists and is {_kind(st.st_mode)}, not a folder",
-            "swarmscout writes results into new folders or folders it made, never through a symbolic link: "
-            "give another path",
-        )
-    return p
+    return _check_existing(path, option, stat.S_IFDIR, ", not a folder", "results into new folders or folders")
 
 
 def make_output_folder(path: str | Path, option: str = "--out") -> Path:
