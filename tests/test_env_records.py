@@ -65,8 +65,8 @@ def _replayed(env, runs: int) -> pd.DataFrame:  # noqa: ANN001
 def test_env_records_are_simulates_rows(name: str) -> None:
     sc = _scenario(name)
     want = swarmscout.simulate(sc, runs=RUNS, seed=SEED).reset_index(drop=True)
-    if sc.targets > 1:
-        want = want[want["target"] == 0].reset_index(drop=True) if "target" in want else want.iloc[::sc.targets]
+    if sc.targets > 1:  # simulate writes one row per target; an environment flies target 0's mission
+        want = want[want["target"] == 0]
     got = _replayed(senv.parallel_env(sc), RUNS)
     pd.testing.assert_frame_equal(got, want.reset_index(drop=True), check_exact=True)
 
