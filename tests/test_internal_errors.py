@@ -173,14 +173,15 @@ def test_slurm_whose_sbatch_refuses_the_jobs(tmp_path: Path) -> None:
     assert "Status.created" not in res.stderr
 
 
-@pytest.mark.slow
-def test_slurm_with_a_configuration_that_does_not_exist(tmp_path: Path) -> None:
-    """The machine's sbatch with SLURM_CONF pointing nowhere (it retries for a minute, then
-    gives up): its message, exit 2."""
+def test_slurm_with_a_configuration_that_cannot_be_used(tmp_path: Path) -> None:
+    """The machine's own sbatch with SLURM_CONF pointing at an empty file (it gives up at once;
+    a missing file makes it retry for a minute, with the same outcome): its message, exit 2."""
     import shutil
 
     if shutil.which("sbatch") is None:  # the project's script installs slurm-wlm (as test_slurm does)
         subprocess.run(["bash", str(Path(__file__).resolve().parents[1] / "scripts" / "slurm-local"), "start"],
                        check=True, capture_output=True)
-    res = _slurm_sweep(tmp_path, {**os.environ, "SLURM_CONF": str(tmp_path / "nowhere.conf")}, 240)
-    _refused(res.returncode, res.stderr, "sbatch refused the worker job", "nowhere.conf")
+    conf = tmp_path / "empty.conf"
+    conf.write_text("")
+    res = _slurm_sweep(tmp_path, {**os.environ, "SLURM_CONF": str(conf)}, 120)
+    _refused(res.returncode, res.stderr, "sbatch refused the worker job", "empty.conf", "ClusterName")
