@@ -29,11 +29,9 @@ def _kind(mode: int) -> str:
     return _KINDS.get(stat.S_IFMT(mode), "not a regular file")
 
 
-def check_output(path: str | Path, option: str = "output") -> Path:
-    """``path`` as a ``Path`` if it may be written; else a `SwarmscoutError` naming ``option``.
-
-    Refused: a symbolic link (never followed), or anything that exists and is not a regular file.
-    """
+def _check_existing(path: str | Path, option: str, allowed: int, what: str, policy: str) -> Path:
+    """``path`` if nothing is there, or something of file type ``allowed`` (``stat.S_IFREG``,
+    ``stat.S_IFDIR``) that is not a link; else a `SwarmscoutError` naming ``option``."""
     p = Path(path)
     try:
         st = os.lstat(p)
@@ -41,12 +39,38 @@ def check_output(path: str | Path, option: str = "output") -> Path:
         return p
     except OSError as err:  # a path too long, a component that is a file, no permission
         raise SwarmscoutError(f"{option}: cannot write `{p}` ({err.strerror})", "give another path") from None
-    if not stat.S_ISREG(st.st_mode):
-        raise SwarmscoutError(
-            f"{option}: `{p}` exists and is {_kind(st.st_mode)}",
-            "swarmscout writes only new paths or regular files, and never through a symbolic link: "
-            "give another path",
-        )
+    if stat.S_IFMT(st.st_mode) != allowed:
+        raise SwarmscoutError(f"{option}: `{p}` exists and is {_kind(st.st_mode)}{what}",
+                              f"swarmscout writes {policy}, and never through a symbolic link: give another path")
+    return p
+
+
+def check_output(path: str | Path, option: str = "output") -> Path:
+    """``path`` as a ``Path`` if it may be written; else a `SwarmscoutError` naming ``option``.
+
+    Refused: a symbolic link (never followed), or anything that exists and is not a regular file.
+    """
+    return _check_existing(path, option, stat.S_IFREG, "", "only new paths or regular files")
+
+
+def check_output_folder(path: str | Path, option: str = "--out") -> Path:
+    """``path`` as a ``Path`` if it may be a results folder: one that does not exist yet, or
+    that is a folder itself. A symbolic link (to a folder or not) is refused as for files,
+    and so is anything else that is not a folder."""
+    return _check_existing(path, option, stat.S_IFDIR, ", not a folder", "results into new folders or folders")
+
+
+def make_output_folder(path: str | Path, option: str = "--out") -> Path:
+    """``path`` checked with [`check_output_folder`][swarmscout.outputs.check_output_folder], then
+    made (with its parents) if it is new: where a command writes its figures and tables, each of
+    them then checked with [`check_output`][swarmscout.outputs.check_output]."""
+    p = check_output_folder(path, option)
+    try:
+        p.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        from .errors import environment_error
+
+        raise environment_error(err, f"{option}: cannot create the folder `{p}`", path=p) from None
     return p
 
 

@@ -399,12 +399,45 @@ def read_toml(path: str | Path) -> dict[str, Any]:
     if not p.is_file():
         raise ScenarioError(f"scenario file `{p}` does not exist", "give the path of a .toml file")
     try:
+        size = p.stat().st_size
+        if size > MAX_TOML_BYTES:
+            raise ScenarioError(f"scenario file `{p}` is {size} bytes, more than a scenario or sweep needs",
+                                f"scenario and sweep files are at most {MAX_TOML_BYTES // 2**20} MiB")
         with p.open("rb") as fh:
-            return tomllib.load(fh)
+            data = tomllib.load(fh)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(f"scenario file `{p}` is not valid TOML: {err}") from None
+    except ScenarioError:
+        raise
+    except ValueError as err:  # a whole number of thousands of digits
+        raise ScenarioError(f"scenario file `{p}` holds a value that cannot be read: {err}") from None
+    except RecursionError:
+        raise ScenarioError(f"scenario file `{p}` nests its values too deeply to read",
+                            f"no value nests deeper than {MAX_NESTING} lists or tables") from None
     except (OSError, UnicodeDecodeError) as err:
         raise ScenarioError(f"scenario file `{p}` cannot be read: {err}") from None
+    check_nesting(data, f"scenario file `{p}`")
+    return data
+
+
+#: The largest scenario or sweep file read (per-drone lists of 10,000 drones take well under 1 MiB).
+MAX_TOML_BYTES = 8 * 2**20
+
+#: The deepest a TOML value may nest lists and tables (a sweep's list of per-drone lists is 3).
+MAX_NESTING = 16
+
+
+def check_nesting(value: Any, source: str) -> None:
+    """Refuse a value that nests lists or tables deeper than [`MAX_NESTING`][swarmscout.scenario.MAX_NESTING]
+    (looked at without recursion, so that no depth can overflow Python's stack)."""
+    stack = [(value, 0)]
+    while stack:
+        v, depth = stack.pop()
+        if isinstance(v, (list, dict)):
+            if depth >= MAX_NESTING:
+                raise ScenarioError(f"{source}: a value nests lists or tables more than {MAX_NESTING} deep",
+                                    "scenario and sweep values are numbers, strings, lists of them or tables")
+            stack.extend((x, depth + 1) for x in (v.values() if isinstance(v, dict) else v))
 
 
 def load_scenario(path: str | Path, **overrides: Any) -> Scenario:
@@ -425,11 +458,19 @@ def parse_assignment(text: str) -> tuple[str, Any]:
         raise ScenarioError(f"--set `{text}` has no field name", "for example --set drones=6")
     try:
         value = tomllib.loads(f"v = {raw}")["v"]
+        check_nesting(value, f"--set {key}")
+    except RecursionError:
+        raise ScenarioError(f"--set {key}: the value nests too deeply to read",
+                            f"no value nests deeper than {MAX_NESTING} lists or tables") from None
     except tomllib.TOMLDecodeError:
         if raw.lower() in ("nan", "+nan", "-nan", "inf", "+inf", "-inf"):
             value = float(raw)
         else:
             value = raw
+    except ScenarioError:
+        raise
+    except ValueError as err:  # a whole number of thousands of digits
+        raise ScenarioError(f"--set {key}: the value cannot be read: {err}") from None
     return key, value
 
 

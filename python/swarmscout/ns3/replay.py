@@ -55,7 +55,7 @@ import pandas as pd
 
 from .. import limits
 from ..errors import ResultsError, ScenarioError, SwarmscoutError, environment_error
-from ..outputs import check_output
+from ..outputs import check_output, check_output_folder
 from ..recording import Recording, record
 from ..scenario import RunRequest, Scenario, check_durations, check_runs, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
@@ -222,6 +222,7 @@ def output_folder(out: str | Path, force: bool = False, flag: str = "--out") -> 
     def refuse() -> None:
         if out.exists() and not out.is_dir():
             raise ResultsError(f"{flag}: `{out}` is a file, not a folder", f"give a folder path with {flag}")
+        check_output_folder(out, flag)
         if table.is_symlink() or (table.exists() and not table.is_file()):
             raise ResultsError(f"{flag}: `{table}` is not a regular file", f"give another {flag} folder")
         if table.exists() and not force:
@@ -519,7 +520,8 @@ def write_table(df: pd.DataFrame, path: str | Path, scenario: Scenario, seed: in
     fd, tmp = tempfile.mkstemp(prefix=f".{p.name}.", suffix=".tmp", dir=p.parent)
     os.close(fd)
     try:
-        pq.write_table(table, tmp)
+        with open(tmp, "wb") as fh:  # a file object: pyarrow takes only UTF-8 path names
+            pq.write_table(table, fh)
         os.replace(tmp, p)
     except BaseException:
         Path(tmp).unlink(missing_ok=True)
