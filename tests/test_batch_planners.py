@@ -103,7 +103,9 @@ def test_the_batch_holds_k_missions_with_the_per_mission_views_fields():
     df = simulate(sc, runs=9, seed=6, first_run=2, threads=2, planner=p)
     assert list(df["run"]) == list(range(2, 11))
     assert max(c[0] for c in p.calls) == 4  # at most batch_size missions per call
-    assert [r for _, r in p.started] == list(range(2, 11)) and {s for s, _ in p.started} == {0, 1, 2, 3}
+    # two threads: runs 2-6 on slots 0-3, runs 7-10 on slots 4-7, each started once
+    assert sorted(r for _, r in p.started) == list(range(2, 11))
+    assert {s for s, r in p.started if r <= 6} == {0, 1, 2, 3} and {s for s, r in p.started if r > 6} == {4, 5, 6, 7}
     assert p.draws[5] == float(rng_for_run(6, 5).random())  # the per-mission API's Generator
     # one call per decision instant for the whole batch: far fewer calls than mission-decisions
     decisions = sum(c[0] for c in p.calls)
@@ -133,19 +135,26 @@ class _Bad(BatchPlanner):
         return out
 
 
+# on two threads, runs 0-3 and 4-7 go to two groups of missions, either of which may fail first
+FIRST = {1: "0, 1, 2, 3, 4", 2: "(0, 1, 2, 3|4, 5, 6, 7)"}
+K = {1: 5, 2: 4}
+
+
+@pytest.mark.parametrize("threads", [1, 2])
 @pytest.mark.parametrize(
     "how, match",
     [
-        ("shape", r"shape \(5, 3\) for the missions \(seed 9, runs 0, 1, 2, 3, 4\)\n.*shape \(5, 4\)"),
-        ("raises", r"failed in decide at t = 0 s of the missions \(seed 9, runs 0, 1, 2, 3, 4\): ZeroDivisionError: boom"),
+        ("shape", r"shape \(K, 3\) for the missions \(seed 9, runs FIRST\)\n.*shape \(K, 4\)"),
+        ("raises", r"failed in decide at t = 0 s of the missions \(seed 9, runs FIRST\): ZeroDivisionError: boom"),
         ("nan", r"heading `nan` for drone \d of the mission \(seed 9, run 3\) at t = 1\d\d s"),
     ],
 )
-def test_a_bad_batch_stops_the_call_at_once_naming_the_mission_and_drone(how, match):
+def test_a_bad_batch_stops_the_call_at_once_naming_the_mission_and_drone(how, match, threads):
     sc = Scenario(planner="python", drones=4, mission_time=400.0)
     p = _Bad(how)
+    match = match.replace("FIRST", FIRST[threads]).replace("K", str(K[threads]))
     with pytest.raises(PlannerError, match=match):
-        simulate(sc, runs=8, seed=9, threads=2, planner=p)
+        simulate(sc, runs=8, seed=9, threads=threads, planner=p)
 
 
 def test_a_bad_batch_size_is_refused():

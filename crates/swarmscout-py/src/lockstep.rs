@@ -7,11 +7,14 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Mutex;
 
 use swarmscout_core::lockstep::{Decisions, Lockstep};
+use swarmscout_core::RunRecord;
 
 use crate::schema::config_error;
-use crate::{panic_message, parse, records_dict};
+use crate::{enter_interruptible, parse, records_dict};
 
 /// The arguments of the adapter's `begin` and `decide`: `(slot, t, run, target, x, y,
 /// heading, speed, due, knows, active)`, the per-mission values as (K,) arrays, the others (K, N).
@@ -72,13 +75,112 @@ fn round(py: Python<'_>, g: &mut Group, adapter: &Bound<'_, PyAny>, begin: bool,
     ls.set_headings(slice).map_err(PyValueError::new_err)
 }
 
+/// The engine's side of one batched run: `groups` lockstep groups over contiguous ranges of the
+/// runs, each stepped by its own thread (the planner's calls hold the GIL, the stepping does not,
+/// and numpy releases it in its loops: two groups use two cores).
+struct Groups {
+    groups: Vec<Group>,
+}
+
+impl Groups {
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        py: Python<'_>,
+        cfg: &swarmscout_core::Config,
+        seed: u64,
+        first_run: u64,
+        runs: u64,
+        target_duration: Option<f64>,
+        reacts: bool,
+        batch: usize,
+        threads: usize,
+    ) -> PyResult<Self> {
+        let threads = match threads {
+            0 => std::thread::available_parallelism().map_or(1, |n| n.get()),
+            t => t,
+        };
+        let count = (threads as u64).clamp(1, runs.max(1));
+        let mut groups = Vec::new();
+        let mut start = first_run;
+        for g in 0..count {
+            // contiguous ranges, the first ones one run longer: records in run order by concatenation
+            let len = runs / count + u64::from(g < runs % count);
+            let ls = Lockstep::new(cfg, seed, start, len, target_duration, reacts, batch, 1)
+                .map_err(|e| config_error(py, e))?;
+            groups.push(Group {
+                ls,
+                base: g as usize * batch,
+            });
+            start += len;
+        }
+        Ok(Groups { groups })
+    }
+
+    /// Every group to its end, each on its own thread (this one alone for one group); `stop`
+    /// (Ctrl-C, `interrupt()`, or a failing group) ends them all after their current round.
+    /// `Ok(None)`: stopped; the first failure is left in `failure`.
+    fn run(
+        self,
+        adapter: &Py<PyAny>,
+        begin: bool,
+        stop: &AtomicBool,
+        failure: &Mutex<Option<PyErr>>,
+    ) -> Result<Option<Vec<RunRecord>>, String> {
+        // the thread holds its Python thread state throughout (attaching afresh at every round
+        // would create and destroy one each time), and lets the GIL go while it steps
+        let one = |mut g: Group| -> Result<Option<Vec<RunRecord>>, String> {
+            let mut d = Decisions::default();
+            let finished = Python::attach(|py| {
+                let adapter = adapter.bind(py);
+                while !g.ls.is_finished() {
+                    if stop.load(Ordering::SeqCst) {
+                        return false;
+                    }
+                    if let Err(e) = round(py, &mut g, adapter, begin, &mut d) {
+                        stop.store(true, Ordering::SeqCst);
+                        failure.lock().expect("the failure slot").get_or_insert(e);
+                        return false;
+                    }
+                    let ls = &mut g.ls;
+                    py.detach(|| ls.advance());
+                }
+                true
+            });
+            if !finished {
+                return Ok(None);
+            }
+            g.ls.into_records().map(Some)
+        };
+        let mut groups = self.groups;
+        if groups.len() == 1 {
+            return one(groups.pop().expect("a group"));
+        }
+        let parts: Vec<_> = std::thread::scope(|scope| {
+            let handles: Vec<_> = groups.into_iter().map(|g| scope.spawn(move || one(g))).collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
+                .collect()
+        });
+        let mut recs = Vec::new();
+        for part in parts {
+            match part? {
+                Some(r) => recs.extend(r),
+                None => return Ok(None),
+            }
+        }
+        Ok(Some(recs))
+    }
+}
+
 /// Simulate runs `first_run .. first_run + runs` of `config` with a batched planner written in
 /// Python (`planner`: the batch adapter of `swarmscout.planners`), `batch` missions at a time in
-/// lockstep. The planner's calls hold the GIL; between them the engine steps the missions on
-/// this thread without it (`threads` is accepted for the records' sake only: measured on two
-/// shared cores, stepping a batch on a second thread or a pool while the planner decides for
-/// another made the runs slower, not faster; the planner's numpy work dominates). Returns what
-/// `simulate` does; the records are those of each mission run alone with the same decisions.
+/// lockstep per thread: the runs are split into `threads` contiguous groups (0: one per core),
+/// each stepped by its own thread, which calls the planner for its own missions (slots numbered
+/// from `group * batch`). The calls hold the GIL; the stepping runs without it. Ctrl-C and
+/// `interrupt()` stop the call after the current decision instant. Returns what `simulate`
+/// does; the records are those of each mission run alone with the same decisions, whatever
+/// `batch` and `threads`.
 #[pyfunction]
 #[pyo3(signature = (config, planner, seed, first_run, runs, target_duration=None, batch=64, threads=0))]
 pub fn simulate_batch_py<'py>(
@@ -92,22 +194,15 @@ pub fn simulate_batch_py<'py>(
     batch: usize,
     threads: usize,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
-    let _ = threads;
     let cfg = parse(config)?;
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
     let begin = planner.getattr("has_init")?.is_truthy()?;
-    let ls = Lockstep::new(&cfg, seed, first_run, runs, target_duration, reacts, batch, 1)
-        .map_err(|e| config_error(py, e))?;
-    let mut g = Group { ls, base: 0 };
-    let mut d = Decisions::default();
-    while !g.ls.is_finished() {
-        round(py, &mut g, &planner, begin, &mut d)?;
-        let ls = &mut g.ls;
-        py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ls.advance())))
-            .map_err(panic_message)?;
-        // let Ctrl-C through between two decision instants
-        py.check_signals()?;
+    let groups = Groups::new(py, &cfg, seed, first_run, runs, target_duration, reacts, batch, threads)?;
+    let adapter = planner.unbind();
+    let failure = Mutex::new(None);
+    let out = enter_interruptible(py, |stop| groups.run(&adapter, begin, stop, &failure));
+    if let Some(e) = failure.lock().expect("the failure slot").take() {
+        return Err(e);
     }
-    let recs = g.ls.into_records().map_err(PyValueError::new_err)?;
-    records_dict(py, &recs)
+    records_dict(py, &out?)
 }
