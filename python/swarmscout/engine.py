@@ -39,6 +39,7 @@ __all__ = [
     "groups",
     "hops_to_bs",
     "interrupt",
+    "interrupts",
     "observation_features",
     "planner_info",
     "planners",
@@ -190,6 +191,12 @@ def interrupt() -> None:
     """Stop every engine call running now, in any thread (each raises KeyboardInterrupt soon).
     Ctrl-C stops a call on the main thread by itself; this is for calls on other threads."""
     _core().interrupt()
+
+
+def interrupts() -> int:
+    """How many times [`interrupt`][swarmscout.engine.interrupt] was called in this process: a planner extension
+    built outside swarmscout polls it during its runs, to stop when swarmscout's calls do."""
+    return int(_core().interrupts())
 
 
 @cache

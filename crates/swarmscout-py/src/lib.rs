@@ -108,6 +108,13 @@ fn interrupt() {
     INTERRUPTS.fetch_add(1, Ordering::SeqCst);
 }
 
+/// How many times [`interrupt`] was called: a planner extension built outside swarmscout
+/// (which has an engine of its own) polls it to stop with swarmscout's calls.
+#[pyfunction]
+fn interrupts() -> u64 {
+    INTERRUPTS.load(Ordering::SeqCst)
+}
+
 // The engine's arrays cross to Python as numpy arrays of their own type (float64, int64 or
 // bool), shaped where they are tables: the Python package decodes no bytes.
 
@@ -569,6 +576,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(schema::check_config, m)?)?;
     m.add_function(wrap_pyfunction!(schema::check_request, m)?)?;
     m.add_function(wrap_pyfunction!(interrupt, m)?)?;
+    m.add_function(wrap_pyfunction!(interrupts, m)?)?;
     m.add_function(wrap_pyfunction!(_panic_for_tests, m)?)?;
     m.add_function(wrap_pyfunction!(hops_to_bs, m)?)?;
     m.add_function(wrap_pyfunction!(first_hit, m)?)?;

@@ -4,7 +4,7 @@
 //! headings come back as one (K, N) float64 array.
 
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,7 +14,7 @@ use swarmscout_core::lockstep::{Decisions, Lockstep};
 use swarmscout_core::RunRecord;
 
 use crate::schema::config_error;
-use crate::{enter_interruptible, parse, records_dict};
+use crate::{panic_message, parse, records_dict, INTERRUPTS};
 
 /// The arguments of the adapter's `begin` and `decide`: `(slot, t, run, target, x, y,
 /// heading, speed, due, knows, active)`, the per-mission values as (K,) arrays, the others (K, N).
@@ -116,71 +116,90 @@ impl Groups {
         Ok(Groups { groups })
     }
 
-    /// Every group to its end, each on its own thread (this one alone for one group); `stop`
-    /// (Ctrl-C, `interrupt()`, or a failing group) ends them all after their current round.
-    /// `Ok(None)`: stopped; the first failure is left in `failure`.
-    fn run(
-        self,
-        adapter: &Py<PyAny>,
-        begin: bool,
-        stop: &AtomicBool,
-        failure: &Mutex<Option<PyErr>>,
-    ) -> Result<Option<Vec<RunRecord>>, String> {
-        // the thread holds its Python thread state throughout (attaching afresh at every round
-        // would create and destroy one each time), and lets the GIL go while it steps
-        let one = |mut g: Group| -> Result<Option<Vec<RunRecord>>, String> {
+    /// Every group to its end: the first on this thread, which also looks for Ctrl-C and
+    /// [`interrupt`](crate::interrupt) after each of its rounds, the others each on a thread of
+    /// its own. A failure (the planner's error, Ctrl-C, `interrupt()`) stops every group after
+    /// its current round; the first one is raised.
+    fn run(self, py: Python<'_>, adapter: &Bound<'_, PyAny>, begin: bool) -> PyResult<Vec<RunRecord>> {
+        let epoch = INTERRUPTS.load(Ordering::SeqCst);
+        let stop = AtomicBool::new(false);
+        let failure: Mutex<Option<PyErr>> = Mutex::new(None);
+        let fail = |e: PyErr| {
+            stop.store(true, Ordering::SeqCst);
+            failure.lock().expect("the failure slot").get_or_insert(e);
+        };
+        // one group to its end (or to a stop), the GIL let go while it steps
+        let drive = |py: Python<'_>, g: &mut Group, adapter: &Bound<'_, PyAny>, poll: bool| {
             let mut d = Decisions::default();
-            let finished = Python::attach(|py| {
-                let adapter = adapter.bind(py);
-                while !g.ls.is_finished() {
-                    if stop.load(Ordering::SeqCst) {
-                        return false;
-                    }
-                    if let Err(e) = round(py, &mut g, adapter, begin, &mut d) {
-                        stop.store(true, Ordering::SeqCst);
-                        failure.lock().expect("the failure slot").get_or_insert(e);
-                        return false;
-                    }
-                    let ls = &mut g.ls;
-                    py.detach(|| ls.advance());
+            while !g.ls.is_finished() && !stop.load(Ordering::SeqCst) {
+                if let Err(e) = round(py, g, adapter, begin, &mut d) {
+                    return fail(e);
                 }
-                true
-            });
-            if !finished {
-                return Ok(None);
+                let ls = &mut g.ls;
+                if let Err(p) = py.detach(|| std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| ls.advance()))) {
+                    return fail(panic_message(p));
+                }
+                if poll {
+                    watch(py, epoch, &fail);
+                }
             }
-            g.ls.into_records().map(Some)
         };
         let mut groups = self.groups;
-        if groups.len() == 1 {
-            return one(groups.pop().expect("a group"));
-        }
-        let parts: Vec<_> = std::thread::scope(|scope| {
-            let handles: Vec<_> = groups.into_iter().map(|g| scope.spawn(move || one(g))).collect();
-            handles
+        let mut first = groups.remove(0);
+        let shared = adapter.clone().unbind();
+        let others: Vec<_> = std::thread::scope(|scope| {
+            let handles: Vec<_> = groups
                 .into_iter()
-                .map(|h| h.join().unwrap_or_else(|p| std::panic::resume_unwind(p)))
-                .collect()
-        });
-        let mut recs = Vec::new();
-        for part in parts {
-            match part? {
-                Some(r) => recs.extend(r),
-                None => return Ok(None),
+                .map(|mut g| {
+                    let (shared, drive) = (&shared, &drive);
+                    // the thread holds its Python thread state throughout (attaching afresh at
+                    // every round would create and destroy one each time)
+                    scope.spawn(move || {
+                        Python::attach(|py| drive(py, &mut g, shared.bind(py), false));
+                        g
+                    })
+                })
+                .collect();
+            drive(py, &mut first, adapter, true);
+            // the others may need the GIL to end: wait for them without it, still watching
+            while !handles.iter().all(|h| h.is_finished()) {
+                py.detach(|| std::thread::sleep(POLL_OTHERS));
+                watch(py, epoch, &fail);
             }
+            handles.into_iter().map(|h| h.join()).collect()
+        });
+        if let Some(e) = failure.lock().expect("the failure slot").take() {
+            return Err(e);
         }
-        Ok(Some(recs))
+        let mut recs = first.ls.into_records().map_err(PyValueError::new_err)?;
+        for g in others {
+            let g = g.map_err(panic_message)?;
+            recs.extend(g.ls.into_records().map_err(PyValueError::new_err)?);
+        }
+        Ok(recs)
+    }
+}
+
+/// How often this thread looks for Ctrl-C while it waits for the other groups.
+const POLL_OTHERS: std::time::Duration = std::time::Duration::from_millis(20);
+
+/// Ctrl-C (the signal's exception) or an [`interrupt`](crate::interrupt) since `epoch`, as a failure.
+fn watch(py: Python<'_>, epoch: u64, fail: &impl Fn(PyErr)) {
+    if let Err(e) = py.check_signals() {
+        fail(e);
+    } else if INTERRUPTS.load(Ordering::SeqCst) != epoch {
+        fail(PyKeyboardInterrupt::new_err("interrupted"));
     }
 }
 
 /// Simulate runs `first_run .. first_run + runs` of `config` with a batched planner written in
 /// Python (`planner`: the batch adapter of `swarmscout.planners`), `batch` missions at a time in
 /// lockstep per thread: the runs are split into `threads` contiguous groups (0: one per core),
-/// each stepped by its own thread, which calls the planner for its own missions (slots numbered
-/// from `group * batch`). The calls hold the GIL; the stepping runs without it. Ctrl-C and
-/// `interrupt()` stop the call after the current decision instant. Returns what `simulate`
-/// does; the records are those of each mission run alone with the same decisions, whatever
-/// `batch` and `threads`.
+/// each stepped by its own thread (the first by this one), which calls the planner for its own
+/// missions (slots numbered from `group * batch`). The calls hold the GIL; the stepping runs
+/// without it. Ctrl-C and `interrupt()` stop the call after the current decision instant.
+/// Returns what `simulate` does; the records are those of each mission run alone with the same
+/// decisions, whatever `batch` and `threads`.
 #[pyfunction]
 #[pyo3(signature = (config, planner, seed, first_run, runs, target_duration=None, batch=64, threads=0))]
 pub fn simulate_batch_py<'py>(
@@ -198,11 +217,6 @@ pub fn simulate_batch_py<'py>(
     let reacts = planner.getattr("reacts_to_detection")?.is_truthy()?;
     let begin = planner.getattr("has_init")?.is_truthy()?;
     let groups = Groups::new(py, &cfg, seed, first_run, runs, target_duration, reacts, batch, threads)?;
-    let adapter = planner.unbind();
-    let failure = Mutex::new(None);
-    let out = enter_interruptible(py, |stop| groups.run(&adapter, begin, stop, &failure));
-    if let Some(e) = failure.lock().expect("the failure slot").take() {
-        return Err(e);
-    }
-    records_dict(py, &out?)
+    let recs = groups.run(py, &planner, begin)?;
+    records_dict(py, &recs)
 }

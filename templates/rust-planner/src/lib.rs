@@ -3,15 +3,16 @@
 //! it through the entry point `wander` (group `swarmscout.planners`, pyproject.toml) and calls
 //! `Wander().simulate_runs(...)` for every run of a scenario whose `planner` is `wander`.
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
 
 use numpy::PyArray1;
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use swarmscout_core::record::{columns, Values};
 use swarmscout_core::planners::Planner;
+use swarmscout_core::record::{columns, Values};
 use swarmscout_core::{run_batch_with, Config};
 
 mod planner;
@@ -48,11 +49,38 @@ impl PyWander {
         target_duration: Option<f64>,
     ) -> PyResult<Bound<'py, PyDict>> {
         let cfg: Config = serde_json::from_str(config).map_err(|e| PyValueError::new_err(e.to_string()))?;
-        let never = AtomicBool::new(false);
-        let recs = py
-            .detach(|| run_batch_with(&cfg, || Wander, seed, first_run, runs, threads, target_duration, &never))
+        // the runs go on a thread of their own without the GIL; this one looks every 20 ms for
+        // Ctrl-C and for swarmscout.engine.interrupt(), and stops the runs on either
+        let epoch = interrupts(py);
+        let stop = AtomicBool::new(false);
+        let (out, signal) = py.detach(|| {
+            std::thread::scope(|scope| {
+                let runs = scope
+                    .spawn(|| run_batch_with(&cfg, || Wander, seed, first_run, runs, threads, target_duration, &stop));
+                let mut signal: Option<PyErr> = None;
+                while !runs.is_finished() {
+                    std::thread::sleep(Duration::from_millis(20));
+                    if signal.is_none() {
+                        signal = Python::attach(|py| match py.check_signals() {
+                            Err(e) => Some(e),
+                            Ok(()) if interrupts(py) != epoch => Some(PyKeyboardInterrupt::new_err("interrupted")),
+                            Ok(()) => None,
+                        });
+                        if signal.is_some() {
+                            stop.store(true, Ordering::SeqCst);
+                        }
+                    }
+                }
+                (runs.join(), signal)
+            })
+        });
+        if let Some(e) = signal {
+            return Err(e);
+        }
+        let recs = out
+            .map_err(|_| PyValueError::new_err("the planner panicked"))?
             .map_err(PyValueError::new_err)?
-            .ok_or_else(|| PyValueError::new_err("stopped"))?;
+            .ok_or_else(|| PyKeyboardInterrupt::new_err("interrupted"))?;
         let d = PyDict::new(py);
         for (col, values) in columns(&recs) {
             match values {
@@ -63,6 +91,13 @@ impl PyWander {
         }
         Ok(d)
     }
+}
+
+/// How many times `swarmscout.engine.interrupt()` was called (0 if swarmscout is not there).
+fn interrupts(py: Python<'_>) -> u64 {
+    py.import("swarmscout.engine")
+        .and_then(|m| m.getattr("interrupts")?.call0()?.extract())
+        .unwrap_or(0)
 }
 
 #[pymodule]
