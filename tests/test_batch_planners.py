@@ -163,24 +163,9 @@ def test_a_bad_batch_size_is_refused():
         simulate(sc, runs=2, planner=batched(BatchCoverage(), 0))
 
 
-def test_interrupt_from_another_thread_stops_a_batched_simulate_within_a_second():
-    import threading
-    import time
-
-    from swarmscout import engine
-
+def test_interrupt_from_another_thread_stops_a_batched_simulate_within_a_second(interrupt_after):
     sc = Scenario(planner="python", drones=26)
-    stopped: dict[str, float] = {}
-
-    def stop_soon() -> None:
-        time.sleep(1.5)
-        stopped["at"] = time.perf_counter()
-        engine.interrupt()
-
-    threading.Thread(target=stop_soon).start()
-    with pytest.raises(KeyboardInterrupt):
-        simulate(sc, runs=1_000_000, seed=1, threads=2, planner=BatchCoverage())
-    took = time.perf_counter() - stopped["at"]
+    took = interrupt_after(lambda: simulate(sc, runs=1_000_000, seed=1, threads=2, planner=BatchCoverage()))
     assert took < 1.0, took
     # and the next call runs as usual
     assert len(simulate(sc, runs=2, seed=1, threads=2, planner=BatchCoverage())) == 2
@@ -188,22 +173,10 @@ def test_interrupt_from_another_thread_stops_a_batched_simulate_within_a_second(
 
 @pytest.mark.slow
 @pytest.mark.parametrize("threads", ["1", "2"])
-def test_ctrl_c_stops_a_batched_planner_run_within_a_second(tmp_path, threads):
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    cmd = [sys.executable, "-m", "swarmscout.cli", "run", "--runs", "1000000", "-q", "--threads", threads,
-           "--set", "planner=python:swarmscout.testing.planners:BatchCoverage"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=tmp_path)
-    time.sleep(6.0)  # start-up, then the runs
-    assert proc.poll() is None, proc.communicate()
-    t0 = time.perf_counter()
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
-    took = time.perf_counter() - t0
-    assert proc.returncode == 130, err
+def test_ctrl_c_stops_a_batched_planner_run_within_a_second(tmp_path, threads, ctrl_c_cli):
+    code, took, err = ctrl_c_cli(["run", "--runs", "1000000", "-q", "--threads", threads,
+                                  "--set", "planner=python:swarmscout.testing.planners:BatchCoverage"], tmp_path)
+    assert code == 130, err
     # the stop itself takes well under a second (the test above); the rest is the exit of a
     # Python process with pandas loaded, on a machine shared with other work
     assert took < 3.0, took
