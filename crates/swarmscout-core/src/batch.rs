@@ -6,7 +6,7 @@ use std::sync::Arc;
 use rayon::prelude::*;
 
 use crate::config::Config;
-use crate::mission::{check_request, check_request_with, Mission, Options};
+use crate::mission::{check_request_with, Mission, Options};
 use crate::planners::{Planner, PlannerKind};
 use crate::record::RunRecord;
 
@@ -109,7 +109,7 @@ pub fn run_batch_until(
     target_duration: Option<f64>,
     stop: &AtomicBool,
 ) -> Result<Option<Vec<RunRecord>>, String> {
-    check_request(cfg, first_run, runs, target_duration)?;
+    // the request is checked once, by run_batch_with, with what this planner can do
     let kind = PlannerKind::from_name(&cfg.planner)?;
     run_batch_with(
         cfg,
