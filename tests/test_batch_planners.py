@@ -37,7 +37,7 @@ def batched(planner: BatchPlanner, size: int) -> BatchPlanner:
 
 @pytest.mark.parametrize("name", list(SCENARIOS))
 @pytest.mark.parametrize("size", [1, 7, 64])
-@pytest.mark.parametrize("threads", [1, 2])
+@pytest.mark.parametrize("threads", [1, 2, 3])
 def test_batched_coverage_equals_the_per_mission_api_bit_for_bit(name, size, threads):
     sc = SCENARIOS[name]
     alone = per_mission(name)

@@ -332,7 +332,8 @@ class PlannerBatch:
     know of the target; ``active`` (bool) the drones that take part now (joined and not left).
     Per mission, (K,) arrays: ``t`` mission time (s); ``run`` the run index; ``target`` the
     target index within the run; ``slot`` the mission's place in the lockstep (``0 ..
-    batch_size - 1``; a slot holds one mission at a time, the next one once it ends).
+    batch_size - 1`` on one thread, from ``g * batch_size`` for the missions of the g-th thread's
+    group; a slot holds one mission at a time, the next one once it ends).
     Also ``k`` the number of missions, ``n`` the number of drones, ``seed``, ``scenario``,
     ``bs``, ``comm_range``, ``bs_range``, ``sensing_range`` (as the engine uses them), and
     ``rng``, the list of the missions' numpy Generators (those of the per-mission API).
@@ -500,10 +501,11 @@ def check_batch_size(value: Any) -> int:
 def run_batch_planner(
     scenario: Scenario, planner: BatchPlanner, seed: int, first: int, count: int, td: float | None, threads: int
 ) -> dict[str, Any]:
-    """Runs ``first .. first + count - 1`` of ``scenario`` with a batched Python planner,
-    ``planner.batch_size`` missions in lockstep, stepped on this thread between the planner's
-    calls (``threads`` does not change that, nor the records; what ``simulate(..., planner=obj)``
-    calls): the engine's columns."""
+    """Runs ``first .. first + count - 1`` of ``scenario`` with a batched Python planner: the
+    runs split into ``threads`` contiguous groups (0: one per core) of ``planner.batch_size``
+    missions in lockstep, each stepped by a thread of its own which calls the planner for its
+    missions (the records do not depend on either; what ``simulate(..., planner=obj)`` calls):
+    the engine's columns."""
     config = scenario.to_engine()
     adapter = _BatchAdapter(planner, scenario, config, seed)
     batch = check_batch_size(getattr(planner, "batch_size", BatchPlanner.batch_size))

@@ -83,8 +83,8 @@ def simulate(
     ``swarmscout.planners.BatchPlanner``; see ``docs/planners.md``), run instead of the
     scenario's ``planner`` field, which should then be ``"python"``. A per-mission planner's
     runs go one after the other on the calling thread (``threads`` is ignored); a batched
-    planner's missions are stepped ``batch_size`` at a time in lockstep, on the calling thread
-    between the planner's calls (``threads`` is ignored too). Either
+    planner's runs are split into ``threads`` groups of ``batch_size`` missions in lockstep,
+    each stepped by a thread of its own that calls the planner for its missions. Either
     gives the same records as a built-in planner would with the same decisions.
     """
     parts: list[pd.DataFrame] = []
