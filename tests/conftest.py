@@ -56,32 +56,8 @@ def _interrupt_after(call, wait: float = 1.5) -> float:
     return time.perf_counter() - at["t"]
 
 
-def _ctrl_c_cli(args: list[str], cwd, wait: float = 6.0) -> tuple[int, float, str]:
-    """Start the CLI with ``args``, send it SIGINT after ``wait`` s (start-up, then the runs):
-    its exit code, the seconds from the signal to its exit, and its stderr."""
-    import signal
-    import subprocess
-    import sys
-    import time
-
-    proc = subprocess.Popen([sys.executable, "-m", "swarmscout.cli", *args], stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, cwd=cwd)
-    time.sleep(wait)
-    assert proc.poll() is None, proc.communicate()
-    t0 = time.perf_counter()
-    proc.send_signal(signal.SIGINT)
-    _, err = proc.communicate(timeout=30)
-    return proc.returncode, time.perf_counter() - t0, err
-
-
 @pytest.fixture
 def interrupt_after():
     """``interrupt_after(call)``: seconds from ``engine.interrupt()`` (from another thread) to
     the KeyboardInterrupt of ``call()``."""
     return _interrupt_after
-
-
-@pytest.fixture
-def ctrl_c_cli():
-    """``ctrl_c_cli(args, cwd)``: the CLI stopped by SIGINT (exit code, seconds to exit, stderr)."""
-    return _ctrl_c_cli

@@ -169,15 +169,3 @@ def test_interrupt_from_another_thread_stops_a_batched_simulate_within_a_second(
     assert took < 1.0, took
     # and the next call runs as usual
     assert len(simulate(sc, runs=2, seed=1, threads=2, planner=BatchCoverage())) == 2
-
-
-@pytest.mark.slow
-@pytest.mark.parametrize("threads", ["1", "2"])
-def test_ctrl_c_stops_a_batched_planner_run_within_a_second(tmp_path, threads, ctrl_c_cli):
-    code, took, err = ctrl_c_cli(["run", "--runs", "1000000", "-q", "--threads", threads,
-                                  "--set", "planner=python:swarmscout.testing.planners:BatchCoverage"], tmp_path)
-    assert code == 130, err
-    # the stop itself takes well under a second (the test above); the rest is the exit of a
-    # Python process with pandas loaded, on a machine shared with other work
-    assert took < 3.0, took
-    assert "interrupted" in err and "Traceback" not in err

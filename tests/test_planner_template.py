@@ -66,11 +66,3 @@ def test_interrupt_from_another_thread_stops_its_runs_within_a_second(interrupt_
     sc = Scenario(planner="wander", drones=26)
     took = interrupt_after(lambda: simulate(sc, runs=5_000_000, seed=1, threads=2))
     assert took < 1.0, took
-
-
-@pytest.mark.slow
-def test_ctrl_c_stops_its_cli_run(tmp_path, ctrl_c_cli):
-    code, took, err = ctrl_c_cli(["run", "--runs", "5000000", "-q", "--set", "planner=wander"], tmp_path)
-    assert code == 130, err
-    assert took < 3.0, took  # as for the built-in planners: the stop, then the exit of the process
-    assert "interrupted" in err and "Traceback" not in err

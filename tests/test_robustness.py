@@ -201,6 +201,27 @@ def test_ctrl_c_stops_inside_one_long_run(tmp_path):
 
 
 @pytest.mark.slow
+@pytest.mark.parametrize("threads", ["1", "2"])
+def test_ctrl_c_stops_a_batched_python_planner_run(tmp_path, threads):
+    args = ["run", "--runs", "1000000", "-q", "--threads", threads,
+            "--set", "planner=python:swarmscout.testing.planners:BatchCoverage"]
+    code, took, err = _interrupt(args, 6.0, tmp_path)
+    assert code == 130, err
+    # the stop itself takes well under a second (tests/test_batch_planners.py, from another
+    # thread); the rest is the exit of a Python process with pandas loaded
+    assert took < 3, took
+    assert "interrupted" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
+def test_ctrl_c_stops_a_run_of_the_planner_template(tmp_path):
+    code, took, err = _interrupt(["run", "--runs", "5000000", "-q", "--set", "planner=wander"], 6.0, tmp_path)
+    assert code == 130, err
+    assert took < 3, took
+    assert "interrupted" in err and "Traceback" not in err
+
+
+@pytest.mark.slow
 @pytest.mark.parametrize("workers", ["1", "2"])
 def test_ctrl_c_keeps_the_finished_tasks_of_a_sweep(tmp_path, workers):
     f = tmp_path / "big.toml"
