@@ -27,19 +27,15 @@ def coverage_headings(x: np.ndarray, y: np.ndarray, heading: np.ndarray, comm_ra
     (arrays of shape (N,)) or many (shape (K, N)): the same arithmetic either way."""
     dx = x[..., :, None] - x[..., None, :]  # dx[..., i, j] = x_i - x_j
     dy = y[..., :, None] - y[..., None, :]
-    d2 = dx * dx
-    d2 += dy * dy
+    d2 = dx * dx + dy * dy
     near = d2 <= comm_range * comm_range  # within comm_range (i itself too)
-    turn = np.count_nonzero(near, axis=-1) > 1  # isolated drones keep their heading
-    # 1/d^2 for the pairs that push, 1/inf = 0 for the others (pairs at distance 0 have no
-    # direction): no division by zero, no masked loop
-    w = np.where(near & (d2 > 0), d2, np.inf)
-    np.reciprocal(w, out=w)
-    dx *= w  # (1/d) unit(P_i - P_j), summed below
-    dy *= w
-    rx = np.cos(heading) / sensing_range + gain * dx.sum(axis=-1)  # + pull 1/r along the heading
-    ry = np.sin(heading) / sensing_range + gain * dy.sum(axis=-1)
-    turn &= (rx != 0) | (ry != 0)
+    push = near & (d2 > 0)  # pairs at distance 0 have no direction
+    w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
+    fx = (dx * w).sum(axis=-1)  # sum of (1/d) unit(P_i - P_j)
+    fy = (dy * w).sum(axis=-1)
+    rx = np.cos(heading) / sensing_range + gain * fx  # + pull 1/r along the heading
+    ry = np.sin(heading) / sensing_range + gain * fy
+    turn = (near.sum(axis=-1) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
     return np.where(turn, np.arctan2(ry, rx), heading)
 
 
