@@ -33,3 +33,31 @@ def small():
     from swarmscout import Scenario
 
     return Scenario(drones=5, mission_time=400.0)
+
+
+def _interrupt_after(call, wait: float = 1.5) -> float:
+    """Run ``call()`` while another thread calls ``engine.interrupt()`` after ``wait`` s; the call
+    must raise KeyboardInterrupt. Returns the seconds from the interrupt to the raise."""
+    import threading
+    import time
+
+    from swarmscout import engine
+
+    at: dict[str, float] = {}
+
+    def stop_soon() -> None:
+        time.sleep(wait)
+        at["t"] = time.perf_counter()
+        engine.interrupt()
+
+    threading.Thread(target=stop_soon).start()
+    with pytest.raises(KeyboardInterrupt):
+        call()
+    return time.perf_counter() - at["t"]
+
+
+@pytest.fixture
+def interrupt_after():
+    """``interrupt_after(call)``: seconds from ``engine.interrupt()`` (from another thread) to
+    the KeyboardInterrupt of ``call()``."""
+    return _interrupt_after
