@@ -3,10 +3,29 @@
 // the base station (the trace's last node). Built by swarmscout.ns3.build against the headers
 // and libraries of the `ns3` wheel; driven by swarmscout.ns3.replay, which writes its inputs.
 //
-// Two modes:
+// Three modes:
 //   --sample=FILE   read times (s, one a line) and print every node's position at each of them
 //                   ("t node x y z" lines) after the trace is installed; nothing else runs.
+//   --pipe          closed loop: no trace; the motion, the senders and the simulated time come
+//                   as commands on stdin, one a line, and every answer is one JSON line on stdout
+//                   (the protocol below; swarmscout.ns3.closed_loop drives it).
 //   otherwise       replay the run and print one JSON object with what happened.
+//
+// Pipe protocol, version 1. On start the program prints
+//   {"protocol": "swarmscout-replay-pipe", "version": 1, "nodes": N}
+// then reads commands (times are absolute simulation times in s, never before the present):
+//   move T I X Y VX VY   at T node I is at (X, Y) (z: --altitude for drones, 0 for the base
+//                        station) and moves at (VX, VY) m/s (ConstantVelocityMobilityModel)
+//   send T I             from T drone I sends the notification every --interval s until the
+//                        base station has one (the UDP packets of the replay)
+//   run T                simulate up to T; answer {"t", "delivered", "time", "from", "hops",
+//                        "sent", "received"} (the first reception at the base station, if any)
+//   tables               answer {"t", "nodes": [{"neighbors": [J, ...], "routes": [[DEST, NEXT,
+//                        HOPS], ...]}, ...]}: every node's neighbour set and routing table now
+//                        (OLSR: its symmetric neighbours and routing table; AODV: the valid
+//                        entries of its routing table, neighbours being the 1-hop ones)
+//   quit                 write the optional outputs and exit 0 (as does the end of stdin)
+// A malformed command ends the program with exit 2 and a message on stderr.
 //
 // Senders file: one line "node start_time" per sending drone (times in trace time, s). Each
 // sender sends a notification at its start time and then, with --retry=interval, every
@@ -37,8 +56,16 @@
 #include "ns3/netanim-module.h"
 #endif
 
+#include <csignal>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <unistd.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 #include <memory>
 #include <fstream>
 #include <iomanip>
@@ -110,6 +137,7 @@ struct Outcome
 };
 
 Outcome g_out;
+bool g_pipe = false;
 const uint16_t kPort = 9;
 const uint8_t kTtl = 64;
 
@@ -134,7 +162,10 @@ Receive(Ptr<Socket> socket)
         g_out.from = static_cast<int>(sender);
         // every router on the way decremented the TTL once; links = routers + 1
         g_out.hops = p->PeekPacketTag(ttl) ? static_cast<int>(kTtl) - static_cast<int>(ttl.GetTtl()) + 1 : -1;
-        Simulator::Stop();
+        if (!g_pipe)
+        {
+            Simulator::Stop();
+        }
     }
 }
 
@@ -196,6 +227,115 @@ Fail(const std::string& what)
     return 2;
 }
 
+std::string
+Num(double v)
+{
+    std::ostringstream o;
+    o << std::setprecision(17) << v;
+    return o.str();
+}
+
+void
+Move(Ptr<ConstantVelocityMobilityModel> m, Vector p, Vector v)
+{
+    m->SetPosition(p);
+    m->SetVelocity(v);
+}
+
+// Every node's neighbour set and routing table now, as the "tables" answer's "nodes" list;
+// addresses are mapped to node indices (entries for other addresses, e.g. broadcast, are left out).
+std::string
+Tables(NodeContainer nodes, const std::map<uint32_t, int>& index, const std::string& routing)
+{
+    std::ostringstream o;
+    o << "[";
+    for (uint32_t i = 0; i < nodes.GetN(); ++i)
+    {
+        std::vector<int> nb;
+        std::vector<std::array<int, 3>> routes;
+        auto node = [&](Ipv4Address a) {
+            auto it = index.find(a.Get());
+            return it == index.end() ? -1 : it->second;
+        };
+        Ptr<Ipv4RoutingProtocol> proto = nodes.Get(i)->GetObject<Ipv4>()->GetRoutingProtocol();
+        if (routing == "olsr")
+        {
+            Ptr<olsr::RoutingProtocol> olsr = DynamicCast<olsr::RoutingProtocol>(proto);
+            for (const auto& t : olsr->GetNeighbors())
+            {
+                int j = node(t.neighborMainAddr);
+                if (t.status == olsr::NeighborTuple::STATUS_SYM && j >= 0)
+                {
+                    nb.push_back(j);
+                }
+            }
+            for (const auto& e : olsr->GetRoutingTableEntries())
+            {
+                int d = node(e.destAddr);
+                int n = node(e.nextAddr);
+                if (d >= 0 && n >= 0)
+                {
+                    routes.push_back({d, n, static_cast<int>(e.distance)});
+                }
+            }
+        }
+        else
+        {
+            // AODV keeps its table private: read it back from its printout
+            // (Destination Gateway Interface Flag Expire Hops)
+            std::ostringstream table;
+            proto->PrintRoutingTable(Create<OutputStreamWrapper>(&table), Time::S);
+            std::istringstream lines(table.str());
+            std::string line;
+            while (std::getline(lines, line))
+            {
+                std::istringstream f(line);
+                std::string dest, gw, iface, flag, expire;
+                int hops = -1;
+                if (!(f >> dest >> gw >> iface >> flag >> expire >> hops) || flag != "UP")
+                {
+                    continue;
+                }
+                int d = node(Ipv4Address(dest.c_str()));
+                int n = node(Ipv4Address(gw.c_str()));
+                if (d >= 0 && n >= 0 && d != static_cast<int>(i))
+                {
+                    routes.push_back({d, n, hops});
+                    if (hops == 1)
+                    {
+                        nb.push_back(d);
+                    }
+                }
+            }
+        }
+        std::sort(nb.begin(), nb.end());
+        std::sort(routes.begin(), routes.end());
+        o << (i ? ", " : "") << "{\"neighbors\": [";
+        for (size_t k = 0; k < nb.size(); ++k)
+        {
+            o << (k ? ", " : "") << nb[k];
+        }
+        o << "], \"routes\": [";
+        for (size_t k = 0; k < routes.size(); ++k)
+        {
+            o << (k ? ", " : "") << "[" << routes[k][0] << ", " << routes[k][1] << ", " << routes[k][2] << "]";
+        }
+        o << "]}";
+    }
+    o << "]";
+    return o.str();
+}
+
+std::string
+Delivery()
+{
+    std::ostringstream o;
+    o << "\"delivered\": " << (g_out.delivered ? "true" : "false")
+      << ", \"time\": " << (g_out.delivered ? Num(g_out.time) : std::string("null")) << ", \"hops\": " << g_out.hops
+      << ", \"from\": " << g_out.from << ", \"sent\": " << g_out.sent << ", \"received\": " << g_out.received;
+    return o.str();
+}
+
 } // namespace
 
 int
@@ -219,6 +359,7 @@ main(int argc, char* argv[])
     double exponent = 3.0;
     uint32_t seed = 1;
     uint64_t run = 1;
+    bool pipe = false;
     CommandLine cmd;
     cmd.AddValue("trace", "ns-2 mobility trace", trace);
     cmd.AddValue("nodes", "nodes in the trace (drones + the base station, the last)", nodesN);
@@ -240,17 +381,48 @@ main(int argc, char* argv[])
     cmd.AddValue("stop", "simulation end (s)", g_stop);
     cmd.AddValue("seed", "ns-3 RngSeed", seed);
     cmd.AddValue("rngrun", "ns-3 RngRun", run);
+    cmd.AddValue("pipe", "closed loop: commands on stdin, answers on stdout (see the source)", pipe);
     cmd.Parse(argc, argv);
-    if (trace.empty() || nodesN < 2)
+    g_pipe = pipe;
+    if ((trace.empty() && !pipe) || nodesN < 2)
     {
-        return Fail("--trace and --nodes (>= 2) are required");
+        return Fail("--nodes (>= 2) and --trace (or --pipe) are required");
+    }
+    if (pipe)
+    {
+#ifdef __linux__
+        // the driver's death (even SIGKILL) ends this program too: no process is left behind
+        pid_t parent = getppid();
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (getppid() != parent)
+        {
+            return Fail("the driving process is gone");
+        }
+#endif
+        if (routing != "olsr" && routing != "aodv")
+        {
+            return Fail("--routing `" + routing + "` is not olsr or aodv (the routings whose tables --pipe reads)");
+        }
+        if (g_stop <= 0)
+        {
+            g_stop = 1e15;
+        }
     }
     RngSeedManager::SetSeed(seed);
     RngSeedManager::SetRun(run);
 
     NodeContainer nodes;
     nodes.Create(nodesN);
-    Ns2MobilityHelper(trace).Install(nodes.Begin(), nodes.End());
+    if (pipe)
+    {
+        MobilityHelper mobility;
+        mobility.SetMobilityModel("ns3::ConstantVelocityMobilityModel");
+        mobility.Install(nodes);
+    }
+    else
+    {
+        Ns2MobilityHelper(trace).Install(nodes.Begin(), nodes.End());
+    }
 
     if (!sample.empty())
     {
@@ -449,8 +621,80 @@ main(int argc, char* argv[])
         return Fail("--netanim needs the program built with NetAnim (swarmscout.ns3.build.replay_binary(netanim=True))");
     }
 #endif
-    Simulator::Stop(Seconds(g_stop));
-    Simulator::Run();
+    if (pipe)
+    {
+        std::map<uint32_t, int> index;
+        for (uint32_t i = 0; i < nodesN; ++i)
+        {
+            index[ifs.GetAddress(i).Get()] = static_cast<int>(i);
+        }
+        std::cout << "{\"protocol\": \"swarmscout-replay-pipe\", \"version\": 1, \"nodes\": " << nodesN << "}"
+                  << std::endl;
+        std::string line;
+        while (std::getline(std::cin, line))
+        {
+            std::istringstream in(line);
+            std::string what;
+            in >> what;
+            double now = Simulator::Now().GetSeconds();
+            double t = 0;
+            if (what == "move")
+            {
+                uint32_t i;
+                double x, y, vx, vy;
+                if (!(in >> t >> i >> x >> y >> vx >> vy) || i >= nodesN || t < now)
+                {
+                    return Fail("bad command (node, or a time before " + Num(now) + " s): " + line);
+                }
+                double z = i == nodesN - 1 ? 0.0 : altitude;
+                auto m = nodes.Get(i)->GetObject<ConstantVelocityMobilityModel>();
+                Simulator::Schedule(Seconds(t) - Simulator::Now(), &Move, m, Vector(x, y, z), Vector(vx, vy, 0));
+            }
+            else if (what == "send")
+            {
+                uint32_t i;
+                if (!(in >> t >> i) || i + 1 >= nodesN || t < now)
+                {
+                    return Fail("bad command (a drone, and no time before " + Num(now) + " s): " + line);
+                }
+                auto s = std::make_shared<Sender>();
+                s->node = i;
+                s->interval = interval;
+                s->socket = Socket::CreateSocket(nodes.Get(i), udp);
+                s->socket->SetIpTtl(kTtl);
+                s->socket->Connect(InetSocketAddress(bsAddr, kPort));
+                Simulator::Schedule(Seconds(t) - Simulator::Now(), &Send, s);
+            }
+            else if (what == "run")
+            {
+                if (!(in >> t) || t < now)
+                {
+                    return Fail("bad command (no time before " + Num(now) + " s): " + line);
+                }
+                Simulator::Stop(Seconds(t) - Simulator::Now());
+                Simulator::Run();
+                std::cout << "{\"t\": " << Num(Simulator::Now().GetSeconds()) << ", " << Delivery() << "}" << std::endl;
+            }
+            else if (what == "tables")
+            {
+                std::cout << "{\"t\": " << Num(now) << ", \"nodes\": " << Tables(nodes, index, routing) << "}"
+                          << std::endl;
+            }
+            else if (what == "quit")
+            {
+                break;
+            }
+            else
+            {
+                return Fail("unknown command: " + line);
+            }
+        }
+    }
+    else
+    {
+        Simulator::Stop(Seconds(g_stop));
+        Simulator::Run();
+    }
     if (monitor)
     {
         monitor->CheckForLostPackets();
@@ -460,11 +704,9 @@ main(int argc, char* argv[])
 #ifdef SWARMSCOUT_NETANIM
     anim.reset();
 #endif
-    std::ostringstream when;
-    when << std::setprecision(17) << g_out.time;
-    std::cout << "{\"delivered\": " << (g_out.delivered ? "true" : "false")
-              << ", \"time\": " << (g_out.delivered ? when.str() : std::string("null"))
-              << ", \"hops\": " << g_out.hops << ", \"from\": " << g_out.from << ", \"sent\": " << g_out.sent
-              << ", \"received\": " << g_out.received << "}" << std::endl;
+    if (!pipe)
+    {
+        std::cout << "{" << Delivery() << "}" << std::endl;
+    }
     return 0;
 }
