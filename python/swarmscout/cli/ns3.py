@@ -90,10 +90,26 @@ def ns3(
                                         "senders files (run-K.ns2, run-K.events.json, run-K.senders.txt)."),
     force: bool = typer.Option(False, "--force", help="Replace the runs.parquet an earlier run left in --out."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
+    closed_loop: bool = typer.Option(False, "--closed-loop", help="Closed loop: step each mission with ns-3 "
+                                     "(OLSR or AODV), the planners reading ns-3's tables (network = \"protocol\"), "
+                                     "the notification a UDP packet; takes --routing, --wifi-standard, --channel, "
+                                     "--interval, --rng-run, --td, --jobs."),
 ) -> None:
     """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
     from rich.progress import Progress
 
+    if closed_loop:
+        given = {"--retry": retry != "interval", "--senders": senders != "knowers", "--warmup": warmup != 60.0,
+                 "--window": window != "detection", "--pcap": pcap is not None, "--ascii": ascii_ is not None,
+                 "--flowmon": flowmon is not None, "--netanim": netanim is not None, "--keep": keep is not None}
+        for flag, set_ in given.items():
+            if set_:
+                raise SwarmscoutError(f"{flag}: not an option of --closed-loop",
+                                      "a closed-loop run simulates the whole mission, every knowing drone sending "
+                                      "every --interval s; drop " + flag)
+        _closed_loop(scenario, set_, runs, seed, first_run, td, routing, standard, channel, interval, rng_run, jobs,
+                     out, force, quiet)
+        return
     from ..ns3.build import find_ns3
     from ..ns3.replay import ReplayOptions, ReplayOutputs, check_replay, output_folder, replay_runs, write_table
     from ..ns3.study import table_text
@@ -121,6 +137,33 @@ def ns3(
         done = int(df["simulated"].sum())
         err_console().print(f"outputs: written for the {done} simulated run(s) of {runs}" if done else
                             "outputs: none written, no run was simulated (no detection within --td)", highlight=False)
+
+
+def _closed_loop(scenario: Optional[Path], set_: Optional[list[str]], runs: int, seed: int, first_run: int, td: float,
+                 routing: str, standard: str, channel: str, interval: Optional[float], rng_run: int,
+                 jobs: Optional[int], out: Path, force: bool, quiet: bool) -> None:
+    """`swarmscout ns3 --closed-loop`: the runs in closed loop, their table and summary."""
+    from rich.progress import Progress
+
+    from ..ns3.build import find_ns3
+    from ..ns3.closed_loop import ClosedLoopOptions, closed_loop, summary_text
+    from ..ns3.replay import check_replay, output_folder, write_table
+
+    opts = ClosedLoopOptions(routing=routing, standard=standard, channel=channel,  # type: ignore[arg-type]
+                             interval=interval, rng_run=rng_run).check("--")
+    if out.exists() and not out.is_dir():
+        raise SwarmscoutError(f"--out: `{out}` is a file, not a folder", "give a folder path with --out")
+    sc = build_scenario(scenario, set_)
+    req, td, jobs = check_replay(sc, runs, seed, td, first_run=first_run, jobs=jobs, cli=True)
+    find_ns3()  # before the folder is made: a missing ns-3 leaves nothing behind
+    with output_folder(out, force) as table:
+        with Progress(console=err_console(), disable=quiet or not sys.stderr.isatty(), transient=True) as bar:
+            task = bar.add_task(f"ns-3 closed loop, {routing}", total=req.runs)
+            df = closed_loop(sc, req.runs, req.seed, td, opts, first_run=req.first_run, jobs=jobs,
+                             progress=lambda k: bar.advance(task, k))
+        path = write_table(df, table, sc, req.seed, df.attrs["ns3_version"])
+    sys.stdout.write(summary_text(df, td))
+    err_console().print(safe(f"runs: {path}"))
 
 
 def study(

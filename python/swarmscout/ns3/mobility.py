@@ -48,7 +48,7 @@ from ..errors import SwarmscoutError
 from ..outputs import check_output
 from ..recording import Recording
 
-__all__ = ["FORMATS", "Waypoints", "bonnmotion_name", "engine_route", "events", "events_path", "waypoints",
+__all__ = ["FORMATS", "Waypoints", "bonnmotion_name", "engine_route", "events", "events_path", "increment_flights", "max_speed", "waypoints",
            "write_bonnmotion", "write_events", "write_mobility"]
 
 FORMATS = ("ns2", "bonnmotion", "csv")
@@ -123,16 +123,10 @@ def waypoints(rec: Recording) -> Waypoints:
     dt = np.diff(t)
     times: list[np.ndarray] = []
     points: list[np.ndarray] = []
-    vmax = _max_speed(rec.scenario)
+    vmax = max_speed(rec.scenario)
     for i in range(rec.n_drones):
         p = pos[:, i, :]
-        step = np.hypot(*(p[1:] - p[:-1]).T)
-        jump = step > vmax * dt * (1 + 1e-9) + 1e-6
-        inside = (p[1:, 0] >= 0) & (p[1:, 0] <= side) & (p[1:, 1] >= 0) & (p[1:, 1] <= side)
-        # where each increment's straight flight starts: where the last one ended, or after a
-        # jump the BS (a drone joining) or the parking place (a drone leaving, at speed 0)
-        start = np.where(jump[:, None], np.where(inside[:, None], bs[None, :], p[1:]), p[:-1])
-        vel = (p[1:] - start) / dt[:, None]
+        start, vel, jump = increment_flights(p[:-1], p[1:], dt, vmax, side, bs)
         head = rec.headings[1:, i] if rec.n_frames > 1 else np.zeros(1)
         change = np.zeros(len(dt), bool)
         change[0] = True
@@ -161,9 +155,24 @@ def mission_end(rec: Recording) -> float:
     return max(float(rec.times[-1]), float(rec.scenario.get("mission_time", rec.times[-1])) if rec.n_frames == 1 else 0.0)
 
 
-def _max_speed(scenario: dict[str, Any]) -> float:
+def max_speed(scenario: dict[str, Any]) -> float:
+    """The fastest drone's speed (m/s) of a scenario's fields."""
     v = float(scenario.get("speed", 0.0))
     return max([v, *(float(s) for s in scenario.get("drone_speeds") or [])])
+
+
+def increment_flights(p0: np.ndarray, p1: np.ndarray, dt: np.ndarray, vmax: float, side: float,
+                      bs: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The straight flights of increments that take drones from ``p0`` to ``p1`` (each (K, 2))
+    in ``dt`` s (K,): where each starts, its velocity (m/s) and whether it is a jump. A drone
+    moved farther than ``vmax`` allows jumped at the increment's start: to the BS ``bs`` (a
+    drone joining: it flies on from there) or to the parking place outside the ``side`` x
+    ``side`` area (a drone leaving: it waits there at speed 0)."""
+    step = np.hypot(*(p1 - p0).T)
+    jump = step > vmax * dt * (1 + 1e-9) + 1e-6
+    inside = (p1[:, 0] >= 0) & (p1[:, 0] <= side) & (p1[:, 1] >= 0) & (p1[:, 1] <= side)
+    start = np.where(jump[:, None], np.where(inside[:, None], bs[None, :], p1), p0)
+    return start, (p1 - start) / dt[:, None], jump
 
 
 # --- writing ------------------------------------------------------------------------------

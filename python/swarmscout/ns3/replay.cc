@@ -18,12 +18,17 @@
 //                        station) and moves at (VX, VY) m/s (ConstantVelocityMobilityModel)
 //   send T I             from T drone I sends the notification every --interval s until the
 //                        base station has one (the UDP packets of the replay)
-//   run T                simulate up to T; answer {"t", "delivered", "time", "from", "hops",
-//                        "sent", "received"} (the first reception at the base station, if any)
+//   run T                simulate up to T; answer {"t", "delivered", "time", "from", "seq",
+//                        "hops", "sent", "received"}: the first reception at the base station,
+//                        if any (its sender, which of the sender's packets it was, from 0)
 //   tables               answer {"t", "nodes": [{"neighbors": [J, ...], "routes": [[DEST, NEXT,
 //                        HOPS], ...]}, ...]}: every node's neighbour set and routing table now
 //                        (OLSR: its symmetric neighbours and routing table; AODV: the valid
-//                        entries of its routing table, neighbours being the 1-hop ones)
+//                        entries of its routing table, neighbours being the 1-hop ones), and
+//                        "heard": [[J, T], ...], the drones it holds a message of (OLSR: its
+//                        neighbours and the originators of its topology set; AODV: its
+//                        neighbours) with T the first reception of J's latest message (OLSR;
+//                        AODV: now)
 //   quit                 write the optional outputs and exit 0 (as does the end of stdin)
 // A malformed command ends the program with exit 2 and a message on stderr.
 //
@@ -132,6 +137,7 @@ struct Outcome
     double time{NAN};
     int hops{-1};
     int from{-1};
+    int seq{-1};
     uint64_t sent{0};
     uint64_t received{0};
 };
@@ -157,6 +163,9 @@ Receive(Ptr<Socket> socket)
         p->CopyData(buf, sizeof(buf));
         uint32_t sender = 0;
         std::memcpy(&sender, buf, sizeof(sender));
+        uint32_t seq = 0;
+        std::memcpy(&seq, buf + 4, sizeof(seq));
+        g_out.seq = static_cast<int>(seq);
         g_out.delivered = true;
         g_out.time = Simulator::Now().GetSeconds();
         g_out.from = static_cast<int>(sender);
@@ -235,6 +244,25 @@ Num(double v)
     return o.str();
 }
 
+// OLSR's receptions: for each node, each originator's latest message (sequence number) and
+// when it first arrived (a forwarded copy of a message heard already does not make it newer)
+std::vector<std::map<uint32_t, std::pair<uint16_t, double>>> g_heard;
+
+void
+OlsrRx(uint32_t node, const olsr::PacketHeader&, const olsr::MessageList& messages)
+{
+    for (const auto& m : messages)
+    {
+        auto& h = g_heard[node];
+        uint32_t from = m.GetOriginatorAddress().Get();
+        auto it = h.find(from);
+        if (it == h.end() || it->second.first != m.GetMessageSequenceNumber())
+        {
+            h[from] = {m.GetMessageSequenceNumber(), Simulator::Now().GetSeconds()};
+        }
+    }
+}
+
 void
 Move(Ptr<ConstantVelocityMobilityModel> m, Vector p, Vector v)
 {
@@ -253,6 +281,7 @@ Tables(NodeContainer nodes, const std::map<uint32_t, int>& index, const std::str
     {
         std::vector<int> nb;
         std::vector<std::array<int, 3>> routes;
+        std::map<int, double> heard;
         auto node = [&](Ipv4Address a) {
             auto it = index.find(a.Get());
             return it == index.end() ? -1 : it->second;
@@ -267,6 +296,24 @@ Tables(NodeContainer nodes, const std::map<uint32_t, int>& index, const std::str
                 if (t.status == olsr::NeighborTuple::STATUS_SYM && j >= 0)
                 {
                     nb.push_back(j);
+                }
+            }
+            std::vector<Ipv4Address> known;
+            for (const auto& t : olsr->GetNeighbors())
+            {
+                known.push_back(t.neighborMainAddr);
+            }
+            for (const auto& t : olsr->GetTopologySet())
+            {
+                known.push_back(t.lastAddr);
+            }
+            for (Ipv4Address a : known)
+            {
+                int j = node(a);
+                auto it = g_heard[i].find(a.Get());
+                if (j >= 0 && j != static_cast<int>(i) && it != g_heard[i].end())
+                {
+                    heard[j] = it->second.second;
                 }
             }
             for (const auto& e : olsr->GetRoutingTableEntries())
@@ -304,6 +351,7 @@ Tables(NodeContainer nodes, const std::map<uint32_t, int>& index, const std::str
                     if (hops == 1)
                     {
                         nb.push_back(d);
+                        heard[d] = Simulator::Now().GetSeconds();
                     }
                 }
             }
@@ -320,6 +368,13 @@ Tables(NodeContainer nodes, const std::map<uint32_t, int>& index, const std::str
         {
             o << (k ? ", " : "") << "[" << routes[k][0] << ", " << routes[k][1] << ", " << routes[k][2] << "]";
         }
+        o << "], \"heard\": [";
+        bool first = true;
+        for (const auto& [j, t] : heard)
+        {
+            o << (first ? "" : ", ") << "[" << j << ", " << Num(t) << "]";
+            first = false;
+        }
         o << "]}";
     }
     o << "]";
@@ -332,7 +387,7 @@ Delivery()
     std::ostringstream o;
     o << "\"delivered\": " << (g_out.delivered ? "true" : "false")
       << ", \"time\": " << (g_out.delivered ? Num(g_out.time) : std::string("null")) << ", \"hops\": " << g_out.hops
-      << ", \"from\": " << g_out.from << ", \"sent\": " << g_out.sent << ", \"received\": " << g_out.received;
+      << ", \"from\": " << g_out.from << ", \"seq\": " << g_out.seq << ", \"sent\": " << g_out.sent << ", \"received\": " << g_out.received;
     return o.str();
 }
 
@@ -624,9 +679,16 @@ main(int argc, char* argv[])
     if (pipe)
     {
         std::map<uint32_t, int> index;
+        g_heard.resize(nodesN);
         for (uint32_t i = 0; i < nodesN; ++i)
         {
             index[ifs.GetAddress(i).Get()] = static_cast<int>(i);
+            if (routing == "olsr")
+            {
+                Ptr<olsr::RoutingProtocol> olsr =
+                    DynamicCast<olsr::RoutingProtocol>(nodes.Get(i)->GetObject<Ipv4>()->GetRoutingProtocol());
+                olsr->TraceConnectWithoutContext("Rx", MakeBoundCallback(&OlsrRx, i));
+            }
         }
         std::cout << "{\"protocol\": \"swarmscout-replay-pipe\", \"version\": 1, \"nodes\": " << nodesN << "}"
                   << std::endl;

@@ -1,0 +1,478 @@
+"""Missions in closed loop with ns-3: the planners decide from what the routing protocol tells them.
+
+[`closed_loop_run`][swarmscout.ns3.closed_loop.closed_loop_run] steps a [`swarmscout.Mission`][swarmscout.Mission]
+one time increment at a time while the replay program (``replay.cc``, in its ``--pipe`` mode)
+simulates the same increment in ns-3: the drones' motion over it (position and velocity, one
+``move`` command per drone whose flight changed; ns-3's ConstantVelocityMobilityModel), 802.11
+ad hoc radios, OLSR or AODV, the disc or log-distance channel, as the open-loop replay
+([`swarmscout.ns3.replay`][swarmscout.ns3.replay]) has them. At every decision instant each
+drone's neighbour set and routing table are read from ns-3 (the ``tables`` answer) and made
+the drone's view; with ``network = "protocol"`` they are handed to the planners through the
+Mission's external views, so each drone decides from its own table. From the instant a drone
+knows of the target it sends the notification, a real UDP packet to the base station (BS),
+again every ``interval`` s until one arrives; the first reception at the BS is the run's
+notification (handed back to the Mission) and ends the run.
+
+The process is driven over its standard input and output (one command a line, one JSON
+answer a line, the protocol's name and version checked at the start); its standard error
+goes to a log file, which every error names. A crash, a closed pipe or an answer that is not
+the protocol's ends the run with that error; the process is stopped when the run ends
+however it ends (an exception, Ctrl-C), and ends by itself if its driver dies.
+
+Results depend only on the scenario, seed, run, the options and ns-3's RngRun
+(``rng_run + run``): two closed-loop runs give the same rows.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import shutil
+import subprocess
+import tempfile
+import time
+from contextlib import suppress
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Literal
+
+import numpy as np
+import pandas as pd
+
+from ..errors import SwarmscoutError
+from ..mission import Mission
+from ..scenario import Scenario, check_seed, make_scenario
+from .build import Ns3, find_ns3, replay_binary
+from .mobility import increment_flights, max_speed
+from .replay import CHANNELS, MIN_INTERVAL, STANDARDS, check_jobs, check_replayed, check_td
+
+__all__ = ["PIPE_PROTOCOL", "PIPE_VERSION", "ROUTINGS", "ClosedLoopEngine", "ClosedLoopOptions", "Ns3Pipe",
+           "Ns3PipeError", "closed_loop", "closed_loop_run"]
+
+PIPE_PROTOCOL = "swarmscout-replay-pipe"
+PIPE_VERSION = 1
+#: The routings whose tables the pipe mode reads.
+ROUTINGS = ("olsr", "aodv")
+#: ``next_hop`` of a view: no route, or the BS itself.
+NO_ROUTE, BS_HOP = -1, -2
+
+
+class Ns3PipeError(SwarmscoutError):
+    """The ns-3 process of a closed-loop run failed: it crashed, closed its pipe or answered
+    out of protocol. The message names its log file."""
+
+
+@dataclass(frozen=True)
+class ClosedLoopOptions:
+    """How a closed-loop run is simulated in ns-3."""
+
+    routing: Literal["olsr", "aodv"] = "olsr"
+    standard: Literal["80211a", "80211b", "80211g", "80211n"] = "80211a"
+    channel: Literal["disc", "log-distance"] = "disc"
+    #: Notification retry interval (s); None: the scenario's decision period t_s.
+    interval: float | None = None
+    #: ns-3's RngRun of run k is ``rng_run + k`` (RngSeed is 1).
+    rng_run: int = 1
+
+    def check(self, flag: str = "") -> "ClosedLoopOptions":
+        """These options, or a [`SwarmscoutError`][swarmscout.errors.SwarmscoutError] naming the first one not
+        allowed; ``flag = "--"``: named as the command line's options."""
+        def name(n: str) -> str:
+            return f"--{CLI_NAMES.get(n, n)}" if flag else n
+
+        for field_, allowed in (("routing", ROUTINGS), ("standard", STANDARDS), ("channel", CHANNELS)):
+            v = getattr(self, field_)
+            if v not in allowed:
+                raise SwarmscoutError(f"{name(field_)}: `{v}` is not allowed" + (
+                    " in closed loop (its tables are not read)" if field_ == "routing" and v == "dsdv" else ""),
+                    f"choose one of {', '.join(allowed)}")
+        i = self.interval
+        if i is not None and (isinstance(i, bool) or not isinstance(i, (int, float))
+                              or not (math.isfinite(i) and i >= MIN_INTERVAL)):
+            raise SwarmscoutError(f"{name('interval')}: `{str(i)[:80]}` is not allowed",
+                                  f"a finite retry interval in seconds, >= {MIN_INTERVAL:g}")
+        check_seed(self.rng_run, name("rng_run"))
+        return self
+
+
+#: The command line's names of the options.
+CLI_NAMES = {"standard": "wifi-standard", "rng_run": "rng-run"}
+
+
+class Ns3Pipe:
+    """One replay process in ``--pipe`` mode: commands in, JSON answers out, stderr to ``log``.
+
+    A context manager: leaving it (normally, by an exception or Ctrl-C) ends the process and
+    waits for it, so none is left behind."""
+
+    def __init__(self, exe: Path, args: list[str], log: Path) -> None:
+        self.log = Path(log)
+        self._err = open(self.log, "w")
+        try:
+            self.proc = subprocess.Popen([str(exe), "--pipe", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
+                                         stderr=self._err, text=True, bufsize=1)
+        except OSError as err:
+            self._err.close()
+            raise Ns3PipeError(f"cannot start the ns-3 replay `{exe}`: {err.strerror or err}",
+                               "rebuild it (scripts/ensure-ns3)") from None
+        self._out: list[str] = []
+        try:
+            hello = self._answer()
+        except BaseException:
+            self.close()
+            raise
+        if hello.get("protocol") != PIPE_PROTOCOL or hello.get("version") != PIPE_VERSION:
+            self.close()
+            raise self._failure(f"answered `{json.dumps(hello)[:200]}`, not {PIPE_PROTOCOL} version {PIPE_VERSION}")
+        self.nodes = int(hello["nodes"])
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def _failure(self, what: str) -> Ns3PipeError:
+        tail = ""
+        with suppress(OSError):
+            self._err.flush()
+            lines = self.log.read_text(errors="replace").strip().splitlines()
+            tail = f"; its last words: {lines[-1][:300]}" if lines else ""
+        return Ns3PipeError(f"the ns-3 process (pid {self.proc.pid}) {what}{tail}; its log: {self.log}",
+                            "read the log; a crash of ns-3 is worth reporting with the command that made it")
+
+    def _exited(self) -> Ns3PipeError:
+        with suppress(subprocess.TimeoutExpired):
+            self.proc.wait(timeout=5)
+        code = self.proc.poll()
+        how = "closed its pipe" if code is None else (f"was killed by signal {-code}" if code < 0 else f"exited ({code})")
+        return self._failure(how)
+
+    def send(self, *lines: str) -> None:
+        """Write commands (no answer)."""
+        self._out.extend(lines)
+
+    def _flush(self) -> None:
+        if not self._out:
+            return
+        text = "\n".join(self._out) + "\n"
+        self._out.clear()
+        try:
+            assert self.proc.stdin is not None
+            self.proc.stdin.write(text)
+            self.proc.stdin.flush()
+        except (BrokenPipeError, OSError, ValueError):
+            raise self._exited() from None
+
+    def _answer(self) -> dict[str, Any]:
+        assert self.proc.stdout is not None
+        try:
+            line = self.proc.stdout.readline()
+        except (OSError, ValueError):
+            line = ""
+        if not line:
+            raise self._exited()
+        try:
+            out = json.loads(line)
+        except json.JSONDecodeError:
+            raise self._failure(f"answered `{line.strip()[:200]}`, which is not JSON") from None
+        if not isinstance(out, dict):
+            raise self._failure(f"answered `{line.strip()[:200]}`, not an object")
+        return dict(out)
+
+    def ask(self, line: str) -> dict[str, Any]:
+        """Write the pending commands and ``line``; the answer to ``line``."""
+        self.send(line)
+        self._flush()
+        return self._answer()
+
+    def close(self) -> None:
+        """Ask the process to quit, and end it if it does not within a few seconds."""
+        if self.proc.poll() is None:
+            with suppress(OSError, ValueError):
+                assert self.proc.stdin is not None
+                self.proc.stdin.write("quit\n")
+                self.proc.stdin.close()
+            try:
+                self.proc.wait(timeout=5)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        for f in (self.proc.stdin, self.proc.stdout):
+            with suppress(OSError, ValueError):
+                if f is not None:
+                    f.close()
+        self._err.close()
+
+    def kill(self) -> None:
+        """End the process now."""
+        if self.proc.poll() is None:
+            self.proc.kill()
+        self.proc.wait()
+        self.close()
+
+    def __enter__(self) -> "Ns3Pipe":
+        return self
+
+    def __exit__(self, kind: Any, *exc: Any) -> None:
+        if kind is None:
+            self.close()
+        else:
+            self.kill()
+
+
+def _num(v: float) -> str:
+    return repr(float(v))
+
+
+@dataclass
+class _History:
+    """Each drone's flights so far, one per increment: start time, start point, velocity,
+    heading, speed and whether it knew of the target (for the states of the views)."""
+
+    t: list[float] = field(default_factory=list)
+    start: list[np.ndarray] = field(default_factory=list)
+    vel: list[np.ndarray] = field(default_factory=list)
+    heading: list[np.ndarray] = field(default_factory=list)
+    speed: list[np.ndarray] = field(default_factory=list)
+    knows: list[np.ndarray] = field(default_factory=list)
+
+    def add(self, t: float, start: np.ndarray, vel: np.ndarray, heading: np.ndarray, knows: np.ndarray) -> None:
+        self.t.append(t)
+        self.start.append(start)
+        self.vel.append(vel)
+        self.heading.append(heading.copy())
+        self.speed.append(np.hypot(vel[:, 0], vel[:, 1]))
+        self.knows.append(knows.copy())
+
+    def state(self, j: int, t: float) -> dict[str, Any]:
+        """Drone ``j``'s state at time ``t`` (s): on the flight of the increment holding it."""
+        k = max(0, int(np.searchsorted(self.t, t, side="right")) - 1)
+        p = self.start[k][j] + self.vel[k][j] * (t - self.t[k])
+        return {"id": j, "x": float(p[0]), "y": float(p[1]), "heading": float(self.heading[k][j]),
+                "speed": float(self.speed[k][j]), "t": float(t), "knows": bool(self.knows[k][j])}
+
+
+def _views(tables: dict[str, Any], n: int, history: _History) -> dict[str, Any]:
+    """The drones' views from ns-3's tables (``n`` drones, the BS node ``n``): what each heard
+    of the others (their states when it last heard them) and its route to the BS."""
+    heard: list[list[dict[str, Any]]] = []
+    next_hop: list[int] = []
+    hops: list[int] = []
+    for i in range(n):
+        node = tables["nodes"][i]
+        heard.append([history.state(int(j), float(t)) for j, t in node["heard"] if int(j) < n])
+        route = [r for r in node["routes"] if int(r[0]) == n]
+        if not route:
+            next_hop.append(NO_ROUTE)
+            hops.append(-1)
+        else:
+            _, nxt, h = (int(v) for v in route[0])
+            next_hop.append(BS_HOP if nxt == n else nxt)
+            hops.append(h)
+    return {"heard": heard, "next_hop": next_hop, "hops": hops}
+
+
+class _Hook:
+    """The Mission's external views, if it has them (``network = "protocol"``): the views are
+    set before each decision and the BS's reception handed back; otherwise (the ideal
+    network) the planners keep the engine's knowledge and only the row takes ns-3's delivery."""
+
+    def __init__(self, m: Mission) -> None:
+        self.m = m
+        use = getattr(m, "use_external_views", None)
+        self.on = use is not None and m.scenario.model_dump().get("network", "ideal") == "protocol"
+        if self.on:
+            use()
+
+    def views(self, views: dict[str, Any]) -> None:
+        if self.on:
+            self.m.set_views(views)  # type: ignore[attr-defined]
+
+    def given(self) -> dict[str, Any]:
+        """The views the Mission holds now."""
+        return dict(self.m.views())  # type: ignore[attr-defined]
+
+    def delivered(self, t: float, hops: int) -> None:
+        if self.on:
+            self.m.deliver_notification(t, hops)  # type: ignore[attr-defined]
+
+
+def check_closed_loop(scenario: Scenario | dict[str, Any]) -> Scenario:
+    """The scenario of a closed-loop run, or a [`ScenarioError`][swarmscout.errors.ScenarioError] naming the
+    first field the replay does not model."""
+    sc = scenario if isinstance(scenario, Scenario) else make_scenario(dict(scenario))
+    return check_replayed(sc)
+
+
+def closed_loop_run(
+    scenario: Scenario | dict[str, Any], seed: int, run: int, td: float,
+    opts: ClosedLoopOptions = ClosedLoopOptions(), *, ns3: Ns3 | None = None, binary: Path | None = None,
+    log_dir: Path | None = None, trace: list[dict[str, Any]] | None = None,
+    started: Callable[[Ns3Pipe], None] | None = None,
+) -> dict[str, Any]:
+    """Run ``run`` of ``scenario`` in closed loop with ns-3 (see the module), the target
+    followed for ``td`` s; one row (a dict): the Mission's record with the BS's reception in
+    ns-3 as its notification, and the packet counts.
+
+    ``log_dir``: where ns-3's log is kept (default: a temporary folder, removed when the run
+    succeeds, kept when it fails). ``trace``: a list that receives, at each decision, the
+    tables ns-3 answered and the views made from them. ``started``: called with the process
+    once it runs (for tests)."""
+    opts = opts.check()
+    sc = check_closed_loop(scenario)
+    td = check_td(td)
+    exe = binary or replay_binary(ns3 or find_ns3())
+    interval = opts.interval if opts.interval is not None else sc.decision_period
+    m = Mission(sc, seed, run, target_duration=td if sc.target_start == "uniform" else None, until_end=True)
+    hook = _Hook(m)
+    n = sc.drones
+    bs = np.array([sc.area_side / 2.0, sc.area_side / 2.0])
+    vmax = max_speed(sc.model_dump())
+    own_log = log_dir is None
+    folder = Path(tempfile.mkdtemp(prefix="swarmscout-ns3-loop-")) if own_log else Path(log_dir)  # type: ignore[arg-type]
+    folder.mkdir(parents=True, exist_ok=True)
+    log = folder / f"ns3-run-{m.run_index}.log"
+    args = [f"--nodes={n + 1}", f"--routing={opts.routing}", f"--standard={opts.standard}", f"--channel={opts.channel}",
+            f"--rc={float(sc.comm_range)!r}", f"--rbs={sc.effective_bs_range!r}", f"--altitude={float(sc.altitude)!r}",
+            f"--interval={float(interval)!r}", "--retry=interval", "--seed=1", f"--rngrun={opts.rng_run + m.run_index}"]
+    history = _History()
+    sending = np.zeros(n, bool)
+    delivery: dict[str, Any] = {}
+    decisions = 0
+    wall = time.perf_counter()
+    with Ns3Pipe(exe, args, log) as pipe:
+        if started:
+            started(pipe)
+        obs = m.observe()
+        t_end = obs.target_start + td
+        pipe.send(f"move 0 {n} {_num(bs[0])} {_num(bs[1])} 0 0")
+        last_v = np.full((n, 2), np.nan)
+        reply: dict[str, Any] = {}
+        while not m.done and m.time < t_end:
+            if m.at_decision:
+                tables = pipe.ask("tables")
+                views = _views(tables, n, history)
+                hook.views(views)
+                decisions += 1
+                if trace is not None:
+                    step = {"time": m.time, "tables": tables, "views": views, "true_hops": obs.hops.tolist()}
+                    if hook.on:
+                        step["mission_views"] = hook.given()
+                    trace.append(step)
+            # one decision period (to the next decision instant): the Mission first, then ns-3
+            while True:
+                t0, p0 = m.time, obs.positions
+                m.step(increments=1)
+                new = m.observe()
+                t1 = new.time
+                start, vel, _ = increment_flights(p0, new.positions, np.full(n, t1 - t0), vmax, sc.area_side, bs)
+                history.add(t0, start, vel, new.headings, obs.knows)
+                moved = np.any(vel != last_v, axis=1) | np.any(start != p0, axis=1)
+                for i in np.flatnonzero(moved):
+                    pipe.send(f"move {_num(t0)} {i} {_num(start[i, 0])} {_num(start[i, 1])} "
+                              f"{_num(vel[i, 0])} {_num(vel[i, 1])}")
+                last_v = vel
+                # the drones that came to know in this increment send from its end on
+                for i in np.flatnonzero(new.knows & ~sending):
+                    pipe.send(f"send {_num(t1)} {i}")
+                    sending[i] = True
+                obs = new
+                if m.done or m.at_decision or m.time >= t_end:
+                    break
+            reply = pipe.ask(f"run {_num(m.time)}")
+            if reply.get("delivered"):
+                delivery = reply
+                hook.delivered(float(reply["time"]), int(reply["hops"]))
+                break
+    wall = time.perf_counter() - wall
+    if own_log:
+        shutil.rmtree(folder, ignore_errors=True)
+    rec = m.record().iloc[0].to_dict()
+    t0 = float(obs.target_start)
+    ok = bool(delivery) and float(delivery["time"]) - t0 <= td
+    t_detect = float(rec["t_detect"]) if "t_detect" in rec else math.nan
+    row: dict[str, Any] = dict(seed=m.seed, run=m.run_index, t_d=float(td), t_start=t0, t_detect=t_detect,
+                               detected=bool(math.isfinite(t_detect) and t_detect <= td), notified=ok,
+                               # immediate: the detecting drone's first packet arrived (no retry)
+                               immediate=bool(ok and delivery["seq"] == 0 and delivery["from"] == rec.get("detector")),
+                               t_notify=float(delivery["time"]) - t0 if ok else math.nan,
+                               delay=float(delivery["time"]) - t0 - t_detect if ok else math.nan,
+                               hops=int(delivery["hops"]) if ok else -1, sender=int(delivery["from"]) if ok else -1,
+                               packets_sent=int(reply.get("sent", 0)), packets_received=int(reply.get("received", 0)),
+                               decisions=decisions, views="ns3" if hook.on else "engine",
+                               engine_t_notify=float(rec.get("t_notify", math.nan)))
+    row["wall_s"] = wall
+    return row
+
+
+#: Columns of a closed-loop row that are not results (they differ from one execution to the next).
+TIMING = ("wall_s",)
+
+
+@dataclass(frozen=True)
+class ClosedLoopEngine:
+    """A sweep engine (``sweep(..., engine=ClosedLoopEngine(...))``): each task's runs in closed
+    loop with ns-3, one process per run, rows in run order (picklable: a worker runs its own
+    ns-3 processes)."""
+
+    options: ClosedLoopOptions = ClosedLoopOptions()
+    td: float = 2400.0
+
+    def __call__(self, scenario: Scenario, runs: int, seed: int, *, first_run: int = 0, threads: int | None = None,
+                 progress: bool = False, target_durations: list[float] | None = None) -> pd.DataFrame:
+        return closed_loop(scenario, runs, seed, self.td, self.options, first_run=first_run, jobs=threads or 1,
+                           timing=False)
+
+
+def closed_loop(
+    scenario: Scenario | dict[str, Any], runs: int, seed: int, td: float = 2400.0,
+    opts: ClosedLoopOptions = ClosedLoopOptions(), *, first_run: int = 0, jobs: int | None = None,
+    progress: Callable[[int], None] | None = None, timing: bool = True,
+) -> pd.DataFrame:
+    """Runs ``first_run .. first_run + runs - 1`` in closed loop with ns-3, ``jobs`` ns-3
+    processes at a time (default: every core); one row per run, in run order, the same for any
+    ``jobs``. ``timing``: keep each run's wall time (column ``wall_s``)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    from .replay import check_replay
+
+    sc = check_closed_loop(scenario)
+    req, td, jobs = check_replay(sc, runs, seed, td, first_run=first_run, jobs=check_jobs(jobs))
+    opts = opts.check()
+    ns3 = find_ns3()
+    exe = replay_binary(ns3)
+
+    def one(k: int) -> dict[str, Any]:
+        row = closed_loop_run(sc, req.seed, req.first_run + k, td, opts, ns3=ns3, binary=exe)
+        if progress:
+            progress(1)
+        return row
+
+    with ThreadPoolExecutor(max_workers=min(jobs, req.runs)) as pool:
+        rows = list(pool.map(one, range(req.runs)))
+    df = pd.DataFrame(rows)
+    if not timing:
+        df = df.drop(columns=list(TIMING))
+    df.insert(0, "planner", sc.planner)
+    df.insert(1, "drones", sc.drones)
+    df.insert(2, "comm_range", sc.comm_range)
+    for k, v in asdict(opts).items():
+        df[k] = v if v is not None else sc.decision_period
+    df.attrs["ns3_version"] = ns3.version
+    return df
+
+
+
+def summary_text(df: pd.DataFrame, td: float) -> str:
+    """The closed-loop runs' p_detect, p_notify (of the detected runs) and p_success with their
+    95% intervals, and the mean notification delay, as text lines."""
+    from ..metrics import summarize
+
+    row = summarize(df, [td]).iloc[0]
+    lines = [f"closed loop with ns-3: {int(row['runs'])} runs, t_d = {td:g} s"]
+    for m in ("p_detect", "p_notify", "p_success"):
+        lines.append(f"  {m:<10} {row[m]:.3f}  [{row[m + '_lo']:.3f}, {row[m + '_hi']:.3f}]  (n = {int(row[m + '_n'])})")
+    delay = df["delay"].to_numpy(float)
+    delay = delay[np.isfinite(delay)]
+    lines.append(f"  delay      {delay.mean():.2f} s (mean over {len(delay)} notified runs)" if len(delay)
+                 else "  delay      none notified")
+    return "\n".join(lines) + "\n"
