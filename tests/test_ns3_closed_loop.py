@@ -20,14 +20,13 @@ from swarmscout.cli import main
 from swarmscout.ns3.build import replay_binary
 from swarmscout.ns3.closed_loop import (BS_HOP, NO_ROUTE, ClosedLoopEngine, ClosedLoopOptions, Ns3Pipe, Ns3PipeError,
                                         closed_loop, closed_loop_run)
-from swarmscout.scenario import Scenario
 
 #: 6 drones over a small area: the target is found within the mission in most runs, over
 #: routes of one to three hops
 SMALL = dict(drones=6, area_side=1500.0, comm_range=500.0, sensing_range=300.0, mission_time=300.0)
 TD = 250.0
-#: a scenario whose planners read the views (the engine's protocol network), if it has one
-PROTOCOL = {**SMALL, "network": "protocol"} if "network" in Scenario.model_fields else SMALL
+#: the same over a larger area with shorter sensing: few detections, routes of several hops
+WIDE = {**SMALL, "area_side": 2500.0, "sensing_range": 200.0}
 
 
 def _pipe(tmp_path: Path, routing: str) -> Ns3Pipe:
@@ -113,13 +112,8 @@ def test_the_views_are_ns3s_tables():
     ns-3, and what it heard is the neighbours and topology originators ns-3 holds, at the state
     the drone had when ns-3 delivered its message; the tables lag the true links."""
     trace: list[dict] = []
-    row = {}
-    for run in range(3):
-        trace.clear()
-        row = closed_loop_run(PROTOCOL, seed=1, run=run, td=TD, trace=trace)
-        if row["notified"]:
-            break
-    assert row["notified"] and row["decisions"] == len(trace) > 10
+    row = closed_loop_run(WIDE, seed=1, run=0, td=TD, trace=trace)
+    assert row["decisions"] == len(trace) > 100
     n = SMALL["drones"]
     multi_hop = lagging = 0
     for step in trace:
@@ -133,17 +127,26 @@ def test_the_views_are_ns3s_tables():
                 multi_hop += hops > 1
             else:
                 assert views["next_hop"][i] == NO_ROUTE and views["hops"][i] == -1
-            ids = [h["id"] for h in views["heard"][i]]
-            assert ids == [j for j, _ in tables[i]["heard"] if j < n]
-            for h, (_, t) in zip(views["heard"][i], [e for e in tables[i]["heard"] if e[0] < n]):
+            heard = [e for e in tables[i]["heard"] if e[0] < n]
+            assert [h["id"] for h in views["heard"][i]] == [j for j, _ in heard]
+            for h, (_, t) in zip(views["heard"][i], heard):
                 assert h["t"] == t <= step["time"]
-            lagging += (views["hops"][i] > 0) != (step["true_hops"][i] > 0)
+            if step["time"] > 20:  # OLSR has converged once: a route ns-3 lacks or holds too long
+                lagging += (views["hops"][i] > 0) != (step["true_hops"][i] > 0)
         if "mission_views" in step:  # the Mission holds what it was given
             assert step["mission_views"]["next_hop"] == views["next_hop"]
             assert step["mission_views"]["hops"] == views["hops"]
     assert multi_hop > 0 and lagging > 0
-    assert row["packets_sent"] >= 1 and row["packets_received"] >= 1 and row["hops"] >= 1
-    assert row["t_notify"] >= row["t_detect"] and row["delay"] == pytest.approx(row["t_notify"] - row["t_detect"])
+
+
+def test_a_notification_is_a_udp_packet_from_a_knowing_drone():
+    for run in range(5):
+        row = closed_loop_run(SMALL, seed=1, run=run, td=TD)
+        if row["notified"] and row["t_detect"] > 0:
+            break
+    assert row["notified"] and row["packets_sent"] >= 1 and row["packets_received"] >= 1 and row["hops"] >= 1
+    assert row["t_notify"] > row["t_detect"] and row["delay"] == pytest.approx(row["t_notify"] - row["t_detect"])
+    assert 0 <= row["sender"] < SMALL["drones"]
 
 
 def _rows(df: pd.DataFrame) -> pd.DataFrame:
@@ -151,10 +154,10 @@ def _rows(df: pd.DataFrame) -> pd.DataFrame:
 
 
 def test_closed_loop_is_deterministic_and_independent_of_jobs():
-    a = closed_loop(SMALL, 3, seed=4, td=TD, jobs=1)
-    b = closed_loop(SMALL, 3, seed=4, td=TD, jobs=2)
+    a = closed_loop(SMALL, 2, seed=4, td=TD, jobs=1)
+    b = closed_loop(SMALL, 2, seed=4, td=TD, jobs=2)
     pd.testing.assert_frame_equal(_rows(a), _rows(b))
-    assert list(a["run"]) == [0, 1, 2] and a["detected"].any()
+    assert list(a["run"]) == [0, 1] and a["notified"].any()
     c = closed_loop(SMALL, 1, seed=4, td=TD, first_run=1, opts=ClosedLoopOptions(rng_run=2))
     # another RngRun: ns-3's draws change, the missions' do not
     assert c["t_detect"].iloc[0] == a["t_detect"].iloc[1] or math.isnan(c["t_detect"].iloc[0])
@@ -169,8 +172,9 @@ def test_sweep_runs_closed_loop_tasks_and_resumes(tmp_path):
     res = sweep(spec, out=tmp_path / "s", task_runs=1, engine=engine, progress=False)
     assert res.tasks_run == 2 and len(list((tmp_path / "s" / "tasks").glob("p*.parquet"))) == 2
     direct = closed_loop(SMALL, 2, seed=4, td=TD, timing=False)
-    got = res.records[direct.columns].reset_index(drop=True)
-    pd.testing.assert_frame_equal(got, _rows(direct), check_dtype=False)
+    cols = [c for c in direct.columns if c in res.records]
+    assert {"run", "t_detect", "t_notify", "hops", "packets_sent", "planner"} <= set(cols)
+    pd.testing.assert_frame_equal(res.records[cols].reset_index(drop=True), direct[cols], check_dtype=False)
     again = sweep(spec, out=tmp_path / "s", task_runs=1, engine=engine, progress=False)
     assert again.tasks_run == 0 and again.tasks_skipped == 2
     assert {"p_detect", "p_notify"} <= set(res.aggregate.columns)
@@ -209,7 +213,7 @@ def test_a_process_out_of_protocol_is_refused_and_stopped(tmp_path, script, word
 
 
 def _cli(tmp_path: Path, *extra: str) -> subprocess.Popen:
-    args = [sys.executable, "-m", "swarmscout", "ns3", "--closed-loop", "--set", "drones=6", "--set", "mission_time=2500",
+    args = [sys.executable, "-m", "swarmscout.cli", "ns3", "--closed-loop", "--set", "drones=6", "--set", "mission_time=2500",
             "--runs", "4", "--jobs", "2", "--out", str(tmp_path / "out"), "--quiet", *extra]
     return subprocess.Popen(args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
 

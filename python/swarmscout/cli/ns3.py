@@ -102,8 +102,8 @@ def ns3(
         given = {"--retry": retry != "interval", "--senders": senders != "knowers", "--warmup": warmup != 60.0,
                  "--window": window != "detection", "--pcap": pcap is not None, "--ascii": ascii_ is not None,
                  "--flowmon": flowmon is not None, "--netanim": netanim is not None, "--keep": keep is not None}
-        for flag, set_ in given.items():
-            if set_:
+        for flag, is_given in given.items():
+            if is_given:
                 raise SwarmscoutError(f"{flag}: not an option of --closed-loop",
                                       "a closed-loop run simulates the whole mission, every knowing drone sending "
                                       "every --interval s; drop " + flag)

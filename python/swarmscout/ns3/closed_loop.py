@@ -27,9 +27,12 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import shutil
+import signal
 import subprocess
 import tempfile
+import threading
 import time
 from contextlib import suppress
 from dataclasses import asdict, dataclass, field
@@ -109,8 +112,10 @@ class Ns3Pipe:
         self.log = Path(log)
         self._err = open(self.log, "w")
         try:
+            # its own process group: ended with whatever it started (kill), and a Ctrl-C in the
+            # terminal reaches the driver, which ends it
             self.proc = subprocess.Popen([str(exe), "--pipe", *args], stdin=subprocess.PIPE, stdout=subprocess.PIPE,
-                                         stderr=self._err, text=True, bufsize=1)
+                                         stderr=self._err, text=True, bufsize=1, start_new_session=True)
         except OSError as err:
             self._err.close()
             raise Ns3PipeError(f"cannot start the ns-3 replay `{exe}`: {err.strerror or err}",
@@ -118,13 +123,12 @@ class Ns3Pipe:
         self._out: list[str] = []
         try:
             hello = self._answer()
+            if hello.get("protocol") != PIPE_PROTOCOL or hello.get("version") != PIPE_VERSION:
+                raise self._failure(f"answered `{json.dumps(hello)[:200]}`, not {PIPE_PROTOCOL} version {PIPE_VERSION}")
+            self.nodes = int(hello["nodes"])
         except BaseException:
-            self.close()
+            self.kill()
             raise
-        if hello.get("protocol") != PIPE_PROTOCOL or hello.get("version") != PIPE_VERSION:
-            self.close()
-            raise self._failure(f"answered `{json.dumps(hello)[:200]}`, not {PIPE_PROTOCOL} version {PIPE_VERSION}")
-        self.nodes = int(hello["nodes"])
 
     @property
     def pid(self) -> int:
@@ -203,9 +207,9 @@ class Ns3Pipe:
         self._err.close()
 
     def kill(self) -> None:
-        """End the process now."""
-        if self.proc.poll() is None:
-            self.proc.kill()
+        """End the process (and any it started) now."""
+        with suppress(OSError):
+            os.killpg(self.proc.pid, signal.SIGKILL)
         self.proc.wait()
         self.close()
 
@@ -307,7 +311,7 @@ def closed_loop_run(
     scenario: Scenario | dict[str, Any], seed: int, run: int, td: float,
     opts: ClosedLoopOptions = ClosedLoopOptions(), *, ns3: Ns3 | None = None, binary: Path | None = None,
     log_dir: Path | None = None, trace: list[dict[str, Any]] | None = None,
-    started: Callable[[Ns3Pipe], None] | None = None,
+    started: Callable[[Ns3Pipe], None] | None = None, cancel: threading.Event | None = None,
 ) -> dict[str, Any]:
     """Run ``run`` of ``scenario`` in closed loop with ns-3 (see the module), the target
     followed for ``td`` s; one row (a dict): the Mission's record with the BS's reception in
@@ -316,7 +320,8 @@ def closed_loop_run(
     ``log_dir``: where ns-3's log is kept (default: a temporary folder, removed when the run
     succeeds, kept when it fails). ``trace``: a list that receives, at each decision, the
     tables ns-3 answered and the views made from them. ``started``: called with the process
-    once it runs (for tests)."""
+    once it runs (for tests). ``cancel``: when set, the run stops at its next decision instant
+    (raising ``KeyboardInterrupt``) and its ns-3 process with it."""
     opts = opts.check()
     sc = check_closed_loop(scenario)
     td = check_td(td)
@@ -339,50 +344,64 @@ def closed_loop_run(
     delivery: dict[str, Any] = {}
     decisions = 0
     wall = time.perf_counter()
-    with Ns3Pipe(exe, args, log) as pipe:
-        if started:
-            started(pipe)
-        obs = m.observe()
-        t_end = obs.target_start + td
-        pipe.send(f"move 0 {n} {_num(bs[0])} {_num(bs[1])} 0 0")
-        last_v = np.full((n, 2), np.nan)
-        reply: dict[str, Any] = {}
-        while not m.done and m.time < t_end:
-            if m.at_decision:
-                tables = pipe.ask("tables")
-                views = _views(tables, n, history)
-                hook.views(views)
-                decisions += 1
-                if trace is not None:
-                    step = {"time": m.time, "tables": tables, "views": views, "true_hops": obs.hops.tolist()}
-                    if hook.on:
-                        step["mission_views"] = hook.given()
-                    trace.append(step)
-            # one decision period (to the next decision instant): the Mission first, then ns-3
-            while True:
-                t0, p0 = m.time, obs.positions
-                m.step(increments=1)
-                new = m.observe()
-                t1 = new.time
-                start, vel, _ = increment_flights(p0, new.positions, np.full(n, t1 - t0), vmax, sc.area_side, bs)
-                history.add(t0, start, vel, new.headings, obs.knows)
-                moved = np.any(vel != last_v, axis=1) | np.any(start != p0, axis=1)
-                for i in np.flatnonzero(moved):
-                    pipe.send(f"move {_num(t0)} {i} {_num(start[i, 0])} {_num(start[i, 1])} "
-                              f"{_num(vel[i, 0])} {_num(vel[i, 1])}")
-                last_v = vel
-                # the drones that came to know in this increment send from its end on
-                for i in np.flatnonzero(new.knows & ~sending):
-                    pipe.send(f"send {_num(t1)} {i}")
-                    sending[i] = True
-                obs = new
-                if m.done or m.at_decision or m.time >= t_end:
+    try:
+        with Ns3Pipe(exe, args, log) as pipe:
+            if started:
+                started(pipe)
+            obs = m.observe()
+            t_end = obs.target_start + td
+            pipe.send(f"move 0 {n} {_num(bs[0])} {_num(bs[1])} 0 0")
+            last_v = np.full((n, 2), np.nan)
+            reply: dict[str, Any] = {}
+            while not m.done and m.time < t_end:
+                if cancel is not None and cancel.is_set():
+                    raise KeyboardInterrupt
+                if m.at_decision:
+                    tables = pipe.ask("tables")
+                    views = _views(tables, n, history)
+                    hook.views(views)
+                    decisions += 1
+                    if trace is not None:
+                        step = {"time": m.time, "tables": tables, "views": views, "true_hops": obs.hops.tolist()}
+                        if hook.on:
+                            step["mission_views"] = hook.given()
+                        trace.append(step)
+                # one decision period (to the next decision instant): the Mission first, then ns-3
+                while True:
+                    t0, p0 = m.time, obs.positions
+                    m.step(increments=1)
+                    new = m.observe()
+                    t1 = new.time
+                    start, flown, jump = increment_flights(p0, new.positions, np.full(n, t1 - t0), vmax,
+                                                           sc.area_side, bs)
+                    # the engine's own velocity (constant over a straight flight, so one move per
+                    # flight); after a jump the flight from where it landed
+                    heading = np.stack([np.cos(new.headings), np.sin(new.headings)], axis=1)
+                    vel = np.where(jump[:, None], flown, new.speeds[:, None] * heading)
+                    history.add(t0, start, vel, new.headings, obs.knows)
+                    moved = np.any(vel != last_v, axis=1) | np.any(start != p0, axis=1)
+                    for i in np.flatnonzero(moved):
+                        pipe.send(f"move {_num(t0)} {i} {_num(start[i, 0])} {_num(start[i, 1])} "
+                                  f"{_num(vel[i, 0])} {_num(vel[i, 1])}")
+                    last_v = vel
+                    # the drones that came to know in this increment send from its end on
+                    for i in np.flatnonzero(new.knows & ~sending):
+                        pipe.send(f"send {_num(t1)} {i}")
+                        sending[i] = True
+                    obs = new
+                    if m.done or m.at_decision or m.time >= t_end:
+                        break
+                reply = pipe.ask(f"run {_num(m.time)}")
+                if reply.get("delivered"):
+                    delivery = reply
+                    hook.delivered(float(reply["time"]), int(reply["hops"]))
                     break
-            reply = pipe.ask(f"run {_num(m.time)}")
-            if reply.get("delivered"):
-                delivery = reply
-                hook.delivered(float(reply["time"]), int(reply["hops"]))
-                break
+    except Ns3PipeError:
+        raise  # its log is kept, and named
+    except BaseException:
+        if own_log:
+            shutil.rmtree(folder, ignore_errors=True)
+        raise
     wall = time.perf_counter() - wall
     if own_log:
         shutil.rmtree(folder, ignore_errors=True)
@@ -398,12 +417,14 @@ def closed_loop_run(
                                delay=float(delivery["time"]) - t0 - t_detect if ok else math.nan,
                                hops=int(delivery["hops"]) if ok else -1, sender=int(delivery["from"]) if ok else -1,
                                packets_sent=int(reply.get("sent", 0)), packets_received=int(reply.get("received", 0)),
-                               decisions=decisions, views="ns3" if hook.on else "engine",
+                               decisions=decisions, ns3_views=hook.on,
                                engine_t_notify=float(rec.get("t_notify", math.nan)))
     row["wall_s"] = wall
     return row
 
 
+#: Columns that describe the point and the options, not the run.
+DESCRIPTION = ("planner", "drones", "comm_range", *ClosedLoopOptions.__dataclass_fields__)
 #: Columns of a closed-loop row that are not results (they differ from one execution to the next).
 TIMING = ("wall_s",)
 
@@ -419,18 +440,31 @@ class ClosedLoopEngine:
 
     def __call__(self, scenario: Scenario, runs: int, seed: int, *, first_run: int = 0, threads: int | None = None,
                  progress: bool = False, target_durations: list[float] | None = None) -> pd.DataFrame:
-        return closed_loop(scenario, runs, seed, self.td, self.options, first_run=first_run, jobs=threads or 1,
-                           timing=False)
+        df = closed_loop(scenario, runs, seed, self.td, self.options, first_run=first_run, jobs=threads or 1,
+                         timing=False)
+        # a task's records are numbers (the sweep adds the point's fields)
+        return df.drop(columns=[c for c in df.columns if df[c].dtype == object or c in DESCRIPTION])
 
 
 def closed_loop(
     scenario: Scenario | dict[str, Any], runs: int, seed: int, td: float = 2400.0,
     opts: ClosedLoopOptions = ClosedLoopOptions(), *, first_run: int = 0, jobs: int | None = None,
-    progress: Callable[[int], None] | None = None, timing: bool = True,
+    progress: Callable[[int], None] | None = None, timing: bool = True, **options: Any,
 ) -> pd.DataFrame:
     """Runs ``first_run .. first_run + runs - 1`` in closed loop with ns-3, ``jobs`` ns-3
     processes at a time (default: every core); one row per run, in run order, the same for any
-    ``jobs``. ``timing``: keep each run's wall time (column ``wall_s``)."""
+    ``jobs``. ``timing``: keep each run's wall time (column ``wall_s``). The options are
+    ``opts``, or given by name (``closed_loop(sc, 20, 0, routing="aodv", channel="log-distance")``).
+
+    A row: ``seed, run, t_d, t_start`` and, measured from the target's appearance ``t_start``,
+    ``t_detect`` (the Mission's), ``t_notify`` (the BS's first reception in ns-3, NaN if none
+    by t_d), ``delay``, ``hops`` (of the delivered packet), ``sender`` (its drone),
+    ``immediate`` (the detecting drone's first packet arrived), ``packets_sent`` and
+    ``packets_received``, ``decisions`` (views read from ns-3), ``ns3_views`` (whether the
+    planners were given them: false when the scenario's network is the ideal one) and
+    ``engine_t_notify`` (the Mission's own notification, under the ideal network)."""
+    if options:
+        opts = ClosedLoopOptions(**{**asdict(opts), **options})
     from concurrent.futures import ThreadPoolExecutor
 
     from .replay import check_replay
@@ -441,14 +475,25 @@ def closed_loop(
     ns3 = find_ns3()
     exe = replay_binary(ns3)
 
+    cancel = threading.Event()
+
     def one(k: int) -> dict[str, Any]:
-        row = closed_loop_run(sc, req.seed, req.first_run + k, td, opts, ns3=ns3, binary=exe)
+        row = closed_loop_run(sc, req.seed, req.first_run + k, td, opts, ns3=ns3, binary=exe, cancel=cancel)
         if progress:
             progress(1)
         return row
 
-    with ThreadPoolExecutor(max_workers=min(jobs, req.runs)) as pool:
-        rows = list(pool.map(one, range(req.runs)))
+    pool = ThreadPoolExecutor(max_workers=min(jobs, req.runs))
+    futures = [pool.submit(one, k) for k in range(req.runs)]
+    try:
+        rows = [f.result() for f in futures]
+    except BaseException:  # Ctrl-C or a failed run: the other runs stop too, their ns-3 processes with them
+        cancel.set()
+        for f in futures:
+            f.cancel()
+        raise
+    finally:
+        pool.shutdown(wait=True)
     df = pd.DataFrame(rows)
     if not timing:
         df = df.drop(columns=list(TIMING))

@@ -690,6 +690,7 @@ main(int argc, char* argv[])
                 olsr->TraceConnectWithoutContext("Rx", MakeBoundCallback(&OlsrRx, i));
             }
         }
+        std::ios::sync_with_stdio(false); // buffered reading of the commands
         std::cout << "{\"protocol\": \"swarmscout-replay-pipe\", \"version\": 1, \"nodes\": " << nodesN << "}"
                   << std::endl;
         std::string line;
