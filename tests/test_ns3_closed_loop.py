@@ -27,6 +27,8 @@ SMALL = dict(drones=6, area_side=1500.0, comm_range=500.0, sensing_range=300.0, 
 TD = 250.0
 #: the same over a larger area with shorter sensing: few detections, routes of several hops
 WIDE = {**SMALL, "area_side": 2500.0, "sensing_range": 200.0}
+#: planners that decide from the views (the engine's protocol network, its views from ns-3)
+PROTOCOL = {**WIDE, "network": "protocol"}
 
 
 def _pipe(tmp_path: Path, routing: str) -> Ns3Pipe:
@@ -112,8 +114,8 @@ def test_the_views_are_ns3s_tables():
     ns-3, and what it heard is the neighbours and topology originators ns-3 holds, at the state
     the drone had when ns-3 delivered its message; the tables lag the true links."""
     trace: list[dict] = []
-    row = closed_loop_run(WIDE, seed=1, run=0, td=TD, trace=trace)
-    assert row["decisions"] == len(trace) > 100
+    row = closed_loop_run(PROTOCOL, seed=1, run=0, td=TD, trace=trace)
+    assert row["decisions"] == len(trace) > 100 and row["ns3_views"]
     n = SMALL["drones"]
     multi_hop = lagging = 0
     for step in trace:
@@ -133,20 +135,28 @@ def test_the_views_are_ns3s_tables():
                 assert h["t"] == t <= step["time"]
             if step["time"] > 20:  # OLSR has converged once: a route ns-3 lacks or holds too long
                 lagging += (views["hops"][i] > 0) != (step["true_hops"][i] > 0)
-        if "mission_views" in step:  # the Mission holds what it was given
-            assert step["mission_views"]["next_hop"] == views["next_hop"]
-            assert step["mission_views"]["hops"] == views["hops"]
+        # the Mission holds what it was given
+        given = step["mission_views"]
+        assert given["next_hop"] == views["next_hop"] and given["hops"] == views["hops"]
+        for table, heard in zip(given["neighbours"], views["heard"]):
+            assert [row[0] for row in table] == [h["id"] for h in heard]
+            assert [row[1:3] for row in table] == [[h["x"], h["y"]] for h in heard]
     assert multi_hop > 0 and lagging > 0
 
 
-def test_a_notification_is_a_udp_packet_from_a_knowing_drone():
+@pytest.mark.parametrize("network", ["ideal", "protocol"])
+def test_a_notification_is_a_udp_packet_from_a_knowing_drone(network):
+    """The BS's reception in ns-3 is the run's notification; with the protocol network it is
+    handed back to the Mission, whose record then holds it."""
     for run in range(5):
-        row = closed_loop_run(SMALL, seed=1, run=run, td=TD)
+        row = closed_loop_run({**SMALL, "network": network}, seed=1, run=run, td=TD)
         if row["notified"] and row["t_detect"] > 0:
             break
     assert row["notified"] and row["packets_sent"] >= 1 and row["packets_received"] >= 1 and row["hops"] >= 1
     assert row["t_notify"] > row["t_detect"] and row["delay"] == pytest.approx(row["t_notify"] - row["t_detect"])
     assert 0 <= row["sender"] < SMALL["drones"]
+    if network == "protocol":
+        assert row["ns3_views"] and row["engine_t_notify"] == pytest.approx(row["t_notify"])
 
 
 def _rows(df: pd.DataFrame) -> pd.DataFrame:

@@ -91,8 +91,8 @@ def ns3(
     force: bool = typer.Option(False, "--force", help="Replace the runs.parquet an earlier run left in --out."),
     quiet: bool = typer.Option(False, "--quiet", "-q", help="No progress bar."),
     closed_loop: bool = typer.Option(False, "--closed-loop", help="Closed loop: step each mission with ns-3 "
-                                     "(OLSR or AODV), the planners reading ns-3's tables (network = \"protocol\"), "
-                                     "the notification a UDP packet; takes --routing, --wifi-standard, --channel, "
+                                     "(OLSR or AODV), the notification a UDP packet; with --set network=protocol the "
+                                     "planners decide from ns-3's tables; takes --routing, --wifi-standard, --channel, "
                                      "--interval, --rng-run, --td, --jobs."),
 ) -> None:
     """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""

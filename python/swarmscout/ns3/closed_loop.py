@@ -42,7 +42,7 @@ from typing import Any, Callable, Literal
 import numpy as np
 import pandas as pd
 
-from ..errors import SwarmscoutError
+from ..errors import ScenarioError, SwarmscoutError
 from ..mission import Mission
 from ..scenario import Scenario, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
@@ -276,35 +276,41 @@ def _views(tables: dict[str, Any], n: int, history: _History) -> dict[str, Any]:
 
 
 class _Hook:
-    """The Mission's external views, if it has them (``network = "protocol"``): the views are
-    set before each decision and the BS's reception handed back; otherwise (the ideal
-    network) the planners keep the engine's knowledge and only the row takes ns-3's delivery."""
+    """The Mission's external views (``network = "protocol"``): ns-3's views are set before
+    each decision and the BS's reception handed back. Under the ideal network the planners keep
+    the engine's knowledge and only the row takes ns-3's delivery."""
 
     def __init__(self, m: Mission) -> None:
         self.m = m
-        use = getattr(m, "use_external_views", None)
-        self.on = use is not None and m.scenario.model_dump().get("network", "ideal") == "protocol"
-        if self.on:
-            use()
+        self.on = m.scenario.network == "protocol"
 
     def views(self, views: dict[str, Any]) -> None:
         if self.on:
-            self.m.set_views(views)  # type: ignore[attr-defined]
+            rows = [[(h["id"], h["x"], h["y"], h["heading"], h["speed"], h["t"], h["knows"]) for h in table]
+                    for table in views["heard"]]
+            self.m.set_views(neighbours=rows, next_hop=views["next_hop"], hops=views["hops"])
 
     def given(self) -> dict[str, Any]:
         """The views the Mission holds now."""
-        return dict(self.m.views())  # type: ignore[attr-defined]
+        v = self.m.views()
+        return {"neighbours": [t.tolist() for t in v.neighbours], "next_hop": v.next_hop.tolist(),
+                "hops": v.hops.tolist()}
 
     def delivered(self, t: float, hops: int) -> None:
         if self.on:
-            self.m.deliver_notification(t, hops)  # type: ignore[attr-defined]
+            self.m.deliver_notification(t, hops)
 
 
 def check_closed_loop(scenario: Scenario | dict[str, Any]) -> Scenario:
     """The scenario of a closed-loop run, or a [`ScenarioError`][swarmscout.errors.ScenarioError] naming the
     first field the replay does not model."""
-    sc = scenario if isinstance(scenario, Scenario) else make_scenario(dict(scenario))
-    return check_replayed(sc)
+    sc = check_replayed(scenario if isinstance(scenario, Scenario) else make_scenario(dict(scenario)))
+    if sc.network == "protocol" and sc.info == "component":
+        raise ScenarioError("info: `component` is not modelled in closed loop with ns-3 (its packets do not "
+                            "carry the knowledge of the target from drone to drone)",
+                            "use info = \"sensed\" with network = \"protocol\" in closed loop",
+                            fields=["info", "network"], value="component", allowed="sensed")
+    return sc
 
 
 def closed_loop_run(
@@ -327,7 +333,8 @@ def closed_loop_run(
     td = check_td(td)
     exe = binary or replay_binary(ns3 or find_ns3())
     interval = opts.interval if opts.interval is not None else sc.decision_period
-    m = Mission(sc, seed, run, target_duration=td if sc.target_start == "uniform" else None, until_end=True)
+    m = Mission(sc, seed, run, target_duration=td if sc.target_start == "uniform" else None, until_end=True,
+                network_views="external" if sc.network == "protocol" else "engine")
     hook = _Hook(m)
     n = sc.drones
     bs = np.array([sc.area_side / 2.0, sc.area_side / 2.0])
