@@ -18,8 +18,16 @@ import pytest
 
 from swarmscout.cli import main
 from swarmscout.ns3.build import replay_binary
-from swarmscout.ns3.closed_loop import (BS_HOP, NO_ROUTE, ClosedLoopEngine, ClosedLoopOptions, Ns3Pipe, Ns3PipeError,
-                                        closed_loop, closed_loop_run)
+from swarmscout.ns3.closed_loop import (
+    BS_HOP,
+    NO_ROUTE,
+    ClosedLoopEngine,
+    ClosedLoopOptions,
+    Ns3Pipe,
+    Ns3PipeError,
+    closed_loop,
+    closed_loop_run,
+)
 
 #: 6 drones over a small area: the target is found within the mission in most runs, over
 #: routes of one to three hops

@@ -346,63 +346,13 @@ def closed_loop_run(
     args = [f"--nodes={n + 1}", f"--routing={opts.routing}", f"--standard={opts.standard}", f"--channel={opts.channel}",
             f"--rc={float(sc.comm_range)!r}", f"--rbs={sc.effective_bs_range!r}", f"--altitude={float(sc.altitude)!r}",
             f"--interval={float(interval)!r}", "--retry=interval", "--seed=1", f"--rngrun={opts.rng_run + m.run_index}"]
-    history = _History()
-    sending = np.zeros(n, bool)
-    delivery: dict[str, Any] = {}
-    decisions = 0
+    loop = _Loop(m, hook, bs, vmax, trace)
     wall = time.perf_counter()
     try:
         with Ns3Pipe(exe, args, log) as pipe:
             if started:
                 started(pipe)
-            obs = m.observe()
-            t_end = obs.target_start + td
-            pipe.send(f"move 0 {n} {_num(bs[0])} {_num(bs[1])} 0 0")
-            last_v = np.full((n, 2), np.nan)
-            reply: dict[str, Any] = {}
-            while not m.done and m.time < t_end:
-                if cancel is not None and cancel.is_set():
-                    raise KeyboardInterrupt
-                if m.at_decision:
-                    tables = pipe.ask("tables")
-                    views = _views(tables, n, history)
-                    hook.views(views)
-                    decisions += 1
-                    if trace is not None:
-                        step = {"time": m.time, "tables": tables, "views": views, "true_hops": obs.hops.tolist()}
-                        if hook.on:
-                            step["mission_views"] = hook.given()
-                        trace.append(step)
-                # one decision period (to the next decision instant): the Mission first, then ns-3
-                while True:
-                    t0, p0 = m.time, obs.positions
-                    m.step(increments=1)
-                    new = m.observe()
-                    t1 = new.time
-                    start, flown, jump = increment_flights(p0, new.positions, np.full(n, t1 - t0), vmax,
-                                                           sc.area_side, bs)
-                    # the engine's own velocity (constant over a straight flight, so one move per
-                    # flight); after a jump the flight from where it landed
-                    heading = np.stack([np.cos(new.headings), np.sin(new.headings)], axis=1)
-                    vel = np.where(jump[:, None], flown, new.speeds[:, None] * heading)
-                    history.add(t0, start, vel, new.headings, obs.knows)
-                    moved = np.any(vel != last_v, axis=1) | np.any(start != p0, axis=1)
-                    for i in np.flatnonzero(moved):
-                        pipe.send(f"move {_num(t0)} {i} {_num(start[i, 0])} {_num(start[i, 1])} "
-                                  f"{_num(vel[i, 0])} {_num(vel[i, 1])}")
-                    last_v = vel
-                    # the drones that came to know in this increment send from its end on
-                    for i in np.flatnonzero(new.knows & ~sending):
-                        pipe.send(f"send {_num(t1)} {i}")
-                        sending[i] = True
-                    obs = new
-                    if m.done or m.at_decision or m.time >= t_end:
-                        break
-                reply = pipe.ask(f"run {_num(m.time)}")
-                if reply.get("delivered"):
-                    delivery = reply
-                    hook.delivered(float(reply["time"]), int(reply["hops"]))
-                    break
+            loop.run(pipe, td, cancel)
     except Ns3PipeError:
         raise  # its log is kept, and named
     except BaseException:
@@ -412,22 +362,98 @@ def closed_loop_run(
     wall = time.perf_counter() - wall
     if own_log:
         shutil.rmtree(folder, ignore_errors=True)
-    rec = m.record().iloc[0].to_dict()
-    t0 = float(obs.target_start)
-    ok = bool(delivery) and float(delivery["time"]) - t0 <= td
-    t_detect = float(rec["t_detect"]) if "t_detect" in rec else math.nan
-    row: dict[str, Any] = dict(seed=m.seed, run=m.run_index, t_d=float(td), t_start=t0, t_detect=t_detect,
-                               detected=bool(math.isfinite(t_detect) and t_detect <= td), notified=ok,
-                               # immediate: the detecting drone's first packet arrived (no retry)
-                               immediate=bool(ok and delivery["seq"] == 0 and delivery["from"] == rec.get("detector")),
-                               t_notify=float(delivery["time"]) - t0 if ok else math.nan,
-                               delay=float(delivery["time"]) - t0 - t_detect if ok else math.nan,
-                               hops=int(delivery["hops"]) if ok else -1, sender=int(delivery["from"]) if ok else -1,
-                               packets_sent=int(reply.get("sent", 0)), packets_received=int(reply.get("received", 0)),
-                               decisions=decisions, ns3_views=hook.on,
-                               engine_t_notify=float(rec.get("t_notify", math.nan)))
+    row = loop.row(td)
     row["wall_s"] = wall
     return row
+
+
+class _Loop:
+    """One closed-loop run's state: the Mission, its views' hook, the flights so far, the
+    drones sending, ns-3's last answer."""
+
+    def __init__(self, m: Mission, hook: _Hook, bs: np.ndarray, vmax: float, trace: list[dict[str, Any]] | None) -> None:
+        self.m, self.hook, self.bs, self.vmax, self.trace = m, hook, bs, vmax, trace
+        self.n = m.scenario.drones
+        self.history = _History()
+        self.sending = np.zeros(self.n, bool)
+        self.last_v = np.full((self.n, 2), np.nan)
+        self.delivery: dict[str, Any] = {}
+        self.reply: dict[str, Any] = {}
+        self.decisions = 0
+        self.obs = m.observe()
+
+    def run(self, pipe: Ns3Pipe, td: float, cancel: threading.Event | None) -> None:
+        m = self.m
+        t_end = self.obs.target_start + td
+        pipe.send(f"move 0 {self.n} {_num(self.bs[0])} {_num(self.bs[1])} 0 0")
+        while not m.done and m.time < t_end:
+            if cancel is not None and cancel.is_set():
+                raise KeyboardInterrupt
+            if m.at_decision:
+                self.decide(pipe)
+            # one decision period (to the next decision instant): the Mission first, then ns-3
+            while True:
+                self.increment(pipe)
+                if m.done or m.at_decision or m.time >= t_end:
+                    break
+            self.reply = pipe.ask(f"run {_num(m.time)}")
+            if self.reply.get("delivered"):
+                self.delivery = self.reply
+                self.hook.delivered(float(self.reply["time"]), int(self.reply["hops"]))
+                break
+
+    def decide(self, pipe: Ns3Pipe) -> None:
+        """At a decision instant: the views from ns-3's tables, to the planners."""
+        tables = pipe.ask("tables")
+        views = _views(tables, self.n, self.history)
+        self.hook.views(views)
+        self.decisions += 1
+        if self.trace is not None:
+            step = {"time": self.m.time, "tables": tables, "views": views, "true_hops": self.obs.hops.tolist()}
+            if self.hook.on:
+                step["mission_views"] = self.hook.given()
+            self.trace.append(step)
+
+    def increment(self, pipe: Ns3Pipe) -> None:
+        """One increment of the Mission, and its flights and new senders to ns-3."""
+        m, obs, n = self.m, self.obs, self.n
+        t0, p0 = m.time, obs.positions
+        m.step(increments=1)
+        new = m.observe()
+        t1 = new.time
+        start, flown, jump = increment_flights(p0, new.positions, np.full(n, t1 - t0), self.vmax,
+                                               m.scenario.area_side, self.bs)
+        # the engine's own velocity (constant over a straight flight, so one move per flight);
+        # after a jump the flight from where it landed
+        heading = np.stack([np.cos(new.headings), np.sin(new.headings)], axis=1)
+        vel = np.where(jump[:, None], flown, new.speeds[:, None] * heading)
+        self.history.add(t0, start, vel, new.headings, obs.knows)
+        moved = np.any(vel != self.last_v, axis=1) | np.any(start != p0, axis=1)
+        for i in np.flatnonzero(moved):
+            pipe.send(f"move {_num(t0)} {i} {_num(start[i, 0])} {_num(start[i, 1])} {_num(vel[i, 0])} {_num(vel[i, 1])}")
+        self.last_v = vel
+        # the drones that came to know in this increment send from its end on
+        for i in np.flatnonzero(new.knows & ~self.sending):
+            pipe.send(f"send {_num(t1)} {i}")
+            self.sending[i] = True
+        self.obs = new
+
+    def row(self, td: float) -> dict[str, Any]:
+        """The run's row (see [`closed_loop`][swarmscout.ns3.closed_loop.closed_loop])."""
+        m, d, reply = self.m, self.delivery, self.reply
+        rec = m.record().iloc[0].to_dict()
+        t0 = float(self.obs.target_start)
+        ok = bool(d) and float(d["time"]) - t0 <= td
+        t_detect = float(rec["t_detect"])
+        return dict(seed=m.seed, run=m.run_index, t_d=float(td), t_start=t0, t_detect=t_detect,
+                    detected=bool(math.isfinite(t_detect) and t_detect <= td), notified=ok,
+                    # immediate: the detecting drone's first packet arrived (no retry)
+                    immediate=bool(ok and d["seq"] == 0 and d["from"] == rec["detector"]),
+                    t_notify=float(d["time"]) - t0 if ok else math.nan,
+                    delay=float(d["time"]) - t0 - t_detect if ok else math.nan,
+                    hops=int(d["hops"]) if ok else -1, sender=int(d["from"]) if ok else -1,
+                    packets_sent=int(reply.get("sent", 0)), packets_received=int(reply.get("received", 0)),
+                    decisions=self.decisions, ns3_views=self.hook.on, engine_t_notify=float(rec["t_notify"]))
 
 
 #: Columns that describe the point and the options, not the run.
