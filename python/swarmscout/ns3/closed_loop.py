@@ -47,7 +47,7 @@ from ..mission import Mission
 from ..scenario import Scenario, check_seed, make_scenario
 from .build import Ns3, find_ns3, replay_binary
 from .mobility import increment_flights, max_speed
-from .replay import CHANNELS, MIN_INTERVAL, STANDARDS, check_jobs, check_replayed, check_td
+from .replay import CHANNELS, MIN_INTERVAL, STANDARDS, check_jobs, check_replayed, check_td, described
 
 __all__ = ["PIPE_PROTOCOL", "PIPE_VERSION", "ROUTINGS", "ClosedLoopEngine", "ClosedLoopOptions", "Ns3Pipe",
            "Ns3PipeError", "closed_loop", "closed_loop_run"]
@@ -530,13 +530,7 @@ def closed_loop(
     df = pd.DataFrame(rows)
     if not timing:
         df = df.drop(columns=list(TIMING))
-    df.insert(0, "planner", sc.planner)
-    df.insert(1, "drones", sc.drones)
-    df.insert(2, "comm_range", sc.comm_range)
-    for k, v in asdict(opts).items():
-        df[k] = v if v is not None else sc.decision_period
-    df.attrs["ns3_version"] = ns3.version
-    return df
+    return described(df, sc, opts, ns3)
 
 
 

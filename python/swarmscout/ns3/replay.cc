@@ -218,6 +218,19 @@ Send(std::shared_ptr<Sender> s)
     }
 }
 
+// Drone `id` (node `node`) as a sender of notifications to the base station's address.
+std::shared_ptr<Sender>
+MakeSender(Ptr<Node> node, uint32_t id, double interval, Ipv4Address bs)
+{
+    auto s = std::make_shared<Sender>();
+    s->node = id;
+    s->interval = interval;
+    s->socket = Socket::CreateSocket(node, UdpSocketFactory::GetTypeId());
+    s->socket->SetIpTtl(kTtl);
+    s->socket->Connect(InetSocketAddress(bs, kPort));
+    return s;
+}
+
 void
 Sample(NodeContainer nodes)
 {
@@ -387,7 +400,12 @@ Delivery()
     std::ostringstream o;
     o << "\"delivered\": " << (g_out.delivered ? "true" : "false")
       << ", \"time\": " << (g_out.delivered ? Num(g_out.time) : std::string("null")) << ", \"hops\": " << g_out.hops
-      << ", \"from\": " << g_out.from << ", \"seq\": " << g_out.seq << ", \"sent\": " << g_out.sent << ", \"received\": " << g_out.received;
+      << ", \"from\": " << g_out.from;
+    if (g_pipe) // which of the sender's packets arrived (the replay's answer keeps its fields)
+    {
+        o << ", \"seq\": " << g_out.seq;
+    }
+    o << ", \"sent\": " << g_out.sent << ", \"received\": " << g_out.received;
     return o.str();
 }
 
@@ -631,12 +649,7 @@ main(int argc, char* argv[])
             {
                 return Fail("sender " + std::to_string(node) + " is not a drone");
             }
-            auto s = std::make_shared<Sender>();
-            s->node = node;
-            s->interval = interval;
-            s->socket = Socket::CreateSocket(nodes.Get(node), udp);
-            s->socket->SetIpTtl(kTtl);
-            s->socket->Connect(InetSocketAddress(bsAddr, kPort));
+            auto s = MakeSender(nodes.Get(node), node, interval, bsAddr);
             if (start < g_stop)
             {
                 Simulator::Schedule(Seconds(start), &Send, s);
@@ -720,13 +733,7 @@ main(int argc, char* argv[])
                 {
                     return Fail("bad command (a drone, and no time before " + Num(now) + " s): " + line);
                 }
-                auto s = std::make_shared<Sender>();
-                s->node = i;
-                s->interval = interval;
-                s->socket = Socket::CreateSocket(nodes.Get(i), udp);
-                s->socket->SetIpTtl(kTtl);
-                s->socket->Connect(InetSocketAddress(bsAddr, kPort));
-                Simulator::Schedule(Seconds(t) - Simulator::Now(), &Send, s);
+                Simulator::Schedule(Seconds(t) - Simulator::Now(), &Send, MakeSender(nodes.Get(i), i, interval, bsAddr));
             }
             else if (what == "run")
             {

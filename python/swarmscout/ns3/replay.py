@@ -62,7 +62,7 @@ from .build import Ns3, find_ns3, replay_binary
 from .mobility import atomic_write, engine_route, mission_end, waypoints, write_events, write_mobility
 
 __all__ = ["MIN_INTERVAL", "ROUTINGS", "ReplayOptions", "ReplayOutputs", "check_jobs", "check_replay", "check_replayed",
-           "check_td",
+           "check_td", "described",
            "output_folder", "replay_recording", "replay_request", "replay_run", "replay_runs", "write_table"]
 
 ROUTINGS = ("olsr", "aodv", "dsdv")
@@ -492,7 +492,13 @@ def replay_runs(
 
     with ThreadPoolExecutor(max_workers=jobs) as pool:
         rows = list(pool.map(one, range(runs)))
-    df = pd.DataFrame(rows)
+    return described(pd.DataFrame(rows), scenario, opts, ns3)
+
+
+def described(df: pd.DataFrame, scenario: Scenario, opts: Any, ns3: Ns3) -> pd.DataFrame:
+    """``df`` (one row per run) with the point's planner, drones and comm_range first, a column
+    per option of ``opts`` (a dataclass; an unset interval is the decision period) and the ns-3
+    version in its ``attrs``."""
     df.insert(0, "planner", scenario.planner)
     df.insert(1, "drones", scenario.drones)
     df.insert(2, "comm_range", scenario.comm_range)
