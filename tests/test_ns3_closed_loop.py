@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import math
 import os
+import pickle
 import signal
 import subprocess
 import sys
@@ -187,6 +188,7 @@ def test_sweep_runs_closed_loop_tasks_and_resumes(tmp_path):
     spec = {"sweep": {"name": "loop", "runs": 2, "seed": 4, "target_durations": [TD]},
             "scenario": {**SMALL, "planner": ["coverage"]}}
     engine = ClosedLoopEngine(td=TD)
+    assert pickle.loads(pickle.dumps(engine)) == engine  # sent as is to a process backend's workers
     res = sweep(spec, out=tmp_path / "s", task_runs=1, engine=engine, progress=False)
     assert res.tasks_run == 2 and len(list((tmp_path / "s" / "tasks").glob("p*.parquet"))) == 2
     direct = closed_loop(SMALL, 2, seed=4, td=TD, timing=False)
