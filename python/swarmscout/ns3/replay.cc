@@ -3,10 +3,34 @@
 // the base station (the trace's last node). Built by swarmscout.ns3.build against the headers
 // and libraries of the `ns3` wheel; driven by swarmscout.ns3.replay, which writes its inputs.
 //
-// Two modes:
+// Three modes:
 //   --sample=FILE   read times (s, one a line) and print every node's position at each of them
 //                   ("t node x y z" lines) after the trace is installed; nothing else runs.
+//   --pipe          closed loop: no trace; the motion, the senders and the simulated time come
+//                   as commands on stdin, one a line, and every answer is one JSON line on stdout
+//                   (the protocol below; swarmscout.ns3.closed_loop drives it).
 //   otherwise       replay the run and print one JSON object with what happened.
+//
+// Pipe protocol, version 1. On start the program prints
+//   {"protocol": "swarmscout-replay-pipe", "version": 1, "nodes": N}
+// then reads commands (times are absolute simulation times in s, never before the present):
+//   move T I X Y VX VY   at T node I is at (X, Y) (z: --altitude for drones, 0 for the base
+//                        station) and moves at (VX, VY) m/s (ConstantVelocityMobilityModel)
+//   send T I             from T drone I sends the notification every --interval s until the
+//                        base station has one (the UDP packets of the replay)
+//   run T                simulate up to T; answer {"t", "delivered", "time", "from", "seq",
+//                        "hops", "sent", "received"}: the first reception at the base station,
+//                        if any (its sender, which of the sender's packets it was, from 0)
+//   tables               answer {"t", "nodes": [{"neighbors": [J, ...], "routes": [[DEST, NEXT,
+//                        HOPS], ...]}, ...]}: every node's neighbour set and routing table now
+//                        (OLSR: its symmetric neighbours and routing table; AODV: the valid
+//                        entries of its routing table, neighbours being the 1-hop ones), and
+//                        "heard": [[J, T], ...], the drones it holds a message of (OLSR: its
+//                        neighbours and the originators of its topology set; AODV: its
+//                        neighbours) with T the first reception of J's latest message (OLSR;
+//                        AODV: now)
+//   quit                 write the optional outputs and exit 0 (as does the end of stdin)
+// A malformed command ends the program with exit 2 and a message on stderr.
 //
 // Senders file: one line "node start_time" per sending drone (times in trace time, s). Each
 // sender sends a notification at its start time and then, with --retry=interval, every
@@ -37,8 +61,16 @@
 #include "ns3/netanim-module.h"
 #endif
 
+#include <csignal>
+#include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <map>
+#include <unistd.h>
+#ifdef __linux__
+#include <sys/prctl.h>
+#endif
 #include <memory>
 #include <fstream>
 #include <iomanip>
@@ -105,11 +137,13 @@ struct Outcome
     double time{NAN};
     int hops{-1};
     int from{-1};
+    int seq{-1};
     uint64_t sent{0};
     uint64_t received{0};
 };
 
 Outcome g_out;
+bool g_pipe = false;
 const uint16_t kPort = 9;
 const uint8_t kTtl = 64;
 
@@ -129,12 +163,18 @@ Receive(Ptr<Socket> socket)
         p->CopyData(buf, sizeof(buf));
         uint32_t sender = 0;
         std::memcpy(&sender, buf, sizeof(sender));
+        uint32_t seq = 0;
+        std::memcpy(&seq, buf + 4, sizeof(seq));
+        g_out.seq = static_cast<int>(seq);
         g_out.delivered = true;
         g_out.time = Simulator::Now().GetSeconds();
         g_out.from = static_cast<int>(sender);
         // every router on the way decremented the TTL once; links = routers + 1
         g_out.hops = p->PeekPacketTag(ttl) ? static_cast<int>(kTtl) - static_cast<int>(ttl.GetTtl()) + 1 : -1;
-        Simulator::Stop();
+        if (!g_pipe)
+        {
+            Simulator::Stop();
+        }
     }
 }
 
@@ -178,6 +218,19 @@ Send(std::shared_ptr<Sender> s)
     }
 }
 
+// Drone `id` (node `node`) as a sender of notifications to the base station's address.
+std::shared_ptr<Sender>
+MakeSender(Ptr<Node> node, uint32_t id, double interval, Ipv4Address bs)
+{
+    auto s = std::make_shared<Sender>();
+    s->node = id;
+    s->interval = interval;
+    s->socket = Socket::CreateSocket(node, UdpSocketFactory::GetTypeId());
+    s->socket->SetIpTtl(kTtl);
+    s->socket->Connect(InetSocketAddress(bs, kPort));
+    return s;
+}
+
 void
 Sample(NodeContainer nodes)
 {
@@ -194,6 +247,166 @@ Fail(const std::string& what)
 {
     std::cerr << "swarmscout-replay: " << what << std::endl;
     return 2;
+}
+
+std::string
+Num(double v)
+{
+    std::ostringstream o;
+    o << std::setprecision(17) << v;
+    return o.str();
+}
+
+// OLSR's receptions: for each node, each originator's latest message (sequence number) and
+// when it first arrived (a forwarded copy of a message heard already does not make it newer)
+std::vector<std::map<uint32_t, std::pair<uint16_t, double>>> g_heard;
+
+void
+OlsrRx(uint32_t node, const olsr::PacketHeader&, const olsr::MessageList& messages)
+{
+    for (const auto& m : messages)
+    {
+        auto& h = g_heard[node];
+        uint32_t from = m.GetOriginatorAddress().Get();
+        auto it = h.find(from);
+        if (it == h.end() || it->second.first != m.GetMessageSequenceNumber())
+        {
+            h[from] = {m.GetMessageSequenceNumber(), Simulator::Now().GetSeconds()};
+        }
+    }
+}
+
+void
+Move(Ptr<ConstantVelocityMobilityModel> m, Vector p, Vector v)
+{
+    m->SetPosition(p);
+    m->SetVelocity(v);
+}
+
+// Every node's neighbour set and routing table now, as the "tables" answer's "nodes" list;
+// addresses are mapped to node indices (entries for other addresses, e.g. broadcast, are left out).
+std::string
+Tables(NodeContainer nodes, const std::map<uint32_t, int>& index, const std::string& routing)
+{
+    std::ostringstream o;
+    o << "[";
+    for (uint32_t i = 0; i < nodes.GetN(); ++i)
+    {
+        std::vector<int> nb;
+        std::vector<std::array<int, 3>> routes;
+        std::map<int, double> heard;
+        auto node = [&](Ipv4Address a) {
+            auto it = index.find(a.Get());
+            return it == index.end() ? -1 : it->second;
+        };
+        Ptr<Ipv4RoutingProtocol> proto = nodes.Get(i)->GetObject<Ipv4>()->GetRoutingProtocol();
+        if (routing == "olsr")
+        {
+            Ptr<olsr::RoutingProtocol> olsr = DynamicCast<olsr::RoutingProtocol>(proto);
+            for (const auto& t : olsr->GetNeighbors())
+            {
+                int j = node(t.neighborMainAddr);
+                if (t.status == olsr::NeighborTuple::STATUS_SYM && j >= 0)
+                {
+                    nb.push_back(j);
+                }
+            }
+            std::vector<Ipv4Address> known;
+            for (const auto& t : olsr->GetNeighbors())
+            {
+                known.push_back(t.neighborMainAddr);
+            }
+            for (const auto& t : olsr->GetTopologySet())
+            {
+                known.push_back(t.lastAddr);
+            }
+            for (Ipv4Address a : known)
+            {
+                int j = node(a);
+                auto it = g_heard[i].find(a.Get());
+                if (j >= 0 && j != static_cast<int>(i) && it != g_heard[i].end())
+                {
+                    heard[j] = it->second.second;
+                }
+            }
+            for (const auto& e : olsr->GetRoutingTableEntries())
+            {
+                int d = node(e.destAddr);
+                int n = node(e.nextAddr);
+                if (d >= 0 && n >= 0)
+                {
+                    routes.push_back({d, n, static_cast<int>(e.distance)});
+                }
+            }
+        }
+        else
+        {
+            // AODV keeps its table private: read it back from its printout
+            // (Destination Gateway Interface Flag Expire Hops)
+            std::ostringstream table;
+            proto->PrintRoutingTable(Create<OutputStreamWrapper>(&table), Time::S);
+            std::istringstream lines(table.str());
+            std::string line;
+            while (std::getline(lines, line))
+            {
+                std::istringstream f(line);
+                std::string dest, gw, iface, flag, expire;
+                int hops = -1;
+                if (!(f >> dest >> gw >> iface >> flag >> expire >> hops) || flag != "UP")
+                {
+                    continue;
+                }
+                int d = node(Ipv4Address(dest.c_str()));
+                int n = node(Ipv4Address(gw.c_str()));
+                if (d >= 0 && n >= 0 && d != static_cast<int>(i))
+                {
+                    routes.push_back({d, n, hops});
+                    if (hops == 1)
+                    {
+                        nb.push_back(d);
+                        heard[d] = Simulator::Now().GetSeconds();
+                    }
+                }
+            }
+        }
+        std::sort(nb.begin(), nb.end());
+        std::sort(routes.begin(), routes.end());
+        o << (i ? ", " : "") << "{\"neighbors\": [";
+        for (size_t k = 0; k < nb.size(); ++k)
+        {
+            o << (k ? ", " : "") << nb[k];
+        }
+        o << "], \"routes\": [";
+        for (size_t k = 0; k < routes.size(); ++k)
+        {
+            o << (k ? ", " : "") << "[" << routes[k][0] << ", " << routes[k][1] << ", " << routes[k][2] << "]";
+        }
+        o << "], \"heard\": [";
+        bool first = true;
+        for (const auto& [j, t] : heard)
+        {
+            o << (first ? "" : ", ") << "[" << j << ", " << Num(t) << "]";
+            first = false;
+        }
+        o << "]}";
+    }
+    o << "]";
+    return o.str();
+}
+
+std::string
+Delivery()
+{
+    std::ostringstream o;
+    o << "\"delivered\": " << (g_out.delivered ? "true" : "false")
+      << ", \"time\": " << (g_out.delivered ? Num(g_out.time) : std::string("null")) << ", \"hops\": " << g_out.hops
+      << ", \"from\": " << g_out.from;
+    if (g_pipe) // which of the sender's packets arrived (the replay's answer keeps its fields)
+    {
+        o << ", \"seq\": " << g_out.seq;
+    }
+    o << ", \"sent\": " << g_out.sent << ", \"received\": " << g_out.received;
+    return o.str();
 }
 
 } // namespace
@@ -219,6 +432,7 @@ main(int argc, char* argv[])
     double exponent = 3.0;
     uint32_t seed = 1;
     uint64_t run = 1;
+    bool pipe = false;
     CommandLine cmd;
     cmd.AddValue("trace", "ns-2 mobility trace", trace);
     cmd.AddValue("nodes", "nodes in the trace (drones + the base station, the last)", nodesN);
@@ -240,17 +454,48 @@ main(int argc, char* argv[])
     cmd.AddValue("stop", "simulation end (s)", g_stop);
     cmd.AddValue("seed", "ns-3 RngSeed", seed);
     cmd.AddValue("rngrun", "ns-3 RngRun", run);
+    cmd.AddValue("pipe", "closed loop: commands on stdin, answers on stdout (see the source)", pipe);
     cmd.Parse(argc, argv);
-    if (trace.empty() || nodesN < 2)
+    g_pipe = pipe;
+    if ((trace.empty() && !pipe) || nodesN < 2)
     {
-        return Fail("--trace and --nodes (>= 2) are required");
+        return Fail("--nodes (>= 2) and --trace (or --pipe) are required");
+    }
+    if (pipe)
+    {
+#ifdef __linux__
+        // the driver's death (even SIGKILL) ends this program too: no process is left behind
+        pid_t parent = getppid();
+        prctl(PR_SET_PDEATHSIG, SIGTERM);
+        if (getppid() != parent)
+        {
+            return Fail("the driving process is gone");
+        }
+#endif
+        if (routing != "olsr" && routing != "aodv")
+        {
+            return Fail("--routing `" + routing + "` is not olsr or aodv (the routings whose tables --pipe reads)");
+        }
+        if (g_stop <= 0)
+        {
+            g_stop = 1e15;
+        }
     }
     RngSeedManager::SetSeed(seed);
     RngSeedManager::SetRun(run);
 
     NodeContainer nodes;
     nodes.Create(nodesN);
-    Ns2MobilityHelper(trace).Install(nodes.Begin(), nodes.End());
+    if (pipe)
+    {
+        MobilityHelper mobility;
+        mobility.SetMobilityModel("ns3::ConstantVelocityMobilityModel");
+        mobility.Install(nodes);
+    }
+    else
+    {
+        Ns2MobilityHelper(trace).Install(nodes.Begin(), nodes.End());
+    }
 
     if (!sample.empty())
     {
@@ -404,12 +649,7 @@ main(int argc, char* argv[])
             {
                 return Fail("sender " + std::to_string(node) + " is not a drone");
             }
-            auto s = std::make_shared<Sender>();
-            s->node = node;
-            s->interval = interval;
-            s->socket = Socket::CreateSocket(nodes.Get(node), udp);
-            s->socket->SetIpTtl(kTtl);
-            s->socket->Connect(InetSocketAddress(bsAddr, kPort));
+            auto s = MakeSender(nodes.Get(node), node, interval, bsAddr);
             if (start < g_stop)
             {
                 Simulator::Schedule(Seconds(start), &Send, s);
@@ -449,8 +689,82 @@ main(int argc, char* argv[])
         return Fail("--netanim needs the program built with NetAnim (swarmscout.ns3.build.replay_binary(netanim=True))");
     }
 #endif
-    Simulator::Stop(Seconds(g_stop));
-    Simulator::Run();
+    if (pipe)
+    {
+        std::map<uint32_t, int> index;
+        g_heard.resize(nodesN);
+        for (uint32_t i = 0; i < nodesN; ++i)
+        {
+            index[ifs.GetAddress(i).Get()] = static_cast<int>(i);
+            if (routing == "olsr")
+            {
+                Ptr<olsr::RoutingProtocol> olsr =
+                    DynamicCast<olsr::RoutingProtocol>(nodes.Get(i)->GetObject<Ipv4>()->GetRoutingProtocol());
+                olsr->TraceConnectWithoutContext("Rx", MakeBoundCallback(&OlsrRx, i));
+            }
+        }
+        std::ios::sync_with_stdio(false); // buffered reading of the commands
+        std::cout << "{\"protocol\": \"swarmscout-replay-pipe\", \"version\": 1, \"nodes\": " << nodesN << "}"
+                  << std::endl;
+        std::string line;
+        while (std::getline(std::cin, line))
+        {
+            std::istringstream in(line);
+            std::string what;
+            in >> what;
+            double now = Simulator::Now().GetSeconds();
+            double t = 0;
+            if (what == "move")
+            {
+                uint32_t i;
+                double x, y, vx, vy;
+                if (!(in >> t >> i >> x >> y >> vx >> vy) || i >= nodesN || t < now)
+                {
+                    return Fail("bad command (node, or a time before " + Num(now) + " s): " + line);
+                }
+                double z = i == nodesN - 1 ? 0.0 : altitude;
+                auto m = nodes.Get(i)->GetObject<ConstantVelocityMobilityModel>();
+                Simulator::Schedule(Seconds(t) - Simulator::Now(), &Move, m, Vector(x, y, z), Vector(vx, vy, 0));
+            }
+            else if (what == "send")
+            {
+                uint32_t i;
+                if (!(in >> t >> i) || i + 1 >= nodesN || t < now)
+                {
+                    return Fail("bad command (a drone, and no time before " + Num(now) + " s): " + line);
+                }
+                Simulator::Schedule(Seconds(t) - Simulator::Now(), &Send, MakeSender(nodes.Get(i), i, interval, bsAddr));
+            }
+            else if (what == "run")
+            {
+                if (!(in >> t) || t < now)
+                {
+                    return Fail("bad command (no time before " + Num(now) + " s): " + line);
+                }
+                Simulator::Stop(Seconds(t) - Simulator::Now());
+                Simulator::Run();
+                std::cout << "{\"t\": " << Num(Simulator::Now().GetSeconds()) << ", " << Delivery() << "}" << std::endl;
+            }
+            else if (what == "tables")
+            {
+                std::cout << "{\"t\": " << Num(now) << ", \"nodes\": " << Tables(nodes, index, routing) << "}"
+                          << std::endl;
+            }
+            else if (what == "quit")
+            {
+                break;
+            }
+            else
+            {
+                return Fail("unknown command: " + line);
+            }
+        }
+    }
+    else
+    {
+        Simulator::Stop(Seconds(g_stop));
+        Simulator::Run();
+    }
     if (monitor)
     {
         monitor->CheckForLostPackets();
@@ -460,11 +774,9 @@ main(int argc, char* argv[])
 #ifdef SWARMSCOUT_NETANIM
     anim.reset();
 #endif
-    std::ostringstream when;
-    when << std::setprecision(17) << g_out.time;
-    std::cout << "{\"delivered\": " << (g_out.delivered ? "true" : "false")
-              << ", \"time\": " << (g_out.delivered ? when.str() : std::string("null"))
-              << ", \"hops\": " << g_out.hops << ", \"from\": " << g_out.from << ", \"sent\": " << g_out.sent
-              << ", \"received\": " << g_out.received << "}" << std::endl;
+    if (!pipe)
+    {
+        std::cout << "{" << Delivery() << "}" << std::endl;
+    }
     return 0;
 }
