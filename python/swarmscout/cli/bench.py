@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 import math
-from typing import Optional
+from typing import Any, Optional
 
 import typer
 
@@ -72,6 +72,20 @@ def _network_table(rows: list[dict]) -> "object":
     return t
 
 
+def _rates_table(rates: list[dict]) -> Any:
+    from rich.table import Table
+
+    t = Table(title="runs per second (wall, all cores): median (min to max)", title_justify="left")
+    for col in ("planner", "drones", "runs", "engine runs/s", "reference runs/s", "speed-up"):
+        t.add_column(col, justify="right")
+    for r in rates:
+        t.add_row(r["planner"], str(r["drones"]), str(r["runs"]),
+                  f"{r['median']:.0f} ({r['min']:.0f} to {r['max']:.0f})",
+                  f"{r['reference']:.2f} ({r['reference_runs']} runs)" if r["reference_runs"] else "-",
+                  f"{r['speedup']:.0f}x" if r["reference_runs"] else "-")
+    return t
+
+
 def bench(
     drones: str = typer.Option("6,26,100,1000", help="Team sizes for runs per second (paper's area, r_c = 1000 m)."),
     runs: int = typer.Option(2000, help="Runs per measurement (a tenth above 100 drones)."),
@@ -116,15 +130,7 @@ def bench(
     out = out_console()
     m = res["machine"]
     out.print(f"machine: {m.get('cpu', '?')}, {m['cores']} cores, Python {m['python']}")
-    t = Table(title="runs per second (wall, all cores): median (min to max)", title_justify="left")
-    for col in ("planner", "drones", "runs", "engine runs/s", "reference runs/s", "speed-up"):
-        t.add_column(col, justify="right")
-    for r in res["rates"]:
-        t.add_row(r["planner"], str(r["drones"]), str(r["runs"]),
-                  f"{r['median']:.0f} ({r['min']:.0f} to {r['max']:.0f})",
-                  f"{r['reference']:.2f} ({r['reference_runs']} runs)" if r["reference_runs"] else "-",
-                  f"{r['speedup']:.0f}x" if r["reference_runs"] else "-")
-    out.print(t)
+    out.print(_rates_table(res["rates"]))
     if res["python_planners"]:
         out.print(_python_table(res["python_planners"]))
     if res["network"]:
