@@ -223,13 +223,15 @@ def test_a_process_out_of_protocol_is_refused_and_stopped(tmp_path, script, word
     exe = tmp_path / "fake"
     exe.write_text(f"#!/bin/sh\n{script}\n")
     exe.chmod(0o755)
+    before = set(_descendants(os.getpid()))  # earlier tests may keep helpers of their own alive
     t = time.monotonic()
     with pytest.raises(Ns3PipeError) as err:
         closed_loop_run(SMALL, 1, 0, TD, binary=exe, log_dir=tmp_path)
     for w in words:
         assert w in str(err.value)
     assert str(tmp_path / "ns3-run-0.log") in str(err.value)
-    assert time.monotonic() - t < 20 and _replays(os.getpid()) == [] and _descendants(os.getpid()) == []
+    assert time.monotonic() - t < 20 and _replays(os.getpid()) == []
+    assert set(_descendants(os.getpid())) - before == set()
 
 
 def _cli(tmp_path: Path, *extra: str) -> subprocess.Popen:

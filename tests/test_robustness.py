@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import resource
 import signal
 import subprocess
 import sys
@@ -255,12 +254,13 @@ def test_under_a_memory_limit_a_large_request_is_refused_not_aborted(tmp_path):
         """
     )
 
-    def cap() -> None:
-        resource.setrlimit(resource.RLIMIT_AS, (limit, limit))
+    # the child caps itself before importing anything: a preexec_fn would make this process fork,
+    # which libraries loaded by earlier tests (JAX's threads) warn about
+    cap = f"import resource; resource.setrlimit(resource.RLIMIT_AS, ({limit}, {limit}))\n"
 
     env = {k: v for k, v in os.environ.items() if not k.startswith("SWARMSCOUT_")}
     env["SWARMSCOUT_THREADS"] = "1"
-    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, preexec_fn=cap, env=env,
+    proc = subprocess.run([sys.executable, "-c", cap + code], capture_output=True, text=True, env=env,
                           timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert "in memory" in proc.stderr and "available" in proc.stderr
@@ -277,7 +277,7 @@ def test_under_a_memory_limit_a_large_request_is_refused_not_aborted(tmp_path):
             sys.exit(2)
         """
     )
-    proc = subprocess.run([sys.executable, "-c", direct], capture_output=True, text=True, preexec_fn=cap, env=env,
+    proc = subprocess.run([sys.executable, "-c", cap + direct], capture_output=True, text=True, env=env,
                           timeout=120)
     assert proc.returncode == 2, proc.stderr
     assert "more than this machine can allocate" in proc.stderr, proc.stderr

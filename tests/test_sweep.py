@@ -436,7 +436,10 @@ def test_interrupted_write_leaves_no_task_file(tmp_path: Path, monkeypatch: pyte
     def half_write(table: Any, where: Any, **kw: Any) -> None:
         calls["n"] += 1
         if calls["n"] == 2:  # the second task dies mid-write
-            Path(where).write_bytes(b"PAR1 partial")
+            if hasattr(where, "write"):  # the writer hands pyarrow an open file
+                where.write(b"PAR1 partial")
+            else:
+                Path(where).write_bytes(b"PAR1 partial")
             raise KeyboardInterrupt
         real_write(table, where, **kw)
 
