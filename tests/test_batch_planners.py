@@ -169,3 +169,133 @@ def test_interrupt_from_another_thread_stops_a_batched_simulate_within_a_second(
     assert took < 1.0, took
     # and the next call runs as usual
     assert len(simulate(sc, runs=2, seed=1, threads=2, planner=BatchCoverage())) == 2
+
+
+# --- record() and Mission with Python planners ---------------------------------------------------
+
+RECORDED = ("times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links", "target", "route",
+            "knowers")
+EVENTS = ("seed", "run", "target_start", "target_end", "t_detect", "detector", "t_notify", "immediate")
+
+
+def same_recording(a, b) -> None:
+    """Two recordings equal bit for bit: every array and every event."""
+    for name in RECORDED:
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name, strict=True)
+    for name in EVENTS:
+        va, vb = getattr(a, name), getattr(b, name)
+        assert va == vb or (np.isnan(va) and np.isnan(vb)), (name, va, vb)
+    assert a.scenario == b.scenario
+
+
+def recorded_row(rec) -> dict:
+    """What a recording says of its run, in the units of simulate's row (times from the target's start)."""
+    return {"t_detect": rec.t_detect - rec.target_start, "t_notify": rec.t_notify - rec.target_start,
+            "detector": rec.detector, "immediate": rec.immediate}
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_record_with_a_batch_planner_is_the_per_mission_recording_and_simulates_row(name):
+    from swarmscout import record
+
+    sc = SCENARIOS[name]
+    alone = per_mission(name)
+    for run in (5, 9):
+        rec = record(sc, seed=4, run=run, until_end=False, planner=batched(BatchCoverage(), 7))
+        same_recording(rec, record(sc, seed=4, run=run, until_end=False, planner=NumpyCoverage()))
+        row = alone[alone["run"] == run].iloc[0]
+        got = recorded_row(rec)
+        for col in ("t_detect", "t_notify"):
+            assert got[col] == row[col] or (np.isnan(got[col]) and np.isnan(row[col])), (col, got[col], row[col])
+        assert got["immediate"] == row["immediate"]
+        assert got["detector"] == (-1 if pd.isna(row["detector"]) else row["detector"])
+        assert (rec.target == (row["target_x"], row["target_y"])).all()
+
+
+def test_record_with_python_twins_is_the_built_in_recording_bit_for_bit():
+    from swarmscout import record
+    from swarmscout.testing import Lawnmower
+
+    sc = Scenario(planner="lawnmower", drones=6, mission_time=900.0)
+    built_in = record(sc, seed=2, run=3)
+    same_recording(record(sc.model_copy(update={"planner": "python"}), seed=2, run=3, planner=Lawnmower()), built_in)
+    straight = Scenario(planner="random_direction", drones=6, mission_time=900.0, random_turn_probability=0.0)
+    same_recording(record(straight.model_copy(update={"planner": "python"}), seed=2, run=3,
+                          planner=batched(BatchRandomDirection(0.0), 3)), record(straight, seed=2, run=3))
+
+
+@pytest.mark.parametrize("name", list(SCENARIOS))
+def test_a_mission_steps_with_a_batch_planner_to_simulates_row(name):
+    from swarmscout import Mission
+
+    sc = SCENARIOS[name]
+    alone = per_mission(name)
+    for run in (5, 8):
+        want = alone[alone["run"] == run].reset_index(drop=True)
+        m = Mission(sc, seed=4, run=run, planner=BatchCoverage())
+        m.run()
+        pd.testing.assert_frame_equal(m.record(), want, check_exact=True)
+        # stepped by periods and by odd numbers of increments, with looks at the planned headings
+        m = Mission(sc, seed=4, run=run, planner=BatchCoverage())
+        k = 0
+        while not m.done:
+            if m.at_decision:
+                assert m.planned_headings().shape == (sc.drones,)
+            m.step(None if k % 2 else 7)
+            k += 1
+        pd.testing.assert_frame_equal(m.record(), want, check_exact=True)
+        per = Mission(sc, seed=4, run=run, planner=NumpyCoverage())
+        per.run()
+        pd.testing.assert_frame_equal(per.record(), want, check_exact=True)
+
+
+def test_a_mission_with_a_python_planner_follows_it_and_set_headings_overrides_it():
+    from swarmscout import Mission
+
+    sc = Scenario(planner="python", drones=5, mission_time=300.0)
+    m = Mission(sc, seed=1, planner=BatchRandomDirection(1.0))
+    m.step()
+    planned = m.planned_headings()
+    twin = Mission(sc.model_copy(update={"planner": "random_direction"}), seed=1)
+    twin.step()
+    # the Python planner turns every due drone at random: not the built-in's flying straight
+    assert not np.array_equal(planned, twin.planned_headings())
+    m.set_headings(np.zeros(5))
+    assert (m.planned_headings()[m.due()] == 0.0).all()
+
+
+@pytest.mark.parametrize("how, match", [
+    ("shape", r"shape \(1, 3\) for the missions \(seed 9, runs 3\)\n.*shape \(1, 4\)"),
+    ("raises", r"failed in decide at t = 0 s of the missions \(seed 9, runs 3\): ZeroDivisionError: boom"),
+    ("nan", r"heading `nan` for drone \d of the mission \(seed 9, run 3\) at t = 1\d\d s"),
+])
+def test_a_bad_batch_stops_record_and_mission_naming_the_mission_and_drone(how, match):
+    from swarmscout import Mission, record
+
+    sc = Scenario(planner="python", drones=4, mission_time=400.0)
+    with pytest.raises(PlannerError, match=match):
+        record(sc, seed=9, run=3, planner=_Bad(how))
+    m = Mission(sc, seed=9, run=3, planner=_Bad(how))
+    with pytest.raises(PlannerError, match=match):
+        m.run()
+
+
+def test_a_python_scenario_without_a_planner_is_refused_by_mission_and_record():
+    from swarmscout import Mission, record
+    from swarmscout.errors import ScenarioError
+
+    sc = Scenario(planner="python", drones=4, mission_time=100.0)
+    with pytest.raises(ScenarioError, match=r"planner: `python`.*\n.*planner=obj"):
+        Mission(sc)
+    with pytest.raises(ScenarioError, match=r"planner: `python`.*\n.*planner=obj"):
+        record(sc)
+
+
+def test_interrupt_from_another_thread_stops_a_mission_with_a_batch_planner_within_a_second(interrupt_after):
+    from swarmscout import Mission
+
+    sc = Scenario(planner="python", drones=26, mission_time=1e6)
+    m = Mission(sc, seed=1, until_end=True, planner=BatchCoverage())
+    took = interrupt_after(m.run)
+    assert took < 1.0, took
+    assert 0 < m.time < 1e6

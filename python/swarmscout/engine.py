@@ -296,14 +296,17 @@ def atan2(y: float, x: float) -> float:
 class EngineMission:
     """The engine's steppable mission (``swarmscout._core.Mission``: ``step_increments(k)``,
     ``step_decisions(k)``, ``run()``, ``observe()``, ``planned_headings()``, ``due()``,
-    ``set_headings(h)``, ``record()``, and ``done``, ``time``, ``at_decision``), with its
+    ``set_headings(h)``, ``record()``, and ``done``, ``time``, ``at_decision``; with ``outside``
+    set, the headings of every decision come from outside: ``launch()``, ``decision()``; with
+    ``frames``, ``recording()`` gives what [`record`][swarmscout.engine.record] does), with its
     refusals as [`EngineError`][swarmscout.errors.EngineError]; [`swarmscout.Mission`][swarmscout.Mission] is the user-facing wrapper."""
 
     def __init__(
-        self, config: dict[str, Any], seed: int, run: int, target: int, target_duration: float | None, until_end: bool
+        self, config: dict[str, Any], seed: int, run: int, target: int, target_duration: float | None, until_end: bool,
+        outside: bool | None = None, frames: bool = False,
     ) -> None:
         try:
-            self._m = _core().Mission(config, seed, run, target, target_duration, until_end)
+            self._m = _core().Mission(config, seed, run, target, target_duration, until_end, outside, frames)
         except SwarmscoutError:
             raise
         except ValueError as err:

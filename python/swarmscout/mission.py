@@ -30,7 +30,8 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import EngineError, ScenarioError
-from .scenario import RunRequest, Scenario, make_scenario
+from .planners import MissionPlanner, is_engine_planner, planner_named
+from .scenario import PYTHON_PLANNER, RunRequest, Scenario, is_outside_planner, make_scenario
 
 __all__ = ["Mission", "NetworkViews", "Observation"]
 
@@ -128,16 +129,25 @@ class Mission:
         target_duration: float | None = None,
         until_end: bool = False,
         network_views: str = "engine",
+        planner: Any = None,
+        _frames: bool = False,
     ) -> None:
         if scenario is None:
             scenario = Scenario()
         elif not isinstance(scenario, Scenario):
             scenario = make_scenario(dict(scenario))
-        if scenario.planner == "python":
+        if planner is None and scenario.planner != PYTHON_PLANNER and is_outside_planner(scenario.planner):
+            planner = planner_named(scenario.planner)
+        if planner is None and scenario.planner == PYTHON_PLANNER:
             raise ScenarioError(
                 "planner: `python` has no planner inside the engine to step",
-                "choose a built-in planner and steer it with set_headings(), or run a Python planner "
-                "with simulate(..., planner=obj)",
+                "give the Python planner as Mission(scenario, ..., planner=obj), or choose a built-in planner "
+                "and steer it with set_headings()",
+            )
+        if is_engine_planner(planner):
+            raise ScenarioError(
+                f"planner: `{scenario.planner}` is compiled outside swarmscout and runs only in its own engine",
+                "run it with simulate() or sweep(); a Mission steps built-in planners and planners written in Python",
             )
         if isinstance(target, bool) or not isinstance(target, numbers.Integral) or not 0 <= target < scenario.targets:
             raise ScenarioError(
@@ -158,11 +168,26 @@ class Mission:
                 f"network_views: `external` needs network = `protocol`; this scenario has network = `{scenario.network}`",
                 "set network = `protocol` in the scenario, or leave network_views at `engine`",
             )
+        config = engine.engine_config(scenario)
+        self._planner = None if planner is None else MissionPlanner(
+            planner, scenario, scenario.to_engine(), self.seed, self.run_index, target)
+        outside = None if self._planner is None else self._planner.reacts_to_detection
         self._m = engine.EngineMission(
-            engine.engine_config(scenario), self.seed, self.run_index, target, target_duration, bool(until_end)
+            config, self.seed, self.run_index, target, target_duration, bool(until_end), outside, bool(_frames)
         )
+        self._epoch = engine.interrupts()
         if network_views == "external":
             self._m.use_external_views()
+        if self._planner is not None:
+            self._planner.begin(self._m)
+
+    def _decide(self) -> None:
+        """A Python planner's decision at the decision instant the mission stands at (once);
+        ``interrupt()`` since the mission was made stops it, as Ctrl-C does."""
+        if self._planner is not None:
+            if engine.interrupts() != self._epoch:
+                raise KeyboardInterrupt("interrupted")
+            self._planner.decide(self._m)
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -170,16 +195,30 @@ class Mission:
         """Advance one decision period (to the next decision instant), or ``increments`` time
         increments t_i. Does nothing once the mission is [`done`][swarmscout.mission.Mission.done]."""
         if increments is None:
+            self._decide()
             self._m.step_decisions(1)
             return
         if isinstance(increments, bool) or not isinstance(increments, numbers.Integral) or increments < 0:
             raise ScenarioError(f"increments: `{increments}` is not allowed", "a whole number >= 0")
         # a mission has at most T / t_i increments: more only run it to its end
-        self._m.step_increments(min(int(increments), limits.mission_increments(self.scenario) + 1))
+        k = min(int(increments), limits.mission_increments(self.scenario) + 1)
+        if self._planner is None:
+            self._m.step_increments(k)
+            return
+        for _ in range(k):  # the planner decides at every decision instant on the way
+            if self._m.done:
+                break
+            self._decide()
+            self._m.step_increments(1)
 
     def run(self) -> None:
         """Run to the end (the mission's end, or notification without ``until_end``)."""
-        self._m.run()
+        if self._planner is None:
+            self._m.run()
+            return
+        while not self._m.done:
+            self._decide()
+            self._m.step_decisions(1)
 
     @property
     def done(self) -> bool:
@@ -220,6 +259,7 @@ class Mission:
         """The headings (rad, one per drone) the scenario's planner sets at the decision that
         starts now; drones that are not due ([`due`][swarmscout.mission.Mission.due]) keep their heading. Only at a
         decision instant ([`at_decision`][swarmscout.mission.Mission.at_decision])."""
+        self._decide()
         return self._m.planned_headings()
 
     def due(self) -> np.ndarray:
@@ -238,6 +278,7 @@ class Mission:
             raise ScenarioError(
                 f"headings: `{headings!r}` is not a list of angles", "one heading (rad) per drone"
             ) from None
+        self._decide()  # a Python planner still decides first (its random draws stay what they are)
         self._m.set_headings(h.tolist())
 
     # --- the protocol network's views (network = "protocol") ---------------------------------

@@ -62,6 +62,7 @@ from .scenario import Scenario
 __all__ = [
     "BatchPlanner",
     "FunctionPlanner",
+    "MissionPlanner",
     "PerDronePlanner",
     "PlannerBatch",
     "PlannerError",
@@ -510,6 +511,62 @@ def run_batch_planner(
     adapter = _BatchAdapter(planner, scenario, config, seed)
     batch = check_batch_size(getattr(planner, "batch_size", BatchPlanner.batch_size))
     return engine.simulate_batch_py(engine.grouped(config), adapter, seed, first, count, td, batch, threads)
+
+
+# --- one mission stepped with a planner written in Python ------------------------------------
+
+
+class MissionPlanner:
+    """A planner written in Python deciding for one steppable engine mission whose headings come
+    from outside (what [`swarmscout.Mission`][swarmscout.Mission] and [`swarmscout.record`][swarmscout.record] use with
+    ``planner=obj``): started with the swarm as launched, then asked once at every decision
+    instant with a drone due, its headings set on the mission. A per-mission planner sees the
+    view [`simulate`][swarmscout.simulate] gives it; a batched one a batch of this one mission
+    (slot 0). Either way the mission is the one ``simulate(..., planner=obj)`` runs, bit for bit,
+    and a planner that fails raises [`PlannerError`][swarmscout.planners.PlannerError] as there."""
+
+    def __init__(self, planner: Any, scenario: Scenario, config: dict[str, Any], seed: int, run: int,
+                 target: int) -> None:
+        self.batched = is_batch_planner(planner)
+        self.adapter: Any = (_BatchAdapter(planner, scenario, config, seed) if self.batched
+                             else _EngineAdapter(planner, scenario, config, seed))
+        self.reacts_to_detection = self.adapter.reacts_to_detection
+        self.run, self.target = int(run), int(target)
+        self._decided_at: float | None = None
+
+    def _mission(self, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
+        """``slot, t, run, target`` and the per-drone ``arrays`` as a batch of this one mission."""
+        t = arrays[0]
+        head = (np.zeros(1, np.uint64), np.array([t], np.float64), np.array([self.run], np.uint64),
+                np.array([self.target], np.uint32))
+        return head + tuple(np.ascontiguousarray(a).reshape(1, -1) for a in arrays[1:])
+
+    def begin(self, m: Any) -> None:
+        """The planner's start of run, before the first decision of ``m`` (an engine mission
+        made with ``outside``)."""
+        x, y, heading, speed = m.launch()
+        if not self.batched:
+            self.adapter.begin(self.run, x, y, heading, speed)
+        elif self.adapter.has_init:
+            none = np.zeros(len(x), bool)
+            self.adapter.begin(*self._mission(0.0, x, y, heading, speed, none, none, m.observe()["active"]))
+
+    def decide(self, m: Any) -> None:
+        """The planner's headings for the decision that starts now, set on ``m`` (once per
+        decision instant; nothing between two, once the mission is over, or with no drone due)."""
+        if m.done or not m.at_decision or self._decided_at == m.time:
+            return
+        self._decided_at = m.time
+        state = m.decision()
+        if state is None:
+            return
+        t, x, y, heading, speed, due, knows, active = state
+        if self.batched:
+            out = np.where(due, self.adapter.decide(*self._mission(t, x, y, heading, speed, due, knows, active))[0],
+                           heading)
+        else:
+            out = np.frombuffer(self.adapter.decide(t, x, y, heading, speed, due, knows), "<f8")
+        m.set_headings(out.tolist())
 
 
 # --- planners named in scenarios --------------------------------------------------------------

@@ -27,8 +27,9 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import SwarmscoutError, environment_error
+from .mission import Mission
 from .outputs import check_output
-from .scenario import RunRequest, Scenario, check_seed, make_scenario
+from .scenario import PYTHON_PLANNER, RunRequest, Scenario, check_seed, is_outside_planner, make_scenario
 
 _ARRAYS = (
     "times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links",
@@ -577,6 +578,7 @@ def record(
     until_end: bool = True,
     *,
     full_mission: bool | None = None,
+    planner: Any = None,
 ) -> Recording:
     """Record run ``run`` of ``scenario`` frame by frame (a [`Recording`][swarmscout.recording.Recording]).
 
@@ -585,6 +587,12 @@ def record(
     notified; otherwise it stops there, as Monte Carlo runs do (the flag of
     [`swarmscout.Mission`][swarmscout.Mission], by the same name). ``full_mission`` is its former name,
     still accepted (with a DeprecationWarning).
+
+    ``planner``: a planner written in Python (per mission or batched, as
+    [`simulate`][swarmscout.simulate] takes it; a scenario's ``planner`` field may also name one
+    by import path). The run is stepped as a [`swarmscout.Mission`][swarmscout.Mission] with it,
+    so the recording is the one of the same run with either kind of planner making the same
+    decisions, and its record is ``simulate``'s row for that run.
     """
     if full_mission is not None:
         warnings.warn("record(full_mission=...) is now record(until_end=...)", DeprecationWarning, stacklevel=2)
@@ -594,7 +602,13 @@ def record(
     req, target_duration = RunRequest.one_run(scenario, seed, run, target_duration)
     seed, run = req.seed, req.first_run
     limits.recording(scenario)
-    raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, until_end)
+    if planner is not None or scenario.planner == PYTHON_PLANNER or is_outside_planner(scenario.planner):
+        m = Mission(scenario, seed, run, target_duration=target_duration, until_end=until_end, planner=planner,
+                    _frames=True)
+        m.run()
+        raw = m._m.recording()
+    else:
+        raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, until_end)
     rec = engine.frame(raw).iloc[0]
     times = raw["times"]
     pos = np.stack([raw["x"], raw["y"]], axis=-1)

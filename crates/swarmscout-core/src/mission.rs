@@ -625,6 +625,11 @@ impl<P: Planner> Mission<P> {
         self.rec
     }
 
+    /// The mission's planner (an outside planner's engine side, say).
+    pub fn planner(&self) -> &P {
+        &self.planner
+    }
+
     pub fn config(&self) -> &Config {
         &self.cfg
     }

@@ -23,7 +23,7 @@ pub struct Frames {
 
 impl Frames {
     /// Room for every frame of a whole mission of `cfg`.
-    fn reserve(cfg: &Config) -> Result<Self, String> {
+    pub fn reserve(cfg: &Config) -> Result<Self, String> {
         let frames = cfg.n_steps().saturating_add(1);
         let cells = frames.saturating_mul(cfg.team.drones as u64);
         let mut f = Frames::default();
@@ -46,7 +46,9 @@ impl Frames {
         Ok(f)
     }
 
-    fn push<P: crate::planners::Planner>(&mut self, m: &Mission<P>, decided: bool) {
+    /// The state of `m` now as the next frame (`decided`: the increment that ends now began
+    /// with a decision).
+    pub fn push<P: crate::planners::Planner>(&mut self, m: &Mission<P>, decided: bool) {
         let s = m.swarm();
         self.times.push(m.time());
         self.x.extend_from_slice(&s.x);

@@ -10,14 +10,17 @@ use std::time::{Duration, Instant};
 use numpy::{PyArray1, PyArrayMethods};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyRuntimeError, PyValueError};
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
+use pyo3::types::{PyDict, PyTuple};
 
+use swarmscout_core::lockstep::Outside;
+use swarmscout_core::mission::check_request_with;
 use swarmscout_core::network::protocol::{Heard, Views};
 use swarmscout_core::planners::{Planner, PlannerKind};
 use swarmscout_core::record::{columns, ColumnType, Values};
 use swarmscout_core::swarm::Swarm;
 use swarmscout_core::{
-    record_run_until, run_batch_until, run_sequential_until, Config, Mission, Options, RunRecord, Stopped, COLUMNS,
+    record_run_until, run_batch_until, run_sequential_until, Config, Frames, Mission, Options, RunRecord, Stopped,
+    COLUMNS,
 };
 
 mod lockstep;
@@ -145,21 +148,6 @@ fn enter_polling<T: Send>(py: Python<'_>, f: impl FnOnce(&mut Poll) -> PyResult<
     }
 }
 
-/// Up to `k` increments of `m`, looking for a stop every [`POLL_INCREMENTS`]; how many were done.
-fn increments_polling(m: &mut Mission, k: u64, poll: &mut Poll) -> PyResult<u64> {
-    let mut done = 0;
-    while done < k {
-        if done.is_multiple_of(POLL_INCREMENTS) {
-            poll.check()?;
-        }
-        if !m.step_increment() {
-            break;
-        }
-        done += 1;
-    }
-    Ok(done)
-}
-
 /// Stop every interruptible engine call running now (in any thread), soon: each raises
 /// KeyboardInterrupt. Calls started afterwards are not affected.
 #[pyfunction]
@@ -212,7 +200,7 @@ fn records_dict<'py>(py: Python<'py>, recs: &[RunRecord]) -> PyResult<Bound<'py,
 /// The state of mission `m` now, as `Mission.observe` and `VecMissions.snapshot` give it:
 /// positions, headings, speeds, who knows, who is active, hop counts to the BS (-1: none),
 /// the links (pairs, one row each) as numpy arrays, and the target and time as numbers.
-fn observation<'py>(py: Python<'py>, m: &mut Mission) -> PyResult<Bound<'py, PyDict>> {
+fn observation<'py, P: Planner>(py: Python<'py>, m: &mut Mission<P>) -> PyResult<Bound<'py, PyDict>> {
     let (mut xs, mut ys) = (Vec::new(), Vec::new());
     m.positions(&mut xs, &mut ys);
     let hops = m.hops_to_bs();
@@ -306,25 +294,121 @@ fn record<'py>(
         record_run_until(&cfg, seed, run, target_duration, until_end, stop)
     })?;
     let d = records_dict(py, &[rec])?;
+    frames_into(py, &d, &frames, n)?;
+    Ok(d)
+}
+
+/// The frames of a recording of `n` drones into `d`: `times`, `decided` one per frame, and
+/// `x`, `y`, `heading`, `knows` as (frames, drones) arrays.
+fn frames_into(py: Python<'_>, d: &Bound<'_, PyDict>, frames: &Frames, n: usize) -> PyResult<()> {
     d.set_item("times", f64_array(py, &frames.times))?;
     d.set_item("x", table(py, &frames.x, n)?)?;
     d.set_item("y", table(py, &frames.y, n)?)?;
     d.set_item("heading", table(py, &frames.heading, n)?)?;
     d.set_item("knows", table(py, &frames.knows, n)?)?;
     d.set_item("decided", bool_array(py, &frames.decided))?;
-    Ok(d)
+    Ok(())
 }
 
-/// One mission, stepped from Python (`swarmscout.Mission` wraps it).
+/// The mission a [`PyMission`] steps: with the scenario's built-in planner, or with the
+/// headings of every decision set from outside the engine (a planner written in Python, whose
+/// engine side draws nothing from the engine's stream, as in `simulate_py` and the lockstep).
+enum Held {
+    Own(Mission),
+    Outside(Mission<Outside>),
+}
+
+/// `$e` with `$m` bound to the held mission, whichever its planner.
+macro_rules! held {
+    ($h:expr, $m:ident => $e:expr) => {
+        match $h {
+            Held::Own($m) => $e,
+            Held::Outside($m) => $e,
+        }
+    };
+}
+
+/// One mission, stepped from Python (`swarmscout.Mission` wraps it), its frames kept when it
+/// records (`swarmscout.record` with a Python planner).
 #[pyclass(name = "Mission", module = "swarmscout._core")]
 struct PyMission {
-    m: Mission,
+    m: Held,
+    frames: Option<Frames>,
+}
+
+/// One increment of `m`, its frame pushed onto `frames` (when recording).
+fn increment<P: Planner>(m: &mut Mission<P>, frames: &mut Option<Frames>) -> bool {
+    let stepped = m.step_increment();
+    if stepped {
+        if let Some(f) = frames.as_mut() {
+            f.push(m, m.decided_last());
+        }
+    }
+    stepped
+}
+
+/// Up to `k` increments of `m` (frames kept), looking for a stop every [`POLL_INCREMENTS`];
+/// how many were done.
+fn increments_polling<P: Planner>(
+    m: &mut Mission<P>,
+    frames: &mut Option<Frames>,
+    k: u64,
+    poll: &mut Poll,
+) -> PyResult<u64> {
+    let mut done = 0;
+    while done < k {
+        if done.is_multiple_of(POLL_INCREMENTS) {
+            poll.check()?;
+        }
+        if !increment(m, frames) {
+            break;
+        }
+        done += 1;
+    }
+    Ok(done)
+}
+
+/// Up to `k` decision periods of `m` (frames kept); how many were done. Stops as
+/// [`increments_polling`] does.
+fn decisions_polling<P: Planner>(
+    m: &mut Mission<P>,
+    frames: &mut Option<Frames>,
+    k: u64,
+    poll: &mut Poll,
+) -> PyResult<u64> {
+    let mut done = 0;
+    while done < k {
+        poll.check()?;
+        if frames.is_none() && m.decision_increments() <= POLL_INCREMENTS {
+            if !m.step_decision() {
+                break;
+            }
+        } else {
+            // a long period, or frames to keep: its increments one by one, with looks for a stop
+            if !increment(m, frames) {
+                break;
+            }
+            let mut i: u64 = 1;
+            while !m.at_decision() && increment(m, frames) {
+                i += 1;
+                if i.is_multiple_of(POLL_INCREMENTS) {
+                    poll.check()?;
+                }
+            }
+        }
+        done += 1;
+    }
+    Ok(done)
 }
 
 #[pymethods]
 impl PyMission {
+    /// `outside`: None for the scenario's built-in planner; otherwise the headings come from
+    /// outside at every decision ([`set_headings`](Self::set_headings)), and the value says
+    /// whether that planner reacts to detection. `frames`: keep every increment's frame.
     #[new]
-    #[pyo3(signature = (config, seed, run, target=0, target_duration=None, until_end=false))]
+    #[pyo3(signature = (config, seed, run, target=0, target_duration=None, until_end=false, outside=None, frames=false))]
+    #[allow(clippy::too_many_arguments)]
     fn new(
         config: &Bound<'_, PyAny>,
         seed: u64,
@@ -332,123 +416,201 @@ impl PyMission {
         target: u32,
         target_duration: Option<f64>,
         until_end: bool,
+        outside: Option<bool>,
+        frames: bool,
     ) -> PyResult<Self> {
+        let py = config.py();
         let cfg = Arc::new(parse(config)?);
-        request(config.py(), &cfg, run, 1, target_duration)?;
         let opts = Options {
-            every_increment: false,
+            every_increment: frames,
             until_end,
         };
-        let m = Mission::new(cfg, seed, run, target, target_duration, opts).map_err(PyValueError::new_err)?;
-        Ok(PyMission { m })
+        let m = match outside {
+            None => {
+                request(py, &cfg, run, 1, target_duration)?;
+                Held::Own(
+                    Mission::new(cfg.clone(), seed, run, target, target_duration, opts)
+                        .map_err(PyValueError::new_err)?,
+                )
+            }
+            Some(reacts) => {
+                check_request_with(&cfg, false, reacts, run, 1, target_duration)
+                    .map_err(|e| schema::config_error(py, e))?;
+                if target >= cfg.target.targets {
+                    return Err(PyValueError::new_err(format!(
+                        "target: `{target}` is not a target of this scenario (it has {}; the first is 0)",
+                        cfg.target.targets
+                    )));
+                }
+                let planner = Outside {
+                    reacts,
+                    launch: Swarm::default(),
+                };
+                Held::Outside(Mission::start(
+                    cfg.clone(),
+                    planner,
+                    seed,
+                    run,
+                    target,
+                    target_duration,
+                    opts,
+                ))
+            }
+        };
+        let frames = if frames {
+            let mut f = Frames::reserve(&cfg).map_err(PyValueError::new_err)?;
+            held!(&m, m => f.push(m, false));
+            Some(f)
+        } else {
+            None
+        };
+        Ok(PyMission { m, frames })
     }
 
     /// Advance up to `k` increments; returns how many were done. Ctrl-C and `interrupt()`
     /// stop it within a fraction of a second (KeyboardInterrupt, the mission left mid-way).
     fn step_increments(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
-        let m = &mut self.m;
-        enter_polling(py, move |poll| increments_polling(m, k, poll))
+        let frames = &mut self.frames;
+        held!(&mut self.m, m => enter_polling(py, move |poll| increments_polling(m, frames, k, poll)))
     }
 
     /// Advance up to `k` decision periods; returns how many were done. Stops as
     /// [`step_increments`](Self::step_increments) does.
     fn step_decisions(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
-        let m = &mut self.m;
-        enter_polling(py, move |poll| {
-            let mut done = 0;
-            while done < k {
-                poll.check()?;
-                if m.decision_increments() <= POLL_INCREMENTS {
-                    if !m.step_decision() {
-                        break;
-                    }
-                } else {
-                    // a long period: its increments one by one, with looks for a stop
-                    if !m.step_increment() {
-                        break;
-                    }
-                    let mut i: u64 = 1;
-                    while !m.at_decision() && m.step_increment() {
-                        i += 1;
-                        if i.is_multiple_of(POLL_INCREMENTS) {
-                            poll.check()?;
-                        }
-                    }
-                }
-                done += 1;
-            }
-            Ok(done)
-        })
+        let frames = &mut self.frames;
+        held!(&mut self.m, m => enter_polling(py, move |poll| decisions_polling(m, frames, k, poll)))
     }
 
     /// Run to the end (Ctrl-C stops it, leaving the mission mid-way).
     fn run(&mut self, py: Python<'_>) -> PyResult<()> {
-        let m = &mut self.m;
-        enter_interruptible(py, move |stop| Ok(m.run_until(stop).map(|_| ())))
+        if self.frames.is_some() {
+            return self.step_decisions(py, u64::MAX).map(|_| ());
+        }
+        held!(&mut self.m, m => enter_interruptible(py, move |stop| Ok(m.run_until(stop).map(|_| ()))))
     }
 
     #[getter]
     fn done(&self) -> bool {
-        self.m.is_done()
+        held!(&self.m, m => m.is_done())
     }
 
     #[getter]
     fn time(&self) -> f64 {
-        self.m.time()
+        held!(&self.m, m => m.time())
     }
 
     #[getter]
     fn at_decision(&self) -> bool {
-        self.m.at_decision()
+        held!(&self.m, m => m.at_decision())
     }
 
     /// The state now (see `observation`).
     fn observe<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        observation(py, &mut self.m)
+        held!(&mut self.m, m => observation(py, m))
     }
 
     /// The headings (rad, every drone) the planner sets at the decision that starts now.
     fn planned_headings<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<f64>>> {
-        let h = self.m.planned_headings().map_err(PyValueError::new_err)?;
-        Ok(f64_array(py, h))
+        let h = held!(&mut self.m, m => m.planned_headings().map(|h| f64_array(py, h)));
+        h.map_err(PyValueError::new_err)
     }
 
     /// Which drones decide at the decision that starts now.
     fn due<'py>(&mut self, py: Python<'py>) -> PyResult<Bound<'py, PyArray1<bool>>> {
-        let d = self.m.due().map_err(PyValueError::new_err)?;
-        Ok(bool_array(py, d))
+        let d = held!(&mut self.m, m => m.due().map(|d| bool_array(py, d)));
+        d.map_err(PyValueError::new_err)
+    }
+
+    /// What a planner deciding outside sees at the decision that starts now: `(t, x, y,
+    /// heading, speed, due, knows, active)`, or None when no drone is due (the planner is not
+    /// asked then).
+    #[allow(clippy::type_complexity)]
+    fn decision<'py>(&mut self, py: Python<'py>) -> PyResult<Option<Bound<'py, PyTuple>>> {
+        held!(&mut self.m, m => {
+            let due = m.due().map_err(PyValueError::new_err)?;
+            if !due.iter().any(|&d| d) {
+                return Ok(None);
+            }
+            let due = bool_array(py, due).into_any();
+            let s = m.swarm();
+            let items = [
+                m.time().into_pyobject(py)?.into_any(),
+                f64_array(py, &s.x).into_any(),
+                f64_array(py, &s.y).into_any(),
+                f64_array(py, &s.heading).into_any(),
+                f64_array(py, &s.speed).into_any(),
+                due,
+                bool_array(py, m.knows()).into_any(),
+                bool_array(py, m.active()).into_any(),
+            ];
+            PyTuple::new(py, items).map(Some)
+        })
+    }
+
+    /// The swarm as launched, before any drone waiting to join is parked: `(x, y, heading,
+    /// speed)` (a mission whose headings come from outside).
+    fn launch<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyTuple>> {
+        let Held::Outside(m) = &self.m else {
+            return Err(PyValueError::new_err(
+                "this mission steps its built-in planner: it has no outside planner to start",
+            ));
+        };
+        let l = &m.planner().launch;
+        PyTuple::new(
+            py,
+            [
+                f64_array(py, &l.x),
+                f64_array(py, &l.y),
+                f64_array(py, &l.heading),
+                f64_array(py, &l.speed),
+            ],
+        )
     }
 
     /// The decision that starts now uses these headings for its due drones.
     fn set_headings(&mut self, headings: Vec<f64>) -> PyResult<()> {
-        self.m.set_headings(&headings).map_err(PyValueError::new_err)
+        held!(&mut self.m, m => m.set_headings(&headings)).map_err(PyValueError::new_err)
     }
 
     /// The run's record so far, as `simulate` returns it.
     fn record<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
-        records_dict(py, &[self.m.record()])
+        records_dict(py, &[held!(&self.m, m => m.record())])
+    }
+
+    /// The record and the frames kept so far, as `record` returns them (a mission made with
+    /// `frames=True`).
+    fn recording<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyDict>> {
+        let Some(frames) = &self.frames else {
+            return Err(PyValueError::new_err("this mission keeps no frames (frames=False)"));
+        };
+        let n = held!(&self.m, m => m.config().team.drones);
+        let d = self.record(py)?;
+        frames_into(py, &d, frames, n)?;
+        Ok(d)
     }
 
     /// Views from outside from now on (protocol network, before the first step).
     fn use_external_views(&mut self) -> PyResult<()> {
-        self.m.use_external_views().map_err(PyValueError::new_err)
+        held!(&mut self.m, m => m.use_external_views()).map_err(PyValueError::new_err)
     }
 
     /// Every drone's view now: `(tables, next_hop, hops)`, each table a list of rows
     /// `(id, x, y, heading, speed, t, knows)`.
     #[allow(clippy::type_complexity)]
     fn views(&mut self) -> PyResult<(Vec<Vec<HeardRow>>, Vec<i64>, Vec<i64>)> {
-        let v = self.m.views().map_err(PyValueError::new_err)?;
-        let tables = v
-            .heard
-            .iter()
-            .map(|t| {
-                t.iter()
-                    .map(|h| (h.id, h.x, h.y, h.heading, h.speed, h.t, h.knows))
-                    .collect()
-            })
-            .collect();
-        Ok((tables, v.next_hop.clone(), v.hops.clone()))
+        held!(&mut self.m, m => {
+            let v = m.views().map_err(PyValueError::new_err)?;
+            let tables = v
+                .heard
+                .iter()
+                .map(|t| {
+                    t.iter()
+                        .map(|h| (h.id, h.x, h.y, h.heading, h.speed, h.t, h.knows))
+                        .collect()
+                })
+                .collect();
+            Ok((tables, v.next_hop.clone(), v.hops.clone()))
+        })
     }
 
     /// The views the next decision reads (external views).
@@ -470,22 +632,22 @@ impl PyMission {
             })
             .collect();
         let views = Views { heard, next_hop, hops };
-        self.m.set_views(views).map_err(PyValueError::new_err)
+        held!(&mut self.m, m => m.set_views(views)).map_err(PyValueError::new_err)
     }
 
     /// These drones know of the target from now on (external views).
     fn learn(&mut self, knows: Vec<bool>) -> PyResult<()> {
-        self.m.learn(&knows).map_err(PyValueError::new_err)
+        held!(&mut self.m, m => m.learn(&knows)).map_err(PyValueError::new_err)
     }
 
     /// The BS received the notification at `t` after `hops` hops (external views).
     fn deliver_notification(&mut self, t: f64, hops: i64) -> PyResult<()> {
-        self.m.deliver_notification(t, hops).map_err(PyValueError::new_err)
+        held!(&mut self.m, m => m.deliver_notification(t, hops)).map_err(PyValueError::new_err)
     }
 
     /// Mission time of the next decision instant (s).
     fn next_decision_time(&self) -> f64 {
-        self.m.next_decision_time()
+        held!(&self.m, m => m.next_decision_time())
     }
 }
 
