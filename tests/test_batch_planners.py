@@ -179,13 +179,14 @@ EVENTS = ("seed", "run", "target_start", "target_end", "t_detect", "detector", "
 
 
 def same_recording(a, b) -> None:
-    """Two recordings equal bit for bit: every array and every event."""
+    """Two recordings equal bit for bit: every array and every event, and the scenario but for
+    the name of its planner."""
     for name in RECORDED:
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name, strict=True)
     for name in EVENTS:
         va, vb = getattr(a, name), getattr(b, name)
         assert va == vb or (np.isnan(va) and np.isnan(vb)), (name, va, vb)
-    assert a.scenario == b.scenario
+    assert {**a.scenario, "planner": ""} == {**b.scenario, "planner": ""}
 
 
 def recorded_row(rec) -> dict:
