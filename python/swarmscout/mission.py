@@ -30,8 +30,8 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import EngineError, ScenarioError
-from .planners import MissionPlanner, is_engine_planner, planner_named
-from .scenario import PYTHON_PLANNER, RunRequest, Scenario, is_outside_planner, make_scenario
+from .planners import MissionPlanner, mission_planner
+from .scenario import RunRequest, Scenario, make_scenario
 
 __all__ = ["Mission", "NetworkViews", "Observation"]
 
@@ -130,25 +130,12 @@ class Mission:
         until_end: bool = False,
         network_views: str = "engine",
         planner: Any = None,
-        _frames: bool = False,
     ) -> None:
         if scenario is None:
             scenario = Scenario()
         elif not isinstance(scenario, Scenario):
             scenario = make_scenario(dict(scenario))
-        if planner is None and scenario.planner != PYTHON_PLANNER and is_outside_planner(scenario.planner):
-            planner = planner_named(scenario.planner)
-        if planner is None and scenario.planner == PYTHON_PLANNER:
-            raise ScenarioError(
-                "planner: `python` has no planner inside the engine to step",
-                "give the Python planner as Mission(scenario, ..., planner=obj), or choose a built-in planner "
-                "and steer it with set_headings()",
-            )
-        if is_engine_planner(planner):
-            raise ScenarioError(
-                f"planner: `{scenario.planner}` is compiled outside swarmscout and runs only in its own engine",
-                "run it with simulate() or sweep(); a Mission steps built-in planners and planners written in Python",
-            )
+        planner = mission_planner(scenario, planner)
         if isinstance(target, bool) or not isinstance(target, numbers.Integral) or not 0 <= target < scenario.targets:
             raise ScenarioError(
                 f"target: `{target}` is not a target of this scenario",
@@ -173,9 +160,8 @@ class Mission:
             planner, scenario, scenario.to_engine(), self.seed, self.run_index, target)
         outside = None if self._planner is None else self._planner.reacts_to_detection
         self._m = engine.EngineMission(
-            config, self.seed, self.run_index, target, target_duration, bool(until_end), outside, bool(_frames)
+            config, self.seed, self.run_index, target, target_duration, bool(until_end), outside
         )
-        self._epoch = engine.interrupts()
         if network_views == "external":
             self._m.use_external_views()
         if self._planner is not None:
@@ -185,8 +171,6 @@ class Mission:
         """A Python planner's decision at the decision instant the mission stands at (once);
         ``interrupt()`` since the mission was made stops it, as Ctrl-C does."""
         if self._planner is not None:
-            if engine.interrupts() != self._epoch:
-                raise KeyboardInterrupt("interrupted")
             self._planner.decide(self._m)
 
     # --- stepping -------------------------------------------------------------------------
@@ -216,9 +200,7 @@ class Mission:
         if self._planner is None:
             self._m.run()
             return
-        while not self._m.done:
-            self._decide()
-            self._m.step_decisions(1)
+        self._planner.run(self._m)
 
     @property
     def done(self) -> bool:

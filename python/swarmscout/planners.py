@@ -56,7 +56,7 @@ from typing import Any
 import numpy as np
 
 from . import engine
-from .errors import SwarmscoutError
+from .errors import ScenarioError, SwarmscoutError
 from .scenario import Scenario
 
 __all__ = [
@@ -71,7 +71,9 @@ __all__ = [
     "as_planner",
     "is_batch_planner",
     "is_engine_planner",
+    "mission_planner",
     "planner_named",
+    "record_with_planner",
     "rng_for_run",
     "run_batch_planner",
     "run_engine_planner",
@@ -531,13 +533,14 @@ class MissionPlanner:
         self.adapter: Any = (_BatchAdapter(planner, scenario, config, seed) if self.batched
                              else _EngineAdapter(planner, scenario, config, seed))
         self.reacts_to_detection = self.adapter.reacts_to_detection
-        self.run, self.target = int(run), int(target)
+        self.run_index, self.target = int(run), int(target)
         self._decided_at: float | None = None
+        self._epoch = engine.interrupts()  # interrupt() from now on stops the mission, as Ctrl-C does
 
     def _mission(self, *arrays: np.ndarray) -> tuple[np.ndarray, ...]:
         """``slot, t, run, target`` and the per-drone ``arrays`` as a batch of this one mission."""
         t = arrays[0]
-        head = (np.zeros(1, np.uint64), np.array([t], np.float64), np.array([self.run], np.uint64),
+        head = (np.zeros(1, np.uint64), np.array([t], np.float64), np.array([self.run_index], np.uint64),
                 np.array([self.target], np.uint32))
         return head + tuple(np.ascontiguousarray(a).reshape(1, -1) for a in arrays[1:])
 
@@ -546,7 +549,7 @@ class MissionPlanner:
         made with ``outside``)."""
         x, y, heading, speed = m.launch()
         if not self.batched:
-            self.adapter.begin(self.run, x, y, heading, speed)
+            self.adapter.begin(self.run_index, x, y, heading, speed)
         elif self.adapter.has_init:
             none = np.zeros(len(x), bool)
             self.adapter.begin(*self._mission(0.0, x, y, heading, speed, none, none, m.observe()["active"]))
@@ -554,6 +557,8 @@ class MissionPlanner:
     def decide(self, m: Any) -> None:
         """The planner's headings for the decision that starts now, set on ``m`` (once per
         decision instant; nothing between two, once the mission is over, or with no drone due)."""
+        if engine.interrupts() != self._epoch:
+            raise KeyboardInterrupt("interrupted")
         if m.done or not m.at_decision or self._decided_at == m.time:
             return
         self._decided_at = m.time
@@ -567,6 +572,47 @@ class MissionPlanner:
         else:
             out = np.frombuffer(self.adapter.decide(t, x, y, heading, speed, due, knows), "<f8")
         m.set_headings(out.tolist())
+
+    def run(self, m: Any) -> None:
+        """``m`` to its end, the planner deciding at every decision instant on the way."""
+        while not m.done:
+            self.decide(m)
+            m.step_decisions(1)
+
+
+def mission_planner(scenario: Scenario, planner: Any) -> Any:
+    """The planner written in Python that flies a steppable mission of ``scenario``: ``planner``,
+    or the one the scenario's ``planner`` field names outside the engine; None for the
+    scenario's built-in planner. Raises [`ScenarioError`][swarmscout.errors.ScenarioError] when
+    there is none to step."""
+    from .scenario import PYTHON_PLANNER, is_outside_planner
+
+    if planner is None and scenario.planner != PYTHON_PLANNER and is_outside_planner(scenario.planner):
+        planner = planner_named(scenario.planner)
+    if planner is None and scenario.planner == PYTHON_PLANNER:
+        raise ScenarioError(
+            "planner: `python` has no planner inside the engine to step",
+            "give the Python planner with planner=obj (Mission, record), or choose a built-in planner",
+        )
+    if is_engine_planner(planner):
+        raise ScenarioError(
+            f"planner: `{scenario.planner}` is compiled outside swarmscout and runs only in its own engine",
+            "run it with simulate() or sweep(); missions and recordings step built-in planners and planners "
+            "written in Python",
+        )
+    return planner
+
+
+def record_with_planner(scenario: Scenario, planner: Any, seed: int, run: int, td: float | None,
+                        until_end: bool) -> dict[str, Any]:
+    """Run ``run`` of ``scenario`` frame by frame with a planner written in Python (what
+    ``swarmscout.record(..., planner=obj)`` calls): what [`engine.record`][swarmscout.engine.record] gives."""
+    config = scenario.to_engine()
+    driver = MissionPlanner(planner, scenario, config, seed, run, 0)
+    m = engine.EngineMission(engine.grouped(config), seed, run, 0, td, until_end, driver.reacts_to_detection, True)
+    driver.begin(m)
+    driver.run(m)
+    return m.recording()
 
 
 # --- planners named in scenarios --------------------------------------------------------------

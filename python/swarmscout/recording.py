@@ -27,9 +27,9 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import SwarmscoutError, environment_error
-from .mission import Mission
 from .outputs import check_output
-from .scenario import PYTHON_PLANNER, RunRequest, Scenario, check_seed, is_outside_planner, make_scenario
+from .planners import mission_planner, record_with_planner
+from .scenario import RunRequest, Scenario, check_seed, make_scenario
 
 _ARRAYS = (
     "times", "positions", "headings", "decision_frames", "hops", "link_offsets", "links",
@@ -602,11 +602,9 @@ def record(
     req, target_duration = RunRequest.one_run(scenario, seed, run, target_duration)
     seed, run = req.seed, req.first_run
     limits.recording(scenario)
-    if planner is not None or scenario.planner == PYTHON_PLANNER or is_outside_planner(scenario.planner):
-        m = Mission(scenario, seed, run, target_duration=target_duration, until_end=until_end, planner=planner,
-                    _frames=True)
-        m.run()
-        raw = m._m.recording()
+    planner = mission_planner(scenario, planner)
+    if planner is not None:
+        raw = record_with_planner(scenario, planner, seed, run, target_duration, until_end)
     else:
         raw = engine.record(engine.engine_config(scenario), seed, run, target_duration, until_end)
     rec = engine.frame(raw).iloc[0]
