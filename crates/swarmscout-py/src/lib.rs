@@ -313,6 +313,8 @@ fn frames_into(py: Python<'_>, d: &Bound<'_, PyDict>, frames: &Frames, n: usize)
 /// The mission a [`PyMission`] steps: with the scenario's built-in planner, or with the
 /// headings of every decision set from outside the engine (a planner written in Python, whose
 /// engine side draws nothing from the engine's stream, as in `simulate_py` and the lockstep).
+// one per Python Mission object, held for its life: the size of the larger variant is harmless
+#[allow(clippy::large_enum_variant)]
 enum Held {
     Own(Mission),
     Outside(Mission<Outside>),
