@@ -349,39 +349,25 @@ fn increment<P: Planner>(m: &mut Mission<P>, frames: &mut Option<Frames>) -> boo
     stepped
 }
 
-/// Up to `k` increments of `m` (frames kept), looking for a stop every [`POLL_INCREMENTS`];
-/// how many were done.
-fn increments_polling<P: Planner>(
+/// Up to `k` increments of `m` (`periods`: decision periods; frames kept), looking for a stop
+/// every [`POLL_INCREMENTS`] increments; how many were done.
+fn steps_polling<P: Planner>(
     m: &mut Mission<P>,
     frames: &mut Option<Frames>,
     k: u64,
+    periods: bool,
     poll: &mut Poll,
 ) -> PyResult<u64> {
     let mut done = 0;
     while done < k {
-        if done.is_multiple_of(POLL_INCREMENTS) {
+        if periods || done.is_multiple_of(POLL_INCREMENTS) {
             poll.check()?;
         }
-        if !increment(m, frames) {
-            break;
-        }
-        done += 1;
-    }
-    Ok(done)
-}
-
-/// Up to `k` decision periods of `m` (frames kept); how many were done. Stops as
-/// [`increments_polling`] does.
-fn decisions_polling<P: Planner>(
-    m: &mut Mission<P>,
-    frames: &mut Option<Frames>,
-    k: u64,
-    poll: &mut Poll,
-) -> PyResult<u64> {
-    let mut done = 0;
-    while done < k {
-        poll.check()?;
-        if frames.is_none() && m.decision_increments() <= POLL_INCREMENTS {
+        if !periods {
+            if !increment(m, frames) {
+                break;
+            }
+        } else if frames.is_none() && m.decision_increments() <= POLL_INCREMENTS {
             if !m.step_decision() {
                 break;
             }
@@ -473,14 +459,14 @@ impl PyMission {
     /// stop it within a fraction of a second (KeyboardInterrupt, the mission left mid-way).
     fn step_increments(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
         let frames = &mut self.frames;
-        held!(&mut self.m, m => enter_polling(py, move |poll| increments_polling(m, frames, k, poll)))
+        held!(&mut self.m, m => enter_polling(py, move |poll| steps_polling(m, frames, k, false, poll)))
     }
 
     /// Advance up to `k` decision periods; returns how many were done. Stops as
     /// [`step_increments`](Self::step_increments) does.
     fn step_decisions(&mut self, py: Python<'_>, k: u64) -> PyResult<u64> {
         let frames = &mut self.frames;
-        held!(&mut self.m, m => enter_polling(py, move |poll| decisions_polling(m, frames, k, poll)))
+        held!(&mut self.m, m => enter_polling(py, move |poll| steps_polling(m, frames, k, true, poll)))
     }
 
     /// Run to the end (Ctrl-C stops it, leaving the mission mid-way).
