@@ -98,6 +98,12 @@ class Mission:
     mission's end after the base station is notified (the record does not change); otherwise
     the mission is [`done`][swarmscout.mission.Mission.done] at notification, as Monte Carlo runs are.
 
+    ``planner``: a planner written in Python, per mission or batched, as
+    [`swarmscout.simulate`][swarmscout.simulate] takes it (a scenario's ``planner`` field may
+    also name one by import path): it decides at every decision instant, and the mission is the
+    run ``simulate(..., planner=obj)`` gives, its [`record`][swarmscout.mission.Mission.record]
+    ``simulate``'s row. A batched planner sees a batch of this one mission.
+
     ``network_views`` (scenarios with ``network = "protocol"``): ``"engine"`` (the default) has
     the engine's protocol model compute every drone's view; ``"external"`` has the caller give
     them (a network simulator in the loop). Then, at each decision instant, before
