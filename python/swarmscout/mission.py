@@ -30,6 +30,7 @@ import pandas as pd
 
 from . import engine, limits
 from .errors import EngineError, ScenarioError
+from .planners import MissionPlanner, mission_planner
 from .scenario import RunRequest, Scenario, make_scenario
 
 __all__ = ["Mission", "NetworkViews", "Observation"]
@@ -97,6 +98,12 @@ class Mission:
     mission's end after the base station is notified (the record does not change); otherwise
     the mission is [`done`][swarmscout.mission.Mission.done] at notification, as Monte Carlo runs are.
 
+    ``planner``: a planner written in Python, per mission or batched, as
+    [`swarmscout.simulate`][swarmscout.simulate] takes it (a scenario's ``planner`` field may
+    also name one by import path): it decides at every decision instant, and the mission is the
+    run ``simulate(..., planner=obj)`` gives, its [`record`][swarmscout.mission.Mission.record]
+    ``simulate``'s row. A batched planner sees a batch of this one mission.
+
     ``network_views`` (scenarios with ``network = "protocol"``): ``"engine"`` (the default) has
     the engine's protocol model compute every drone's view; ``"external"`` has the caller give
     them (a network simulator in the loop). Then, at each decision instant, before
@@ -128,17 +135,13 @@ class Mission:
         target_duration: float | None = None,
         until_end: bool = False,
         network_views: str = "engine",
+        planner: Any = None,
     ) -> None:
         if scenario is None:
             scenario = Scenario()
         elif not isinstance(scenario, Scenario):
             scenario = make_scenario(dict(scenario))
-        if scenario.planner == "python":
-            raise ScenarioError(
-                "planner: `python` has no planner inside the engine to step",
-                "choose a built-in planner and steer it with set_headings(), or run a Python planner "
-                "with simulate(..., planner=obj)",
-            )
+        planner = mission_planner(scenario, planner)
         if isinstance(target, bool) or not isinstance(target, numbers.Integral) or not 0 <= target < scenario.targets:
             raise ScenarioError(
                 f"target: `{target}` is not a target of this scenario",
@@ -158,11 +161,23 @@ class Mission:
                 f"network_views: `external` needs network = `protocol`; this scenario has network = `{scenario.network}`",
                 "set network = `protocol` in the scenario, or leave network_views at `engine`",
             )
+        config = engine.engine_config(scenario)
+        self._planner = None if planner is None else MissionPlanner(
+            planner, scenario, scenario.to_engine(), self.seed, self.run_index, target)
+        outside = None if self._planner is None else self._planner.reacts_to_detection
         self._m = engine.EngineMission(
-            engine.engine_config(scenario), self.seed, self.run_index, target, target_duration, bool(until_end)
+            config, self.seed, self.run_index, target, target_duration, bool(until_end), outside
         )
         if network_views == "external":
             self._m.use_external_views()
+        if self._planner is not None:
+            self._planner.begin(self._m)
+
+    def _decide(self) -> None:
+        """A Python planner's decision at the decision instant the mission stands at (once);
+        ``interrupt()`` since the mission was made stops it, as Ctrl-C does."""
+        if self._planner is not None:
+            self._planner.decide(self._m)
 
     # --- stepping -------------------------------------------------------------------------
 
@@ -170,16 +185,28 @@ class Mission:
         """Advance one decision period (to the next decision instant), or ``increments`` time
         increments t_i. Does nothing once the mission is [`done`][swarmscout.mission.Mission.done]."""
         if increments is None:
+            self._decide()
             self._m.step_decisions(1)
             return
         if isinstance(increments, bool) or not isinstance(increments, numbers.Integral) or increments < 0:
             raise ScenarioError(f"increments: `{increments}` is not allowed", "a whole number >= 0")
         # a mission has at most T / t_i increments: more only run it to its end
-        self._m.step_increments(min(int(increments), limits.mission_increments(self.scenario) + 1))
+        k = min(int(increments), limits.mission_increments(self.scenario) + 1)
+        if self._planner is None:
+            self._m.step_increments(k)
+            return
+        for _ in range(k):  # the planner decides at every decision instant on the way
+            if self._m.done:
+                break
+            self._decide()
+            self._m.step_increments(1)
 
     def run(self) -> None:
         """Run to the end (the mission's end, or notification without ``until_end``)."""
-        self._m.run()
+        if self._planner is None:
+            self._m.run()
+            return
+        self._planner.run(self._m)
 
     @property
     def done(self) -> bool:
@@ -220,6 +247,7 @@ class Mission:
         """The headings (rad, one per drone) the scenario's planner sets at the decision that
         starts now; drones that are not due ([`due`][swarmscout.mission.Mission.due]) keep their heading. Only at a
         decision instant ([`at_decision`][swarmscout.mission.Mission.at_decision])."""
+        self._decide()
         return self._m.planned_headings()
 
     def due(self) -> np.ndarray:
@@ -238,6 +266,7 @@ class Mission:
             raise ScenarioError(
                 f"headings: `{headings!r}` is not a list of angles", "one heading (rad) per drone"
             ) from None
+        self._decide()  # a Python planner still decides first (its random draws stay what they are)
         self._m.set_headings(h.tolist())
 
     # --- the protocol network's views (network = "protocol") ---------------------------------
