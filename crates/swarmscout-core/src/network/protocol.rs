@@ -137,6 +137,17 @@ fn word(kind: Kind, from: usize, relay: usize) -> u64 {
 
 const NONE: u32 = u32::MAX;
 
+/// The state held where nothing was received (never fresh).
+const UNHEARD: Heard = Heard {
+    id: u32::MAX,
+    x: 0.0,
+    y: 0.0,
+    heading: 0.0,
+    speed: 0.0,
+    t: f64::NEG_INFINITY,
+    knows: false,
+};
+
 /// The medium of one message: every drone's position at its sending instant, the radio then,
 /// and who knows of the target (updated when `spread`: knowledge travels in the messages).
 pub struct Air<'a, L> {
@@ -155,9 +166,13 @@ pub struct Model {
     seed: u64,
     run: u64,
     /// `hello[i * (n + 1) + j]`: the last hello drone `i` received from `j` (`j = n`: the BS).
-    hello: Vec<Option<Heard>>,
+    /// (`t` is -infinity where none was received: never fresh.)
+    hello: Vec<Heard>,
     /// `tc[i * n + j]`: the latest topology message from `j` that drone `i` holds (in `msgs`).
     tc: Vec<u32>,
+    /// `tc_state[i * n + j]`: the state of that message, beside it (`t` -infinity: none), so
+    /// that a table is read from two flat arrays.
+    tc_state: Vec<Heard>,
     msgs: Vec<Tc>,
     /// The neighbour sets of the messages, `width` 64-bit words each.
     words: Vec<u64>,
@@ -186,8 +201,9 @@ impl Model {
             p,
             seed,
             run,
-            hello: vec![None; n * (n + 1)],
+            hello: vec![UNHEARD; n * (n + 1)],
             tc: vec![NONE; n * n],
+            tc_state: vec![UNHEARD; n * n],
             msgs: Vec::new(),
             words: Vec::new(),
             width: n.div_ceil(64),
@@ -291,7 +307,7 @@ impl Model {
             if !linked || self.lost(Kind::Hello, seq, from, from, j) {
                 continue;
             }
-            self.hello[j * (n + 1) + from] = Some(me);
+            self.hello[j * (n + 1) + from] = me;
             if air.spread && from < n && me.knows && !air.knows[j] {
                 air.knows[j] = true;
                 learnt = true;
@@ -320,18 +336,15 @@ impl Model {
         };
         let id = self.msgs.len() as u32;
         self.msgs.push(msg);
-        // flood: every drone that receives it relays it once, over the links of the instant
-        // (each pair's link decided once)
+        // flood: every drone that receives it relays it once, over the links of the instant.
+        // A relay's links are tested only toward the drones the message has not reached yet
+        // (the others could not take it again), so each pair's link is decided at most once,
+        // always as `link(lower index, higher index)`; `adj` marks the active drones.
         let w = self.width;
         self.adj.clear();
-        self.adj.resize(n * w, 0);
+        self.adj.resize(w, 0);
         for a in (0..n).filter(|&a| links.active(a)) {
-            for b in (a + 1..n).filter(|&b| links.active(b)) {
-                if links.link(a, b, d2(xs[a], ys[a], xs[b], ys[b])) {
-                    self.adj[a * w + b / 64] |= 1 << (b % 64);
-                    self.adj[b * w + a / 64] |= 1 << (a % 64);
-                }
-            }
+            self.adj[a / 64] |= 1 << (a % 64);
         }
         let mut learnt = false;
         self.bits.clear();
@@ -343,12 +356,19 @@ impl Model {
         while head < self.queue.len() {
             let r = self.queue[head];
             head += 1;
+            let (xr, yr) = (xs[r], ys[r]);
+            let relays = links.active(r);
             for word in 0..w {
-                let mut fresh = self.adj[r * w + word] & !self.bits[word];
+                let mut fresh = if relays { self.adj[word] & !self.bits[word] } else { 0 };
                 while fresh != 0 {
                     let k = word * 64 + fresh.trailing_zeros() as usize;
                     fresh &= fresh - 1;
-                    if self.lost(Kind::Topology, seq, from, r, k) {
+                    let linked = if r < k {
+                        links.link(r, k, d2(xr, yr, xs[k], ys[k]))
+                    } else {
+                        links.link(k, r, d2(xs[k], ys[k], xr, yr))
+                    };
+                    if !linked || self.lost(Kind::Topology, seq, from, r, k) {
                         continue;
                     }
                     self.bits[word] |= 1 << (k % 64);
@@ -364,9 +384,10 @@ impl Model {
     /// of the target (under `spread`).
     fn receive_tc(&mut self, k: usize, from: usize, id: u32, spread: bool, knows: &mut [bool]) -> bool {
         let state = self.msgs[id as usize].state;
-        let slot = &mut self.tc[k * self.n + from];
-        if *slot == NONE || self.msgs[*slot as usize].state.t <= state.t {
-            *slot = id;
+        let slot = k * self.n + from;
+        if self.tc[slot] == NONE || self.tc_state[slot].t <= state.t {
+            self.tc[slot] = id;
+            self.tc_state[slot] = state;
         }
         if spread && state.knows && !knows[k] {
             knows[k] = true;
@@ -377,7 +398,7 @@ impl Model {
 
     #[inline]
     fn fresh_hello(&self, i: usize, j: usize, t: f64) -> bool {
-        self.hello[i * (self.n + 1) + j].is_some_and(|h| t - h.t <= self.p.neighbor_hold_time)
+        t - self.hello[i * (self.n + 1) + j].t <= self.p.neighbor_hold_time
     }
 
     #[inline]
@@ -392,22 +413,16 @@ impl Model {
     /// its topology message, if either is still held; into `out`.
     pub fn heard(&self, i: usize, t: f64, out: &mut Vec<Heard>) {
         out.clear();
-        for j in 0..self.n {
-            if j == i {
+        let n = self.n;
+        let (hold, tc_hold) = (self.p.neighbor_hold_time, self.p.tc_hold_time);
+        let hellos = &self.hello[i * (n + 1)..i * (n + 1) + n];
+        let tcs = &self.tc_state[i * n..i * n + n];
+        for (j, (a, b)) in hellos.iter().zip(tcs).enumerate() {
+            let (h, c) = (t - a.t <= hold, t - b.t <= tc_hold);
+            if j == i || !(h || c) {
                 continue;
             }
-            let h = self
-                .fresh_hello(i, j, t)
-                .then(|| self.hello[i * (self.n + 1) + j])
-                .flatten();
-            let c = self.fresh_tc(i, j, t).map(|m| m.state);
-            let best = match (h, c) {
-                (Some(a), Some(b)) => Some(if b.t > a.t { b } else { a }),
-                (a, b) => a.or(b),
-            };
-            if let Some(e) = best {
-                out.push(e);
-            }
+            out.push(if c && (!h || b.t > a.t) { *b } else { *a });
         }
     }
 
