@@ -121,6 +121,14 @@ def _array(values: Any, kind: str) -> Any:
     return np.asarray(values, dtype=_DTYPES[kind])
 
 
+def headings(raw: bytes) -> Any:
+    """The headings (rad) in the byte layout the engine takes from a planner (little-endian
+    float64, one per drone), as a numpy array."""
+    import numpy as np
+
+    return np.frombuffer(raw, "<f8")
+
+
 def arrays(raw: dict[str, Any]) -> dict[str, Any]:
     """The per-run records as numpy arrays by column name, without pandas (``optional_int``
     columns keep the engine's -1 for missing)."""

@@ -570,7 +570,7 @@ class MissionPlanner:
             out = np.where(due, self.adapter.decide(*self._mission(t, x, y, heading, speed, due, knows, active))[0],
                            heading)
         else:
-            out = np.frombuffer(self.adapter.decide(t, x, y, heading, speed, due, knows), "<f8")
+            out = engine.headings(self.adapter.decide(t, x, y, heading, speed, due, knows))
         m.set_headings(out.tolist())
 
     def run(self, m: Any) -> None:
