@@ -132,11 +132,17 @@ impl Poll {
             return Ok(());
         }
         self.next = now + POLL;
-        if INTERRUPTS.load(Ordering::SeqCst) != self.epoch {
-            return Err(PyKeyboardInterrupt::new_err("interrupted"));
-        }
-        Python::attach(|py| py.check_signals())
+        Python::attach(|py| stop_requested(py, self.epoch))
     }
+}
+
+/// KeyboardInterrupt if [`interrupt`] was called since `epoch`, else the exception of a pending
+/// signal (Ctrl-C): the one test of every call that stops on either.
+pub(crate) fn stop_requested(py: Python<'_>, epoch: u64) -> PyResult<()> {
+    if INTERRUPTS.load(Ordering::SeqCst) != epoch {
+        return Err(PyKeyboardInterrupt::new_err("interrupted"));
+    }
+    py.check_signals()
 }
 
 /// Run `f(poll)` on the calling thread without the GIL; `f` calls `poll.check()` often and
@@ -670,10 +676,7 @@ impl PyPlanner {
     /// Ctrl-C or `interrupt()` since the runs started (looked for at every call into Python,
     /// so that a long run stops at its next decision).
     fn interrupted(&self, py: Python<'_>) -> PyResult<()> {
-        if INTERRUPTS.load(Ordering::SeqCst) != self.epoch {
-            return Err(PyKeyboardInterrupt::new_err("interrupted"));
-        }
-        py.check_signals()
+        stop_requested(py, self.epoch)
     }
 }
 

@@ -4,7 +4,7 @@
 //! headings come back as one (K, N) float64 array.
 
 use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
-use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyTuple;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -14,7 +14,7 @@ use swarmscout_core::lockstep::{Decisions, Lockstep};
 use swarmscout_core::RunRecord;
 
 use crate::schema::config_error;
-use crate::{panic_message, parse, records_dict, INTERRUPTS};
+use crate::{panic_message, parse, records_dict, stop_requested, INTERRUPTS};
 
 /// The arguments of the adapter's `begin` and `decide`: `(slot, t, run, target, x, y,
 /// heading, speed, due, knows, active)`, the per-mission values as (K,) arrays, the others (K, N).
@@ -185,10 +185,8 @@ const POLL_OTHERS: std::time::Duration = std::time::Duration::from_millis(20);
 
 /// Ctrl-C (the signal's exception) or an [`interrupt`](crate::interrupt) since `epoch`, as a failure.
 fn watch(py: Python<'_>, epoch: u64, fail: &impl Fn(PyErr)) {
-    if let Err(e) = py.check_signals() {
+    if let Err(e) = stop_requested(py, epoch) {
         fail(e);
-    } else if INTERRUPTS.load(Ordering::SeqCst) != epoch {
-        fail(PyKeyboardInterrupt::new_err("interrupted"));
     }
 }
 
