@@ -11,7 +11,11 @@
 //!
 //! Observations, per drone, `f32`: the features [`OWN`] (the drone's own state) then
 //! [`NEIGHBOUR`] for each of the `K` nearest other active drones within the communication
-//! range (nearest first, ties by index; missing slots all zero). Their names, meanings and
+//! range (nearest first, ties by index; missing slots all zero). Under the protocol network
+//! (`network = "protocol"`) each agent observes its own tables instead of the truth: its route
+//! and hop count are those of its own routing table, and its neighbour slots the drones it heard
+//! of, where it believes them (the planners' picture), their route features 0 (a table does
+//! not carry the others' routes). Their names, meanings and
 //! bounds are declared there, once: the bindings export them with the default [`Rewards`], and
 //! the Python environments build their observation spaces from them.
 
@@ -22,6 +26,7 @@ use rayon::prelude::*;
 
 use crate::config::Config;
 use crate::mission::{check_request, Mission, Options};
+use crate::network::protocol::Heard;
 use crate::network::Grid;
 use crate::planners::{Planner, PlannerKind};
 
@@ -131,6 +136,8 @@ struct Slot {
     grid: Grid,
     hops: Vec<i32>,
     near: Vec<u128>,
+    /// Under the protocol network, what each drone heard of the others (its own table).
+    heard: Vec<Vec<Heard>>,
     /// The headings given to each step of the current episode (N per step), as the caller
     /// passed them: with the seed and run, the mission's state (see [`VecMissions::state`]).
     log: Vec<f64>,
@@ -201,6 +208,7 @@ impl VecMissions {
                 grid: Grid::default(),
                 hops: Vec::new(),
                 near: Vec::new(),
+                heard: Vec::new(),
                 log: Vec::new(),
             })
             .collect();
@@ -665,7 +673,12 @@ impl Slot {
     /// mission is over).
     fn observe(&mut self, opts: &EnvOptions, obs: &mut [f32], planned: &mut [f64]) {
         let Some(m) = self.m.as_mut() else { return };
-        self.hops = m.hops_to_bs();
+        let own_views = m.proto.is_some();
+        if own_views {
+            own_tables(m, &mut self.heard, &mut self.hops);
+        } else {
+            self.hops = m.hops_to_bs();
+        }
         if m.is_done() {
             for (p, &h) in planned.iter_mut().zip(&m.swarm.heading) {
                 *p = wrap_angle(h);
@@ -694,7 +707,7 @@ impl Slot {
         let active = &m.work.active;
         let knows = &m.work.knows;
         let hops = &self.hops;
-        if opts.neighbours > 0 {
+        if opts.neighbours > 0 && !own_views {
             self.grid.build(&s.x, &s.y, rc);
         }
         for i in 0..n {
@@ -716,6 +729,10 @@ impl Slot {
             if opts.neighbours == 0 || !active[i] {
                 continue;
             }
+            if own_views {
+                heard_nearest(cfg, m.time(), &self.heard[i], x, y, opts.neighbours, slots);
+                continue;
+            }
             nearest(&self.grid, &s.x, &s.y, active, i, rc, opts.neighbours, &mut self.near);
             for (k, &key) in self.near.iter().enumerate() {
                 let j = (key & 0xffff_ffff) as usize;
@@ -729,6 +746,62 @@ impl Slot {
                 f[6] = hop_of(hops[j]);
             }
         }
+    }
+}
+
+/// Under the protocol network, each drone's own view now, read without being kept (so the
+/// mission goes on as if nobody looked): what it heard of the others into `heard`, its hop
+/// count to the BS over its own route into `hops` (-1: none). The views are those the planner
+/// reads at the decision that starts now: the engine's model at this instant, or the views
+/// last given from outside.
+fn own_tables<P: Planner>(m: &mut Mission<P>, heard: &mut Vec<Vec<Heard>>, hops: &mut Vec<i32>) {
+    let t = m.time();
+    let n = m.swarm.len();
+    let Some(p) = m.proto.as_deref_mut() else { return };
+    heard.resize(n, Vec::new());
+    hops.resize(n, -1);
+    for i in 0..n {
+        match p.model.as_mut() {
+            Some(model) => {
+                model.heard(i, t, &mut heard[i]);
+                hops[i] = model.route(i, t).1 as i32;
+            }
+            None => {
+                heard[i].clone_from(&p.views.heard[i]);
+                hops[i] = p.views.hops[i] as i32;
+            }
+        }
+    }
+}
+
+/// The neighbour slots of a drone at `(x, y)` from its own table `heard` at `t`: the `k`
+/// drones it heard of nearest to it, as it believes them (the heard position, moved on along the
+/// heard heading and speed with `dead_reckoning`, as the planners see them), within the
+/// communication range; nearest first, ties by index. A drone's table carries no route of
+/// the others, so their route and hops features stay 0.
+fn heard_nearest(cfg: &Config, t: f64, heard: &[Heard], x: f64, y: f64, k: usize, slots: &mut [f32]) {
+    let rc = cfg.links.comm_range;
+    let mut near: Vec<(u64, u32, f64, f64, f64, f64)> = Vec::with_capacity(heard.len());
+    for h in heard {
+        let (sn, cs) = crate::math::sin_cos(h.heading);
+        let d = if cfg.network.dead_reckoning {
+            h.speed * (t - h.t)
+        } else {
+            0.0
+        };
+        let (hx, hy) = (h.x + d * cs, h.y + d * sn);
+        let d2 = (hx - x) * (hx - x) + (hy - y) * (hy - y);
+        if d2 <= rc * rc {
+            near.push((d2.to_bits(), h.id, hx, hy, cs, sn));
+        }
+    }
+    near.sort_unstable_by_key(|e| (e.0, e.1));
+    for (f, &(_, _, hx, hy, cs, sn)) in slots.chunks_exact_mut(NEIGHBOUR_FEATURES).zip(near.iter().take(k)) {
+        f[0] = 1.0;
+        f[1] = ((hx - x) / rc).clamp(-1.0, 1.0) as f32;
+        f[2] = ((hy - y) / rc).clamp(-1.0, 1.0) as f32;
+        f[3] = cs as f32;
+        f[4] = sn as f32;
     }
 }
 

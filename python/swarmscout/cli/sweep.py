@@ -78,11 +78,26 @@ def sweep_command(
     python: Optional[str] = typer.Option(None, "--python", help="slurm: the nodes' Python (default: this one)."),
     interface: Optional[str] = typer.Option(None, "--interface", help="slurm: network interface, e.g. ib0."),
     log_directory: Optional[str] = typer.Option(None, "--log-directory", help="slurm: folder for the job logs."),
+    closed_loop: bool = typer.Option(
+        False, "--closed-loop", help="Run every run in closed loop with ns-3, as `swarmscout ns3 --closed-loop` "
+        "(each worker runs its own ns-3 processes); t_d is the sweep's one target duration; takes --routing, "
+        "--wifi-standard, --channel, --interval, --rng-run."
+    ),
+    routing: Optional[str] = typer.Option(None, "--routing", help="closed loop: olsr (default) or aodv."),
+    standard: Optional[str] = typer.Option(
+        None, "--wifi-standard", help="closed loop: 80211a (default), 80211b, 80211g or 80211n."
+    ),
+    channel: Optional[str] = typer.Option(None, "--channel", help="closed loop: disc (default) or log-distance."),
+    interval: Optional[float] = typer.Option(
+        None, "--interval", help="closed loop: notification retry interval (s); default: the decision period t_s."
+    ),
+    rng_run: Optional[int] = typer.Option(None, "--rng-run", help="closed loop: ns-3 RngRun of run 0 (run k: this + k; default 1)."),
 ) -> None:
     """Run every combination of a sweep; write per-run and aggregate tables to --out."""
     from rich.console import Console
 
     from ..sweeps import BACKENDS, sweep
+    from ..sweeps.spec import as_sweep
 
     if backend not in BACKENDS:
         raise SwarmscoutError(f"--backend `{backend}` is unknown", "use " + ", ".join(BACKENDS))
@@ -93,10 +108,21 @@ def sweep_command(
     if slurm and backend != "slurm":
         names = ", ".join("--" + k.replace("_", "-") for k in slurm)
         raise SwarmscoutError(f"{names}: options of the slurm backend, not of `{backend}`", "add --backend slurm")
+    loop = {"routing": routing, "standard": standard, "channel": channel, "interval": interval, "rng_run": rng_run}
+    loop = {k: v for k, v in loop.items() if v is not None}
+    engine = None
+    spec = as_sweep(sweep_file, runs=runs, seed=seed)
+    if closed_loop:
+        from ..ns3.closed_loop import ClosedLoopEngine, ClosedLoopOptions
+
+        engine = ClosedLoopEngine.for_sweep(spec, ClosedLoopOptions(**loop), flag="--")  # type: ignore[arg-type]
+    elif loop:
+        from ..ns3.closed_loop import CLI_NAMES
+
+        names = ", ".join("--" + CLI_NAMES.get(k, k).replace("_", "-") for k in loop)
+        raise SwarmscoutError(f"{names}: options of --closed-loop", "add --closed-loop (runs in closed loop with ns-3)")
     res = sweep(
-        sweep_file,
-        runs=runs,
-        seed=seed,
+        spec,
         out=out,
         backend=backend,
         task_runs=task_runs,
@@ -105,6 +131,7 @@ def sweep_command(
         address=address,
         progress=not quiet,
         backend_options=slurm,
+        engine=engine,
     )
     console = Console(file=sys.stdout, width=160)
     if len(res.aggregate):

@@ -478,6 +478,37 @@ class ClosedLoopEngine:
         # a task's records are numbers (the sweep adds the point's fields)
         return df.drop(columns=[c for c in df.columns if df[c].dtype == object or c in DESCRIPTION])
 
+    def results_identity(self) -> dict[str, Any]:
+        """What a sweep's results depend on beyond the sweep (its results folder's fingerprint
+        takes it in): the closed loop, its pipe protocol, options and t_d."""
+        return {"engine": "ns-3 closed loop", "pipe": [PIPE_PROTOCOL, PIPE_VERSION], "options": asdict(self.options),
+                "td": float(self.td)}
+
+    @classmethod
+    def for_sweep(cls, sw: Any, opts: ClosedLoopOptions = ClosedLoopOptions(), flag: str = "") -> "ClosedLoopEngine":
+        """The engine that runs the sweep ``sw`` (a [`Sweep`][swarmscout.sweeps.spec.Sweep]) in closed loop:
+        t_d is its one target duration, and every point is checked here, before any task
+        starts on a worker (the fields the closed loop models, the runs, t_d against the
+        mission), with ns-3 and the options. ``flag = "--"``: errors name the command line's
+        options."""
+        if len(sw.target_durations) != 1:
+            raise ScenarioError(
+                f"sweep.target_durations: `{list(sw.target_durations)}`: a closed-loop run follows the target for "
+                "one t_d", "give one target duration in the sweep's [sweep] table, e.g. target_durations = [2400]",
+                fields=["target_durations"], value=str(list(sw.target_durations))[:80], allowed="one value")
+        td = sw.target_durations[0]
+        opts = opts.check(flag)
+        from .replay import check_replay
+
+        for p in sw.points:
+            try:
+                check_replay(check_closed_loop(p.scenario), sw.runs, sw.seed, td)
+            except ScenarioError as err:
+                raise ScenarioError(f"point {p.index} ({p.params}): {err.message}", err.hint, fields=err.fields,
+                                    value=err.value, allowed=err.allowed) from None
+        find_ns3()
+        return cls(opts, td=td)
+
 
 def closed_loop(
     scenario: Scenario | dict[str, Any], runs: int, seed: int, td: float = 2400.0,

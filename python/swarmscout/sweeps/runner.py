@@ -5,6 +5,8 @@
 
 from __future__ import annotations
 
+import hashlib
+import json
 import sys
 import warnings
 from dataclasses import dataclass, replace
@@ -25,7 +27,7 @@ from .tasks import TaskSpec, read_task_frame, run_task
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
 
-__all__ = ["SweepResult", "assemble", "plan_tasks", "run_sweep", "sweep"]
+__all__ = ["SweepResult", "assemble", "plan_tasks", "results_fingerprint", "run_sweep", "sweep"]
 
 
 @dataclass
@@ -74,11 +76,22 @@ def plan_tasks(runs: int, task_runs: int, done: list[tuple[int, int]]) -> list[t
     return out
 
 
+def results_fingerprint(sw: "Sweep", engine: Any) -> str:
+    """The fingerprint of ``sw``'s results folder: the sweep's own, or, for an engine that
+    declares what its results depend on beyond the sweep (a ``results_identity()`` method, as the
+    ns-3 closed loop's options), a SHA-256 of both, so that no folder mixes two engines' rows."""
+    identity = getattr(engine, "results_identity", None)
+    if identity is None:
+        return sw.fingerprint()
+    blob = json.dumps({"sweep": sw.fingerprint(), "engine": identity()}, sort_keys=True, separators=(",", ":"))
+    return hashlib.sha256(blob.encode()).hexdigest()
+
+
 def _specs(
     sw: "Sweep", task_runs: int, done: dict[int, list[tuple[int, int, Path]]], out: Path | None, engine: Any,
-    planner: Any = None,
+    planner: Any = None, fp: str = "",
 ) -> list[TaskSpec]:
-    fp = sw.fingerprint()
+    fp = fp or sw.fingerprint()
     specs = []
     for p in sw.points:
         ranges = plan_tasks(sw.runs, task_runs, [(a, b) for a, b, _ in done.get(p.index, [])])
@@ -169,7 +182,8 @@ def run_sweep(
 ) -> "SweepResult":
     """Run (or resume) ``sw``; see [`sweep`][swarmscout.sweep]."""
     check_sweep_request(sw, task_runs, backend, out, planner)
-    folder = ResultsFolder(out, sw).open(task_runs) if out is not None else None
+    fp = results_fingerprint(sw, engine)
+    folder = ResultsFolder(out, sw, fp).open(task_runs) if out is not None else None
     finished = 0
     try:
         done = folder.finished() if folder is not None else {}
@@ -177,7 +191,7 @@ def run_sweep(
             p: [(a, b, path) for a, b, path in items] for p, items in done.items()
         }
         skipped = sum(len(v) for v in done.values())
-        specs = _specs(sw, task_runs, done, out, engine, planner)
+        specs = _specs(sw, task_runs, done, out, engine, planner, fp)
         if specs:
             own = not isinstance(backend, Executor)
             executor = get_executor(backend, workers=workers, scheduler=scheduler, address=address,

@@ -63,11 +63,12 @@ def _start_leftovers_only(root: Path) -> bool:
 class ResultsFolder:
     """Opens (creates or resumes) the results folder of ``sweep`` at ``root``."""
 
-    def __init__(self, root: Path, sweep: "Sweep") -> None:
+    def __init__(self, root: Path, sweep: "Sweep", fingerprint: str | None = None) -> None:
         self.root = Path(root)
         self.sweep = sweep
         self.tasks = self.root / "tasks"
-        self.fingerprint = sweep.fingerprint()
+        #: the sweep's, or with an engine of its own what [`results_fingerprint`][swarmscout.sweeps.runner.results_fingerprint] gives
+        self.fingerprint = fingerprint or sweep.fingerprint()
         self._lock: Any = None
 
     # -- opening ----------------------------------------------------------------------------
@@ -136,8 +137,8 @@ class ResultsFolder:
             raise ResultsError(
                 f"results folder `{self.root}` holds results of a different sweep "
                 f"(`{data.get('name')}`, fingerprint {str(theirs)[:12]}; this sweep is "
-                f"`{self.sweep.name}`, {self.fingerprint[:12]}): the scenario fields, seed or "
-                "target_durations differ",
+                f"`{self.sweep.name}`, {self.fingerprint[:12]}): the scenario fields, seed, "
+                "target_durations or the engine (the ns-3 closed loop and its options) differ",
                 f"give another --out folder; to resume, run exactly the sweep in {self.root / 'sweep.toml'} "
                 "(runs and task size may change); or delete the folder to start over",
             )
