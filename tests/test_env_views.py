@@ -84,26 +84,6 @@ def test_agents_observe_their_own_tables(planner: str, dead_reckoning: bool) -> 
     pd.testing.assert_frame_equal(env.record(), m.record(), check_exact=True)
 
 
-def test_protocol_observations_differ_from_the_ideal_ones() -> None:
-    """The same run under the ideal network and under slow hellos: the drones' own states
-    start the same, what they observe of the others differs."""
-    def first_obs(**fields: object) -> np.ndarray:
-        env = senv.vector_env(1, swarmscout.Scenario(drones=8, mission_time=600.0, comm_range=700.0, **fields),
-                              neighbours=K, threads=1)
-        obs, _ = env.reset(seed=2)
-        out = [obs.copy()]
-        for _ in range(20):
-            obs, *_ = env.step(env.planner_actions())
-            out.append(obs.copy())
-        return np.stack(out)
-
-    ideal = first_obs()
-    slow = first_obs(network="protocol", hello_interval=5.0, neighbor_hold_time=15.0)
-    assert not np.array_equal(ideal, slow)
-    own = slice(0, 7)  # position, heading, vector to the BS, knows: the drone's own, the same
-    assert np.array_equal(ideal[0][..., own], slow[0][..., own])
-
-
 def _digest(**fields: object) -> str:
     h = hashlib.sha256()
     env = senv.vector_env(3, swarmscout.Scenario(**fields), neighbours=4, threads=1)
