@@ -221,8 +221,8 @@ def test_cli_sweeps_in_closed_loop_on_dask_and_resumes(tmp_path: Path, reference
     (["--closed-loop", "--wifi-standard", "80211z"], "", ["--wifi-standard", "80211z", "80211a"]),
     (["--closed-loop", "--routing", "dsdv"], "", ["--routing", "dsdv", "olsr, aodv"]),
     (["--closed-loop"], "target_durations = [100.0, 200.0]\n", ["sweep.target_durations", "one t_d"]),
-    (["--closed-loop"], 'radio = ["disc", "probabilistic"]\n',
-     ["point 1", "radio: `probabilistic` is not modelled by the ns-3 replay"]),
+    (["--closed-loop"], "false_alarm_rate = [0.0, 0.001]\n",
+     ["point 1", "false_alarm_rate: `0.001` is not modelled by the ns-3 replay"]),
 ])
 def test_bad_closed_loop_sweeps_exit_2(tmp_path: Path, capsys: Any, extra: list[str], scenario: str,
                                        words: list[str]) -> None:
