@@ -166,7 +166,8 @@ def test_slurm_jobs_run_their_own_ns3_and_give_the_local_rows(slurm_cluster: str
     (HOME, or SWARMSCOUT_CACHE), the program the client built."""
     from swarmscout.sweeps.backends.slurm import SlurmExecutor
 
-    options = {**OPTIONS, "jobs": 1, "cores": 2, "log_directory": str(tmp_path / "logs"),
+    # a worker importing swarmscout on a loaded machine may take more than the 5 s of OPTIONS
+    options = {**OPTIONS, "jobs": 1, "cores": 2, "death_timeout": 60, "log_directory": str(tmp_path / "logs"),
                "setup": [*OPTIONS["setup"], f"export {TAG}={tag}"]}
     with Ns3Watch(tag) as watch, SlurmExecutor(**options) as ex:
         _resumes(tmp_path, ex, reference)
