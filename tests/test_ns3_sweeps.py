@@ -160,8 +160,8 @@ def test_dask_workers_run_their_own_ns3_and_give_the_local_rows(tag: str, refere
 
 
 @pytest.mark.slurm
-def test_slurm_jobs_run_their_own_ns3_and_give_the_local_rows(slurm_cluster: str, tag: str, reference: Any,
-                                                              tmp_path: Path) -> None:
+@pytest.mark.usefixtures("slurm_cluster")
+def test_slurm_jobs_run_their_own_ns3_and_give_the_local_rows(tag: str, reference: Any, tmp_path: Path) -> None:
     """The worker job runs the replay program from the build cache as its environment finds it
     (HOME, or SWARMSCOUT_CACHE), the program the client built."""
     from swarmscout.sweeps.backends.slurm import SlurmExecutor
