@@ -5,7 +5,7 @@ from __future__ import annotations
 import math
 import sys
 from pathlib import Path
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING, Any, Optional
 
 import typer
 
@@ -14,6 +14,8 @@ from ..errors import SwarmscoutError
 
 if TYPE_CHECKING:  # pragma: no cover
     import pandas as pd
+
+    from ..sweeps import Sweep, SweepResult
 
 #: Rows of the aggregate shown on the terminal (the full table is in OUT/aggregate.csv).
 MAX_ROWS = 40
@@ -43,6 +45,24 @@ def summary_table(aggregate: "pd.DataFrame", varied: list[str], max_rows: int = 
             cells.append(text)
         table.add_row(*cells)
     return table
+
+
+CLOSED_LOOP_HELP = ("Run every run in closed loop with ns-3, as `swarmscout ns3 --closed-loop` (each worker runs its "
+                    "own ns-3 processes); t_d is the sweep's one target duration; takes --routing, --wifi-standard, "
+                    "--channel, --interval, --rng-run.")
+
+
+def closed_loop_engine(spec: "Sweep", closed_loop: bool, loop: dict[str, Any]) -> Any:
+    """The engine of ``--closed-loop`` with its options ``loop`` (None without it), or the error
+    naming the closed loop's options given without it."""
+    if not (closed_loop or loop):
+        return None
+    from ..ns3.closed_loop import CLI_NAMES, ClosedLoopEngine, ClosedLoopOptions
+
+    if not closed_loop:
+        names = ", ".join("--" + CLI_NAMES.get(k, k).replace("_", "-") for k in loop)
+        raise SwarmscoutError(f"{names}: options of --closed-loop", "add --closed-loop (runs in closed loop with ns-3)")
+    return ClosedLoopEngine.for_sweep(spec, ClosedLoopOptions(**loop), flag="--")
 
 
 def sweep_command(
@@ -78,24 +98,14 @@ def sweep_command(
     python: Optional[str] = typer.Option(None, "--python", help="slurm: the nodes' Python (default: this one)."),
     interface: Optional[str] = typer.Option(None, "--interface", help="slurm: network interface, e.g. ib0."),
     log_directory: Optional[str] = typer.Option(None, "--log-directory", help="slurm: folder for the job logs."),
-    closed_loop: bool = typer.Option(
-        False, "--closed-loop", help="Run every run in closed loop with ns-3, as `swarmscout ns3 --closed-loop` "
-        "(each worker runs its own ns-3 processes); t_d is the sweep's one target duration; takes --routing, "
-        "--wifi-standard, --channel, --interval, --rng-run."
-    ),
+    closed_loop: bool = typer.Option(False, "--closed-loop", help=CLOSED_LOOP_HELP),
     routing: Optional[str] = typer.Option(None, "--routing", help="closed loop: olsr (default) or aodv."),
-    standard: Optional[str] = typer.Option(
-        None, "--wifi-standard", help="closed loop: 80211a (default), 80211b, 80211g or 80211n."
-    ),
+    standard: Optional[str] = typer.Option(None, "--wifi-standard", help="closed loop: 80211a (default), b, g or n."),
     channel: Optional[str] = typer.Option(None, "--channel", help="closed loop: disc (default) or log-distance."),
-    interval: Optional[float] = typer.Option(
-        None, "--interval", help="closed loop: notification retry interval (s); default: the decision period t_s."
-    ),
+    interval: Optional[float] = typer.Option(None, "--interval", help="closed loop: retry interval (s); default t_s."),
     rng_run: Optional[int] = typer.Option(None, "--rng-run", help="closed loop: ns-3 RngRun of run 0 (run k: this + k; default 1)."),
 ) -> None:
     """Run every combination of a sweep; write per-run and aggregate tables to --out."""
-    from rich.console import Console
-
     from ..sweeps import BACKENDS, sweep
     from ..sweeps.spec import as_sweep
 
@@ -108,19 +118,9 @@ def sweep_command(
     if slurm and backend != "slurm":
         names = ", ".join("--" + k.replace("_", "-") for k in slurm)
         raise SwarmscoutError(f"{names}: options of the slurm backend, not of `{backend}`", "add --backend slurm")
-    loop = {"routing": routing, "standard": standard, "channel": channel, "interval": interval, "rng_run": rng_run}
-    loop = {k: v for k, v in loop.items() if v is not None}
-    engine = None
     spec = as_sweep(sweep_file, runs=runs, seed=seed)
-    if closed_loop:
-        from ..ns3.closed_loop import ClosedLoopEngine, ClosedLoopOptions
-
-        engine = ClosedLoopEngine.for_sweep(spec, ClosedLoopOptions(**loop), flag="--")  # type: ignore[arg-type]
-    elif loop:
-        from ..ns3.closed_loop import CLI_NAMES
-
-        names = ", ".join("--" + CLI_NAMES.get(k, k).replace("_", "-") for k in loop)
-        raise SwarmscoutError(f"{names}: options of --closed-loop", "add --closed-loop (runs in closed loop with ns-3)")
+    loop = {"routing": routing, "standard": standard, "channel": channel, "interval": interval, "rng_run": rng_run}
+    engine = closed_loop_engine(spec, closed_loop, {k: v for k, v in loop.items() if v is not None})
     res = sweep(
         spec,
         out=out,
@@ -133,6 +133,13 @@ def sweep_command(
         backend_options=slurm,
         engine=engine,
     )
+    _report(res, out, quiet)
+
+
+def _report(res: "SweepResult", out: Optional[Path], quiet: bool) -> None:
+    """The aggregate's summary on stdout and, unless ``quiet``, what ran on stderr."""
+    from rich.console import Console
+
     console = Console(file=sys.stdout, width=160)
     if len(res.aggregate):
         console.print(summary_table(res.aggregate, res.sweep.varied))
