@@ -489,8 +489,8 @@ class ClosedLoopEngine:
         """The engine that runs the sweep ``sw`` (a [`Sweep`][swarmscout.sweeps.spec.Sweep]) in closed loop:
         t_d is its one target duration, and every point is checked here, before any task
         starts on a worker (the fields the closed loop models, the runs, t_d against the
-        mission), with ns-3 and the options. ``flag = "--"``: errors name the command line's
-        options."""
+        mission), with ns-3 and the options; the replay program is built if the cache lacks it.
+        ``flag = "--"``: errors name the command line's options."""
         if len(sw.target_durations) != 1:
             raise ScenarioError(
                 f"sweep.target_durations: `{list(sw.target_durations)}`: a closed-loop run follows the target for "
@@ -506,7 +506,9 @@ class ClosedLoopEngine:
             except ScenarioError as err:
                 raise ScenarioError(f"point {p.index} ({p.params}): {err.message}", err.hint, fields=err.fields,
                                     value=err.value, allowed=err.allowed) from None
-        find_ns3()
+        # built here, once, into the build cache the workers read (a shared home or
+        # SWARMSCOUT_CACHE), rather than by every worker at its first task
+        replay_binary(find_ns3())
         return cls(opts, td=td)
 
 
