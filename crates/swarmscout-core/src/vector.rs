@@ -913,6 +913,14 @@ mod tests {
         }
     }
 
+    /// The features of an observation with `k` neighbour slots, in order.
+    fn features(k: usize) -> Vec<Feature> {
+        OWN.iter()
+            .chain(NEIGHBOUR.iter().cycle().take(k * NEIGHBOUR_FEATURES))
+            .copied()
+            .collect()
+    }
+
     /// Every value observed lies within its feature's bounds (drones that join and leave,
     /// neighbour slots filled and empty).
     #[test]
@@ -936,11 +944,7 @@ mod tests {
         let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
         let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
         v.reset(&[1, 2, 3], &[0; 3], &mut obs, &mut planned).unwrap();
-        let features: Vec<Feature> = OWN
-            .iter()
-            .chain(NEIGHBOUR.iter().cycle().take(3 * NEIGHBOUR_FEATURES))
-            .copied()
-            .collect();
+        let features = features(3);
         assert_eq!(features.len(), d);
         for _ in 0..400 {
             for row in obs.chunks(d) {
@@ -951,6 +955,60 @@ mod tests {
             let actions = planned.clone();
             v.step(&actions, &mut obs, &mut planned, &mut r, &mut te, &mut tr)
                 .unwrap();
+        }
+    }
+
+    /// Under the protocol network each agent observes its own tables: at the start nobody has
+    /// heard a hello, so no agent has a neighbour or a route, though the true graph links them
+    /// (the ideal network's observations); the tables fill as the hellos come, in bounds.
+    #[test]
+    fn protocol_agents_observe_their_own_tables() {
+        use crate::config::NetworkModel;
+        let (n, ne) = (8, 1);
+        let mut ideal = Config::paper("coverage", n);
+        ideal.world.mission_time = 300.0;
+        let mut protocol = ideal.clone();
+        protocol.network.network = NetworkModel::Protocol;
+        let seen = |cfg: Config, steps: usize| {
+            let mut v = VecMissions::new(cfg, ne, None, opts(1)).unwrap();
+            let d = v.obs_dim();
+            let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
+            let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
+            v.reset(&[7], &[0], &mut obs, &mut planned).unwrap();
+            let mut all = vec![obs.clone()];
+            for _ in 0..steps {
+                let actions = planned.clone();
+                v.step(&actions, &mut obs, &mut planned, &mut r, &mut te, &mut tr)
+                    .unwrap();
+                all.push(obs.clone());
+            }
+            (d, all)
+        };
+        // (agents with a route, neighbour slots filled) of one observation
+        let count = |d: usize, obs: &[f32]| {
+            obs.chunks(d).fold((0, 0), |(r, k), row| {
+                let slots = row[OWN_FEATURES..].chunks(NEIGHBOUR_FEATURES);
+                (r + (row[7] == 1.0) as usize, k + slots.filter(|f| f[0] == 1.0).count())
+            })
+        };
+        let (d, truth) = seen(ideal, 0);
+        let (r, k) = count(d, &truth[0]);
+        assert!(r == n && k > 0, "{r} {k}");
+        let (_, own) = seen(protocol, 30);
+        assert_eq!(count(d, &own[0]), (0, 0));
+        let later = own
+            .iter()
+            .map(|o| count(d, o))
+            .fold((0, 0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        assert!(later.0 > 0 && later.1 > 0, "{later:?}");
+        let features = features(3);
+        for row in own.iter().flat_map(|o| o.chunks(d)) {
+            for (f, &x) in features.iter().zip(row) {
+                assert!(f.low <= x && x <= f.high, "{}: {x}", f.name);
+            }
+            for f in row[OWN_FEATURES..].chunks(NEIGHBOUR_FEATURES) {
+                assert!(f[5] == 0.0 && f[6] == 0.0, "a table carries no route of the others");
+            }
         }
     }
 
