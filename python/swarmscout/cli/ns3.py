@@ -93,7 +93,7 @@ def ns3(
     closed_loop: bool = typer.Option(False, "--closed-loop", help="Closed loop: step each mission with ns-3 "
                                      "(OLSR or AODV), the notification a UDP packet; with --set network=protocol the "
                                      "planners decide from ns-3's tables; takes --routing, --wifi-standard, --channel, "
-                                     "--interval, --rng-run, --td, --jobs."),
+                                     "--interval, --rng-run, --td, --jobs; on Dask, SLURM or Ray workers: `swarmscout sweep FILE --closed-loop`."),
 ) -> None:
     """Replay runs in ns-3 (802.11 ad hoc, OLSR/AODV/DSDV) and compare their delivery with the engine's notification."""
     from rich.progress import Progress
