@@ -100,7 +100,7 @@ def sweep_command(
     log_directory: Optional[str] = typer.Option(None, "--log-directory", help="slurm: folder for the job logs."),
     closed_loop: bool = typer.Option(False, "--closed-loop", help=CLOSED_LOOP_HELP),
     routing: Optional[str] = typer.Option(None, "--routing", help="closed loop: olsr (default) or aodv."),
-    standard: Optional[str] = typer.Option(None, "--wifi-standard", help="closed loop: 80211a (default), b, g or n."),
+    standard: Optional[str] = typer.Option(None, "--wifi-standard", help="closed loop: 80211a (default), 80211b, 80211g, 80211n."),
     channel: Optional[str] = typer.Option(None, "--channel", help="closed loop: disc (default) or log-distance."),
     interval: Optional[float] = typer.Option(None, "--interval", help="closed loop: retry interval (s); default t_s."),
     rng_run: Optional[int] = typer.Option(None, "--rng-run", help="closed loop: ns-3 RngRun of run 0 (run k: this + k; default 1)."),
