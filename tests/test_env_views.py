@@ -107,3 +107,20 @@ def test_ideal_observations_are_unchanged(fields: dict, want: str) -> None:
     """150 steps of three missions, random and planner actions in turn: the observations and
     rewards, bit for bit, of the environments before agents observed their own tables."""
     assert _digest(**fields) == want
+
+
+def test_a_copy_observes_the_same_tables() -> None:
+    """A copy made mid-episode under the protocol network (its missions replayed from the saved
+    headings) observes what the original observes, step for step."""
+    import copy
+
+    env = senv.vector_env(2, swarmscout.Scenario(**PROTOCOL), neighbours=K, threads=1)
+    env.reset(seed=9)
+    for _ in range(15):
+        env.step(env.planner_actions())
+    twin = copy.deepcopy(env)
+    for _ in range(15):
+        a = env.planner_actions()
+        assert np.array_equal(a, twin.planner_actions())
+        mine, theirs = env.step(a), twin.step(a)
+        assert np.array_equal(mine[0], theirs[0]) and np.array_equal(mine[1], theirs[1])
