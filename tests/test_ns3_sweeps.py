@@ -159,6 +159,35 @@ def test_dask_workers_run_their_own_ns3_and_give_the_local_rows(tag: str, refere
     assert watch.gone()
 
 
+@pytest.mark.dask
+def test_a_killed_dask_worker_takes_its_ns3_with_it(tag: str, reference: Any, tmp_path: Path) -> None:
+    """SIGKILL the worker whose ns-3 process runs: that process ends with it, the task runs again
+    on a worker, and the rows are the local backend's."""
+    import signal
+
+    from swarmscout.sweeps.backends.dask import DaskExecutor
+
+    box: dict[str, Any] = {}
+    with Ns3Watch(tag) as watch:
+        ex = DaskExecutor(workers=2)
+        try:
+            thread = threading.Thread(target=lambda: box.update(res=sweep(
+                SPEC, out=tmp_path / "out", task_runs=1, engine=ENGINE, progress=False, backend=ex)))
+            thread.start()
+            deadline = time.monotonic() + 120
+            while not watch.seen and time.monotonic() < deadline:
+                time.sleep(0.01)
+            victim_ns3, (_, chain) = next(iter(watch.seen.items()))
+            os.kill(chain[0][0], signal.SIGKILL)  # its worker
+            thread.join(300)
+        finally:
+            ex.close()
+    assert not thread.is_alive() and "res" in box
+    _same_rows(box["res"], reference)
+    assert victim_ns3 not in watch.tagged() and len(watch.seen) >= 3  # its run ran again
+    assert watch.gone()
+
+
 @pytest.mark.slurm
 @pytest.mark.usefixtures("slurm_cluster")
 def test_slurm_jobs_run_their_own_ns3_and_give_the_local_rows(tag: str, reference: Any, tmp_path: Path) -> None:
