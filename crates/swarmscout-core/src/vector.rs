@@ -11,7 +11,11 @@
 //!
 //! Observations, per drone, `f32`: the features [`OWN`] (the drone's own state) then
 //! [`NEIGHBOUR`] for each of the `K` nearest other active drones within the communication
-//! range (nearest first, ties by index; missing slots all zero). Their names, meanings and
+//! range (nearest first, ties by index; missing slots all zero). Under the protocol network
+//! (`network = "protocol"`) each agent observes its own tables instead of the truth: its route
+//! and hop count are those of its own routing table, and its neighbour slots the drones it heard
+//! of, where it believes them (the planners' picture), their route features 0 (a table does
+//! not carry the others' routes). Their names, meanings and
 //! bounds are declared there, once: the bindings export them with the default [`Rewards`], and
 //! the Python environments build their observation spaces from them.
 
@@ -22,6 +26,7 @@ use rayon::prelude::*;
 
 use crate::config::Config;
 use crate::mission::{check_request, Mission, Options};
+use crate::network::protocol::Heard;
 use crate::network::Grid;
 use crate::planners::{Planner, PlannerKind};
 
@@ -131,6 +136,8 @@ struct Slot {
     grid: Grid,
     hops: Vec<i32>,
     near: Vec<u128>,
+    /// Under the protocol network, what each drone heard of the others (its own table).
+    heard: Vec<Vec<Heard>>,
     /// The headings given to each step of the current episode (N per step), as the caller
     /// passed them: with the seed and run, the mission's state (see [`VecMissions::state`]).
     log: Vec<f64>,
@@ -201,6 +208,7 @@ impl VecMissions {
                 grid: Grid::default(),
                 hops: Vec::new(),
                 near: Vec::new(),
+                heard: Vec::new(),
                 log: Vec::new(),
             })
             .collect();
@@ -665,7 +673,12 @@ impl Slot {
     /// mission is over).
     fn observe(&mut self, opts: &EnvOptions, obs: &mut [f32], planned: &mut [f64]) {
         let Some(m) = self.m.as_mut() else { return };
-        self.hops = m.hops_to_bs();
+        let own_views = m.proto.is_some();
+        if own_views {
+            own_tables(m, &mut self.heard, &mut self.hops);
+        } else {
+            self.hops = m.hops_to_bs();
+        }
         if m.is_done() {
             for (p, &h) in planned.iter_mut().zip(&m.swarm.heading) {
                 *p = wrap_angle(h);
@@ -694,7 +707,7 @@ impl Slot {
         let active = &m.work.active;
         let knows = &m.work.knows;
         let hops = &self.hops;
-        if opts.neighbours > 0 {
+        if opts.neighbours > 0 && !own_views {
             self.grid.build(&s.x, &s.y, rc);
         }
         for i in 0..n {
@@ -716,6 +729,10 @@ impl Slot {
             if opts.neighbours == 0 || !active[i] {
                 continue;
             }
+            if own_views {
+                heard_nearest(cfg, m.time(), &self.heard[i], x, y, opts.neighbours, slots);
+                continue;
+            }
             nearest(&self.grid, &s.x, &s.y, active, i, rc, opts.neighbours, &mut self.near);
             for (k, &key) in self.near.iter().enumerate() {
                 let j = (key & 0xffff_ffff) as usize;
@@ -729,6 +746,62 @@ impl Slot {
                 f[6] = hop_of(hops[j]);
             }
         }
+    }
+}
+
+/// Under the protocol network, each drone's own view now, read without being kept (so the
+/// mission goes on as if nobody looked): what it heard of the others into `heard`, its hop
+/// count to the BS over its own route into `hops` (-1: none). The views are those the planner
+/// reads at the decision that starts now: the engine's model at this instant, or the views
+/// last given from outside.
+fn own_tables<P: Planner>(m: &mut Mission<P>, heard: &mut Vec<Vec<Heard>>, hops: &mut Vec<i32>) {
+    let t = m.time();
+    let n = m.swarm.len();
+    let Some(p) = m.proto.as_deref_mut() else { return };
+    heard.resize(n, Vec::new());
+    hops.resize(n, -1);
+    for i in 0..n {
+        match p.model.as_mut() {
+            Some(model) => {
+                model.heard(i, t, &mut heard[i]);
+                hops[i] = model.route(i, t).1 as i32;
+            }
+            None => {
+                heard[i].clone_from(&p.views.heard[i]);
+                hops[i] = p.views.hops[i] as i32;
+            }
+        }
+    }
+}
+
+/// The neighbour slots of a drone at `(x, y)` from its own table `heard` at `t`: the `k`
+/// drones it heard of nearest to it, as it believes them (the heard position, moved on along the
+/// heard heading and speed with `dead_reckoning`, as the planners see them), within the
+/// communication range; nearest first, ties by index. A drone's table carries no route of
+/// the others, so their route and hops features stay 0.
+fn heard_nearest(cfg: &Config, t: f64, heard: &[Heard], x: f64, y: f64, k: usize, slots: &mut [f32]) {
+    let rc = cfg.links.comm_range;
+    let mut near: Vec<(u64, u32, f64, f64, f64, f64)> = Vec::with_capacity(heard.len());
+    for h in heard {
+        let (sn, cs) = crate::math::sin_cos(h.heading);
+        let d = if cfg.network.dead_reckoning {
+            h.speed * (t - h.t)
+        } else {
+            0.0
+        };
+        let (hx, hy) = (h.x + d * cs, h.y + d * sn);
+        let d2 = (hx - x) * (hx - x) + (hy - y) * (hy - y);
+        if d2 <= rc * rc {
+            near.push((d2.to_bits(), h.id, hx, hy, cs, sn));
+        }
+    }
+    near.sort_unstable_by_key(|e| (e.0, e.1));
+    for (f, &(_, _, hx, hy, cs, sn)) in slots.chunks_exact_mut(NEIGHBOUR_FEATURES).zip(near.iter().take(k)) {
+        f[0] = 1.0;
+        f[1] = ((hx - x) / rc).clamp(-1.0, 1.0) as f32;
+        f[2] = ((hy - y) / rc).clamp(-1.0, 1.0) as f32;
+        f[3] = cs as f32;
+        f[4] = sn as f32;
     }
 }
 
@@ -840,6 +913,14 @@ mod tests {
         }
     }
 
+    /// The features of an observation with `k` neighbour slots, in order.
+    fn features(k: usize) -> Vec<Feature> {
+        OWN.iter()
+            .chain(NEIGHBOUR.iter().cycle().take(k * NEIGHBOUR_FEATURES))
+            .copied()
+            .collect()
+    }
+
     /// Every value observed lies within its feature's bounds (drones that join and leave,
     /// neighbour slots filled and empty).
     #[test]
@@ -863,11 +944,7 @@ mod tests {
         let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
         let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
         v.reset(&[1, 2, 3], &[0; 3], &mut obs, &mut planned).unwrap();
-        let features: Vec<Feature> = OWN
-            .iter()
-            .chain(NEIGHBOUR.iter().cycle().take(3 * NEIGHBOUR_FEATURES))
-            .copied()
-            .collect();
+        let features = features(3);
         assert_eq!(features.len(), d);
         for _ in 0..400 {
             for row in obs.chunks(d) {
@@ -878,6 +955,60 @@ mod tests {
             let actions = planned.clone();
             v.step(&actions, &mut obs, &mut planned, &mut r, &mut te, &mut tr)
                 .unwrap();
+        }
+    }
+
+    /// Under the protocol network each agent observes its own tables: at the start nobody has
+    /// heard a hello, so no agent has a neighbour or a route, though the true graph links them
+    /// (the ideal network's observations); the tables fill as the hellos come, in bounds.
+    #[test]
+    fn protocol_agents_observe_their_own_tables() {
+        use crate::config::NetworkModel;
+        let (n, ne) = (8, 1);
+        let mut ideal = Config::paper("coverage", n);
+        ideal.world.mission_time = 300.0;
+        let mut protocol = ideal.clone();
+        protocol.network.network = NetworkModel::Protocol;
+        let seen = |cfg: Config, steps: usize| {
+            let mut v = VecMissions::new(cfg, ne, None, opts(1)).unwrap();
+            let d = v.obs_dim();
+            let (mut obs, mut planned) = (vec![0f32; ne * n * d], vec![0f64; ne * n]);
+            let (mut r, mut te, mut tr) = (vec![0.0; ne], vec![false; ne], vec![false; ne]);
+            v.reset(&[7], &[0], &mut obs, &mut planned).unwrap();
+            let mut all = vec![obs.clone()];
+            for _ in 0..steps {
+                let actions = planned.clone();
+                v.step(&actions, &mut obs, &mut planned, &mut r, &mut te, &mut tr)
+                    .unwrap();
+                all.push(obs.clone());
+            }
+            (d, all)
+        };
+        // (agents with a route, neighbour slots filled) of one observation
+        let count = |d: usize, obs: &[f32]| {
+            obs.chunks(d).fold((0, 0), |(r, k), row| {
+                let slots = row[OWN_FEATURES..].chunks(NEIGHBOUR_FEATURES);
+                (r + (row[7] == 1.0) as usize, k + slots.filter(|f| f[0] == 1.0).count())
+            })
+        };
+        let (d, truth) = seen(ideal, 0);
+        let (r, k) = count(d, &truth[0]);
+        assert!(r == n && k > 0, "{r} {k}");
+        let (_, own) = seen(protocol, 30);
+        assert_eq!(count(d, &own[0]), (0, 0));
+        let later = own
+            .iter()
+            .map(|o| count(d, o))
+            .fold((0, 0), |a, b| (a.0.max(b.0), a.1.max(b.1)));
+        assert!(later.0 > 0 && later.1 > 0, "{later:?}");
+        let features = features(3);
+        for row in own.iter().flat_map(|o| o.chunks(d)) {
+            for (f, &x) in features.iter().zip(row) {
+                assert!(f.low <= x && x <= f.high, "{}: {x}", f.name);
+            }
+            for f in row[OWN_FEATURES..].chunks(NEIGHBOUR_FEATURES) {
+                assert!(f[5] == 0.0 && f[6] == 0.0, "a table carries no route of the others");
+            }
         }
     }
 
