@@ -1,17 +1,34 @@
 """A PPO baseline (skrl, JAX backend) on the vector env, compared with the paper's planners.
 
-    python examples/ppo_baseline.py --drones 6 26 --td 300 1200 --timesteps 2000 --envs 64 \\
-        --eval-runs 2000 [--cmaes results/learn/learn_planner.json]
+    python examples/learn_planner.py --drones 6 --td 300 1200 --out results/learn6 [...]
+    python examples/learn_planner.py --drones 26 --td 300 1200 --out results/learn26 [...]
+    python examples/ppo_baseline.py --drones 6 26 --td 300 1200 --timesteps 300 --envs 64 \\
+        --eval-runs 2000 --cmaes results/learn6/learn_planner.json results/learn26/learn_planner.json
 
-For each team size and target duration t_d: trains one policy shared by the team (a Gaussian
-MLP over the flat team observation, one heading per drone) with skrl's PPO on
-``vector_env(envs, drones=N, mission_time=t_d, observation="flat")`` for ``--timesteps``
-vector steps (each ``--envs`` missions), with the default rewards; then plays its mean action
-on ``--eval-runs`` fresh missions (seeds not used in training) and prints p_success with its
-95% Wilson interval next to the coverage, connectivity and detect-then-deliver planners
+For each team size N and target duration t_d: trains one policy shared by the drones with
+skrl's PPO on ``vector_env(envs, drones=N, mission_time=t_d)`` for ``--timesteps`` vector steps
+(each ``--envs`` missions), with the default rewards; then plays its mean action on
+``--eval-runs`` fresh missions (seeds not used in training) and prints p_success with its 95%
+Wilson interval next to the coverage, connectivity and detect-then-deliver planners
 (``simulate`` on as many runs) and, with ``--cmaes``, the CMA-ES policies of
-examples/learn_planner.py (evaluated on the same team size). Needs ``pip install
+examples/learn_planner.py for the same team size and t_d. Needs ``pip install
 'swarmscout[train]'``.
+
+What the PPO learns over (a plain MLP over the flat team observation did not reach the
+planners):
+
+- **one drone per sample.** ``PerDrone`` shows skrl the vector env as ``envs x N``
+  environments, each the observation of one drone and its action; every drone gets the team's
+  reward. PPO then trains one small policy that every drone runs on its own observation.
+- **a direction, not an angle.** The action is a 2-D vector ``a`` and the drone steers
+  ``atan2(a_y, a_x)``: no wrap at +-pi for the Gaussian to straddle.
+- **a rotation-equivariant mean.** ``EquivariantPolicy``: the Gaussian's mean is a weighted sum
+  of the vectors the drone observes (its heading, the unit vector to the base station, those
+  two turned by 90 degrees, each neighbour's relative position and heading); the weights are
+  the CMA-ES policy's linear function of ``(1, knows, route, hops, time left)`` plus a small
+  MLP of rotation-invariant scalars (dot and cross products of those vectors, distances, the
+  flags). The MLP's last layer starts at zero, so that with ``--cmaes`` the PPO starts from the
+  CMA-ES policy (warm start) and improves on it; without, from "fly on".
 """
 
 from __future__ import annotations
@@ -23,6 +40,8 @@ import time
 from pathlib import Path
 
 import numpy as np
+from gymnasium import spaces
+from gymnasium.vector import AutoresetMode, VectorEnv
 
 import swarmscout.env as senv
 from swarmscout.metrics import wilson_interval
@@ -32,51 +51,174 @@ learn_planner = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(learn_planner)
 
 
-def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Path):
-    """A skrl PPO agent trained on missions of ``td`` seconds; returns (policy, seconds)."""
+class PerDrone(VectorEnv):
+    """The vector env seen one drone at a time: ``num_envs x N`` environments whose observation
+    is one drone's (D,) and whose action is a 2-D direction (the drone steers its angle). The
+    reward and the end of an episode are the team's, repeated for each of its drones."""
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
+
+    def __init__(self, venv: senv.SearchVectorEnv) -> None:
+        self.venv = venv
+        self.drones = venv.spec_.drones
+        self.num_envs = venv.num_envs * self.drones
+        self.render_mode = None
+        team = venv.single_observation_space
+        self.single_observation_space = spaces.Box(team.low[0], team.high[0], dtype=np.float32)
+        self.single_action_space = spaces.Box(-np.inf, np.inf, (2,), np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.num_envs, team.shape[1]), np.float32)
+        self.action_space = spaces.Box(-np.inf, np.inf, (self.num_envs, 2), np.float32)
+
+    def reset(self, *, seed=None, options=None):
+        obs, info = self.venv.reset(seed=seed, options=options)
+        return obs.reshape(self.num_envs, -1), info
+
+    def step(self, actions):
+        a = np.asarray(actions, np.float64).reshape(self.venv.num_envs, self.drones, 2)
+        obs, r, term, trunc, info = self.venv.step(np.arctan2(a[..., 1], a[..., 0]))
+        rep = lambda x: np.repeat(x, self.drones)  # noqa: E731
+        return obs.reshape(self.num_envs, -1), rep(r), rep(term), rep(trunc), info
+
+
+def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, initial_log_std: float):
+    """The skrl models: the equivariant Gaussian policy (warm-started at ``theta``, the CMA-ES
+    policy's 24 parameters) and an MLP value function over the drone's observation."""
+    import flax.linen as nn
+    import jax.numpy as jnp
+    from skrl.models.jax import DeterministicMixin, GaussianMixin, Model
+
+    k = (obs_space.shape[0] - 11) // 7
+    theta = jnp.asarray(theta, jnp.float32)
+
+    def invariants(o):
+        """The vectors a drone observes and the rotation-invariant scalars the weights see."""
+        b = o.shape[0]
+        h = o[:, 2:4]
+        bs = o[:, 4:6]
+        dist = jnp.linalg.norm(bs, axis=-1, keepdims=True)
+        ubs = jnp.where(dist > 0, bs / jnp.maximum(dist, 1e-9), 0.0)
+        perp = lambda v: jnp.stack([-v[:, 1], v[:, 0]], -1)  # noqa: E731
+        dot = lambda u, v: (u * v).sum(-1, keepdims=True)  # noqa: E731
+        cross = lambda u, v: u[..., :1] * v[..., 1:] - u[..., 1:] * v[..., :1]  # noqa: E731
+        s = jnp.concatenate([jnp.ones((b, 1)), o[:, 6:10]], -1)  # (1, knows, route, hops, time left)
+        nb = o[:, 11:].reshape(b, k, 7)
+        mask = nb[..., 0:1]
+        own = jnp.concatenate([o[:, 6:11], dist, dot(h, ubs), cross(h, ubs), mask.mean(1)], -1)
+        r, u = nb[..., 1:3], nb[..., 3:5]
+        hk = jnp.broadcast_to(h[:, None, :], r.shape)
+        rn = jnp.linalg.norm(r, axis=-1, keepdims=True)
+        per_nb = jnp.concatenate([jnp.broadcast_to(own[:, None, :], (b, k, own.shape[1])), nb[..., 5:7], rn,
+                                  dot(r, hk), cross(hk, r), dot(u, hk), cross(hk, u)], -1) * mask
+        sk = jnp.concatenate([jnp.broadcast_to(s[:, None, :], (b, k, 5)), nb[..., 5:7]], -1)
+        return h, ubs, perp, s, sk, mask, r, u, own, per_nb
+
+    class EquivariantPolicy(GaussianMixin, Model):
+        def __init__(self, observation_space, action_space, device=None, **kwargs):
+            Model.__init__(self, observation_space=observation_space, action_space=action_space, device=device,
+                           **kwargs)
+            GaussianMixin.__init__(self, clip_actions=False, clip_log_std=True, min_log_std=-5.0, max_log_std=1.0)
+
+        @nn.compact
+        def __call__(self, inputs, role=""):
+            o = inputs["observations"]
+            h, ubs, perp, s, sk, mask, r, u, own, per_nb = invariants(o)
+            zero = nn.initializers.zeros
+            g = nn.Dense(4, kernel_init=zero)(nn.tanh(nn.Dense(hidden)(nn.tanh(nn.Dense(hidden)(own)))))
+            gk = nn.Dense(2, kernel_init=zero)(nn.tanh(nn.Dense(hidden)(nn.tanh(nn.Dense(hidden)(per_nb)))))
+            a = s @ theta[0:5] + g[:, 0]
+            bb = s @ theta[5:10] + g[:, 1]
+            c = (sk @ theta[10:17])[..., None] + gk[..., 0:1]
+            d = (sk @ theta[17:24])[..., None] + gk[..., 1:2]
+            v = (a[:, None] * h + bb[:, None] * ubs + g[:, 2:3] * perp(h) + g[:, 3:4] * perp(ubs)
+                 + (mask * (c * r + d * u)).sum(1))
+            log_std = self.param("log_std", lambda _: jnp.full((2,), initial_log_std, jnp.float32))
+            return v, {"log_std": log_std}
+
+    class Value(DeterministicMixin, Model):
+        def __init__(self, observation_space, action_space, device=None, **kwargs):
+            Model.__init__(self, observation_space=observation_space, action_space=action_space, device=device,
+                           **kwargs)
+            DeterministicMixin.__init__(self, clip_actions=False)
+
+        @nn.compact
+        def __call__(self, inputs, role=""):
+            o = inputs["observations"]
+            *_, own, per_nb = invariants(o)
+            x = jnp.concatenate([o, per_nb.sum(1)], -1)
+            x = nn.tanh(nn.Dense(2 * hidden)(nn.tanh(nn.Dense(2 * hidden)(x))))
+            return nn.Dense(1)(x), {}
+
+    models = {"policy": EquivariantPolicy(obs_space, act_space, device),
+              "value": Value(obs_space, act_space, device)}
+    for m in models.values():
+        m.init_state_dict(role="")
+    return models
+
+
+def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Path, theta: np.ndarray,
+          hidden: int = 32, initial_log_std: float = -0.5, rollouts: int = 64, log=print):
+    """A skrl PPO agent trained on missions of ``td`` seconds, one drone per sample; returns
+    (policy, seconds, training returns)."""
     from skrl import config
     from skrl.agents.jax.ppo import PPO, PPO_CFG
     from skrl.envs.wrappers.jax import wrap_env
     from skrl.memories.jax import RandomMemory
     from skrl.trainers.jax import SequentialTrainer
     from skrl.utils import set_seed
-    from skrl.utils.model_instantiators.jax import deterministic_model, gaussian_model
 
     config.jax.backend = "numpy"
     set_seed(seed)
     t0 = time.perf_counter()
-    venv = senv.vector_env(envs, drones=drones, mission_time=td, observation="flat", action="unit")
-    env = wrap_env(venv, wrapper="gymnasium", verbose=False)
-    net = [{"name": "net", "input": "OBSERVATIONS", "layers": [128, 128], "activations": "tanh"}]
-    spaces = dict(observation_space=env.observation_space, action_space=env.action_space, device=env.device)
-    models = {"policy": gaussian_model(**spaces, clip_actions=True, initial_log_std=0.5, network=net, output="ACTIONS"),
-              "value": deterministic_model(**spaces, network=net, output="ONE")}
-    for m in models.values():
-        m.init_state_dict(role="")
-    rollouts = 128
-    cfg = PPO_CFG(rollouts=rollouts, learning_epochs=4, mini_batches=4, learning_rate=3e-4, discount_factor=0.995,
-                  entropy_loss_scale=0.0,
-                  experiment={"directory": str(out / "skrl"), "experiment_name": f"ppo_{drones}_{td:g}"})
+    per = PerDrone(senv.vector_env(envs, drones=drones, mission_time=td))
+    env = wrap_env(per, wrapper="gymnasium", verbose=False)
+    spaces_ = dict(observation_space=env.observation_space, action_space=env.action_space, device=env.device)
+    models = make_models(env.observation_space, env.action_space, env.device, theta, hidden, initial_log_std)
+    cfg = PPO_CFG(rollouts=rollouts, learning_epochs=4, mini_batches=8, learning_rate=3e-4, discount_factor=0.995,
+                  gae_lambda=0.95, entropy_loss_scale=0.0, ratio_clip=0.2, value_clip=0.2, grad_norm_clip=0.5,
+                  experiment={"directory": str(out / "skrl"), "experiment_name": f"ppo_{drones}_{td:g}",
+                              "write_interval": 0, "checkpoint_interval": 0})
     agent = PPO(models=models, memory=RandomMemory(memory_size=rollouts, num_envs=env.num_envs, device=env.device),
-                cfg=cfg, **spaces)
+                cfg=cfg, **spaces_)
+    # the missions' outcomes while training: their notifications and ends, from the team env's view
+    outcomes = {"ended": 0, "notified": 0}
+    step = per.venv.step
+
+    def counting_step(actions):
+        res = step(actions)
+        outcomes["ended"] += int(np.sum(res[2] | res[3]))
+        outcomes["notified"] += int(np.sum(res[2]))
+        return res
+
+    per.venv.step = counting_step
     SequentialTrainer(env=env, agents=agent, cfg={"timesteps": timesteps, "headless": True, "disable_progressbar": True,
                                                   "close_environment_at_exit": False}).train()
-    return models["policy"], time.perf_counter() - t0
+    per.venv.step = step
+    seconds = time.perf_counter() - t0
+    log(f"{drones} drones, t_d {td:g} s: {timesteps} x {envs} env-steps in {seconds:.0f} s; "
+        f"{outcomes['notified']} of {outcomes['ended']} training missions notified")
+    return models["policy"], seconds, outcomes
+
+
+def policy_headings(policy, obs: np.ndarray) -> np.ndarray:
+    """The headings of the policy's mean action for the vector env's observations (E, N, D)."""
+    import jax.numpy as jnp
+
+    e, n, d = obs.shape
+    _, out = policy.act({"observations": jnp.asarray(obs.reshape(e * n, d))}, role="policy")
+    v = np.asarray(out["mean_actions"], np.float64).reshape(e, n, 2)
+    return np.arctan2(v[..., 1], v[..., 0])
 
 
 def evaluate(policy, drones: int, td: float, runs: int, seed: int, batch: int = 500) -> dict:
     """p_success(td) of the policy's mean action over ``runs`` fresh missions."""
-    import jax.numpy as jnp
-
     k = 0
     for start in range(0, runs, batch):
         m = min(batch, runs - start)
-        env = senv.vector_env(m, drones=drones, mission_time=td, observation="flat", action="unit")
+        env = senv.vector_env(m, drones=drones, mission_time=td)
         obs, _ = env.reset(seed=seed + start)
         notified, done = np.zeros(m, bool), np.zeros(m, bool)
         while not done.all():
-            _, out = policy.act({"observations": jnp.asarray(obs)}, role="policy")
-            obs, _, term, trunc, _ = env.step(np.clip(np.asarray(out["mean_actions"]), -1.0, 1.0))
+            obs, _, term, trunc, _ = env.step(policy_headings(policy, obs))
             notified |= term & ~done
             done |= term | trunc
         k += int(notified.sum())
@@ -88,36 +230,47 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--drones", type=int, nargs="+", default=[6, 26])
     ap.add_argument("--td", type=float, nargs="+", default=[300.0, 1200.0])
-    ap.add_argument("--timesteps", type=int, default=2000, help="vector steps of training (each --envs missions)")
+    ap.add_argument("--timesteps", type=int, nargs="+", default=[300],
+                    help="vector steps of training (each --envs missions), one value per t_d (the last one repeats)")
     ap.add_argument("--envs", type=int, default=64)
     ap.add_argument("--eval-runs", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--cmaes", help="learn_planner.json of examples/learn_planner.py: its policies are compared too")
+    ap.add_argument("--cmaes", nargs="*", default=[],
+                    help="learn_planner.json files of examples/learn_planner.py (one per team size): their policies "
+                         "are the PPO's starting point and are compared too")
     ap.add_argument("--out", default="results/ppo")
     a = ap.parse_args(argv)
-    cmaes = json.loads(Path(a.cmaes).read_text())["policies"] if a.cmaes else {}
+    cmaes: dict[int, dict] = {}
+    for f in a.cmaes:
+        saved = json.loads(Path(f).read_text())
+        cmaes[int(saved["drones"])] = saved["policies"]
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in a.drones:
         planners = learn_planner.evaluate_planners(a.td, n, a.eval_runs, seed=2_000_000 + a.seed)
-        for td in a.td:
-            policy, seconds = train(n, td, a.timesteps, a.envs, a.seed, out)
-            row = {"drones": n, "t_d": td, "train_seconds": seconds,
+        for i, td in enumerate(a.td):
+            saved = cmaes.get(n, {}).get(str(td))
+            theta = np.asarray(saved["theta"]) if saved else learn_planner.initial_theta()
+            steps = a.timesteps[min(i, len(a.timesteps) - 1)]
+            policy, seconds, outcomes = train(n, td, steps, a.envs, a.seed, out, theta)
+            row = {"drones": n, "t_d": td, "train_seconds": seconds, "timesteps": steps, "envs": a.envs,
+                   "warm_start": "cmaes" if saved else "fly on", "training_missions": outcomes,
                    "ppo": evaluate(policy, n, td, a.eval_runs, seed=1_000_000 + a.seed),
                    **{p: planners[p][td] for p in learn_planner.PLANNERS}}
-            if str(td) in cmaes:
-                row["cmaes"] = learn_planner.evaluate_policy(np.asarray(cmaes[str(td)]["theta"]), td, n, a.eval_runs,
-                                                             seed=1_000_000 + a.seed)
+            if saved:
+                row["cmaes"] = learn_planner.evaluate_policy(theta, td, n, a.eval_runs, seed=1_000_000 + a.seed)
+                row["cmaes_train_seconds"] = saved["train_seconds"]
             rows.append(row)
             (out / "ppo_baseline.json").write_text(json.dumps(rows, indent=1))
-            print(json.dumps(row))
-    cols = ["ppo", *learn_planner.PLANNERS, *(["cmaes"] if cmaes else [])]
+            print(json.dumps(row), flush=True)
+    cols = ["ppo", *learn_planner.PLANNERS, "cmaes"]
     print("\n| drones | t_d (s) | " + " | ".join(cols) + " | training (s) |")
     print("| ---: | ---: | " + " | ".join("---" for _ in cols) + " | ---: |")
     for r in rows:
         cells = [learn_planner._cell(r[c]) if c in r else "n/a" for c in cols]
-        print(f"| {r['drones']} | {r['t_d']:g} | " + " | ".join(cells) + f" | {r['train_seconds']:.0f} |")
+        extra = f" + {r['cmaes_train_seconds']:.0f} (CMA-ES)" if "cmaes" in r else ""
+        print(f"| {r['drones']} | {r['t_d']:g} | " + " | ".join(cells) + f" | {r['train_seconds']:.0f}{extra} |")
     return 0
 
 
