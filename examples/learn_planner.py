@@ -152,9 +152,9 @@ def cross_evaluate(theta: np.ndarray, tds: list[float], drones: int, runs: int, 
     return out
 
 
-def evaluate_planners(tds: list[float], drones: int, runs: int, seed: int) -> dict:
+def evaluate_planners(tds: list[float], drones: int, runs: int, seed: int, planners=PLANNERS) -> dict:
     out = {}
-    for p in PLANNERS:
+    for p in planners:
         recs = swarmscout.simulate(swarmscout.Scenario(planner=p, drones=drones), runs=runs, seed=seed)
         s = swarmscout.summarize(recs, tds)
         out[p] = {float(r.t_d): {"p_success": float(r.p_success), "lo": float(r.p_success_lo),

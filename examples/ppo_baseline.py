@@ -45,6 +45,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 
 import swarmscout.env as senv
 from swarmscout.metrics import wilson_interval
+from swarmscout.scenario import PLANNERS
 
 _spec = importlib.util.spec_from_file_location("learn_planner", Path(__file__).with_name("learn_planner.py"))
 learn_planner = importlib.util.module_from_spec(_spec)
@@ -54,40 +55,79 @@ _spec.loader.exec_module(learn_planner)
 class PerDrone(VectorEnv):
     """The vector env seen one drone at a time: ``num_envs x N`` environments whose observation
     is one drone's (D,) and whose action is a 2-D direction (the drone steers its angle). The
-    reward and the end of an episode are the team's, repeated for each of its drones."""
+    reward and the end of an episode are the team's, repeated for each of its drones. With
+    ``reference``, each drone also observes the heading its scenario's planner would fly now,
+    as ``(cos, sin)`` after its D features."""
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP, "render_modes": []}
 
-    def __init__(self, venv: senv.SearchVectorEnv) -> None:
+    def __init__(self, venv: senv.SearchVectorEnv, reference: bool = False) -> None:
         self.venv = venv
+        self.reference = reference
         self.drones = venv.spec_.drones
         self.num_envs = venv.num_envs * self.drones
         self.render_mode = None
         team = venv.single_observation_space
-        self.single_observation_space = spaces.Box(team.low[0], team.high[0], dtype=np.float32)
+        low, high = team.low[0], team.high[0]
+        if reference:
+            low, high = np.concatenate([low, [-1, -1]]), np.concatenate([high, [1, 1]])
+        self.single_observation_space = spaces.Box(low.astype(np.float32), high.astype(np.float32), dtype=np.float32)
         self.single_action_space = spaces.Box(-np.inf, np.inf, (2,), np.float32)
-        self.observation_space = spaces.Box(-np.inf, np.inf, (self.num_envs, team.shape[1]), np.float32)
+        self.observation_space = spaces.Box(-np.inf, np.inf, (self.num_envs, len(low)), np.float32)
         self.action_space = spaces.Box(-np.inf, np.inf, (self.num_envs, 2), np.float32)
+
+    def _obs(self, obs: np.ndarray, info: dict) -> np.ndarray:
+        obs = obs.reshape(self.num_envs, -1)
+        if not self.reference:
+            return obs
+        p = info["planner_headings"].reshape(self.num_envs, 1)
+        return np.concatenate([obs, np.cos(p), np.sin(p)], axis=1, dtype=np.float32)
 
     def reset(self, *, seed=None, options=None):
         obs, info = self.venv.reset(seed=seed, options=options)
-        return obs.reshape(self.num_envs, -1), info
+        return self._obs(obs, info), info
 
     def step(self, actions):
         a = np.asarray(actions, np.float64).reshape(self.venv.num_envs, self.drones, 2)
         obs, r, term, trunc, info = self.venv.step(np.arctan2(a[..., 1], a[..., 0]))
         rep = lambda x: np.repeat(x, self.drones)  # noqa: E731
-        return obs.reshape(self.num_envs, -1), rep(r), rep(term), rep(trunc), info
+        return self._obs(obs, info), rep(r), rep(term), rep(trunc), info
+
+
+def per_drone_env(envs: int, drones: int, td: float, reference: str | None) -> PerDrone:
+    """``PerDrone`` over ``envs`` missions of ``td`` seconds; ``reference`` the planner whose
+    heading the drones observe (the scenario's planner), or None."""
+    fields = {"planner": reference} if reference else {}
+    return PerDrone(senv.vector_env(envs, drones=drones, mission_time=td, **fields), reference=bool(reference))
+
+
+def start_theta(cmaes: np.ndarray | None, reference: bool) -> np.ndarray:
+    """The policy's linear weights to start from (24 of the CMA-ES policy, then 5 for the
+    reference heading): the CMA-ES policy if given, else "follow the reference" with a
+    reference, else "fly on"."""
+    theta = np.zeros(N_THETA)
+    if cmaes is not None:
+        theta[:24] = cmaes
+    elif reference:
+        theta[24] = 1.0
+    else:
+        theta[:24] = learn_planner.initial_theta()
+    return theta
+
+
+N_THETA = 24 + 5
 
 
 def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, initial_log_std: float):
-    """The skrl models: the equivariant Gaussian policy (warm-started at ``theta``, the CMA-ES
-    policy's 24 parameters) and an MLP value function over the drone's observation."""
+    """The skrl models: the equivariant Gaussian policy (its linear weights at ``theta``, see
+    ``start_theta``; the MLP's output at zero) and an MLP value function over the drone's
+    observation. An observation of 13 + 7 K features holds the reference heading last."""
     import flax.linen as nn
     import jax.numpy as jnp
     from skrl.models.jax import DeterministicMixin, GaussianMixin, Model
 
     k = (obs_space.shape[0] - 11) // 7
+    reference = (obs_space.shape[0] - 11) % 7 == 2
     theta = jnp.asarray(theta, jnp.float32)
 
     def invariants(o):
@@ -101,16 +141,18 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
         dot = lambda u, v: (u * v).sum(-1, keepdims=True)  # noqa: E731
         cross = lambda u, v: u[..., :1] * v[..., 1:] - u[..., 1:] * v[..., :1]  # noqa: E731
         s = jnp.concatenate([jnp.ones((b, 1)), o[:, 6:10]], -1)  # (1, knows, route, hops, time left)
-        nb = o[:, 11:].reshape(b, k, 7)
+        nb = o[:, 11:11 + 7 * k].reshape(b, k, 7)
+        ref = o[:, 11 + 7 * k:] if reference else jnp.zeros((b, 2))
         mask = nb[..., 0:1]
-        own = jnp.concatenate([o[:, 6:11], dist, dot(h, ubs), cross(h, ubs), mask.mean(1)], -1)
+        own = jnp.concatenate([o[:, 6:11], dist, dot(h, ubs), cross(h, ubs), mask.mean(1), dot(h, ref),
+                               cross(h, ref)], -1)
         r, u = nb[..., 1:3], nb[..., 3:5]
         hk = jnp.broadcast_to(h[:, None, :], r.shape)
         rn = jnp.linalg.norm(r, axis=-1, keepdims=True)
         per_nb = jnp.concatenate([jnp.broadcast_to(own[:, None, :], (b, k, own.shape[1])), nb[..., 5:7], rn,
                                   dot(r, hk), cross(hk, r), dot(u, hk), cross(hk, u)], -1) * mask
         sk = jnp.concatenate([jnp.broadcast_to(s[:, None, :], (b, k, 5)), nb[..., 5:7]], -1)
-        return h, ubs, perp, s, sk, mask, r, u, own, per_nb
+        return h, ubs, ref, perp, s, sk, mask, r, u, own, per_nb
 
     class EquivariantPolicy(GaussianMixin, Model):
         def __init__(self, observation_space, action_space, device=None, **kwargs):
@@ -121,16 +163,16 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
         @nn.compact
         def __call__(self, inputs, role=""):
             o = inputs["observations"]
-            h, ubs, perp, s, sk, mask, r, u, own, per_nb = invariants(o)
+            h, ubs, ref, perp, s, sk, mask, r, u, own, per_nb = invariants(o)
             zero = nn.initializers.zeros
-            g = nn.Dense(4, kernel_init=zero)(nn.tanh(nn.Dense(hidden)(nn.tanh(nn.Dense(hidden)(own)))))
+            g = nn.Dense(5, kernel_init=zero)(nn.tanh(nn.Dense(hidden)(nn.tanh(nn.Dense(hidden)(own)))))
             gk = nn.Dense(2, kernel_init=zero)(nn.tanh(nn.Dense(hidden)(nn.tanh(nn.Dense(hidden)(per_nb)))))
             a = s @ theta[0:5] + g[:, 0]
             bb = s @ theta[5:10] + g[:, 1]
             c = (sk @ theta[10:17])[..., None] + gk[..., 0:1]
             d = (sk @ theta[17:24])[..., None] + gk[..., 1:2]
             v = (a[:, None] * h + bb[:, None] * ubs + g[:, 2:3] * perp(h) + g[:, 3:4] * perp(ubs)
-                 + (mask * (c * r + d * u)).sum(1))
+                 + (s @ theta[24:29] + g[:, 4])[:, None] * ref + (mask * (c * r + d * u)).sum(1))
             log_std = self.param("log_std", lambda _: jnp.full((2,), initial_log_std, jnp.float32))
             return v, {"log_std": log_std}
 
@@ -156,9 +198,10 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
 
 
 def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Path, theta: np.ndarray,
-          hidden: int = 32, initial_log_std: float = -0.5, rollouts: int = 64, log=print):
-    """A skrl PPO agent trained on missions of ``td`` seconds, one drone per sample; returns
-    (policy, seconds, training returns)."""
+          reference: str | None = None, hidden: int = 32, initial_log_std: float = -0.5, rollouts: int = 64,
+          log=print):
+    """A skrl PPO agent trained on missions of ``td`` seconds, one drone per sample, from the
+    linear weights ``theta``; returns (policy, seconds, the training missions' outcomes)."""
     from skrl import config
     from skrl.agents.jax.ppo import PPO, PPO_CFG
     from skrl.envs.wrappers.jax import wrap_env
@@ -169,7 +212,7 @@ def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Pat
     config.jax.backend = "numpy"
     set_seed(seed)
     t0 = time.perf_counter()
-    per = PerDrone(senv.vector_env(envs, drones=drones, mission_time=td))
+    per = per_drone_env(envs, drones, td, reference)
     env = wrap_env(per, wrapper="gymnasium", verbose=False)
     spaces_ = dict(observation_space=env.observation_space, action_space=env.action_space, device=env.device)
     models = make_models(env.observation_space, env.action_space, env.device, theta, hidden, initial_log_std)
@@ -179,7 +222,7 @@ def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Pat
                               "write_interval": 0, "checkpoint_interval": 0})
     agent = PPO(models=models, memory=RandomMemory(memory_size=rollouts, num_envs=env.num_envs, device=env.device),
                 cfg=cfg, **spaces_)
-    # the missions' outcomes while training: their notifications and ends, from the team env's view
+    # the training missions' outcomes: how many ended, how many of them notified the base station
     outcomes = {"ended": 0, "notified": 0}
     step = per.venv.step
 
@@ -199,26 +242,26 @@ def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Pat
     return models["policy"], seconds, outcomes
 
 
-def policy_headings(policy, obs: np.ndarray) -> np.ndarray:
-    """The headings of the policy's mean action for the vector env's observations (E, N, D)."""
+def policy_actions(policy, obs: np.ndarray) -> np.ndarray:
+    """The policy's mean action (a 2-D direction per drone) for ``PerDrone`` observations."""
     import jax.numpy as jnp
 
-    e, n, d = obs.shape
-    _, out = policy.act({"observations": jnp.asarray(obs.reshape(e * n, d))}, role="policy")
-    v = np.asarray(out["mean_actions"], np.float64).reshape(e, n, 2)
-    return np.arctan2(v[..., 1], v[..., 0])
+    _, out = policy.act({"observations": jnp.asarray(obs)}, role="policy")
+    return np.asarray(out["mean_actions"])
 
 
-def evaluate(policy, drones: int, td: float, runs: int, seed: int, batch: int = 500) -> dict:
+def evaluate(policy, drones: int, td: float, runs: int, seed: int, reference: str | None = None,
+             batch: int = 500) -> dict:
     """p_success(td) of the policy's mean action over ``runs`` fresh missions."""
     k = 0
     for start in range(0, runs, batch):
         m = min(batch, runs - start)
-        env = senv.vector_env(m, drones=drones, mission_time=td)
+        env = per_drone_env(m, drones, td, reference)
         obs, _ = env.reset(seed=seed + start)
         notified, done = np.zeros(m, bool), np.zeros(m, bool)
         while not done.all():
-            obs, _, term, trunc, _ = env.step(policy_headings(policy, obs))
+            obs, _, term, trunc, _ = env.step(policy_actions(policy, obs))
+            term, trunc = term[::drones], trunc[::drones]
             notified |= term & ~done
             done |= term | trunc
         k += int(notified.sum())
@@ -237,9 +280,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cmaes", nargs="*", default=[],
                     help="learn_planner.json files of examples/learn_planner.py (one per team size): their policies "
-                         "are the PPO's starting point and are compared too")
+                         "are compared, and with --start cmaes the PPO starts from them")
+    ap.add_argument("--reference", choices=PLANNERS, help="a built-in planner whose heading every drone observes")
+    ap.add_argument("--start", choices=("cmaes", "reference", "fly-on"), default="cmaes",
+                    help="the policy's starting point: the CMA-ES policy, following --reference, or flying on")
     ap.add_argument("--out", default="results/ppo")
     a = ap.parse_args(argv)
+    if a.start == "reference" and not a.reference:
+        ap.error("--start reference: needs --reference PLANNER")
     cmaes: dict[int, dict] = {}
     for f in a.cmaes:
         saved = json.loads(Path(f).read_text())
@@ -248,28 +296,31 @@ def main(argv: list[str] | None = None) -> int:
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in a.drones:
-        planners = learn_planner.evaluate_planners(a.td, n, a.eval_runs, seed=2_000_000 + a.seed)
+        planners = learn_planner.evaluate_planners(a.td, n, a.eval_runs, seed=2_000_000 + a.seed, planners=PLANNERS)
         for i, td in enumerate(a.td):
             saved = cmaes.get(n, {}).get(str(td))
-            theta = np.asarray(saved["theta"]) if saved else learn_planner.initial_theta()
+            if a.start == "cmaes" and not saved:
+                ap.error(f"--start cmaes: no CMA-ES policy for {n} drones and t_d = {td:g} s in --cmaes")
+            theta = start_theta(np.asarray(saved["theta"]) if a.start == "cmaes" else None, a.start == "reference")
             steps = a.timesteps[min(i, len(a.timesteps) - 1)]
-            policy, seconds, outcomes = train(n, td, steps, a.envs, a.seed, out, theta)
+            policy, seconds, outcomes = train(n, td, steps, a.envs, a.seed, out, theta, a.reference)
             row = {"drones": n, "t_d": td, "train_seconds": seconds, "timesteps": steps, "envs": a.envs,
-                   "warm_start": "cmaes" if saved else "fly on", "training_missions": outcomes,
-                   "ppo": evaluate(policy, n, td, a.eval_runs, seed=1_000_000 + a.seed),
-                   **{p: planners[p][td] for p in learn_planner.PLANNERS}}
+                   "start": a.start, "reference": a.reference, "training_missions": outcomes,
+                   "ppo": evaluate(policy, n, td, a.eval_runs, seed=1_000_000 + a.seed, reference=a.reference),
+                   **{p: planners[p][td] for p in PLANNERS}}
             if saved:
-                row["cmaes"] = learn_planner.evaluate_policy(theta, td, n, a.eval_runs, seed=1_000_000 + a.seed)
+                row["cmaes"] = learn_planner.evaluate_policy(np.asarray(saved["theta"]), td, n, a.eval_runs,
+                                                             seed=1_000_000 + a.seed)
                 row["cmaes_train_seconds"] = saved["train_seconds"]
             rows.append(row)
             (out / "ppo_baseline.json").write_text(json.dumps(rows, indent=1))
             print(json.dumps(row), flush=True)
-    cols = ["ppo", *learn_planner.PLANNERS, "cmaes"]
+    cols = ["ppo", *PLANNERS, "cmaes"]
     print("\n| drones | t_d (s) | " + " | ".join(cols) + " | training (s) |")
     print("| ---: | ---: | " + " | ".join("---" for _ in cols) + " | ---: |")
     for r in rows:
         cells = [learn_planner._cell(r[c]) if c in r else "n/a" for c in cols]
-        extra = f" + {r['cmaes_train_seconds']:.0f} (CMA-ES)" if "cmaes" in r else ""
+        extra = f" + {r['cmaes_train_seconds']:.0f} (CMA-ES)" if r["start"] == "cmaes" else ""
         print(f"| {r['drones']} | {r['t_d']:g} | " + " | ".join(cells) + f" | {r['train_seconds']:.0f}{extra} |")
     return 0
 

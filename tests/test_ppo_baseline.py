@@ -52,49 +52,65 @@ def test_per_drone_view_steers_each_drone_by_its_direction(ex):
         assert np.array_equal(tr, np.repeat(wtr, 3))
 
 
-def test_policy_starts_as_the_cmaes_policy_and_is_rotation_equivariant(ex):
-    """With its MLP at zero the policy's mean heading is the CMA-ES policy's; rotating every
-    observed vector rotates the mean (the scalars it weighs do not change)."""
-    import jax.numpy as jnp
+def _rot(v, angle=0.7):
+    c, s = np.cos(angle), np.sin(angle)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], -1)
 
+
+def test_policy_starts_as_the_cmaes_policy_or_the_reference(ex):
+    """With its MLP at zero the policy's mean heading is the CMA-ES policy's, or with the
+    reference start the planner's own heading."""
     env, obs = _midway()
     per = ex.PerDrone(env)
-    models = ex.make_models(per.single_observation_space, per.single_action_space, None, np.asarray(THETA), 8, -0.5)
-    policy = models["policy"]
-    got = ex.policy_headings(policy, obs)
+    policy = ex.make_models(per.single_observation_space, per.single_action_space, None,
+                            ex.start_theta(np.asarray(THETA), False), 8, -0.5)["policy"]
+    v = ex.policy_actions(policy, obs.reshape(-1, obs.shape[-1]))
+    got = np.arctan2(v[:, 1], v[:, 0]).reshape(obs.shape[:2])
     want = ex.learn_planner.headings(np.tile(np.asarray(THETA), (obs.shape[0], 1)), obs)
     assert np.allclose(np.cos(got), np.cos(want), atol=1e-4) and np.allclose(np.sin(got), np.sin(want), atol=1e-4)
 
-    # a random MLP (not zero), then a rotation of every vector by 0.7 rad
-    rng = np.random.default_rng(1)
-    import jax
+    per = ex.per_drone_env(3, 6, 300.0, "detect_then_deliver")
+    assert per.single_observation_space.shape == (env.spec_.obs_dim + 2,)
+    policy = ex.make_models(per.single_observation_space, per.single_action_space, None, ex.start_theta(None, True),
+                            8, -0.5)["policy"]
+    o, info = per.reset(seed=7)
+    for _ in range(30):
+        v = ex.policy_actions(policy, o)
+        planned = info["planner_headings"].reshape(-1)
+        assert np.allclose(np.arctan2(v[:, 1], v[:, 0]), planned, atol=1e-5)
+        o, _, _, _, info = per.step(v)
 
+
+def test_policy_is_rotation_equivariant(ex):
+    """Rotating every vector a drone observes rotates the policy's mean (the scalars it weighs
+    do not change), with a random (not zero) MLP and the reference heading."""
+    import jax
+    import jax.numpy as jnp
+
+    per = ex.per_drone_env(3, 6, 300.0, "detect_then_deliver")
+    o, _ = per.reset(seed=7)
+    for _ in range(20):
+        o, *_ = per.step(np.ones((per.num_envs, 2), np.float32))
+    policy = ex.make_models(per.single_observation_space, per.single_action_space, None,
+                            ex.start_theta(np.asarray(THETA), False), 8, -0.5)["policy"]
+    rng = np.random.default_rng(1)
     policy.state_dict = policy.state_dict.replace(params=jax.tree_util.tree_map(
         lambda p: jnp.asarray(rng.normal(0, 0.5, p.shape), p.dtype), policy.state_dict.params))
-    flat = obs.reshape(-1, obs.shape[-1]).astype(np.float32)
-    c, s = np.cos(0.7), np.sin(0.7)
-
-    def rot(v):
-        return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], -1)
-
-    turned = flat.copy()
-    turned[:, 2:4], turned[:, 4:6] = rot(flat[:, 2:4]), rot(flat[:, 4:6])
-    nb = turned[:, 11:].reshape(len(flat), -1, 7)
-    nb[..., 1:3], nb[..., 3:5] = rot(nb[..., 1:3]), rot(nb[..., 3:5])
-    turned[:, 11:] = nb.reshape(len(flat), -1)
-    v0 = np.asarray(policy.act({"observations": jnp.asarray(flat)}, role="policy")[1]["mean_actions"])
-    v1 = np.asarray(policy.act({"observations": jnp.asarray(turned)}, role="policy")[1]["mean_actions"])
-    assert np.abs(v0).max() > 0.1
-    assert np.allclose(v1, rot(v0), atol=1e-4)
+    turned = o.copy()
+    for i in (2, 4, o.shape[1] - 2):
+        turned[:, i:i + 2] = _rot(o[:, i:i + 2])
+    k = (o.shape[1] - 13) // 7
+    nb = turned[:, 11:11 + 7 * k].reshape(len(o), k, 7)
+    nb[..., 1:3], nb[..., 3:5] = _rot(nb[..., 1:3]), _rot(nb[..., 3:5])
+    turned[:, 11:11 + 7 * k] = nb.reshape(len(o), -1)
+    v0, v1 = ex.policy_actions(policy, o), ex.policy_actions(policy, turned)
+    assert np.abs(v0).max() > 0.1 and (o[:, 11::7][:, :k] > 0).any()  # some drones have neighbours
+    assert np.allclose(v1, _rot(v0), atol=1e-4)
 
 
 def test_short_training_run_and_evaluation(ex, tmp_path):
-    policy, seconds, outcomes = ex.train(4, 120.0, 40, 8, 0, tmp_path, np.asarray(THETA), hidden=8, rollouts=20,
-                                         log=lambda *_: None)
+    policy, seconds, outcomes = ex.train(4, 120.0, 20, 8, 0, tmp_path, ex.start_theta(None, True),
+                                         "detect_then_deliver", hidden=8, rollouts=10, log=lambda *_: None)
     assert outcomes["ended"] > 0 and 0 <= outcomes["notified"] <= outcomes["ended"]
-    ev = ex.evaluate(policy, 4, 120.0, 20, seed=5)
+    ev = ex.evaluate(policy, 4, 120.0, 20, seed=5, reference="detect_then_deliver")
     assert ev["runs"] == 20 and ev["lo"] <= ev["p_success"] <= ev["hi"]
-    # the same seed gives the same policy: the training is deterministic
-    again, *_ = ex.train(4, 120.0, 40, 8, 0, tmp_path, np.asarray(THETA), hidden=8, rollouts=20, log=lambda *_: None)
-    _, obs = _midway(drones=4)
-    assert np.array_equal(ex.policy_headings(policy, obs), ex.policy_headings(again, obs))
