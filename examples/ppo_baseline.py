@@ -284,6 +284,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--reference", choices=PLANNERS, help="a built-in planner whose heading every drone observes")
     ap.add_argument("--start", choices=("cmaes", "reference", "fly-on"), default="cmaes",
                     help="the policy's starting point: the CMA-ES policy, following --reference, or flying on")
+    ap.add_argument("--log-std", type=float, default=-0.5, help="the Gaussian's initial log standard deviation")
     ap.add_argument("--out", default="results/ppo")
     a = ap.parse_args(argv)
     if a.start == "reference" and not a.reference:
@@ -303,9 +304,10 @@ def main(argv: list[str] | None = None) -> int:
                 ap.error(f"--start cmaes: no CMA-ES policy for {n} drones and t_d = {td:g} s in --cmaes")
             theta = start_theta(np.asarray(saved["theta"]) if a.start == "cmaes" else None, a.start == "reference")
             steps = a.timesteps[min(i, len(a.timesteps) - 1)]
-            policy, seconds, outcomes = train(n, td, steps, a.envs, a.seed, out, theta, a.reference)
+            policy, seconds, outcomes = train(n, td, steps, a.envs, a.seed, out, theta, a.reference,
+                                              initial_log_std=a.log_std)
             row = {"drones": n, "t_d": td, "train_seconds": seconds, "timesteps": steps, "envs": a.envs,
-                   "start": a.start, "reference": a.reference, "training_missions": outcomes,
+                   "start": a.start, "reference": a.reference, "log_std": a.log_std, "training_missions": outcomes,
                    "ppo": evaluate(policy, n, td, a.eval_runs, seed=1_000_000 + a.seed, reference=a.reference),
                    **{p: planners[p][td] for p in PLANNERS}}
             if saved:
