@@ -1,17 +1,18 @@
 """A PPO baseline (skrl, JAX backend) on the vector env, compared with the paper's planners.
 
-    python examples/learn_planner.py --drones 6 --td 300 1200 --out results/learn6 [...]
-    python examples/learn_planner.py --drones 26 --td 300 1200 --out results/learn26 [...]
-    python examples/ppo_baseline.py --drones 6 26 --td 300 1200 --timesteps 300 --envs 64 \\
-        --eval-runs 2000 --cmaes results/learn6/learn_planner.json results/learn26/learn_planner.json
+    python examples/learn_planner.py --drones 6 --td 300 1200 --generations 30 10 --out results/learn6
+    python examples/learn_planner.py --drones 26 --td 300 2400 --generations 30 10 --out results/learn26
+    python examples/ppo_baseline.py --drones 26 --td 300 --timesteps 192 --envs 32 --eval-runs 2000 \\
+        --cmaes results/learn26/learn_planner.json --start cmaes --out results/ppo26
+    python examples/ppo_baseline.py --drones 6 --td 300 1200 --timesteps 640 320 --envs 64 --eval-runs 2000 \\
+        --cmaes results/learn6/learn_planner.json --reference detect_then_deliver --start reference --out results/ppo6
 
 For each team size N and target duration t_d: trains one policy shared by the drones with
 skrl's PPO on ``vector_env(envs, drones=N, mission_time=t_d)`` for ``--timesteps`` vector steps
 (each ``--envs`` missions), with the default rewards; then plays its mean action on
 ``--eval-runs`` fresh missions (seeds not used in training) and prints p_success with its 95%
-Wilson interval next to the coverage, connectivity and detect-then-deliver planners
-(``simulate`` on as many runs) and, with ``--cmaes``, the CMA-ES policies of
-examples/learn_planner.py for the same team size and t_d. Needs ``pip install
+Wilson interval next to every built-in planner (``simulate`` on as many runs) and, with
+``--cmaes``, the CMA-ES policies of examples/learn_planner.py for the same team size and t_d. Needs ``pip install
 'swarmscout[train]'``.
 
 What the PPO learns over (a plain MLP over the flat team observation did not reach the
@@ -27,8 +28,10 @@ planners):
   two turned by 90 degrees, each neighbour's relative position and heading); the weights are
   the CMA-ES policy's linear function of ``(1, knows, route, hops, time left)`` plus a small
   MLP of rotation-invariant scalars (dot and cross products of those vectors, distances, the
-  flags). The MLP's last layer starts at zero, so that with ``--cmaes`` the PPO starts from the
-  CMA-ES policy (warm start) and improves on it; without, from "fly on".
+  flags). The MLP's last layer starts at zero, so that the PPO starts exactly at the linear
+  weights: the CMA-ES policy (``--start cmaes``, a warm start), "follow the reference planner"
+  (``--start reference``: the heading that ``--reference`` would fly is one more observed
+  vector), or "fly on" (``--start fly-on``).
 """
 
 from __future__ import annotations
