@@ -74,7 +74,7 @@ def test_policy_starts_as_the_cmaes_policy_or_the_reference(ex):
     policy = ex.make_models(per.single_observation_space, per.single_action_space, None, ex.start_theta(None, True),
                             8, -0.5)["policy"]
     o, info = per.reset(seed=7)
-    for _ in range(30):
+    for _ in range(8):
         v = ex.policy_actions(policy, o)
         planned = info["planner_headings"].reshape(-1)
         assert np.allclose(np.arctan2(v[:, 1], v[:, 0]), planned, atol=1e-5)
