@@ -57,12 +57,18 @@ fn ahead(s: &Swarm, i: usize, dt: f64, side: f64, clip: bool) -> (f64, f64) {
 
 /// Every drone's position `dt` ahead, into `ox, oy`.
 fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, ox: &mut Vec<f64>, oy: &mut Vec<f64>) {
-    ox.clear();
-    oy.clear();
-    for i in 0..s.len() {
-        let (x, y) = ahead(s, i, dt, side, clip);
-        ox.push(x);
-        oy.push(y);
+    let n = s.len();
+    ox.resize(n, 0.0);
+    oy.resize(n, 0.0);
+    // one pass per coordinate over equal-length slices (no bounds checks, vectorised); the
+    // arithmetic of `ahead`, operation for operation
+    for (o, (x, (v, u))) in ox.iter_mut().zip(s.x.iter().zip(s.speed.iter().zip(&s.ux))) {
+        let p = x + v * dt * u;
+        *o = if clip { p.clamp(0.0, side) } else { p };
+    }
+    for (o, (y, (v, u))) in oy.iter_mut().zip(s.y.iter().zip(s.speed.iter().zip(&s.uy))) {
+        let p = y + v * dt * u;
+        *o = if clip { p.clamp(0.0, side) } else { p };
     }
 }
 
