@@ -12,6 +12,9 @@ use crate::radio::Links;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
+/// The headings whose unit vectors are kept per drone.
+const UNITS: usize = 3;
+
 /// A mission's protocol network: its views, who sends the notification when, and the
 /// scratch of the decisions.
 pub(crate) struct Protocol {
@@ -27,8 +30,9 @@ pub(crate) struct Protocol {
     knows: Vec<bool>,
     due: Vec<bool>,
     headings: Vec<f64>,
-    /// The unit vector of the last heading seen of each drone (most tables hold the same one).
-    unit: Vec<(f64, f64, f64)>,
+    /// The unit vectors of the last headings seen of each drone (the tables hold a few: the
+    /// heading of its last hello, of its last topology message, of older ones), `UNITS` each.
+    unit: Vec<[(f64, f64, f64); UNITS]>,
     /// Where a drone that the deciding drone knows nothing of is placed: beyond every range.
     park: f64,
 }
@@ -51,7 +55,7 @@ impl Protocol {
             knows: vec![false; n],
             due: vec![false; n],
             headings: vec![0.0; n],
-            unit: vec![(f64::NAN, 0.0, 0.0); n],
+            unit: vec![[(f64::NAN, 0.0, 0.0); UNITS]; n],
             park: -(side + 4.0 * (far + side)),
         }
     }
@@ -61,21 +65,26 @@ impl Protocol {
     /// every other drone parked beyond every range.
     fn believe(&mut self, cfg: &Config, t: f64, truth: &Swarm, knows: &[bool], i: usize) {
         let b = &mut self.belief;
-        for j in 0..b.len() {
-            b.x[j] = self.park;
-            b.y[j] = self.park;
-            b.speed[j] = 0.0;
-            self.knows[j] = false;
-            self.due[j] = false;
-        }
+        b.x.fill(self.park);
+        b.y.fill(self.park);
+        b.speed.fill(0.0);
+        self.knows.fill(false);
+        self.due.fill(false);
         for h in &self.views.heard[i] {
             let j = h.id as usize;
-            let u = &mut self.unit[j];
-            if u.0.to_bits() != h.heading.to_bits() {
-                let (sn, cs) = crate::math::sin_cos(h.heading);
-                *u = (h.heading, cs, sn);
-            }
-            (b.heading[j], b.ux[j], b.uy[j]) = *u;
+            let units = &mut self.unit[j];
+            let bits = h.heading.to_bits();
+            let u = match units.iter().position(|u| u.0.to_bits() == bits) {
+                Some(k) => units[k],
+                None => {
+                    // the newest first: the oldest is dropped
+                    let (sn, cs) = crate::math::sin_cos(h.heading);
+                    units.rotate_right(1);
+                    units[0] = (h.heading, cs, sn);
+                    units[0]
+                }
+            };
+            (b.heading[j], b.ux[j], b.uy[j]) = u;
             b.speed[j] = h.speed;
             let d = if cfg.network.dead_reckoning {
                 h.speed * (t - h.t)
