@@ -190,6 +190,7 @@ pub struct Model {
     /// A bit matrix of links, `width` words per drone, and a bit set of drones.
     adj: Vec<u64>,
     bits: Vec<u64>,
+    mask: Vec<u64>,
 }
 
 impl Model {
@@ -217,6 +218,7 @@ impl Model {
             depth: vec![0; n + 1],
             adj: Vec::new(),
             bits: Vec::new(),
+            mask: Vec::new(),
         };
         for i in 0..=n {
             m.next_hello[i] = m.emission(Kind::Hello, i, 0);
@@ -294,6 +296,26 @@ impl Model {
         self.hello_seq[from] += 1;
         self.next_hello[from] = self.emission(Kind::Hello, from, seq + 1);
         let mut learnt = false;
+        if L::UNIFORM_DISC && from < n {
+            // one disc, every drone active: which drones it reaches is one branch-free pass
+            self.reached_by(from, xs, ys, links);
+            for word in 0..self.width {
+                let mut heard = self.mask[word];
+                while heard != 0 {
+                    let j = word * 64 + heard.trailing_zeros() as usize;
+                    heard &= heard - 1;
+                    if self.lost(Kind::Hello, seq, from, from, j) {
+                        continue;
+                    }
+                    self.hello[j * (n + 1) + from] = me;
+                    if air.spread && me.knows && !air.knows[j] {
+                        air.knows[j] = true;
+                        learnt = true;
+                    }
+                }
+            }
+            return learnt;
+        }
         let (bx, by) = links.bs();
         for j in 0..n {
             if j == from || !links.active(j) {
@@ -378,6 +400,22 @@ impl Model {
             }
         }
         learnt
+    }
+
+    /// One disc graph ([`Links::UNIFORM_DISC`]): the drones linked to drone `r` (itself
+    /// excluded), as bits into `mask`, in one pass without branches. (A hello's receivers;
+    /// a flood tests only the drones it has not reached yet, fewer.)
+    fn reached_by<L: Links>(&mut self, r: usize, xs: &[f64], ys: &[f64], links: &L) {
+        let (xr, yr) = (xs[r], ys[r]);
+        self.mask.clear();
+        for (c, (xc, yc)) in xs.chunks(64).zip(ys.chunks(64)).enumerate() {
+            let mut m = 0u64;
+            for (b, (&x, &y)) in xc.iter().zip(yc).enumerate() {
+                m |= (links.link(r, c * 64 + b, d2(xr, yr, x, y)) as u64) << b;
+            }
+            self.mask.push(m);
+        }
+        self.mask[r / 64] &= !(1 << (r % 64));
     }
 
     /// Drone `k` receives topology message `id` from `from`; returns whether it newly learnt
