@@ -70,6 +70,7 @@ __all__ = [
     "PythonPlanner",
     "as_planner",
     "is_batch_planner",
+    "pairwise_sum",
     "is_engine_planner",
     "mission_planner",
     "planner_named",
@@ -404,6 +405,50 @@ class PlannerBatch:
         best = np.argmin(near, axis=2)  # the first (lowest index) of the nearest
         out = np.where(cand.any(axis=2), best, -2)
         return np.where(hops == 1, -1, out).astype(np.int64)
+
+
+def pairwise_sum(a: np.ndarray) -> np.ndarray:
+    """``a.sum(axis=0)``, added in the order numpy's own ``sum`` adds along the last axis (its
+    pairwise summation over contiguous rows): the bits of
+    ``np.ascontiguousarray(np.moveaxis(a, 0, -1)).sum(axis=-1)``, computed with one vector
+    operation per group of rows instead of one reduction per element of the result.
+
+    A batched planner that lays its drone pairs out with the summed-over drone first, shape
+    (N, K, N), sums them with this at the speed of elementwise numpy, and still gets the bits of
+    a per-mission planner that sums its (N, N) arrays with ``.sum(axis=-1)``."""
+    a = np.asarray(a)
+    n = a.shape[0]
+    if n == 0:
+        return np.zeros(a.shape[1:], dtype=a.dtype)
+    total = _pairwise_rows(a)
+    total += 0.0  # numpy starts its sums at +0.0: an all-zero sum is +0.0
+    return total
+
+
+def _pairwise_rows(a: np.ndarray) -> np.ndarray:
+    # numpy's pairwise_sum: below 8 terms one after the other; up to 128, eight running sums
+    # (terms i, i + 8, i + 16, ...) added as a tree, then the rest one by one; above, two halves
+    n = a.shape[0]
+    if n < 8:
+        res = a[0].copy()
+        for i in range(1, n):
+            res += a[i]
+        return res
+    if n <= 128:
+        m = n - n % 8
+        r = a[0:8] + a[8:16] if m >= 16 else a[0:8].copy()
+        for i in range(16, m, 8):
+            r += a[i:i + 8]
+        res = (r[0] + r[1]) + (r[2] + r[3])
+        res += (r[4] + r[5]) + (r[6] + r[7])
+        for i in range(m, n):
+            res += a[i]
+        return res
+    half = n // 2
+    half -= half % 8
+    res = _pairwise_rows(a[:half])
+    res += _pairwise_rows(a[half:])
+    return res
 
 
 class BatchPlanner:

@@ -16,7 +16,8 @@ import math
 import numpy as np
 
 from .. import engine
-from ..planners import BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError, PlannerView, PythonPlanner
+from ..planners import (BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError, PlannerView, PythonPlanner,
+                        pairwise_sum)
 
 __all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage", "RandomDirection"]
 
@@ -24,18 +25,34 @@ __all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage"
 def coverage_headings(x: np.ndarray, y: np.ndarray, heading: np.ndarray, comm_range: float, sensing_range: float,
                       gain: float) -> np.ndarray:
     """The coverage rule (paper Fig. 1) in numpy, over the last axis's drones, for one mission
-    (arrays of shape (N,)) or many (shape (K, N)): the same arithmetic either way."""
-    dx = x[..., :, None] - x[..., None, :]  # dx[..., i, j] = x_i - x_j
-    dy = y[..., :, None] - y[..., None, :]
-    d2 = dx * dx + dy * dy
+    (arrays of shape (N,)) or many (shape (K, N)): the same arithmetic either way.
+
+    The pairs are laid out with the pushing drone first, ``a[j, ..., i]`` for the push of drone
+    ``j`` on drone ``i``, so every step is one elementwise operation over all the pairs and the
+    pushes are summed over ``j`` by [`pairwise_sum`][swarmscout.planners.pairwise_sum] (the bits
+    of a ``.sum(axis=-1)`` over ``j`` last)."""
+    n = x.shape[-1]
+    xj = np.ascontiguousarray(np.moveaxis(x, -1, 0))[..., None]  # xj[j, ..., 0] = x_j
+    yj = np.ascontiguousarray(np.moveaxis(y, -1, 0))[..., None]
+    dx = x - xj  # dx[j, ..., i] = x_i - x_j
+    dy = y - yj
+    d2 = dx * dx
+    d2 += dy * dy
     near = d2 <= comm_range * comm_range  # within comm_range (i itself too)
-    push = near & (d2 > 0)  # pairs at distance 0 have no direction
-    w = np.divide(1.0, d2, out=np.zeros_like(d2), where=push)
-    fx = (dx * w).sum(axis=-1)  # sum of (1/d) unit(P_i - P_j)
-    fy = (dy * w).sum(axis=-1)
+    push = d2 > 0  # pairs at distance 0 have no direction
+    push &= near
+    idx = np.arange(n)
+    near[idx, ..., idx] = False
+    other = np.logical_or.reduce(near, axis=0)  # another drone within comm_range
+    w = np.where(push, d2, np.inf)
+    np.reciprocal(w, out=w)  # 1/d2 for the pairs that push, 0 for the others
+    dx *= w
+    dy *= w
+    fx = pairwise_sum(dx)  # sum of (1/d) unit(P_i - P_j)
+    fy = pairwise_sum(dy)
     rx = np.cos(heading) / sensing_range + gain * fx  # + pull 1/r along the heading
     ry = np.sin(heading) / sensing_range + gain * fy
-    turn = (near.sum(axis=-1) > 1) & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
+    turn = other & ((rx != 0) | (ry != 0))  # isolated drones keep their heading
     return np.where(turn, np.arctan2(ry, rx), heading)
 
 
