@@ -44,8 +44,10 @@ def coverage_headings(x: np.ndarray, y: np.ndarray, heading: np.ndarray, comm_ra
     idx = np.arange(n)
     near[idx, ..., idx] = False
     other = np.logical_or.reduce(near, axis=0)  # another drone within comm_range
-    w = np.where(push, d2, np.inf)
-    np.reciprocal(w, out=w)  # 1/d2 for the pairs that push, 0 for the others
+    w = push.astype(np.float64)
+    with np.errstate(invalid="ignore"):
+        np.divide(w, d2, out=w)  # 1/d2 for the pairs that push, 0 for the others (NaN: 0/0)
+    np.fmax(w, 0.0, out=w)  # NaN to 0
     dx *= w
     dy *= w
     fx = pairwise_sum(dx)  # sum of (1/d) unit(P_i - P_j)
