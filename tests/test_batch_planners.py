@@ -300,3 +300,33 @@ def test_interrupt_from_another_thread_stops_a_mission_with_a_batch_planner_with
     took = interrupt_after(m.run)
     assert took < 1.0, took
     assert 0 < m.time < 1e6
+
+
+@pytest.mark.parametrize("n", [0, 1, 2, 7, 8, 9, 15, 16, 17, 26, 64, 127, 128, 129, 136, 300])
+def test_pairwise_sum_has_the_bits_of_numpys_sum_over_contiguous_rows(n):
+    from swarmscout.planners import pairwise_sum
+
+    rng = np.random.default_rng(n)
+    a = rng.standard_normal((n, 4, 9)) * 10.0 ** rng.integers(-8, 8, (n, 4, 9))
+    a[:, 0] = -0.0  # an all-zero sum is +0.0, as numpy's
+    a[: n // 2, 1] = 0.0
+    want = np.ascontiguousarray(np.moveaxis(a, 0, -1)).sum(axis=-1)
+    got = pairwise_sum(a)
+    assert got.shape == want.shape
+    assert (got.view(np.int64) == want.view(np.int64)).all()
+
+
+def test_the_coverage_twin_keeps_its_headings_for_colocated_and_lone_drones():
+    from swarmscout.testing.planners import coverage_headings
+
+    x = np.array([[0.0, 0.0, 500.0, 5000.0], [0.0, 1e-200, 3000.0, 9000.0]])
+    y = np.zeros_like(x)
+    h = np.full_like(x, -0.0)
+    got = coverage_headings(x, y, h, 1000.0, 200.0, 1.0)
+    assert np.isfinite(got).all()
+    assert got[0, 3] == h[0, 3] and got[1, 2] == h[1, 2] and got[1, 3] == h[1, 3]  # alone: kept
+    # drones 0 and 1 of the first mission share a place: no push between them, drone 2 pushes both
+    assert got[0, 0] == got[0, 1] == np.arctan2(0.0, np.cos(-0.0) / 200.0 - 1.0 / 500.0)
+    # one mission at a time gives the same bits
+    for k in range(2):
+        assert (coverage_headings(x[k], y[k], h[k], 1000.0, 200.0, 1.0).view(np.int64) == got[k].view(np.int64)).all()

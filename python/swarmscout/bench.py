@@ -67,18 +67,6 @@ def engine_rate(scenario: Scenario, runs: int, repeats: int = 3, threads: int | 
     return out
 
 
-def planner_rate(scenario: Scenario, planner: Any, runs: int, repeats: int, threads: int, seed: int = 1) -> Rate:
-    """Runs per second of ``scenario`` run with ``planner`` (a Python planner object, or None for
-    the scenario's built-in one) on ``threads`` threads."""
-    simulate(scenario, runs=min(runs, 20), seed=seed + 999, threads=threads, planner=planner)  # warm up
-    out = Rate(scenario.planner, scenario.drones, runs)
-    for k in range(repeats):
-        t0 = time.perf_counter()
-        simulate(scenario, runs=runs, seed=seed + k, threads=threads, planner=planner)
-        out.rates.append(runs / (time.perf_counter() - t0))
-    return out
-
-
 class _KeepPerMission(PythonPlanner):
     """Keeps every heading (the built-in ``random_direction`` without turns, bit for bit) and
     counts its calls: what is left of a call is the plumbing."""
@@ -117,12 +105,31 @@ def plumbing_overhead(scenario: Scenario, planner: Any, runs: int, threads: int,
     return {"calls": calls, "us_per_call": (wall - base) / calls * 1e6, "us_per_run": (wall - base) / runs * 1e6}
 
 
+def paired_rates(cases: Sequence[tuple[Scenario, Any, int]], repeats: int, threads: int,
+                 seed: int = 1) -> tuple[list[Rate], list[float]]:
+    """Runs per second of each case ``(scenario, planner or None, runs)`` on ``threads`` threads,
+    the cases taking turns within every repeat (paired rounds: a change of the machine's load
+    falls on all of them alike); with the 1-minute load average at the start of each round."""
+    for sc, planner, runs in cases:  # warm up
+        simulate(sc, runs=min(runs, 20), seed=seed + 999, threads=threads, planner=planner)
+    out = [Rate(sc.planner, sc.drones, runs) for sc, _, runs in cases]
+    loads = []
+    for k in range(repeats):
+        loads.append(os.getloadavg()[0])
+        for (sc, planner, runs), rate in zip(cases, out):
+            t0 = time.perf_counter()
+            simulate(sc, runs=runs, seed=seed + k, threads=threads, planner=planner)
+            rate.rates.append(runs / (time.perf_counter() - t0))
+    return out, loads
+
+
 def python_planner_rates(drones: int = 26, runs: int = 400, repeats: int = 3, threads: Sequence[int] = (1, 2),
                          batch_size: int = BatchPlanner.batch_size, progress: Any = None) -> list[dict[str, Any]]:
     """Side by side on the paper's point with ``drones`` drones: the built-in coverage planner,
     its numpy twin per mission (one call per mission and decision) and batched (one call per
-    decision instant for ``batch_size`` missions), on each thread count; with the per-call
-    plumbing overhead of each Python form. The per-mission form runs a tenth of ``runs``."""
+    decision instant for ``batch_size`` missions), on each thread count, in paired rounds; with
+    the per-call plumbing overhead of each Python form and the load average during the rounds.
+    The per-mission form runs a tenth of ``runs``."""
     say = progress or (lambda msg: None)
     sc = paper_point("python", drones)
     rows: list[dict[str, Any]] = []
@@ -132,16 +139,17 @@ def python_planner_rates(drones: int = 26, runs: int = 400, repeats: int = 3, th
     keep.batch_size = batch_size
     for t in threads:
         say(f"python planners, {drones} drones, {t} thread(s)")
-        built = planner_rate(sc.model_copy(update={"planner": "coverage"}), None, runs, repeats, t)
-        forms = [("coverage", "built in", built, None)]
-        per = planner_rate(sc, NumpyCoverage(), max(1, runs // 10), repeats, t)
-        forms.append(("NumpyCoverage", "per mission", per, plumbing_overhead(sc, _KeepPerMission(), max(1, runs // 10), t)))
-        bat = planner_rate(sc, batched, runs, repeats, t)
-        forms.append(("BatchCoverage", f"batched ({batch_size})", bat, plumbing_overhead(sc, keep, runs, t)))
+        cases = [(sc.model_copy(update={"planner": "coverage"}), None, runs), (sc, NumpyCoverage(), max(1, runs // 10)),
+                 (sc, batched, runs)]
+        (built, per, bat), loads = paired_rates(cases, repeats, t)
+        forms = [("coverage", "built in", built, None),
+                 ("NumpyCoverage", "per mission", per, plumbing_overhead(sc, _KeepPerMission(), max(1, runs // 10), t)),
+                 ("BatchCoverage", f"batched ({batch_size})", bat, plumbing_overhead(sc, keep, runs, t))]
         for name, form, rate, over in forms:
             rows.append({"planner": name, "form": form, "threads": t, "drones": drones, "runs": rate.runs,
                          "median": rate.median, "min": rate.low, "max": rate.high,
-                         "slowdown": built.median / rate.median, "overhead": over})
+                         "slowdown": built.median / rate.median, "overhead": over,
+                         "load": [min(loads), max(loads)]})
     return rows
 
 

@@ -49,13 +49,15 @@ def _python_table(rows: list[dict]) -> "object":
     n = rows[0]["drones"]
     t = Table(title=f"planners written in Python, side by side ({n} drones, paper point): median (min to max)",
               title_justify="left")
-    for col in ("planner", "form", "threads", "runs", "runs/s", "x slower than built in", "plumbing per call"):
+    for col in ("planner", "form", "threads", "runs", "runs/s", "x slower than built in", "plumbing per call",
+                "load average"):
         t.add_column(col, justify="right")
     for r in rows:
         over = r["overhead"]
         t.add_row(r["planner"], r["form"], str(r["threads"]), str(r["runs"]),
                   f"{r['median']:.0f} ({r['min']:.0f} to {r['max']:.0f})", f"{r['slowdown']:.2f}",
-                  f"{over['us_per_call']:.0f} us ({over['us_per_run']:.0f} us/run)" if over else "-")
+                  f"{over['us_per_call']:.0f} us ({over['us_per_run']:.0f} us/run)" if over else "-",
+                  f"{r['load'][0]:.1f} to {r['load'][1]:.1f}")
     return t
 
 

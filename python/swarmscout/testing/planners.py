@@ -16,8 +16,7 @@ import math
 import numpy as np
 
 from .. import engine
-from ..planners import (BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError, PlannerView, PythonPlanner,
-                        pairwise_sum)
+from ..planners import BatchPlanner, PerDronePlanner, PlannerBatch, PlannerError, PlannerView, PythonPlanner, pairwise_sum
 
 __all__ = ["BatchCoverage", "BatchRandomDirection", "Lawnmower", "NumpyCoverage", "RandomDirection"]
 
