@@ -330,3 +330,16 @@ def test_the_coverage_twin_keeps_its_headings_for_colocated_and_lone_drones():
     # one mission at a time gives the same bits
     for k in range(2):
         assert (coverage_headings(x[k], y[k], h[k], 1000.0, 200.0, 1.0).view(np.int64) == got[k].view(np.int64)).all()
+
+
+def test_the_coverage_twin_keeps_its_records():
+    """The twin's records at 26 drones, as they were before its arithmetic was laid out (N, K, N)
+    and summed by pairwise_sum (the digest of the (K, N, N) form with .sum(axis=-1))."""
+    import hashlib
+
+    rec = simulate(Scenario(planner="python", drones=26, comm_range=1000.0), runs=60, seed=7, planner=BatchCoverage())
+    h = hashlib.sha256()
+    for c in sorted(rec.columns):
+        h.update(c.encode())
+        h.update(np.ascontiguousarray(rec[c].to_numpy()).tobytes())
+    assert h.hexdigest() == "7c5188e645110c333ffde595f68440d3cc8369c3384e83ad4dbe8cefae4b7d25"
