@@ -233,15 +233,39 @@ class Missions:
     def reset(self, seeds: list[int], runs: list[int]) -> None:
         self.v.reset(seeds, runs, self._out)
 
+    #: Whether each step notes if its headings were the planner's (``by_planner``, for a
+    #: rendered frame's title): the rendering environments set it; the comparison is not made
+    #: otherwise.
+    track = False
+
     def step(self, headings: np.ndarray) -> None:
-        self.by_planner = (headings == self.planned).all(axis=1)
         try:
-            self.v.step(headings, self._out)
+            self._step(headings)
         except ValueError as err:
             raise ActionError(str(err)) from None
 
+    def _step(self, headings: np.ndarray) -> None:
+        if self.track:
+            self.by_planner = (headings == self.planned).all(axis=1)
+        self.v.step(headings, self._out)
+
     def act(self, actions: Any, shape: tuple[int, ...], who: Any) -> None:
-        """Step every mission with ``actions``, checked by [`headings`][swarmscout.env._common.Missions.headings]."""
+        """Step every mission with ``actions``, checked by [`headings`][swarmscout.env._common.Missions.headings].
+
+        Headings (``action="continuous"``) of the right shape go to the engine unchecked: it
+        refuses any outside [-pi, pi] before it steps, and only then are they checked here,
+        to name the drone at fault or to take float32(pi) as pi and step again."""
+        if self.spec.action == "continuous":
+            try:
+                a = np.asarray(actions, dtype=np.float64)
+            except (TypeError, ValueError):
+                a = None
+            if a is not None and a.shape == shape:
+                try:
+                    self._step(np.ascontiguousarray(a))
+                    return
+                except ValueError:
+                    pass  # the checks below say what is wrong, or take float32(pi) as pi
         self.step(self.headings(actions, shape, who))
 
     def headings(self, actions: Any, shape: tuple[int, ...], who: Any) -> np.ndarray:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import operator
 from typing import Any
 
 import numpy as np
@@ -81,7 +82,13 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
         self.action_spaces = self._act_spaces
         self.state_space = spaces.Box(np.tile(self.spec.low, n), np.tile(self.spec.high, n), dtype=np.float32)
         self._m = Missions(self.spec, 1, autoreset=False, threads=1)
+        self._m.track = self.render_mode is not None
         self._episodes = Episodes()
+        # what each step builds its dicts from: the agents' actions in order, and the
+        # terminations and rewards dicts copied from templates (a copy is cheaper than a new dict)
+        self._pick = operator.itemgetter(*self.possible_agents)
+        self._false = dict.fromkeys(self.possible_agents, False)
+        self._rewards_of: dict[float, dict[str, float]] = {}
         self._obs = np.zeros((n, self.spec.obs_dim), np.float32)
         self._history: _render.History | None = None
         self._window: dict[str, Any] = {}
@@ -113,24 +120,26 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
         keys = getattr(actions, "keys", None)
         if keys is None or keys() != self._agent_set:  # agents is every possible agent while it runs
             self._check_agents(actions)
-        a = _stack([actions[x] for x in self.possible_agents], self.spec.discrete)
+        picked = self._pick(actions)
         n = len(self.possible_agents)
-        if a.shape not in ((n,), (n, 1)):
+        a = _stack((picked,) if n == 1 else picked, self.spec.discrete)
+        if a.shape != (n,) and a.shape != (n, 1):
             raise ActionError(f"actions: shape {a.shape[1:]} per agent is not allowed",
                               "each action is one heading index" if self.spec.discrete else
                               "each action is one heading (rad), shape (1,) or a number")
-        self._m.act(a.reshape(self._shape), self._shape, lambda i: self.possible_agents[i])
+        self._m.act(a.reshape(self._shape), self._shape, self.possible_agents.__getitem__)
         if self.render_mode is not None:
             self._remember(stepped=True)
         obs, infos = self._observations(), self._infos()
         rew = float(self._m.rewards[0])
         term, trunc = bool(self._m.terminated[0]), bool(self._m.truncated[0])
-        agents = self.agents
-        rewards = dict.fromkeys(agents, rew)
-        terminations = dict.fromkeys(agents, term)
-        truncations = dict.fromkeys(agents, trunc)
+        rewards = self._rewards(rew)
         if term or trunc:
+            terminations = dict.fromkeys(self.agents, term)
+            truncations = dict.fromkeys(self.agents, trunc)
             self.agents = []
+        else:  # the agents are every possible agent while the episode runs
+            terminations, truncations = self._false.copy(), self._false.copy()
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terminations, truncations, infos
@@ -144,6 +153,16 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
             raise ActionError(f"actions: {'no action for ' + ', '.join(missing) if missing else ''}"
                               f"{'; ' if missing and extra else ''}{'unknown agents ' + ', '.join(map(str, extra)) if extra else ''}",
                               f"one action per agent of env.agents ({len(self.agents)})")
+
+    def _rewards(self, rew: float) -> dict[str, float]:
+        """Every agent's reward ``rew``: a copy of the dict made for that value (a mission has
+        a few distinct team rewards; 0.0 is not kept, so that -0.0 stays -0.0)."""
+        made = self._rewards_of.get(rew)
+        if made is None:
+            made = dict.fromkeys(self.possible_agents, rew)
+            if rew != 0.0 and len(self._rewards_of) < 16:
+                self._rewards_of[rew] = made
+        return made.copy()
 
     def _observations(self) -> dict[str, np.ndarray]:
         o = self._m.obs[0].copy()
@@ -168,7 +187,15 @@ class SearchParallelEnv(_render.Rendering, ParallelEnv):
         return self._m.obs[0].reshape(-1).copy()
 
 
-def _stack(actions: list[Any], discrete: bool) -> np.ndarray:
+_ITEM = np.ndarray.item
+
+
+def _stack(actions: tuple[Any, ...], discrete: bool) -> np.ndarray:
+    if not discrete:
+        try:  # arrays of one heading each (what a policy gives), without numpy's shape discovery
+            return np.fromiter(map(_ITEM, actions), np.float64, len(actions))
+        except (TypeError, ValueError):
+            pass  # numbers, or not one heading per agent: as numpy converts them, below
     try:
         return np.asarray(actions) if discrete else np.asarray(actions, dtype=np.float64)
     except (TypeError, ValueError):

@@ -31,6 +31,7 @@ class SearchEnv(_render.Rendering, gymnasium.Env):
         self.observation_space = self.spec_.team_obs_space()
         self.action_space = self.spec_.team_action_space()
         self._m = Missions(self.spec_, 1, autoreset=False, threads=1)
+        self._m.track = self.render_mode is not None
         self._episodes = Episodes()
         self._shape = (1, self.spec_.drones)
         self._running = False
