@@ -99,7 +99,8 @@ def bench_vector(n: int, seconds: float, envs: int, threads: int) -> float:
 
 def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
     """Microseconds per step of the PettingZoo env and the team env with random headings, and
-    of the engine's step underneath (the same missions, stepped without the env's API), in
+    of the engine's step underneath (the same missions, stepped by the engine's own call with
+    ready headings, nothing of the env's Python code), in
     alternating chunks of ``chunk`` steps; the medians over the chunks, and the median
     difference between an env's chunk and the engine's next to it: the env's per-step
     overhead."""
@@ -115,7 +116,7 @@ def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
     team.reset(seed=0)
     runs = {
         "pettingzoo": (lambda k: pz.step(acts[k]), lambda: not pz.agents, pz.reset),
-        "engine": (lambda k: m.step(raw[k]), lambda: m.terminated[0] or m.truncated[0], team.reset),
+        "engine": (lambda k: m.v.step(raw[k], m._out), lambda: m.terminated[0] or m.truncated[0], team.reset),
         "team": (lambda k: team.step(pool[k]), lambda: not team._running, team.reset),
     }
 

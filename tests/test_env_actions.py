@@ -43,6 +43,35 @@ def test_float32_pi_is_taken_as_pi_everywhere():
     assert par[0].record().equals(par[1].record())
 
 
+def test_every_form_of_a_pettingzoo_action_steers_the_same():
+    """Float64 and float32 arrays of one heading (read without numpy's shape discovery),
+    0-d arrays, numpy scalars and Python floats (converted by numpy) give the same steps, bit
+    for bit, float32(pi) included; the step's dicts are new objects each step."""
+    edge = np.array([PI32, -0.25, 1.0, 0.5, -PI32], np.float32).astype(np.float64)
+    forms = [lambda h: np.array([h]), lambda h: np.array([h], np.float32), lambda h: np.array(h),
+             lambda h: np.float64(h), float]
+    envs = [senv.parallel_env(**SMALL) for _ in forms]
+    for env in envs:
+        env.reset(seed=5)
+    previous = None
+    for k in range(6):
+        heads = np.roll(edge, k)
+        out = [env.step({a: form(heads[i]) for i, a in enumerate(env.agents)}) for env, form in zip(envs, forms)]
+        for got in out[1:]:
+            assert all(np.array_equal(got[0][a], out[0][0][a]) for a in got[0])
+            assert got[1:4] == out[0][1:4] and got[4] == out[0][4]
+        if previous is not None:
+            assert all(x is not y for x, y in zip(out[0], previous))
+        out[0][1]["drone_0"], out[0][2]["drone_0"] = 99.0, True  # a caller's change stays its own
+        previous = out[0]
+        assert envs[0].step({a: np.array([0.0]) for a in envs[0].agents})[1]["drone_0"] != 99.0
+        assert not envs[0]._false["drone_0"]
+        for env in envs[1:]:
+            env.step({a: np.array([0.0]) for a in env.agents})
+    frames = [env.record() for env in envs]
+    assert all(f.equals(frames[0]) for f in frames[1:])
+
+
 @pytest.mark.parametrize("make", [lambda: senv.parallel_env(**SMALL), lambda: senv.vector_env(2, **SMALL),
                                   lambda: gymnasium.make(senv.ENV_ID, **SMALL).unwrapped])
 def test_beyond_float32_pi_is_refused_with_the_exact_range(make):
