@@ -139,6 +139,43 @@ def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
     return out
 
 
+def count_loop(which: str, n: int, steps: int) -> None:
+    """``steps`` steps of one env (``pettingzoo``, ``team``) or of the engine's own call
+    (``engine``) with fixed random headings, run inside ``functools.reduce``: under
+    ``valgrind --tool=callgrind --toggle-collect=functools_reduce`` only the loop's
+    instructions are counted (on the calling thread: the engine steps on a worker thread of
+    its own, so an env's count minus the engine's is the env's Python-side cost)."""
+    import functools
+
+    import swarmscout.env as senv
+
+    pool = np.random.default_rng(0).uniform(-np.pi, np.pi, (64, n))
+    pz, team = senv.parallel_env(drones=n), senv.SearchEnv(drones=n)
+    acts = [dict(zip(pz.possible_agents, p[:, None])) for p in pool]
+    raw = [np.ascontiguousarray(p[None]) for p in pool]
+    m = team._m
+    pz.reset(seed=0)
+    team.reset(seed=0)
+
+    def pettingzoo(_: None, k: int) -> None:
+        pz.step(acts[k % 64])
+        if not pz.agents:
+            pz.reset()
+
+    def team_step(_: None, k: int) -> None:
+        team.step(pool[k % 64])
+        if not team._running:
+            team.reset()
+
+    def engine(_: None, k: int) -> None:
+        m.v.step(raw[k % 64], m._out)
+        if m.terminated[0] or m.truncated[0]:
+            team.reset()
+
+    step = {"pettingzoo": pettingzoo, "team": team_step, "engine": engine}[which]
+    functools.reduce(step, range(steps), None)
+
+
 def run_other(python: str, code: str, *args: object) -> float | None:
     out = subprocess.run([python, "-c", code, *map(str, args)], capture_output=True, text=True,
                          env={**os.environ, "SDL_VIDEODRIVER": "dummy", "PYGAME_HIDE_SUPPORT_PROMPT": "1"})
@@ -160,7 +197,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--overhead", type=int, metavar="STEPS",
                     help="instead: microseconds per step of the PettingZoo and team envs and of the engine's step "
                          "under them (STEPS steps each, one line of JSON per team size)")
+    ap.add_argument("--count", choices=["pettingzoo", "team", "engine"],
+                    help="instead: run --steps steps of this loop for callgrind's instruction count (at the first "
+                         "--drones size): PYTHONHASHSEED=0 valgrind --tool=callgrind --toggle-collect=functools_reduce "
+                         "python scripts/bench_env.py --count pettingzoo --drones 26 --steps 100")
+    ap.add_argument("--steps", type=int, default=100, help="steps of --count")
     a = ap.parse_args(argv)
+    if a.count:
+        count_loop(a.count, a.drones[0], a.steps)
+        return 0
     if a.overhead:
         for n in a.drones:
             print(json.dumps({"drones": n, **{k: round(v, 2) for k, v in step_times(n, a.overhead).items()}}))
