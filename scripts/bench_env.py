@@ -97,13 +97,11 @@ def bench_vector(n: int, seconds: float, envs: int, threads: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
-    """Microseconds per step of the PettingZoo env and the team env with random headings, and
-    of the engine's step underneath (the same missions, stepped by the engine's own call with
-    ready headings, nothing of the env's Python code), in
-    alternating chunks of ``chunk`` steps; the medians over the chunks, and the median
-    difference between an env's chunk and the engine's next to it: the env's per-step
-    overhead."""
+def _loops(n: int) -> dict[str, tuple]:
+    """The three step loops on the same missions with the same random headings (64 of them,
+    the k-th step takes ``k % 64``): ``name: (step(k), ended(), reset())``; the PettingZoo env,
+    the engine's own step call with ready headings (nothing of the env's Python code) and the
+    team env, each reset at seed 0."""
     import swarmscout.env as senv
 
     rng = np.random.default_rng(0)
@@ -114,16 +112,25 @@ def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
     m = team._m
     pz.reset(seed=0)
     team.reset(seed=0)
-    runs = {
-        "pettingzoo": (lambda k: pz.step(acts[k]), lambda: not pz.agents, pz.reset),
-        "engine": (lambda k: m.v.step(raw[k], m._out), lambda: m.terminated[0] or m.truncated[0], team.reset),
-        "team": (lambda k: team.step(pool[k]), lambda: not team._running, team.reset),
+    return {
+        "pettingzoo": (lambda k: pz.step(acts[k % 64]), lambda: not pz.agents, pz.reset),
+        "engine": (lambda k: m.v.step(raw[k % 64], m._out), lambda: m.terminated[0] or m.truncated[0], team.reset),
+        "team": (lambda k: team.step(pool[k % 64]), lambda: not team._running, team.reset),
     }
+
+
+def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
+    """Microseconds per step of the PettingZoo env and the team env with random headings, and
+    of the engine's step underneath (the same missions, stepped by the engine's own call with
+    ready headings), in alternating chunks of ``chunk`` steps; the medians over the chunks, and
+    the median difference between an env's chunk and the engine's next to it: the env's
+    per-step overhead."""
+    runs = _loops(n)
 
     def timed(step, ended, reset) -> float:
         t0 = time.perf_counter()
         for k in range(chunk):
-            step(k % 64)
+            step(k)
             if ended():
                 reset()
         return (time.perf_counter() - t0) / chunk * 1e6
@@ -140,40 +147,21 @@ def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
 
 
 def count_loop(which: str, n: int, steps: int) -> None:
-    """``steps`` steps of one env (``pettingzoo``, ``team``) or of the engine's own call
-    (``engine``) with fixed random headings, run inside ``functools.reduce``: under
-    ``valgrind --tool=callgrind --toggle-collect=functools_reduce`` only the loop's
-    instructions are counted (on the calling thread: the engine steps on a worker thread of
-    its own, so an env's count minus the engine's is the env's Python-side cost)."""
+    """``steps`` steps of one loop of [`_loops`] (``pettingzoo``, ``team`` or ``engine``) run
+    inside ``functools.reduce``: under ``valgrind --tool=callgrind
+    --toggle-collect=functools_reduce`` only the loop's instructions are counted, on the calling
+    thread (the engine steps on a worker thread of its own, so an env's count minus the
+    engine's is the env's Python-side cost)."""
     import functools
 
-    import swarmscout.env as senv
+    step, ended, reset = _loops(n)[which]
 
-    pool = np.random.default_rng(0).uniform(-np.pi, np.pi, (64, n))
-    pz, team = senv.parallel_env(drones=n), senv.SearchEnv(drones=n)
-    acts = [dict(zip(pz.possible_agents, p[:, None])) for p in pool]
-    raw = [np.ascontiguousarray(p[None]) for p in pool]
-    m = team._m
-    pz.reset(seed=0)
-    team.reset(seed=0)
+    def one(_: None, k: int) -> None:
+        step(k)
+        if ended():
+            reset()
 
-    def pettingzoo(_: None, k: int) -> None:
-        pz.step(acts[k % 64])
-        if not pz.agents:
-            pz.reset()
-
-    def team_step(_: None, k: int) -> None:
-        team.step(pool[k % 64])
-        if not team._running:
-            team.reset()
-
-    def engine(_: None, k: int) -> None:
-        m.v.step(raw[k % 64], m._out)
-        if m.terminated[0] or m.truncated[0]:
-            team.reset()
-
-    step = {"pettingzoo": pettingzoo, "team": team_step, "engine": engine}[which]
-    functools.reduce(step, range(steps), None)
+    functools.reduce(one, range(steps), None)
 
 
 def run_other(python: str, code: str, *args: object) -> float | None:
