@@ -97,12 +97,11 @@ def bench_vector(n: int, seconds: float, envs: int, threads: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
-    """Microseconds per step of the PettingZoo env and the team env with random headings, and
-    of the engine's step underneath (the same missions, stepped without the env's API), in
-    alternating chunks of ``chunk`` steps; the medians over the chunks, and the median
-    difference between an env's chunk and the engine's next to it: the env's per-step
-    overhead."""
+def _loops(n: int) -> dict[str, tuple]:
+    """The three step loops on the same missions with the same random headings (64 of them,
+    the k-th step takes ``k % 64``): ``name: (step(k), ended(), reset())``; the PettingZoo env,
+    the engine's own step call with ready headings (nothing of the env's Python code) and the
+    team env, each reset at seed 0."""
     import swarmscout.env as senv
 
     rng = np.random.default_rng(0)
@@ -113,16 +112,25 @@ def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
     m = team._m
     pz.reset(seed=0)
     team.reset(seed=0)
-    runs = {
-        "pettingzoo": (lambda k: pz.step(acts[k]), lambda: not pz.agents, pz.reset),
-        "engine": (lambda k: m.step(raw[k]), lambda: m.terminated[0] or m.truncated[0], team.reset),
-        "team": (lambda k: team.step(pool[k]), lambda: not team._running, team.reset),
+    return {
+        "pettingzoo": (lambda k: pz.step(acts[k % 64]), lambda: not pz.agents, pz.reset),
+        "engine": (lambda k: m.v.step(raw[k % 64], m._out), lambda: m.terminated[0] or m.truncated[0], team.reset),
+        "team": (lambda k: team.step(pool[k % 64]), lambda: not team._running, team.reset),
     }
+
+
+def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
+    """Microseconds per step of the PettingZoo env and the team env with random headings, and
+    of the engine's step underneath (the same missions, stepped by the engine's own call with
+    ready headings), in alternating chunks of ``chunk`` steps; the medians over the chunks, and
+    the median difference between an env's chunk and the engine's next to it: the env's
+    per-step overhead."""
+    runs = _loops(n)
 
     def timed(step, ended, reset) -> float:
         t0 = time.perf_counter()
         for k in range(chunk):
-            step(k % 64)
+            step(k)
             if ended():
                 reset()
         return (time.perf_counter() - t0) / chunk * 1e6
@@ -136,6 +144,24 @@ def step_times(n: int, steps: int, chunk: int = 200) -> dict[str, float]:
     out["pettingzoo_overhead"] = float(np.median(np.array(t["pettingzoo"]) - e))
     out["team_overhead"] = float(np.median(np.array(t["team"]) - e))
     return out
+
+
+def count_loop(which: str, n: int, steps: int) -> None:
+    """``steps`` steps of one loop of [`_loops`] (``pettingzoo``, ``team`` or ``engine``) run
+    inside ``functools.reduce``: under ``valgrind --tool=callgrind
+    --toggle-collect=functools_reduce`` only the loop's instructions are counted, on the calling
+    thread (the engine steps on a worker thread of its own, so an env's count minus the
+    engine's is the env's Python-side cost)."""
+    import functools
+
+    step, ended, reset = _loops(n)[which]
+
+    def one(_: None, k: int) -> None:
+        step(k)
+        if ended():
+            reset()
+
+    functools.reduce(one, range(steps), None)
 
 
 def run_other(python: str, code: str, *args: object) -> float | None:
@@ -159,7 +185,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--overhead", type=int, metavar="STEPS",
                     help="instead: microseconds per step of the PettingZoo and team envs and of the engine's step "
                          "under them (STEPS steps each, one line of JSON per team size)")
+    ap.add_argument("--count", choices=["pettingzoo", "team", "engine"],
+                    help="instead: run --steps steps of this loop for callgrind's instruction count (at the first "
+                         "--drones size): PYTHONHASHSEED=0 valgrind --tool=callgrind --toggle-collect=functools_reduce "
+                         "python scripts/bench_env.py --count pettingzoo --drones 26 --steps 100")
+    ap.add_argument("--steps", type=int, default=100, help="steps of --count")
     a = ap.parse_args(argv)
+    if a.count:
+        count_loop(a.count, a.drones[0], a.steps)
+        return 0
     if a.overhead:
         for n in a.drones:
             print(json.dumps({"drones": n, **{k: round(v, 2) for k, v in step_times(n, a.overhead).items()}}))
