@@ -1,0 +1,525 @@
+#!/usr/bin/env python
+"""The studies of docs/network.md: the protocol network against the ideal one, and against ns-3.
+
+Every grid runs through ``swarmscout.sweep`` into a resumable folder under OUT (a rerun skips
+the finished tasks and extends a grid run with fewer runs), so the study can be stopped and
+taken up again; ``report`` then reads the folders, writes OUT/*.csv and the figures, and prints
+the tables of docs/network.md.
+
+    python scripts/network_study.py planners [--runs 1000] [--threads 1]   # ideal vs protocol
+    python scripts/network_study.py hello    [--runs 1000] [--threads 1]   # hello interval x loss
+    python scripts/network_study.py loop  --point coverage:6:1000 [--runs 200] [--first-run 0]
+    python scripts/network_study.py replay --point coverage:6:1000 [--runs 200]
+    python scripts/network_study.py cost  [--runs 4]                       # closed loop's CPU per run
+    python scripts/network_study.py report [--img docs/img]
+
+``planners``: coverage, connectivity, detect_then_deliver and hybrid, 6, 15 and 26 drones,
+r_c = r_bs = 500 and 1000 m, network ideal and protocol (every protocol field at its default),
+t_d = 300 and 2400 s (the target is there from t = 0, so one run gives both), seed 1.
+``hello``: the protocol network alone, coverage and connectivity, hello_interval 0.5-5 s x
+message_loss 0-0.3 at the points of ``HELLO_POINTS``. ``loop``: the ns-3 closed loop (OLSR) of
+one point, network = "protocol", in tasks of 10 runs. ``replay``: the open-loop ns-3 replay
+(OLSR, from 60 s before the detection) of the protocol model's own trajectories of that point.
+
+Runs share their targets across planners and networks (the target of run k depends on the seed
+and k only), so the connectivity planner's gain over coverage is measured on pairs of runs:
+``paired_gain``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import os
+import sys
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+import pandas as pd
+
+from swarmscout.metrics import mean_interval, summarize
+
+PLANNERS = ("coverage", "connectivity", "detect_then_deliver", "hybrid")
+DRONES = (6, 15, 26)
+RANGES = (500.0, 1000.0)
+TDS = (300.0, 2400.0)
+SEED = 1
+HELLO = (0.5, 1.0, 2.0, 3.0, 5.0)
+LOSS = (0.0, 0.1, 0.2, 0.3)
+#: (drones, r_c) of the hello-interval x loss grid: where the connectivity planner's gain is
+#: largest under the ideal network (6 drones at 500 m) and the paper's point (26 at 1000 m).
+HELLO_POINTS = ((6, 500.0), (26, 1000.0))
+#: The closed loop's decision-level t_d (s), as the ns-3 study's.
+LOOP_TD = 2400.0
+
+
+# ---------------------------------------------------------------- pure functions (tested)
+
+def capped_time(t_notify: Any, td: float) -> np.ndarray:
+    """Time to notification from the target's appearance, capped at ``td``: a run not notified
+    within ``td`` (NaN, or later) counts ``td``. Its mean is the restricted mean time to
+    notification, defined for every run, so two planners' runs can be paired."""
+    t = np.asarray(t_notify, dtype=float)
+    with np.errstate(invalid="ignore"):
+        return np.where(t <= td, t, td)
+
+
+def notified(t_notify: Any, td: float) -> np.ndarray:
+    """Whether each run was notified within ``td`` (its success)."""
+    with np.errstate(invalid="ignore"):
+        return np.asarray(t_notify, dtype=float) <= td
+
+
+def paired_gain(a: Any, b: Any) -> tuple[float, float, float, int]:
+    """Mean of the per-run differences ``a - b`` (runs paired by position) with its 95% normal
+    interval: ``(mean, lo, hi, n)``. Pairs with a non-finite value are dropped.
+
+    With common random numbers the differences vary far less than either sample, so this
+    interval is much narrower than the two separate intervals suggest.
+
+    >>> paired_gain([3.0, 5.0, 7.0], [1.0, 3.0, 5.0])[:3]
+    (2.0, 2.0, 2.0)
+    """
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    if a.shape != b.shape:
+        raise ValueError(f"paired samples differ in length: {a.shape} and {b.shape}")
+    return mean_interval(a - b)
+
+
+def pair_by_run(x: pd.DataFrame, y: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """The rows of ``x`` and ``y`` for the runs both have, in run order."""
+    runs = np.intersect1d(x["run"].to_numpy(), y["run"].to_numpy())
+    return (x.set_index("run").loc[runs].reset_index(), y.set_index("run").loc[runs].reset_index())
+
+
+def gain_row(cov: pd.DataFrame, conn: pd.DataFrame, td: float) -> dict[str, float]:
+    """The connectivity planner's gain over coverage on the runs both have: p_success
+    (connectivity minus coverage) and the restricted mean time to notification (coverage minus
+    connectivity, s: positive when connectivity notifies sooner), each with its paired 95%
+    interval."""
+    cov, conn = pair_by_run(cov, conn)
+    out: dict[str, float] = {"pairs": len(cov)}
+    for name, (a, b) in {
+        "gain_p_success": (notified(conn.t_notify, td), notified(cov.t_notify, td)),
+        "gain_time": (capped_time(cov.t_notify, td), capped_time(conn.t_notify, td)),
+    }.items():
+        m, lo, hi, _ = paired_gain(a, b)
+        out[name], out[f"{name}_lo"], out[f"{name}_hi"] = m, lo, hi
+    return out
+
+
+def metrics_row(df: pd.DataFrame, td: float) -> dict[str, float]:
+    """p_detect, p_notify, p_success (Wilson intervals) and the mean delay from detection to
+    notification of the notified runs (normal interval) of one point's runs."""
+    s = summarize(df, [td]).iloc[0]
+    keep = [f"{m}{x}" for m in ("p_detect", "p_notify", "p_success", "time_notify") for x in ("", "_lo", "_hi", "_n")]
+    row = {k: float(s[k]) for k in keep}
+    row["runs"] = int(s["runs"])
+    return row
+
+
+def fmt_p(row: dict[str, Any] | pd.Series, m: str) -> str:
+    return f"{row[m]:.3f} [{row[m + '_lo']:.3f}, {row[m + '_hi']:.3f}]"
+
+
+def fmt_t(row: dict[str, Any] | pd.Series, m: str) -> str:
+    if not math.isfinite(row[m]):
+        return "-"
+    return f"{row[m]:.0f} [{row[m + '_lo']:.0f}, {row[m + '_hi']:.0f}]"
+
+
+# ---------------------------------------------------------------- running the grids
+
+def _sweep(spec: dict[str, Any], out: Path, runs: int, threads: int, **kw: Any) -> Any:
+    from swarmscout import sweep
+
+    return sweep(spec, runs=runs, out=out, workers=threads, progress=sys.stderr.isatty(), **kw)
+
+
+def planners_spec() -> dict[str, Any]:
+    return {"sweep": {"name": "network-planners", "seed": SEED, "target_durations": list(TDS)},
+            "scenario": {"planner": list(PLANNERS), "drones": list(DRONES), "comm_range": list(RANGES),
+                         "network": ["ideal", "protocol"]}}
+
+
+def hello_spec() -> dict[str, Any]:
+    return {"sweep": {"name": "network-hello", "seed": SEED, "target_durations": list(TDS)},
+            "scenario": {"network": "protocol", "planner": ["coverage", "connectivity"],
+                         "hello_interval": list(HELLO), "message_loss": list(LOSS)},
+            "zip": [{"drones": [d for d, _ in HELLO_POINTS], "comm_range": [r for _, r in HELLO_POINTS]}]}
+
+
+def model_spec(loss: Iterable[float], planner: str, drones: int, rc: float) -> dict[str, Any]:
+    """The protocol model at a closed-loop point, over the message losses fitted to ns-3."""
+    return {"sweep": {"name": "network-fit", "seed": SEED, "target_durations": [LOOP_TD]},
+            "scenario": {"network": "protocol", "planner": planner, "drones": drones, "comm_range": rc,
+                         "message_loss": list(loss)}}
+
+
+def parse_point(text: str) -> tuple[str, int, float]:
+    try:
+        planner, drones, rc = text.split(":")
+        return planner, int(drones), float(rc)
+    except ValueError:
+        raise SystemExit(f"--point: `{text}` is not allowed; write planner:drones:comm_range, e.g. coverage:6:1000") from None
+
+
+def point_name(planner: str, drones: int, rc: float) -> str:
+    return f"{planner}-{drones}-{rc:g}"
+
+
+def run_loop(out: Path, point: tuple[str, int, float], runs: int, task_runs: int) -> None:
+    from swarmscout.ns3.closed_loop import ClosedLoopEngine, ClosedLoopOptions
+
+    planner, drones, rc = point
+    spec = {"sweep": {"name": "network-loop", "seed": SEED, "target_durations": [LOOP_TD]},
+            "scenario": {"network": "protocol", "planner": planner, "drones": drones, "comm_range": rc}}
+    engine = ClosedLoopEngine(ClosedLoopOptions(routing="olsr"), td=LOOP_TD)
+    # in steps of 20 runs, each finished with its runs.parquet: a stopped study keeps its tables
+    for n in [*range(20, runs, 20), runs]:
+        _sweep(spec, out / "loop" / point_name(*point), n, 1, task_runs=task_runs, engine=engine)
+
+
+def run_replay(out: Path, point: tuple[str, int, float], runs: int, first_run: int, jobs: int) -> None:
+    """The open-loop replay (OLSR) of the protocol model's trajectories, in chunks of 20 runs
+    (one Parquet file each: a rerun skips the chunks written)."""
+    from swarmscout import Scenario
+    from swarmscout.ns3.replay import ReplayOptions, replay_runs
+
+    planner, drones, rc = point
+    folder = out / "replay" / point_name(*point)
+    folder.mkdir(parents=True, exist_ok=True)
+    sc = Scenario(network="protocol", planner=planner, drones=drones, comm_range=rc)
+    for start in range(first_run, first_run + runs, 20):
+        path = folder / f"runs-{start:05d}.parquet"
+        if path.exists():
+            continue
+        df = replay_runs(sc, min(20, first_run + runs - start), SEED, LOOP_TD, ReplayOptions(routing="olsr"),
+                         first_run=start, jobs=jobs)
+        df.to_parquet(path.with_suffix(".tmp"))
+        os.replace(path.with_suffix(".tmp"), path)
+        print(f"replay {point_name(*point)}: runs {start}.. written", file=sys.stderr)
+
+
+def run_cost(out: Path, runs: int) -> None:
+    """CPU time (driver and ns-3, s) of closed-loop runs 0..runs-1 at 6 drones, coverage and
+    connectivity, r_c = 1000 and 500 m, one run at a time; appended to OUT/cost.jsonl."""
+    from swarmscout.ns3.closed_loop import ClosedLoopOptions, closed_loop_run
+
+    out.mkdir(parents=True, exist_ok=True)
+    done = set()
+    path = out / "cost.jsonl"
+    if path.exists():
+        done = {(r["planner"], r["comm_range"], r["run"]) for r in map(json.loads, path.read_text().splitlines())}
+    with open(path, "a") as fh:
+        for planner in ("coverage", "connectivity"):
+            for rc in (1000.0, 500.0):
+                for run in range(runs):
+                    if (planner, rc, run) in done:
+                        continue
+                    sc = {"drones": 6, "network": "protocol", "planner": planner, "comm_range": rc}
+                    t0, w = os.times(), time.perf_counter()
+                    row = closed_loop_run(sc, SEED, run, LOOP_TD, ClosedLoopOptions(routing="olsr"))
+                    t1 = os.times()
+                    cpu = sum(getattr(t1, k) - getattr(t0, k) for k in ("user", "system", "children_user", "children_system"))
+                    rec = dict(planner=planner, comm_range=rc, run=run, cpu_s=cpu, wall_s=time.perf_counter() - w,
+                               load1=os.getloadavg()[0], t_detect=row["t_detect"], t_notify=row["t_notify"],
+                               simulated_s=min(row["t_notify"] if math.isfinite(row["t_notify"]) else LOOP_TD, LOOP_TD))
+                    fh.write(json.dumps(rec) + "\n")
+                    fh.flush()
+                    print(rec, file=sys.stderr)
+
+
+# ---------------------------------------------------------------- report
+
+#: Message losses tried when fitting the protocol model to the ns-3 closed loop.
+FIT_LOSS = (0.0, 0.05, 0.1, 0.2, 0.3)
+
+
+def difference(x: dict[str, float], y: dict[str, float], m: str) -> tuple[float, float, float]:
+    """``x[m] - y[m]`` with a 95% interval from both estimates' standard errors (each taken from
+    its own 95% interval: half-width / 1.96), as for two independent samples."""
+    from swarmscout.metrics import Z95
+
+    se = math.hypot((x[f"{m}_hi"] - x[f"{m}_lo"]) / (2 * Z95), (y[f"{m}_hi"] - y[f"{m}_lo"]) / (2 * Z95))
+    d = x[m] - y[m]
+    return d, d - Z95 * se, d + Z95 * se
+
+
+def _read(folder: Path) -> pd.DataFrame | None:
+    path = folder / "runs.parquet"
+    return pd.read_parquet(path) if path.exists() else None
+
+
+def _point(df: pd.DataFrame, **fields: Any) -> pd.DataFrame:
+    keep = np.ones(len(df), bool)
+    for k, v in fields.items():
+        keep &= np.isclose(df[k].to_numpy(float), v) if isinstance(v, float) else (df[k].to_numpy() == v)
+    return df[keep]
+
+
+def planners_tables(df: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Per (t_d, r_c, N, network, planner): the metrics; per (t_d, r_c, N, network): the gain."""
+    rows, gains = [], []
+    for td in TDS:
+        for rc in RANGES:
+            for n in DRONES:
+                for net in ("ideal", "protocol"):
+                    runs = {p: _point(df, comm_range=rc, drones=n, network=net, planner=p) for p in PLANNERS}
+                    for p, d in runs.items():
+                        rows.append(dict(t_d=td, comm_range=rc, drones=n, network=net, planner=p, **metrics_row(d, td)))
+                    gains.append(dict(t_d=td, comm_range=rc, drones=n, network=net,
+                                      **gain_row(runs["coverage"], runs["connectivity"], td)))
+    return pd.DataFrame(rows), pd.DataFrame(gains)
+
+
+def hello_table(df: pd.DataFrame) -> pd.DataFrame:
+    rows = []
+    for td in TDS:
+        for n, rc in HELLO_POINTS:
+            for h in HELLO:
+                for loss in LOSS:
+                    at = dict(drones=n, comm_range=rc, hello_interval=h, message_loss=loss)
+                    cov = _point(df, planner="coverage", **at)
+                    conn = _point(df, planner="connectivity", **at)
+                    rows.append(dict(t_d=td, **at, **gain_row(cov, conn, td),
+                                     p_notify_cov=metrics_row(cov, td)["p_notify"],
+                                     p_notify_conn=metrics_row(conn, td)["p_notify"],
+                                     delay_cov=metrics_row(cov, td)["time_notify"],
+                                     delay_conn=metrics_row(conn, td)["time_notify"]))
+    return pd.DataFrame(rows)
+
+
+def replay_frame(df: pd.DataFrame) -> pd.DataFrame:
+    """The open-loop replay's rows as records (``t_detect``, ``t_notify``: ns-3's delivery)."""
+    return pd.DataFrame({"run": df["run"].to_numpy(), "t_detect": df["t_detect"].to_numpy(float),
+                         "t_notify": np.where(df["ns3_delivered"].to_numpy(bool), df["ns3_time"].to_numpy(float), np.nan),
+                         "immediate": np.zeros(len(df), bool)})
+
+
+AGREE = ("p_detect", "p_notify", "time_notify")
+
+
+def agreement(a: pd.DataFrame, b: pd.DataFrame, td: float) -> dict[str, Any]:
+    """Metrics of two sets of runs of one point and, per metric of ``AGREE``, their difference
+    ``a - b`` with its interval and whether that interval holds 0."""
+    ma, mb = metrics_row(a, td), metrics_row(b, td)
+    out: dict[str, Any] = {"runs": len(a)}
+    for m in AGREE:
+        d, lo, hi = difference(ma, mb, m)
+        out.update({f"{m}_a": fmt_p(ma, m) if m.startswith("p_") else fmt_t(ma, m),
+                    f"{m}_b": fmt_p(mb, m) if m.startswith("p_") else fmt_t(mb, m),
+                    f"{m}_diff": d, f"{m}_diff_lo": lo, f"{m}_diff_hi": hi,
+                    f"{m}_agree": bool(lo <= 0 <= hi) if math.isfinite(d) else None})
+    return out
+
+
+def fit_loss(ns3: pd.DataFrame, model: dict[float, pd.DataFrame], td: float) -> float:
+    """The message loss whose protocol-model runs are nearest ns-3's on the given runs: the
+    smallest sum over ``AGREE`` of the squared difference in units of its standard error."""
+    from swarmscout.metrics import Z95
+
+    def score(d: pd.DataFrame) -> float:
+        total = 0.0
+        for m in AGREE:
+            diff, lo, hi = difference(metrics_row(d, td), metrics_row(ns3, td), m)
+            if math.isfinite(diff) and hi > lo:
+                total += (diff / ((hi - lo) / (2 * Z95))) ** 2
+        return total
+
+    return min(model, key=lambda loss: score(model[loss]))
+
+
+def loop_report(out: Path) -> pd.DataFrame:
+    """Per closed-loop point: ns-3 against the protocol model (default fields, and message_loss
+    fitted on the even runs) and against the open-loop replay, on the odd runs and all runs."""
+    rows = []
+    for folder in sorted((out / "loop").glob("*")):
+        ns3 = _read(folder)
+        if ns3 is None:
+            continue
+        planner, drones, rc = folder.name.split("-")
+        drones, rc = int(drones), float(rc)
+        runs = ns3["run"].to_numpy()
+        fit_folder = out / "fit" / folder.name
+        model_all = _read(fit_folder)
+        if model_all is None:
+            continue
+        model = {loss: _point(model_all, message_loss=loss) for loss in FIT_LOSS}
+        model = {k: v[v["run"].isin(runs)] for k, v in model.items()}
+        even = ns3[ns3.run % 2 == 0]
+        fitted = fit_loss(even, {k: v[v.run % 2 == 0] for k, v in model.items()}, LOOP_TD)
+        replay = None
+        parts = sorted((out / "replay" / folder.name).glob("runs-*.parquet"))
+        if parts:
+            replay = replay_frame(pd.concat([pd.read_parquet(p) for p in parts], ignore_index=True))
+        for half, sel in (("odd", lambda d: d[d.run % 2 == 1]), ("all", lambda d: d)):
+            versus = {"model (defaults)": model[0.0], f"model (message_loss = {fitted:g}, fitted)": model[fitted]}
+            if replay is not None:
+                versus["open-loop replay"] = replay[replay.run.isin(runs)]
+            for name, other in versus.items():
+                a, b = pair_by_run(sel(ns3), sel(other))
+                rows.append(dict(point=folder.name, planner=planner, drones=drones, comm_range=rc, runs_of=half,
+                                 against=name, fitted_loss=fitted, **agreement(a, b, LOOP_TD)))
+    return pd.DataFrame(rows)
+
+
+def figures(img: Path, gains: pd.DataFrame, hello: pd.DataFrame | None) -> list[Path]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    img.mkdir(parents=True, exist_ok=True)
+    made = []
+    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    for col, td in enumerate(TDS):
+        for row, (m, label) in enumerate((("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
+                                          ("gain_p_success", "p_success:\nconnectivity - coverage"))):
+            ax = axes[row, col]
+            for rc, colour in zip(RANGES, ("tab:blue", "tab:orange")):
+                for net, style, dx in (("ideal", "-", -0.3), ("protocol", "--", 0.3)):
+                    g = gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.network == net)].sort_values("drones")
+                    x = g.drones.to_numpy(float) + dx
+                    ax.errorbar(x, g[m], yerr=[g[m] - g[m + "_lo"], g[m + "_hi"] - g[m]], fmt="o" + style, color=colour,
+                                capsize=3, label=f"r_c = {rc:g} m, {net}")
+            ax.axhline(0, color="grey", lw=0.8)
+            ax.set_title(f"t_d = {td:g} s")
+            ax.set_ylabel(label)
+            ax.set_xticks(DRONES)
+            if row == 1:
+                ax.set_xlabel("drones N_m")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Connectivity planner's gain over coverage, paired 95% intervals (1000 runs per point)")
+    fig.tight_layout()
+    made.append(img / "network_gain.png")
+    fig.savefig(made[-1], dpi=110)
+    plt.close(fig)
+    if hello is not None and len(hello):
+        fig, axes = plt.subplots(2, len(HELLO_POINTS), figsize=(5 * len(HELLO_POINTS), 7), sharex=True, squeeze=False)
+        td = 2400.0
+        for col, (n, rc) in enumerate(HELLO_POINTS):
+            for row, (m, label) in enumerate((("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
+                                              ("gain_p_success", "p_success:\nconnectivity - coverage"))):
+                ax = axes[row, col]
+                for k, loss in enumerate(LOSS):
+                    g = hello[(hello.t_d == td) & (hello.drones == n) & (hello.comm_range == rc)
+                              & np.isclose(hello.message_loss, loss)].sort_values("hello_interval")
+                    x = g.hello_interval.to_numpy(float) * (1 + 0.03 * (k - 1.5))
+                    ax.errorbar(x, g[m], yerr=[g[m] - g[m + "_lo"], g[m + "_hi"] - g[m]], fmt="o-", capsize=3,
+                                label=f"message_loss = {loss:g}")
+                ax.axhline(0, color="grey", lw=0.8)
+                ax.set_xscale("log")
+                ax.set_xticks(HELLO, [f"{h:g}" for h in HELLO])
+                ax.set_title(f"{n} drones, r_c = {rc:g} m, t_d = {td:g} s")
+                ax.set_ylabel(label)
+                if row == 1:
+                    ax.set_xlabel("hello_interval (s)")
+        axes[0, 0].legend(fontsize=8)
+        fig.suptitle("Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
+        fig.tight_layout()
+        made.append(img / "network_hello.png")
+        fig.savefig(made[-1], dpi=110)
+        plt.close(fig)
+    return made
+
+
+def report(out: Path, img: Path) -> None:
+    df = _read(out / "planners")
+    if df is None:
+        raise SystemExit(f"{out / 'planners'} has no runs.parquet yet: run `planners` first")
+    metrics, gains = planners_tables(df)
+    metrics.to_csv(out / "planners_metrics.csv", index=False)
+    gains.to_csv(out / "planners_gain.csv", index=False)
+    hello_df = _read(out / "hello")
+    hello = hello_table(hello_df) if hello_df is not None else None
+    if hello is not None:
+        hello.to_csv(out / "hello_gain.csv", index=False)
+    for p in figures(img, gains, hello):
+        print(f"wrote {p}")
+    for td in TDS:
+        print(f"\n### t_d = {td:g} s\n")
+        print("| r_c (m) | N | planner | p_success ideal | p_success protocol | p_notify ideal | p_notify protocol "
+              "| delay ideal (s) | delay protocol (s) |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for rc in RANGES:
+            for n in DRONES:
+                for p in PLANNERS:
+                    r = {net: metrics[(metrics.t_d == td) & (metrics.comm_range == rc) & (metrics.drones == n)
+                                      & (metrics.planner == p) & (metrics.network == net)].iloc[0] for net in ("ideal", "protocol")}
+                    print(f"| {rc:g} | {n} | {p} | {fmt_p(r['ideal'], 'p_success')} | {fmt_p(r['protocol'], 'p_success')} "
+                          f"| {fmt_p(r['ideal'], 'p_notify')} | {fmt_p(r['protocol'], 'p_notify')} "
+                          f"| {fmt_t(r['ideal'], 'time_notify')} | {fmt_t(r['protocol'], 'time_notify')} |")
+    print("\n### connectivity's gain over coverage (paired)\n")
+    print("| t_d (s) | r_c (m) | N | gain in p_success, ideal | protocol | gain in time to notify (s), ideal | protocol |")
+    print("|---|---|---|---|---|---|---|")
+    for td in TDS:
+        for rc in RANGES:
+            for n in DRONES:
+                r = {net: gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.drones == n) & (gains.network == net)].iloc[0]
+                     for net in ("ideal", "protocol")}
+                print(f"| {td:g} | {rc:g} | {n} | {_signed(r['ideal'], 'gain_p_success', 3)} | {_signed(r['protocol'], 'gain_p_success', 3)} "
+                      f"| {_signed(r['ideal'], 'gain_time', 0)} | {_signed(r['protocol'], 'gain_time', 0)} |")
+    if hello is not None:
+        print("\n### hello interval x message loss (protocol network, t_d = 2400 s)\n")
+        print("| N | r_c (m) | hello (s) | loss | gain in time to notify (s) | gain in p_success |")
+        print("|---|---|---|---|---|---|")
+        for _, r in hello[hello.t_d == 2400.0].iterrows():
+            print(f"| {r.drones} | {r.comm_range:g} | {r.hello_interval:g} | {r.message_loss:g} "
+                  f"| {_signed(r, 'gain_time', 0)} | {_signed(r, 'gain_p_success', 3)} |")
+    loop = loop_report(out)
+    if len(loop):
+        loop.to_csv(out / "loop_agreement.csv", index=False)
+        print("\n### ns-3 closed loop (a) against (b)\n")
+        print("| point | runs | against (b) | p_detect a / b | agree | p_notify a / b | agree | delay a / b (s) | agree |")
+        print("|---|---|---|---|---|---|---|---|---|")
+        for _, r in loop.iterrows():
+            cells = " | ".join(f"{r[m + '_a']} / {r[m + '_b']} | {_agree(r, m)}" for m in AGREE)
+            print(f"| {r.point} ({r.runs_of}) | {r.runs} | {r.against} | {cells} |")
+
+
+def _signed(r: Any, m: str, digits: int) -> str:
+    return f"{r[m]:+.{digits}f} [{r[m + '_lo']:+.{digits}f}, {r[m + '_hi']:+.{digits}f}]"
+
+
+def _agree(r: Any, m: str) -> str:
+    if r[m + "_agree"] is None or (isinstance(r[m + "_agree"], float) and math.isnan(r[m + "_agree"])):
+        return "-"
+    d = f"{r[m + '_diff']:+.3g} [{r[m + '_diff_lo']:+.3g}, {r[m + '_diff_hi']:+.3g}]"
+    return ("yes " if r[m + "_agree"] else "**no** ") + d
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "report"))
+    ap.add_argument("--runs", type=int, default=None, help="runs per point (1000; loop, fit, replay: 200; cost: 4)")
+    ap.add_argument("--first-run", type=int, default=0, help="replay: the first run")
+    ap.add_argument("--threads", type=int, default=1, help="threads of the engine's sweeps (1)")
+    ap.add_argument("--jobs", type=int, default=1, help="replay: ns-3 processes at a time (1)")
+    ap.add_argument("--task-runs", type=int, default=10, help="loop: runs per task file (10)")
+    ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay: planner:drones:comm_range")
+    ap.add_argument("--out", type=Path, default=Path("results/network-study"))
+    ap.add_argument("--img", type=Path, default=Path("docs/img"))
+    a = ap.parse_args(argv)
+    if a.what == "planners":
+        _sweep(planners_spec(), a.out / "planners", a.runs or 1000, a.threads)
+    elif a.what == "hello":
+        _sweep(hello_spec(), a.out / "hello", a.runs or 1000, a.threads)
+    elif a.what == "loop":
+        run_loop(a.out, parse_point(a.point), a.runs or 200, a.task_runs)
+    elif a.what == "fit":
+        point = parse_point(a.point)
+        _sweep(model_spec(FIT_LOSS, *point), a.out / "fit" / point_name(*point), a.runs or 200, a.threads)
+    elif a.what == "replay":
+        run_replay(a.out, parse_point(a.point), a.runs or 200, a.first_run, a.jobs)
+    elif a.what == "cost":
+        run_cost(a.out, a.runs or 4)
+    else:
+        report(a.out, a.img)
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,83 @@
+"""The pure functions of scripts/network_study.py (the study of docs/network.md): the paired
+gain and its interval, the capped time to notification, the pairing by run, the fit."""
+
+from __future__ import annotations
+
+import importlib.util
+import math
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from swarmscout.metrics import Z95, mean_interval
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def study():
+    spec = importlib.util.spec_from_file_location("network_study", ROOT / "scripts" / "network_study.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def test_paired_interval_is_the_interval_of_the_differences(study):
+    rng = np.random.default_rng(3)
+    shared = rng.exponential(300.0, 400)  # what both planners' runs share (the target)
+    a = shared + rng.normal(80.0, 10.0, 400)
+    b = shared
+    mean, lo, hi, n = study.paired_gain(a, b)
+    d = a - b
+    half = Z95 * d.std(ddof=1) / math.sqrt(400)
+    assert n == 400
+    assert mean == pytest.approx(d.mean())
+    assert (lo, hi) == pytest.approx((d.mean() - half, d.mean() + half))
+    # common random numbers: far narrower than the unpaired interval of either sample
+    _, alo, ahi, _ = mean_interval(a)
+    assert hi - lo < 0.2 * (ahi - alo)
+    assert lo < 80.0 < hi
+
+
+def test_paired_gain_refuses_samples_of_different_length(study):
+    with pytest.raises(ValueError, match="differ in length"):
+        study.paired_gain([1.0, 2.0], [1.0])
+
+
+def test_capped_time_counts_a_run_not_notified_within_td_as_td(study):
+    t = study.capped_time([10.0, np.nan, 500.0, 300.0], 300.0)
+    assert t.tolist() == [10.0, 300.0, 300.0, 300.0]
+    assert study.notified([10.0, np.nan, 500.0, 300.0], 300.0).tolist() == [True, False, False, True]
+
+
+def test_gain_pairs_runs_by_run_number_not_by_position(study):
+    cov = pd.DataFrame({"run": [2, 0, 1], "t_notify": [100.0, 50.0, np.nan]})
+    conn = pd.DataFrame({"run": [0, 1, 2, 3], "t_notify": [40.0, 1000.0, 90.0, 5.0]})
+    g = study.gain_row(cov, conn, 300.0)
+    assert g["pairs"] == 3  # run 3 has no coverage twin
+    # runs 0, 1, 2: coverage 50, 300 (never), 100; connectivity 40, 300 (too late), 90
+    assert g["gain_time"] == pytest.approx((10.0 + 0.0 + 10.0) / 3)
+    assert g["gain_p_success"] == pytest.approx(0.0)
+
+
+def test_difference_interval_combines_both_standard_errors(study):
+    x = {"m": 1.0, "m_lo": 1.0 - Z95 * 0.3, "m_hi": 1.0 + Z95 * 0.3}
+    y = {"m": 0.5, "m_lo": 0.5 - Z95 * 0.4, "m_hi": 0.5 + Z95 * 0.4}
+    d, lo, hi = study.difference(x, y, "m")
+    assert d == pytest.approx(0.5)
+    assert (lo, hi) == pytest.approx((0.5 - Z95 * 0.5, 0.5 + Z95 * 0.5))
+
+
+def test_fit_picks_the_loss_whose_runs_are_nearest(study):
+    rng = np.random.default_rng(5)
+
+    def runs(delay: float, n: int = 300) -> pd.DataFrame:
+        t_detect = rng.uniform(0.0, 1000.0, n)
+        return pd.DataFrame({"run": np.arange(n), "t_detect": t_detect, "immediate": False,
+                             "t_notify": t_detect + rng.exponential(delay, n)})
+
+    ns3 = runs(60.0)
+    model = {0.0: runs(5.0), 0.1: runs(55.0), 0.3: runs(400.0)}
+    assert study.fit_loss(ns3, model, 2400.0) == 0.1
