@@ -367,79 +367,67 @@ def loop_report(out: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def figures(img: Path, gains: pd.DataFrame, hello: pd.DataFrame | None) -> list[Path]:
-    import matplotlib
+GAIN_PANELS = (("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
+               ("gain_p_success", "p_success:\nconnectivity - coverage"))
 
-    matplotlib.use("Agg")
+
+def _errorbar(ax: Any, x: np.ndarray, g: pd.DataFrame, m: str, **kw: Any) -> None:
+    ax.errorbar(x, g[m], yerr=[g[m] - g[m + "_lo"], g[m + "_hi"] - g[m]], capsize=3, **kw)
+
+
+def gain_figure(path: Path, gains: pd.DataFrame) -> Path:
+    """The connectivity planner's gain against N_m, per r_c and network, at both t_d."""
     import matplotlib.pyplot as plt
 
-    img.mkdir(parents=True, exist_ok=True)
-    made = []
     fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
     for col, td in enumerate(TDS):
-        for row, (m, label) in enumerate((("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
-                                          ("gain_p_success", "p_success:\nconnectivity - coverage"))):
+        for row, (m, label) in enumerate(GAIN_PANELS):
             ax = axes[row, col]
             for rc, colour in zip(RANGES, ("tab:blue", "tab:orange")):
                 for net, style, dx in (("ideal", "-", -0.3), ("protocol", "--", 0.3)):
                     g = gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.network == net)].sort_values("drones")
-                    x = g.drones.to_numpy(float) + dx
-                    ax.errorbar(x, g[m], yerr=[g[m] - g[m + "_lo"], g[m + "_hi"] - g[m]], fmt="o" + style, color=colour,
-                                capsize=3, label=f"r_c = {rc:g} m, {net}")
+                    _errorbar(ax, g.drones.to_numpy(float) + dx, g, m, fmt="o" + style, color=colour,
+                              label=f"r_c = {rc:g} m, {net}")
             ax.axhline(0, color="grey", lw=0.8)
-            ax.set_title(f"t_d = {td:g} s")
-            ax.set_ylabel(label)
-            ax.set_xticks(DRONES)
-            if row == 1:
-                ax.set_xlabel("drones N_m")
+            ax.set(title=f"t_d = {td:g} s", ylabel=label, xticks=DRONES)
+    for ax in axes[1]:
+        ax.set_xlabel("drones N_m")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Connectivity planner's gain over coverage, paired 95% intervals (1000 runs per point)")
     fig.tight_layout()
-    made.append(img / "network_gain.png")
-    fig.savefig(made[-1], dpi=110)
+    fig.savefig(path, dpi=110)
     plt.close(fig)
-    if hello is not None and len(hello):
-        fig, axes = plt.subplots(2, len(HELLO_POINTS), figsize=(5 * len(HELLO_POINTS), 7), sharex=True, squeeze=False)
-        td = 2400.0
-        for col, (n, rc) in enumerate(HELLO_POINTS):
-            for row, (m, label) in enumerate((("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
-                                              ("gain_p_success", "p_success:\nconnectivity - coverage"))):
-                ax = axes[row, col]
-                for k, loss in enumerate(LOSS):
-                    g = hello[(hello.t_d == td) & (hello.drones == n) & (hello.comm_range == rc)
-                              & np.isclose(hello.message_loss, loss)].sort_values("hello_interval")
-                    x = g.hello_interval.to_numpy(float) * (1 + 0.03 * (k - 1.5))
-                    ax.errorbar(x, g[m], yerr=[g[m] - g[m + "_lo"], g[m + "_hi"] - g[m]], fmt="o-", capsize=3,
-                                label=f"message_loss = {loss:g}")
-                ax.axhline(0, color="grey", lw=0.8)
-                ax.set_xscale("log")
-                ax.set_xticks(HELLO, [f"{h:g}" for h in HELLO])
-                ax.set_title(f"{n} drones, r_c = {rc:g} m, t_d = {td:g} s")
-                ax.set_ylabel(label)
-                if row == 1:
-                    ax.set_xlabel("hello_interval (s)")
-        axes[0, 0].legend(fontsize=8)
-        fig.suptitle("Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
-        fig.tight_layout()
-        made.append(img / "network_hello.png")
-        fig.savefig(made[-1], dpi=110)
-        plt.close(fig)
-    return made
+    return path
 
 
-def report(out: Path, img: Path) -> None:
-    df = _read(out / "planners")
-    if df is None:
-        raise SystemExit(f"{out / 'planners'} has no runs.parquet yet: run `planners` first")
-    metrics, gains = planners_tables(df)
-    metrics.to_csv(out / "planners_metrics.csv", index=False)
-    gains.to_csv(out / "planners_gain.csv", index=False)
-    hello_df = _read(out / "hello")
-    hello = hello_table(hello_df) if hello_df is not None else None
-    if hello is not None:
-        hello.to_csv(out / "hello_gain.csv", index=False)
-    for p in figures(img, gains, hello):
-        print(f"wrote {p}")
+def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
+    """The gain against the hello interval, one line per message loss, at each hello point."""
+    import matplotlib.pyplot as plt
+
+    fig, axes = plt.subplots(2, len(HELLO_POINTS), figsize=(5 * len(HELLO_POINTS), 7), sharex=True, squeeze=False)
+    for col, (n, rc) in enumerate(HELLO_POINTS):
+        for row, (m, label) in enumerate(GAIN_PANELS):
+            ax = axes[row, col]
+            for k, loss in enumerate(LOSS):
+                g = hello[(hello.t_d == td) & (hello.drones == n) & (hello.comm_range == rc)
+                          & np.isclose(hello.message_loss, loss)].sort_values("hello_interval")
+                _errorbar(ax, g.hello_interval.to_numpy(float) * (1 + 0.03 * (k - 1.5)), g, m, fmt="o-",
+                          label=f"message_loss = {loss:g}")
+            ax.axhline(0, color="grey", lw=0.8)
+            ax.set_xscale("log")
+            ax.set_xticks(HELLO, [f"{h:g}" for h in HELLO])
+            ax.set(title=f"{n} drones, r_c = {rc:g} m, t_d = {td:g} s", ylabel=label)
+    for ax in axes[1]:
+        ax.set_xlabel("hello_interval (s)")
+    axes[0, 0].legend(fontsize=8)
+    fig.suptitle("Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+    return path
+
+
+def print_planners(metrics: pd.DataFrame, gains: pd.DataFrame) -> None:
     for td in TDS:
         print(f"\n### t_d = {td:g} s\n")
         print("| r_c (m) | N | planner | p_success ideal | p_success protocol | p_notify ideal | p_notify protocol "
@@ -456,29 +444,54 @@ def report(out: Path, img: Path) -> None:
     print("\n### connectivity's gain over coverage (paired)\n")
     print("| t_d (s) | r_c (m) | N | gain in p_success, ideal | protocol | gain in time to notify (s), ideal | protocol |")
     print("|---|---|---|---|---|---|---|")
-    for td in TDS:
-        for rc in RANGES:
-            for n in DRONES:
-                r = {net: gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.drones == n) & (gains.network == net)].iloc[0]
-                     for net in ("ideal", "protocol")}
-                print(f"| {td:g} | {rc:g} | {n} | {_signed(r['ideal'], 'gain_p_success', 3)} | {_signed(r['protocol'], 'gain_p_success', 3)} "
-                      f"| {_signed(r['ideal'], 'gain_time', 0)} | {_signed(r['protocol'], 'gain_time', 0)} |")
-    if hello is not None:
-        print("\n### hello interval x message loss (protocol network, t_d = 2400 s)\n")
-        print("| N | r_c (m) | hello (s) | loss | gain in time to notify (s) | gain in p_success |")
-        print("|---|---|---|---|---|---|")
-        for _, r in hello[hello.t_d == 2400.0].iterrows():
-            print(f"| {r.drones} | {r.comm_range:g} | {r.hello_interval:g} | {r.message_loss:g} "
-                  f"| {_signed(r, 'gain_time', 0)} | {_signed(r, 'gain_p_success', 3)} |")
+    for _, (td, rc, n) in gains[["t_d", "comm_range", "drones"]].drop_duplicates().iterrows():
+        r = {net: gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.drones == n) & (gains.network == net)].iloc[0]
+             for net in ("ideal", "protocol")}
+        print(f"| {td:g} | {rc:g} | {n} | {_signed(r['ideal'], 'gain_p_success', 3)} | {_signed(r['protocol'], 'gain_p_success', 3)} "
+              f"| {_signed(r['ideal'], 'gain_time', 0)} | {_signed(r['protocol'], 'gain_time', 0)} |")
+
+
+def print_hello(hello: pd.DataFrame) -> None:
+    print("\n### hello interval x message loss (protocol network, t_d = 2400 s)\n")
+    print("| N | r_c (m) | hello (s) | loss | gain in time to notify (s) | gain in p_success |")
+    print("|---|---|---|---|---|---|")
+    for _, r in hello[hello.t_d == 2400.0].iterrows():
+        print(f"| {r.drones} | {r.comm_range:g} | {r.hello_interval:g} | {r.message_loss:g} "
+              f"| {_signed(r, 'gain_time', 0)} | {_signed(r, 'gain_p_success', 3)} |")
+
+
+def print_loop(loop: pd.DataFrame) -> None:
+    print("\n### ns-3 closed loop (a) against (b)\n")
+    print("| point | runs | against (b) | p_detect a / b | agree | p_notify a / b | agree | delay a / b (s) | agree |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for _, r in loop.iterrows():
+        cells = " | ".join(f"{r[m + '_a']} / {r[m + '_b']} | {_agree(r, m)}" for m in AGREE)
+        print(f"| {r.point} ({r.runs_of}) | {r.runs} | {r.against} | {cells} |")
+
+
+def report(out: Path, img: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    df = _read(out / "planners")
+    if df is None:
+        raise SystemExit(f"{out / 'planners'} has no runs.parquet yet: run `planners` first")
+    img.mkdir(parents=True, exist_ok=True)
+    metrics, gains = planners_tables(df)
+    metrics.to_csv(out / "planners_metrics.csv", index=False)
+    gains.to_csv(out / "planners_gain.csv", index=False)
+    print(f"wrote {gain_figure(img / 'network_gain.png', gains)}")
+    print_planners(metrics, gains)
+    hello_df = _read(out / "hello")
+    if hello_df is not None:
+        hello = hello_table(hello_df)
+        hello.to_csv(out / "hello_gain.csv", index=False)
+        print(f"wrote {hello_figure(img / 'network_hello.png', hello)}")
+        print_hello(hello)
     loop = loop_report(out)
     if len(loop):
         loop.to_csv(out / "loop_agreement.csv", index=False)
-        print("\n### ns-3 closed loop (a) against (b)\n")
-        print("| point | runs | against (b) | p_detect a / b | agree | p_notify a / b | agree | delay a / b (s) | agree |")
-        print("|---|---|---|---|---|---|---|---|---|")
-        for _, r in loop.iterrows():
-            cells = " | ".join(f"{r[m + '_a']} / {r[m + '_b']} | {_agree(r, m)}" for m in AGREE)
-            print(f"| {r.point} ({r.runs_of}) | {r.runs} | {r.against} | {cells} |")
+        print_loop(loop)
 
 
 def _signed(r: Any, m: str, digits: int) -> str:
