@@ -128,7 +128,7 @@ def fmt_p(row: dict[str, Any] | pd.Series, m: str) -> str:
 def fmt_t(row: dict[str, Any] | pd.Series, m: str) -> str:
     if not math.isfinite(row[m]):
         return "-"
-    return f"{row[m]:.0f} [{row[m + '_lo']:.0f}, {row[m + '_hi']:.0f}]"
+    return f"{row[m]:.0f} [{max(row[m + '_lo'], 0.0):.0f}, {row[m + '_hi']:.0f}]"  # a delay's interval cut at 0
 
 
 # ---------------------------------------------------------------- running the grids
@@ -204,28 +204,29 @@ def run_replay(out: Path, point: tuple[str, int, float], runs: int, first_run: i
         print(f"replay {point_name(*point)}: runs {start}.. written", file=sys.stderr)
 
 
-def run_cost(out: Path, runs: int) -> None:
-    """CPU time (driver and ns-3, s) of closed-loop runs 0..runs-1 at 6 drones, coverage and
-    connectivity, r_c = 1000 and 500 m, one run at a time; appended to OUT/cost.jsonl."""
+def run_cost(out: Path, runs: int, drones: int = 6) -> None:
+    """CPU time (driver and ns-3, s) of closed-loop runs 0..runs-1 of ``drones`` drones, coverage
+    and connectivity, r_c = 1000 and 500 m, one run at a time; appended to OUT/cost.jsonl."""
     from swarmscout.ns3.closed_loop import ClosedLoopOptions, closed_loop_run
 
     out.mkdir(parents=True, exist_ok=True)
     done = set()
     path = out / "cost.jsonl"
     if path.exists():
-        done = {(r["planner"], r["comm_range"], r["run"]) for r in map(json.loads, path.read_text().splitlines())}
+        done = {(r["planner"], r.get("drones", 6), r["comm_range"], r["run"])
+                for r in map(json.loads, path.read_text().splitlines())}
     with open(path, "a") as fh:
         for planner in ("coverage", "connectivity"):
             for rc in (1000.0, 500.0):
                 for run in range(runs):
-                    if (planner, rc, run) in done:
+                    if (planner, drones, rc, run) in done:
                         continue
-                    sc = {"drones": 6, "network": "protocol", "planner": planner, "comm_range": rc}
+                    sc = {"drones": drones, "network": "protocol", "planner": planner, "comm_range": rc}
                     t0, w = os.times(), time.perf_counter()
                     row = closed_loop_run(sc, SEED, run, LOOP_TD, ClosedLoopOptions(routing="olsr"))
                     t1 = os.times()
                     cpu = sum(getattr(t1, k) - getattr(t0, k) for k in ("user", "system", "children_user", "children_system"))
-                    rec = dict(planner=planner, comm_range=rc, run=run, cpu_s=cpu, wall_s=time.perf_counter() - w,
+                    rec = dict(planner=planner, drones=drones, comm_range=rc, run=run, cpu_s=cpu, wall_s=time.perf_counter() - w,
                                load1=os.getloadavg()[0], t_detect=row["t_detect"], t_notify=row["t_notify"],
                                simulated_s=min(row["t_notify"] if math.isfinite(row["t_notify"]) else LOOP_TD, LOOP_TD))
                     fh.write(json.dumps(rec) + "\n")
@@ -444,10 +445,10 @@ def print_planners(metrics: pd.DataFrame, gains: pd.DataFrame) -> None:
     print("\n### connectivity's gain over coverage (paired)\n")
     print("| t_d (s) | r_c (m) | N | gain in p_success, ideal | protocol | gain in time to notify (s), ideal | protocol |")
     print("|---|---|---|---|---|---|---|")
-    for _, (td, rc, n) in gains[["t_d", "comm_range", "drones"]].drop_duplicates().iterrows():
+    for td, rc, n in gains[["t_d", "comm_range", "drones"]].drop_duplicates().itertuples(index=False):
         r = {net: gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.drones == n) & (gains.network == net)].iloc[0]
              for net in ("ideal", "protocol")}
-        print(f"| {td:g} | {rc:g} | {n} | {_signed(r['ideal'], 'gain_p_success', 3)} | {_signed(r['protocol'], 'gain_p_success', 3)} "
+        print(f"| {td:g} | {rc:g} | {int(n)} | {_signed(r['ideal'], 'gain_p_success', 3)} | {_signed(r['protocol'], 'gain_p_success', 3)} "
               f"| {_signed(r['ideal'], 'gain_time', 0)} | {_signed(r['protocol'], 'gain_time', 0)} |")
 
 
@@ -456,7 +457,7 @@ def print_hello(hello: pd.DataFrame) -> None:
     print("| N | r_c (m) | hello (s) | loss | gain in time to notify (s) | gain in p_success |")
     print("|---|---|---|---|---|---|")
     for _, r in hello[hello.t_d == 2400.0].iterrows():
-        print(f"| {r.drones} | {r.comm_range:g} | {r.hello_interval:g} | {r.message_loss:g} "
+        print(f"| {int(r.drones)} | {r.comm_range:g} | {r.hello_interval:g} | {r.message_loss:g} "
               f"| {_signed(r, 'gain_time', 0)} | {_signed(r, 'gain_p_success', 3)} |")
 
 
@@ -513,6 +514,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threads", type=int, default=1, help="threads of the engine's sweeps (1)")
     ap.add_argument("--jobs", type=int, default=1, help="replay: ns-3 processes at a time (1)")
     ap.add_argument("--task-runs", type=int, default=10, help="loop: runs per task file (10)")
+    ap.add_argument("--drones", type=int, default=6, help="cost: the team's size (6)")
     ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay: planner:drones:comm_range")
     ap.add_argument("--out", type=Path, default=Path("results/network-study"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
@@ -529,7 +531,7 @@ def main(argv: list[str] | None = None) -> None:
     elif a.what == "replay":
         run_replay(a.out, parse_point(a.point), a.runs or 200, a.first_run, a.jobs)
     elif a.what == "cost":
-        run_cost(a.out, a.runs or 4)
+        run_cost(a.out, a.runs or 4, a.drones)
     else:
         report(a.out, a.img)
 
