@@ -96,15 +96,19 @@ def pair_by_run(x: pd.DataFrame, y: pd.DataFrame) -> tuple[pd.DataFrame, pd.Data
 
 
 def gain_row(cov: pd.DataFrame, conn: pd.DataFrame, td: float) -> dict[str, float]:
-    """The connectivity planner's gain over coverage on the runs both have: p_success
-    (connectivity minus coverage) and the restricted mean time to notification (coverage minus
-    connectivity, s: positive when connectivity notifies sooner), each with its paired 95%
-    interval."""
+    """The connectivity planner's gain over coverage on the runs both have, each with its paired
+    95% interval: p_success (connectivity minus coverage), the restricted mean time to
+    notification from the target's appearance (coverage minus connectivity, s: positive when
+    connectivity notifies sooner) and, on the runs both planners notified within ``td``, the
+    delay from detection to notification (coverage minus connectivity, s)."""
     cov, conn = pair_by_run(cov, conn)
     out: dict[str, float] = {"pairs": len(cov)}
+    both = notified(cov.t_notify, td) & notified(conn.t_notify, td)
+    out["pairs_notified"] = int(both.sum())
     for name, (a, b) in {
         "gain_p_success": (notified(conn.t_notify, td), notified(cov.t_notify, td)),
         "gain_time": (capped_time(cov.t_notify, td), capped_time(conn.t_notify, td)),
+        "gain_delay": ((cov.t_notify - cov.t_detect)[both], (conn.t_notify - conn.t_detect)[both]),
     }.items():
         m, lo, hi, _ = paired_gain(a, b)
         out[name], out[f"{name}_lo"], out[f"{name}_hi"] = m, lo, hi
@@ -368,7 +372,8 @@ def loop_report(out: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-GAIN_PANELS = (("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
+GAIN_PANELS = (("gain_delay", "delay from detection (both notified):\ncoverage - connectivity (s)"),
+               ("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
                ("gain_p_success", "p_success:\nconnectivity - coverage"))
 
 
@@ -380,7 +385,7 @@ def gain_figure(path: Path, gains: pd.DataFrame) -> Path:
     """The connectivity planner's gain against N_m, per r_c and network, at both t_d."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, 2, figsize=(10, 7), sharex=True)
+    fig, axes = plt.subplots(len(GAIN_PANELS), 2, figsize=(10, 10), sharex=True)
     for col, td in enumerate(TDS):
         for row, (m, label) in enumerate(GAIN_PANELS):
             ax = axes[row, col]
@@ -391,7 +396,7 @@ def gain_figure(path: Path, gains: pd.DataFrame) -> Path:
                               label=f"r_c = {rc:g} m, {net}")
             ax.axhline(0, color="grey", lw=0.8)
             ax.set(title=f"t_d = {td:g} s", ylabel=label, xticks=DRONES)
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xlabel("drones N_m")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Connectivity planner's gain over coverage, paired 95% intervals (1000 runs per point)")
@@ -405,7 +410,8 @@ def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
     """The gain against the hello interval, one line per message loss, at each hello point."""
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(2, len(HELLO_POINTS), figsize=(5 * len(HELLO_POINTS), 7), sharex=True, squeeze=False)
+    fig, axes = plt.subplots(len(GAIN_PANELS), len(HELLO_POINTS), figsize=(5 * len(HELLO_POINTS), 10), sharex=True,
+                             squeeze=False)
     for col, (n, rc) in enumerate(HELLO_POINTS):
         for row, (m, label) in enumerate(GAIN_PANELS):
             ax = axes[row, col]
@@ -418,7 +424,7 @@ def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
             ax.set_xscale("log")
             ax.set_xticks(HELLO, [f"{h:g}" for h in HELLO])
             ax.set(title=f"{n} drones, r_c = {rc:g} m, t_d = {td:g} s", ylabel=label)
-    for ax in axes[1]:
+    for ax in axes[-1]:
         ax.set_xlabel("hello_interval (s)")
     axes[0, 0].legend(fontsize=8)
     fig.suptitle("Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
@@ -443,22 +449,24 @@ def print_planners(metrics: pd.DataFrame, gains: pd.DataFrame) -> None:
                           f"| {fmt_p(r['ideal'], 'p_notify')} | {fmt_p(r['protocol'], 'p_notify')} "
                           f"| {fmt_t(r['ideal'], 'time_notify')} | {fmt_t(r['protocol'], 'time_notify')} |")
     print("\n### connectivity's gain over coverage (paired)\n")
-    print("| t_d (s) | r_c (m) | N | gain in p_success, ideal | protocol | gain in time to notify (s), ideal | protocol |")
-    print("|---|---|---|---|---|---|---|")
+    print("| t_d (s) | r_c (m) | N | p_success, ideal | protocol | time to notify (s), ideal | protocol "
+          "| delay (s), ideal | protocol |")
+    print("|---|---|---|---|---|---|---|---|---|")
     for td, rc, n in gains[["t_d", "comm_range", "drones"]].drop_duplicates().itertuples(index=False):
         r = {net: gains[(gains.t_d == td) & (gains.comm_range == rc) & (gains.drones == n) & (gains.network == net)].iloc[0]
              for net in ("ideal", "protocol")}
         print(f"| {td:g} | {rc:g} | {int(n)} | {_signed(r['ideal'], 'gain_p_success', 3)} | {_signed(r['protocol'], 'gain_p_success', 3)} "
-              f"| {_signed(r['ideal'], 'gain_time', 0)} | {_signed(r['protocol'], 'gain_time', 0)} |")
+              f"| {_signed(r['ideal'], 'gain_time', 0)} | {_signed(r['protocol'], 'gain_time', 0)} "
+              f"| {_signed(r['ideal'], 'gain_delay', 0)} | {_signed(r['protocol'], 'gain_delay', 0)} |")
 
 
 def print_hello(hello: pd.DataFrame) -> None:
     print("\n### hello interval x message loss (protocol network, t_d = 2400 s)\n")
-    print("| N | r_c (m) | hello (s) | loss | gain in time to notify (s) | gain in p_success |")
-    print("|---|---|---|---|---|---|")
+    print("| N | r_c (m) | hello (s) | loss | gain in delay (s) | gain in time to notify (s) | gain in p_success |")
+    print("|---|---|---|---|---|---|---|")
     for _, r in hello[hello.t_d == 2400.0].iterrows():
         print(f"| {int(r.drones)} | {r.comm_range:g} | {r.hello_interval:g} | {r.message_loss:g} "
-              f"| {_signed(r, 'gain_time', 0)} | {_signed(r, 'gain_p_success', 3)} |")
+              f"| {_signed(r, 'gain_delay', 0)} | {_signed(r, 'gain_time', 0)} | {_signed(r, 'gain_p_success', 3)} |")
 
 
 def print_loop(loop: pd.DataFrame) -> None:

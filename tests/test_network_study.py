@@ -53,13 +53,16 @@ def test_capped_time_counts_a_run_not_notified_within_td_as_td(study):
 
 
 def test_gain_pairs_runs_by_run_number_not_by_position(study):
-    cov = pd.DataFrame({"run": [2, 0, 1], "t_notify": [100.0, 50.0, np.nan]})
-    conn = pd.DataFrame({"run": [0, 1, 2, 3], "t_notify": [40.0, 1000.0, 90.0, 5.0]})
+    cov = pd.DataFrame({"run": [2, 0, 1], "t_detect": [20.0, 10.0, 5.0], "t_notify": [100.0, 50.0, np.nan]})
+    conn = pd.DataFrame({"run": [0, 1, 2, 3], "t_detect": [30.0, 900.0, 85.0, 1.0], "t_notify": [40.0, 1000.0, 90.0, 5.0]})
     g = study.gain_row(cov, conn, 300.0)
     assert g["pairs"] == 3  # run 3 has no coverage twin
     # runs 0, 1, 2: coverage 50, 300 (never), 100; connectivity 40, 300 (too late), 90
     assert g["gain_time"] == pytest.approx((10.0 + 0.0 + 10.0) / 3)
     assert g["gain_p_success"] == pytest.approx(0.0)
+    # the delay from detection, on runs 0 and 2 (both notified): coverage 40 and 80, connectivity 10 and 5
+    assert g["pairs_notified"] == 2
+    assert g["gain_delay"] == pytest.approx((30.0 + 75.0) / 2)
 
 
 def test_difference_interval_combines_both_standard_errors(study):
