@@ -478,6 +478,44 @@ def print_loop(loop: pd.DataFrame) -> None:
         print(f"| {r.point} ({r.runs_of}) | {r.runs} | {r.against} | {cells} |")
 
 
+#: CPU s per simulated s of a 26-drone closed-loop run (coverage, r_c = 1000 m, docs/ns3.md's
+#: measurement), for the points where none is measured here.
+CPU_PER_SIM_S_26 = 0.08
+
+
+def cost_estimate(out: Path, planners: pd.DataFrame, runs: int = 200) -> pd.DataFrame:
+    """What ``runs`` closed-loop runs of each ns-3 study point cost: the mission time a run
+    simulates (to its notification or t_d, from the protocol model's runs 0..runs-1 of that
+    point) times the CPU per simulated second measured in OUT/cost.jsonl at that point
+    (26 drones: ``CPU_PER_SIM_S_26``)."""
+    path = out / "cost.jsonl"
+    measured = pd.DataFrame([json.loads(x) for x in path.read_text().splitlines()]) if path.exists() else pd.DataFrame()
+    if len(measured) and "drones" in measured:
+        measured["drones"] = measured["drones"].fillna(6).astype(int)
+    rows = []
+    for planner in ("coverage", "connectivity"):
+        for n in DRONES:
+            for rc in RANGES:
+                d = _point(planners, planner=planner, drones=n, comm_range=rc, network="protocol")
+                sim = capped_time(d[d.run < runs].t_notify, LOOP_TD).mean()
+                m = measured[(measured.planner == planner) & (measured.drones == n) & (measured.comm_range == rc)] \
+                    if len(measured) else measured
+                rate = m.cpu_s.sum() / m.simulated_s.sum() if len(m) else (CPU_PER_SIM_S_26 if n == 26 else math.nan)
+                rows.append(dict(planner=planner, drones=n, comm_range=rc, simulated_s_per_run=sim, measured_runs=len(m),
+                                 cpu_per_sim_s=rate, cpu_h=runs * sim * rate / 3600))
+    return pd.DataFrame(rows)
+
+
+def print_cost(cost: pd.DataFrame) -> None:
+    print("\n### closed loop: CPU of 200 runs per point\n")
+    print("| planner | N | r_c (m) | simulated s per run | CPU s per simulated s (runs measured) | CPU-hours, 200 runs |")
+    print("|---|---|---|---|---|---|")
+    for r in cost.itertuples():
+        print(f"| {r.planner} | {r.drones} | {r.comm_range:g} | {r.simulated_s_per_run:.0f} | {r.cpu_per_sim_s:.4f} "
+              f"({r.measured_runs}) | {r.cpu_h:.2f} |")
+    print(f"| all | | | | | {cost.cpu_h.sum():.1f} |")
+
+
 def report(out: Path, img: Path) -> None:
     import matplotlib
 
@@ -491,6 +529,9 @@ def report(out: Path, img: Path) -> None:
     gains.to_csv(out / "planners_gain.csv", index=False)
     print(f"wrote {gain_figure(img / 'network_gain.png', gains)}")
     print_planners(metrics, gains)
+    cost = cost_estimate(out, df)
+    cost.to_csv(out / "loop_cost.csv", index=False)
+    print_cost(cost)
     hello_df = _read(out / "hello")
     if hello_df is not None:
         hello = hello_table(hello_df)
