@@ -423,6 +423,7 @@ def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
             ax.axhline(0, color="grey", lw=0.8)
             ax.set_xscale("log")
             ax.set_xticks(HELLO, [f"{h:g}" for h in HELLO])
+            ax.minorticks_off()
             ax.set(title=f"{n} drones, r_c = {rc:g} m, t_d = {td:g} s", ylabel=label)
     for ax in axes[-1]:
         ax.set_xlabel("hello_interval (s)")
