@@ -396,14 +396,8 @@ def gain_figure(path: Path, gains: pd.DataFrame) -> Path:
                               label=f"r_c = {rc:g} m, {net}")
             ax.axhline(0, color="grey", lw=0.8)
             ax.set(title=f"t_d = {td:g} s", ylabel=label, xticks=DRONES)
-    for ax in axes[-1]:
-        ax.set_xlabel("drones N_m")
-    axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Connectivity planner's gain over coverage, paired 95% intervals (1000 runs per point)")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    return _finish(fig, axes, path, "drones N_m",
+                   "Connectivity planner's gain over coverage, paired 95% intervals (1000 runs per point)")
 
 
 def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
@@ -425,10 +419,18 @@ def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
             ax.set_xticks(HELLO, [f"{h:g}" for h in HELLO])
             ax.minorticks_off()
             ax.set(title=f"{n} drones, r_c = {rc:g} m, t_d = {td:g} s", ylabel=label)
+    return _finish(fig, axes, path, "hello_interval (s)",
+                   "Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
+
+
+def _finish(fig: Any, axes: Any, path: Path, xlabel: str, title: str) -> Path:
+    """Label the bottom row, add the legend and the title, write the figure to ``path``."""
+    import matplotlib.pyplot as plt
+
     for ax in axes[-1]:
-        ax.set_xlabel("hello_interval (s)")
+        ax.set_xlabel(xlabel)
     axes[0, 0].legend(fontsize=8)
-    fig.suptitle("Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
+    fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
