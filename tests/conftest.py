@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import os
+import signal
 
 import pytest
 from hypothesis import settings
@@ -13,6 +14,12 @@ from hypothesis import settings
 settings.register_profile("repeatable", derandomize=True)
 settings.register_profile("explore", derandomize=False)
 settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
+
+# The Ctrl-C tests send SIGINT to child processes as a terminal would. A run started with SIGINT
+# ignored (under nohup, or as a background job of a script) would pass that on to every child,
+# where Python then never raises KeyboardInterrupt: give the children a terminal's default.
+if signal.getsignal(signal.SIGINT) is signal.SIG_IGN:
+    signal.signal(signal.SIGINT, signal.default_int_handler)
 
 #: two-sided 99% normal quantile, for statistical checks (false-failure rate 1% per check,
 #: and the seeds are fixed, so a check either always passes or always fails)

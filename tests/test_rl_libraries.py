@@ -50,7 +50,10 @@ def test_gymnasium_vector_envs_match_the_native_vector_env(vector_class):
     at most 30 per episode) give the native vector env's observations, rewards and ends, bit for
     bit; the asynchronous one runs each env in a worker process."""
     n = 3
-    theirs = vector_class([make_team_env] * n, autoreset_mode=gymnasium.vector.AutoresetMode.NEXT_STEP)
+    # spawned workers, as a user must start them once JAX (skrl's backend, imported by other
+    # tests of this run) is loaded: JAX warns that a fork of its threads may deadlock
+    extra = {"context": "spawn"} if vector_class is gymnasium.vector.AsyncVectorEnv else {}
+    theirs = vector_class([make_team_env] * n, autoreset_mode=gymnasium.vector.AutoresetMode.NEXT_STEP, **extra)
     try:
         got = _planner_rollout(theirs, 40)
     finally:
