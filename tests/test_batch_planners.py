@@ -343,3 +343,42 @@ def test_the_coverage_twin_keeps_its_records():
         h.update(c.encode())
         h.update(np.ascontiguousarray(rec[c].to_numpy()).tobytes())
     assert h.hexdigest() == "7c5188e645110c333ffde595f68440d3cc8369c3384e83ad4dbe8cefae4b7d25"
+
+
+HEAP_PROBE = r"""
+import resource, sys
+import swarmscout.planners as sp
+from swarmscout import Scenario, simulate
+from swarmscout.testing import BatchCoverage
+if sys.argv[1] == "off":
+    sp.keep_heap_slack = lambda pad=0: False  # glibc's own behaviour
+sc = Scenario(planner="python", drones=26)
+simulate(sc, runs=2, seed=1, planner=BatchCoverage(), threads=1)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+simulate(sc, runs=100, seed=2, planner=BatchCoverage(), threads=1)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before, sp.keep_heap_slack(sp.HEAP_SLACK))
+"""
+
+
+def _heap_probe(mode: str, **env: str) -> tuple[int, str]:
+    import os
+    import subprocess
+    import sys
+
+    out = subprocess.run([sys.executable, "-c", HEAP_PROBE, mode], capture_output=True, text=True, check=True,
+                         env={**os.environ, **env})
+    faults, asked = out.stdout.split()
+    return int(faults), asked
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="glibc's malloc")
+def test_the_batch_temporaries_stay_in_the_heap():
+    """glibc returns a freed heap top to the kernel from 128 KiB on, and a batch's numpy
+    temporaries are MBs: without the pad, every call faults its pages in again."""
+    off, _ = _heap_probe("off")
+    on, asked = _heap_probe("on")
+    assert asked == "True"
+    assert on * 5 < off, (on, off)
+    # a pad the user chose is theirs: left alone
+    _, asked = _heap_probe("on", MALLOC_TOP_PAD_="131072")
+    assert asked == "False"

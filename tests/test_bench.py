@@ -6,6 +6,7 @@ import json
 
 from swarmscout.bench import plot, run_bench
 from swarmscout.cli import main
+from swarmscout.planners import BatchPlanner
 
 
 def test_run_bench_reports_every_part(tmp_path):
@@ -19,7 +20,7 @@ def test_run_bench_reports_every_part(tmp_path):
     # the Python planners side by side with the built-in one, on 1 and 2 threads
     py = res["python_planners"]
     assert [(r["form"], r["threads"]) for r in py] == [
-        (form, t) for t in (1, 2) for form in ("built in", "per mission", "batched (64)")]
+        (form, t) for t in (1, 2) for form in ("built in", "per mission", f"batched ({BatchPlanner.batch_size})")]
     assert all(r["median"] > 0 for r in py) and [r["slowdown"] for r in py if r["form"] == "built in"] == [1.0, 1.0]
     assert all(r["overhead"]["calls"] > 0 for r in py if r["form"] != "built in")
     assert row["drones"] == 4 and len(row["rates"]) == 2 and row["median"] > 0

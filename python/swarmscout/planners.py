@@ -50,6 +50,9 @@ fields apply as for any planner. A scenario with ``planner = "python"`` runs onl
 
 from __future__ import annotations
 
+import ctypes
+import os
+import sys
 from collections.abc import Callable
 from typing import Any
 
@@ -460,8 +463,10 @@ class BatchPlanner:
 
     #: Whether ``decide`` depends on who knows of the target (``batch.knows``).
     reacts_to_detection: bool = False
-    #: Missions stepped together (set it on the class or on an instance).
-    batch_size: int = 64
+    #: Missions stepped together (set it on the class or on an instance). The default suits
+    #: planners over the drone pairs of tens of drones: at 26 drones the coverage twin runs
+    #: 1.2x faster at 256 than at 64, as many missions share each call's fixed costs.
+    batch_size: int = 256
 
     def init(self, batch: PlannerBatch) -> None:
         """Called for the missions that start (``t = 0``, the swarm as launched, no drone due),
@@ -546,6 +551,55 @@ def check_batch_size(value: Any) -> int:
     return int(value)
 
 
+#: Freed heap kept by the C library at least, once a batched planner has run (see
+#: ``keep_heap_slack``).
+HEAP_SLACK = 64 << 20
+_heap_slack: int | None = None  # the pad asked for so far (0: not glibc, or the user's own)
+
+
+def keep_heap_slack(pad: int = HEAP_SLACK) -> bool:
+    """Asks glibc's malloc to keep ``pad`` bytes of freed memory at the top of each heap
+    instead of giving it back to the kernel (``mallopt(M_TOP_PAD)``; only ever raised within a
+    process); returns whether a pad of at least ``pad`` is in effect.
+
+    A batched planner's numpy temporaries ((N, K, N) arrays: a few MB per decision instant)
+    are freed at the end of each call, and glibc returns the top of its heap to the kernel as
+    soon as 128 KiB of it is free; the next call then faults every page in again. For the
+    batched coverage twin that was 40% of its time (1.4 s of system time in 3.7 s, 450,000
+    page faults, for 400 runs of 26 drones). The pad keeps at most ``pad`` bytes that were in
+    use anyway. Nothing changes where the C library is not glibc, or where the user has set
+    the pad (``MALLOC_TOP_PAD_``, or ``glibc.malloc.top_pad`` in ``GLIBC_TUNABLES``): that is
+    left as it is."""
+    global _heap_slack
+    if _heap_slack is None:
+        chosen = "MALLOC_TOP_PAD_" in os.environ or "malloc.top_pad" in os.environ.get("GLIBC_TUNABLES", "")
+        _heap_slack = -1 if sys.platform.startswith("linux") and not chosen else 0
+    if _heap_slack == 0:
+        return False
+    if pad > _heap_slack:
+        try:
+            libc = ctypes.CDLL(None)
+            if not hasattr(libc, "gnu_get_libc_version"):
+                _heap_slack = 0
+                return False
+            libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
+            libc.mallopt.restype = ctypes.c_int
+            if libc.mallopt(-2, min(int(pad), 2**31 - 1)) != 1:  # -2: M_TOP_PAD
+                return _heap_slack >= pad
+        except (OSError, AttributeError):
+            _heap_slack = 0
+            return False
+        _heap_slack = min(int(pad), 2**31 - 1)
+    return _heap_slack >= pad
+
+
+def batch_heap(batch: int, drones: int) -> int:
+    """The heap pad for a batched planner over ``batch`` missions of ``drones`` drones: room for
+    16 float64 arrays of shape (N, K, N) (what a planner over the drone pairs holds at once), and
+    at least [`HEAP_SLACK`][swarmscout.planners.HEAP_SLACK]."""
+    return max(HEAP_SLACK, min(16 * 8 * batch * drones * drones, 1 << 30))
+
+
 def run_batch_planner(
     scenario: Scenario, planner: BatchPlanner, seed: int, first: int, count: int, td: float | None, threads: int
 ) -> dict[str, Any]:
@@ -557,6 +611,7 @@ def run_batch_planner(
     config = scenario.to_engine()
     adapter = _BatchAdapter(planner, scenario, config, seed)
     batch = check_batch_size(getattr(planner, "batch_size", BatchPlanner.batch_size))
+    keep_heap_slack(batch_heap(batch, scenario.drones))
     return engine.simulate_batch_py(engine.grouped(config), adapter, seed, first, count, td, batch, threads)
 
 
