@@ -138,6 +138,8 @@ struct Slot {
     near: Vec<u128>,
     /// Under the protocol network, what each drone heard of the others (its own table).
     heard: Vec<Vec<Heard>>,
+    /// Scratch of [`heard_nearest`]: the heard drones within range, with their sort keys.
+    heard_near: Vec<HeardNear>,
     /// The headings given to each step of the current episode (N per step), as the caller
     /// passed them: with the seed and run, the mission's state (see [`VecMissions::state`]).
     log: Vec<f64>,
@@ -209,6 +211,7 @@ impl VecMissions {
                 hops: Vec::new(),
                 near: Vec::new(),
                 heard: Vec::new(),
+                heard_near: Vec::new(),
                 log: Vec::new(),
             })
             .collect();
@@ -730,7 +733,8 @@ impl Slot {
                 continue;
             }
             if own_views {
-                heard_nearest(cfg, m.time(), &self.heard[i], x, y, opts.neighbours, slots);
+                let (heard, near) = (&self.heard[i], &mut self.heard_near);
+                heard_nearest(cfg, m.time(), heard, (x, y), opts.neighbours, near, slots);
                 continue;
             }
             nearest(&self.grid, &s.x, &s.y, active, i, rc, opts.neighbours, &mut self.near);
@@ -774,14 +778,26 @@ fn own_tables<P: Planner>(m: &mut Mission<P>, heard: &mut Vec<Vec<Heard>>, hops:
     }
 }
 
+/// A heard drone within range, as [`heard_nearest`] sorts them: the bits of its squared
+/// distance, its index, its believed position and its heading's unit vector.
+type HeardNear = (u64, u32, f64, f64, f64, f64);
+
 /// The neighbour slots of a drone at `(x, y)` from its own table `heard` at `t`: the `k`
 /// drones it heard of nearest to it, as it believes them (the heard position, moved on along the
 /// heard heading and speed with `dead_reckoning`, as the planners see them), within the
 /// communication range; nearest first, ties by index. A drone's table carries no route of
 /// the others, so their route and hops features stay 0.
-fn heard_nearest(cfg: &Config, t: f64, heard: &[Heard], x: f64, y: f64, k: usize, slots: &mut [f32]) {
+fn heard_nearest(
+    cfg: &Config,
+    t: f64,
+    heard: &[Heard],
+    (x, y): (f64, f64),
+    k: usize,
+    near: &mut Vec<HeardNear>,
+    slots: &mut [f32],
+) {
     let rc = cfg.links.comm_range;
-    let mut near: Vec<(u64, u32, f64, f64, f64, f64)> = Vec::with_capacity(heard.len());
+    near.clear();
     for h in heard {
         let (sn, cs) = crate::math::sin_cos(h.heading);
         let d = if cfg.network.dead_reckoning {
