@@ -382,3 +382,12 @@ def test_the_batch_temporaries_stay_in_the_heap():
     # a pad the user chose is theirs: left alone
     _, asked = _heap_probe("on", MALLOC_TOP_PAD_="131072")
     assert asked == "False"
+
+
+@pytest.mark.parametrize("pad", [-1, 2**31, 1.5, "64M", True])
+def test_a_bad_heap_pad_is_refused(pad):
+    from swarmscout.errors import SwarmscoutError
+    from swarmscout.planners import keep_heap_slack
+
+    with pytest.raises(SwarmscoutError, match="pad: .* is not a size in bytes"):
+        keep_heap_slack(pad)

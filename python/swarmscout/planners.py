@@ -571,6 +571,8 @@ def keep_heap_slack(pad: int = HEAP_SLACK) -> bool:
     the pad (``MALLOC_TOP_PAD_``, or ``glibc.malloc.top_pad`` in ``GLIBC_TUNABLES``): that is
     left as it is."""
     global _heap_slack
+    if isinstance(pad, bool) or not isinstance(pad, (int, np.integer)) or not 0 <= pad < 2**31:
+        raise SwarmscoutError(f"pad: `{pad!r}` is not a size in bytes", "a whole number from 0 to 2**31 - 1")
     if _heap_slack is None:
         chosen = "MALLOC_TOP_PAD_" in os.environ or "malloc.top_pad" in os.environ.get("GLIBC_TUNABLES", "")
         _heap_slack = -1 if sys.platform.startswith("linux") and not chosen else 0
@@ -584,12 +586,12 @@ def keep_heap_slack(pad: int = HEAP_SLACK) -> bool:
                 return False
             libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
             libc.mallopt.restype = ctypes.c_int
-            if libc.mallopt(-2, min(int(pad), 2**31 - 1)) != 1:  # -2: M_TOP_PAD
+            if libc.mallopt(-2, int(pad)) != 1:  # -2: M_TOP_PAD
                 return _heap_slack >= pad
         except (OSError, AttributeError):
             _heap_slack = 0
             return False
-        _heap_slack = min(int(pad), 2**31 - 1)
+        _heap_slack = int(pad)
     return _heap_slack >= pad
 
 
@@ -597,7 +599,7 @@ def batch_heap(batch: int, drones: int) -> int:
     """The heap pad for a batched planner over ``batch`` missions of ``drones`` drones: room for
     16 float64 arrays of shape (N, K, N) (what a planner over the drone pairs holds at once), and
     at least [`HEAP_SLACK`][swarmscout.planners.HEAP_SLACK]."""
-    return max(HEAP_SLACK, min(16 * 8 * batch * drones * drones, 1 << 30))
+    return max(HEAP_SLACK, min(16 * 8 * batch * drones * drones, 2**31 - 1))
 
 
 def run_batch_planner(
