@@ -464,8 +464,8 @@ class BatchPlanner:
     #: Whether ``decide`` depends on who knows of the target (``batch.knows``).
     reacts_to_detection: bool = False
     #: Missions stepped together (set it on the class or on an instance). The default suits
-    #: planners over the drone pairs of tens of drones: at 26 drones the coverage twin runs
-    #: 1.2x faster at 256 than at 64, as many missions share each call's fixed costs.
+    #: planners over the drone pairs of tens of drones: at 26 drones the coverage twin ran 1.06
+    #: to 1.35 times faster at 256 than at 64, more missions sharing each call's fixed costs.
     batch_size: int = 256
 
     def init(self, batch: PlannerBatch) -> None:
@@ -554,7 +554,9 @@ def check_batch_size(value: Any) -> int:
 #: Freed heap kept by the C library at least, once a batched planner has run (see
 #: ``keep_heap_slack``).
 HEAP_SLACK = 64 << 20
-_heap_slack: int | None = None  # the pad asked for so far (0: not glibc, or the user's own)
+#: The pad asked for so far: None before the first look, 0 when it is not ours to set (not
+#: glibc, or the user's own pad), -1 before the first request.
+_heap_slack: int | None = None
 
 
 def keep_heap_slack(pad: int = HEAP_SLACK) -> bool:
