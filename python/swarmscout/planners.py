@@ -63,6 +63,7 @@ from .errors import ScenarioError, SwarmscoutError
 from .scenario import Scenario
 
 __all__ = [
+    "HEAP_SLACK",
     "BatchPlanner",
     "FunctionPlanner",
     "MissionPlanner",
@@ -72,7 +73,9 @@ __all__ = [
     "PlannerView",
     "PythonPlanner",
     "as_planner",
+    "batch_heap",
     "is_batch_planner",
+    "keep_heap_slack",
     "pairwise_sum",
     "is_engine_planner",
     "mission_planner",
@@ -611,7 +614,8 @@ def run_batch_planner(
     runs split into ``threads`` contiguous groups (0: one per core) of ``planner.batch_size``
     missions in lockstep, each stepped by a thread of its own which calls the planner for its
     missions (the records do not depend on either; what ``simulate(..., planner=obj)`` calls):
-    the engine's columns."""
+    the engine's columns. The C library is first asked to keep the batch's temporaries in the
+    heap ([`keep_heap_slack`][swarmscout.planners.keep_heap_slack])."""
     config = scenario.to_engine()
     adapter = _BatchAdapter(planner, scenario, config, seed)
     batch = check_batch_size(getattr(planner, "batch_size", BatchPlanner.batch_size))
