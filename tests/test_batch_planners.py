@@ -384,6 +384,46 @@ def test_the_batch_temporaries_stay_in_the_heap():
     assert asked == "False"
 
 
+THREADS_PROBE = r"""
+import resource, sys
+import swarmscout.planners as sp
+from swarmscout import Scenario, simulate
+from swarmscout.testing import BatchCoverage
+if sys.argv[1] == "frozen":
+    # the pad alone: glibc's mmap threshold stays where setting the pad froze it
+    sp._user_set = lambda env, tunable: env == "MALLOC_MMAP_THRESHOLD_"
+sc = Scenario(planner="python", drones=26)
+built = sc.model_copy(update={"planner": "coverage"})
+simulate(built, runs=50, seed=1, threads=1)
+simulate(sc, runs=20, seed=1, planner=BatchCoverage(), threads=1)
+simulate(built, runs=50, seed=1, threads=2)
+before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+simulate(sc, runs=1000, seed=2, planner=BatchCoverage(), threads=2)
+print(resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before)
+"""
+
+
+@pytest.mark.skipif(not __import__("sys").platform.startswith("linux"), reason="glibc's malloc")
+def test_a_second_thread_keeps_its_temporaries_in_the_heap_too():
+    """Setting the pad freezes glibc's adaptive mmap threshold; a thread whose heap top is
+    small then gets every (N, K, N) array by a mapping of its own, unmapped when freed, and
+    faults it in again (about 550 faults a run, once the runs of a built-in planner on two
+    threads came first). With the threshold raised with the pad, the arrays stay in the heaps."""
+    import os
+    import subprocess
+    import sys
+
+    def faults(mode: str, **env: str) -> int:
+        out = subprocess.run([sys.executable, "-c", THREADS_PROBE, mode], capture_output=True, text=True,
+                             check=True, env={**os.environ, **env})
+        return int(out.stdout)
+
+    frozen, raised = faults("frozen"), faults("raised")
+    assert raised * 20 < frozen, (raised, frozen)
+    # a threshold the user chose is theirs: left alone (here glibc's default, with its faults)
+    assert raised * 20 < faults("raised", MALLOC_MMAP_THRESHOLD_="131072")
+
+
 @pytest.mark.parametrize("pad", [-1, 2**31, 1.5, "64M", True])
 def test_a_bad_heap_pad_is_refused(pad):
     from swarmscout.errors import SwarmscoutError

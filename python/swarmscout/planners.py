@@ -64,6 +64,7 @@ from .scenario import Scenario
 
 __all__ = [
     "HEAP_SLACK",
+    "MMAP_THRESHOLD",
     "BatchPlanner",
     "FunctionPlanner",
     "MissionPlanner",
@@ -557,29 +558,50 @@ def check_batch_size(value: Any) -> int:
 #: Freed heap kept by the C library at least, once a batched planner has run (see
 #: ``keep_heap_slack``).
 HEAP_SLACK = 64 << 20
+#: The size from which glibc's malloc gives a block its own mapping instead of heap memory, as
+#: ``keep_heap_slack`` sets it: the most glibc allows on 64-bit systems (half of a thread
+#: heap's 64 MiB), 512 KiB on 32-bit ones.
+MMAP_THRESHOLD = (32 << 20) if ctypes.sizeof(ctypes.c_void_p) == 8 else (512 << 10)
 #: The pad asked for so far: None before the first look, 0 when it is not ours to set (not
 #: glibc, or the user's own pad), -1 before the first request.
 _heap_slack: int | None = None
+
+_M_TOP_PAD, _M_MMAP_THRESHOLD = -2, -3
+
+
+def _user_set(env: str, tunable: str) -> bool:
+    """Whether the user chose a malloc setting, by its environment variable or glibc tunable."""
+    return env in os.environ or tunable in os.environ.get("GLIBC_TUNABLES", "")
 
 
 def keep_heap_slack(pad: int = HEAP_SLACK) -> bool:
     """Asks glibc's malloc to keep ``pad`` bytes of freed memory at the top of each heap
     instead of giving it back to the kernel (``mallopt(M_TOP_PAD)``; only ever raised within a
-    process); returns whether a pad of at least ``pad`` is in effect.
+    process), and to serve blocks below [`MMAP_THRESHOLD`][swarmscout.planners.MMAP_THRESHOLD]
+    from its heaps; returns whether a pad of at least ``pad`` is in effect.
 
     A batched planner's numpy temporaries ((N, K, N) arrays: a few MB per decision instant)
     are freed at the end of each call, and glibc returns the top of its heap to the kernel as
     soon as 128 KiB of it is free; the next call then faults every page in again. For the
     batched coverage twin that was 40% of its time (1.4 s of system time in 3.7 s, 450,000
     page faults, for 400 runs of 26 drones). The pad keeps at most ``pad`` bytes that were in
-    use anyway. Nothing changes where the C library is not glibc, or where the user has set
-    the pad (``MALLOC_TOP_PAD_``, or ``glibc.malloc.top_pad`` in ``GLIBC_TUNABLES``): that is
-    left as it is."""
+    use anyway.
+
+    Setting the pad also stops glibc from adapting its mmap threshold (the size from which a
+    block gets a mapping of its own, unmapped when freed), leaving it where it stood, 128 KiB in
+    a young process. A thread whose heap had little room at its top then got every array by a
+    fresh mapping: after a two-thread run of a built-in planner, a two-thread batched run of
+    2000 runs took 1.1 million page faults and ran at half speed. So the threshold is raised
+    with the pad.
+
+    Nothing changes where the C library is not glibc. A pad the user has set
+    (``MALLOC_TOP_PAD_``, or ``glibc.malloc.top_pad`` in ``GLIBC_TUNABLES``) is left as it is,
+    and so is the threshold (``MALLOC_MMAP_THRESHOLD_``, ``glibc.malloc.mmap_threshold``)."""
     global _heap_slack
     if isinstance(pad, bool) or not isinstance(pad, (int, np.integer)) or not 0 <= pad < 2**31:
         raise SwarmscoutError(f"pad: `{pad!r}` is not a size in bytes", "a whole number from 0 to 2**31 - 1")
     if _heap_slack is None:
-        chosen = "MALLOC_TOP_PAD_" in os.environ or "malloc.top_pad" in os.environ.get("GLIBC_TUNABLES", "")
+        chosen = _user_set("MALLOC_TOP_PAD_", "malloc.top_pad")
         _heap_slack = -1 if sys.platform.startswith("linux") and not chosen else 0
     if _heap_slack == 0:
         return False
@@ -591,8 +613,10 @@ def keep_heap_slack(pad: int = HEAP_SLACK) -> bool:
                 return False
             libc.mallopt.argtypes = [ctypes.c_int, ctypes.c_int]
             libc.mallopt.restype = ctypes.c_int
-            if libc.mallopt(-2, int(pad)) != 1:  # -2: M_TOP_PAD
+            if libc.mallopt(_M_TOP_PAD, int(pad)) != 1:
                 return _heap_slack >= pad
+            if _heap_slack < 0 and not _user_set("MALLOC_MMAP_THRESHOLD_", "malloc.mmap_threshold"):
+                libc.mallopt(_M_MMAP_THRESHOLD, MMAP_THRESHOLD)
         except (OSError, AttributeError):
             _heap_slack = 0
             return False
