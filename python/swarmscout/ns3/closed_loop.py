@@ -25,6 +25,7 @@ Results depend only on the scenario, seed, run, the options and ns-3's RngRun
 
 from __future__ import annotations
 
+import bisect
 import json
 import math
 import os
@@ -249,7 +250,9 @@ class _History:
 
     def state(self, j: int, t: float) -> dict[str, Any]:
         """Drone ``j``'s state at time ``t`` (s): on the flight of the increment holding it."""
-        k = max(0, int(np.searchsorted(self.t, t, side="right")) - 1)
+        # bisect on the list itself: np.searchsorted would copy the growing list into an array
+        # at every call (three quarters of the driver's time at 26 drones)
+        k = max(0, bisect.bisect_right(self.t, t) - 1)
         p = self.start[k][j] + self.vel[k][j] * (t - self.t[k])
         return {"id": j, "x": float(p[0]), "y": float(p[1]), "heading": float(self.heading[k][j]),
                 "speed": float(self.speed[k][j]), "t": float(t), "knows": bool(self.knows[k][j])}
