@@ -71,17 +71,94 @@ def headings(theta: np.ndarray, obs: np.ndarray) -> np.ndarray:
     return np.arctan2(v[..., 1], v[..., 0]).astype(np.float64)
 
 
-def run_episodes(env: senv.SearchVectorEnv, theta: np.ndarray, seeds: list[int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+# The extended policy (``--policy extended``): the basic one's vectors plus the tangent (the unit
+# vector to the base station turned by +90 degrees, for spirals around it), and weights that see the
+# distance to the base station (so that a drone can fly out early and come back in time) and, for a
+# neighbour, its distance. ``dist`` is the distance to the base station in half area sides.
+EXT_OWN = ("1", "knows", "route", "hops", "time left", "dist", "dist x time left", "dist^2")
+EXT_NB = ("1", "knows", "route", "time left", "dist", "route_k", "hops_k", "|r_k|")
+EXT_OWN_VECTORS = ("heading", "to the base station", "tangent")
+EXT_NB_VECTORS = ("position", "heading")
+N_EXT = len(EXT_OWN) * len(EXT_OWN_VECTORS) + len(EXT_NB) * len(EXT_NB_VECTORS)  # 40
+N_EXT_REF = N_EXT + len(EXT_OWN)  # 48: also a weight on the reference planner's heading
+
+
+def extended_direction(theta, obs, reference: bool = False, xp=np):
+    """The extended policy's direction (not normalised) for observations ``obs`` (..., D), D = 11 +
+    7 K, or 13 + 7 K with the reference planner's heading (cos, sin) last; ``theta`` (..., P)
+    broadcasts against ``obs``'s leading dimensions. ``xp`` is numpy or jax.numpy."""
+    k = (obs.shape[-1] - 11 - (2 if reference else 0)) // 7
+    no, nv = len(EXT_OWN), len(EXT_NB)
+    bs = obs[..., 4:6]
+    dist = xp.sqrt((bs * bs).sum(-1, keepdims=True))
+    ubs = xp.where(dist > 0, bs / xp.maximum(dist, 1e-9), 0.0)
+    tang = xp.concatenate([-ubs[..., 1:], ubs[..., :1]], -1)
+    d = 2.0 * dist
+    tl = obs[..., 9:10]
+    s = xp.concatenate([xp.ones_like(d), obs[..., 6:10], d, d * tl, d * d], -1)
+    w = [(s * theta[..., i * no:(i + 1) * no]).sum(-1, keepdims=True) for i in range(3)]
+    v = w[0] * obs[..., 2:4] + w[1] * ubs + w[2] * tang
+    if reference:
+        ref = obs[..., 11 + 7 * k:13 + 7 * k]
+        v = v + (s * theta[..., N_EXT:N_EXT_REF]).sum(-1, keepdims=True) * ref
+    if k:
+        nb = obs[..., 11:11 + 7 * k].reshape(obs.shape[:-1] + (k, 7))
+        r, u = nb[..., 1:3], nb[..., 3:5]
+        rn = xp.sqrt((r * r).sum(-1, keepdims=True))
+        own = xp.concatenate([s[..., :3], s[..., 4:6]], -1)
+        sk = xp.concatenate([xp.broadcast_to(own[..., None, :], r.shape[:-1] + (5,)), nb[..., 5:7], rn], -1)
+        base = 3 * no
+        c = (sk * theta[..., None, base:base + nv]).sum(-1, keepdims=True)
+        e = (sk * theta[..., None, base + nv:base + 2 * nv]).sum(-1, keepdims=True)
+        v = v + (nb[..., 0:1] * (c * r + e * u)).sum(-2)
+    return v
+
+
+def policy_headings(theta: np.ndarray, obs: np.ndarray, reference: bool = False) -> np.ndarray:
+    """Headings (rad) of the basic (24 parameters) or the extended policy, ``theta`` (E, P) per
+    environment, ``obs`` (E, N, D)."""
+    if theta.shape[-1] == N_PARAMS:
+        return headings(theta, obs)
+    v = extended_direction(theta[:, None, :], obs, reference)
+    return np.arctan2(v[..., 1], v[..., 0]).astype(np.float64)
+
+
+def with_reference(obs: np.ndarray, info: dict) -> np.ndarray:
+    """The observations with the reference planner's heading (cos, sin) appended per drone."""
+    p = info["planner_headings"][..., None]
+    return np.concatenate([obs, np.cos(p), np.sin(p)], axis=-1, dtype=np.float32)
+
+
+def initial_extended(reference: bool = False) -> np.ndarray:
+    """The extended policy's start: with a reference, follow it; else a hand-made spiral: fly on,
+    outward, turning along the tangent more the farther out, away from the neighbours, and
+    home once you know."""
+    x = np.zeros(N_EXT_REF if reference else N_EXT)
+    no = len(EXT_OWN)
+    if reference:
+        x[N_EXT] = 1.0
+    else:
+        x[0] = 1.0  # fly on
+        x[no] = -1.0  # away from the base station
+        x[no + 1] = 4.0  # ... but toward it once you know (-1 + 4)
+        x[2 * no + 5] = 2.1  # tangent x dist: an arm every 6 km of circumference for 6 drones
+        x[3 * no] = -3.0  # away from the neighbours
+    return x
+
+
+def run_episodes(env: senv.SearchVectorEnv, theta: np.ndarray, seeds: list[int],
+                 reference: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One episode per environment of ``env`` (environment i: run 0 of ``seeds[i]``) under the
     policy ``theta[i]``. Returns each episode's return, t_detect and t_notify (s, NaN if none)."""
-    obs, _ = env.reset(seed=seeds)
+    obs, info = env.reset(seed=seeds)
     ne = env.num_envs
     ret = np.zeros(ne)
     t_detect = np.full(ne, np.nan)
     t_notify = np.full(ne, np.nan)
     live = np.ones(ne, bool)
     while live.any():
-        obs, r, te, tr, info = env.step(headings(theta, obs))
+        o = with_reference(obs, info) if reference else obs
+        obs, r, te, tr, info = env.step(policy_headings(theta, o, reference))
         ret += np.where(live, r, 0.0)
         ended = live & (te | tr)
         if ended.any():
@@ -98,37 +175,54 @@ def initial_theta() -> np.ndarray:
     return x
 
 
+def mission_env(num_envs: int, drones: int, td: float, reference: str | None = None,
+                threads: int = 0) -> senv.SearchVectorEnv:
+    """``num_envs`` missions of ``td`` seconds; ``reference`` the scenario's planner, whose
+    headings the extended policy may observe (None: the default planner, not observed)."""
+    fields = {"planner": reference} if reference else {}
+    return senv.vector_env(num_envs, drones=drones, mission_time=td, threads=threads, **fields)
+
+
 def train(td: float, drones: int, generations: int, popsize: int, missions: int, seed: int,
-          log=print) -> tuple[np.ndarray, list[dict]]:
+          log=print, policy: str = "basic", reference: str | None = None, fitness: str = "return",
+          sigma: float = 0.5, threads: int = 0, checkpoint: Path | None = None) -> tuple[np.ndarray, list[dict]]:
     """CMA-ES over the policy's parameters for target duration ``td``; returns the best
-    candidate's mean (the distribution's mean at the end) and the history."""
+    candidate's mean (the distribution's mean at the end) and the history; with ``checkpoint``,
+    that mean after every generation is written there too. ``fitness``: the mean
+    return, or the fraction of missions notified (``"p_success"``, ties broken by the return)."""
     import cma
 
-    es = cma.CMAEvolutionStrategy(initial_theta(), 0.5, {"popsize": popsize, "seed": seed + 1, "verbose": -9})
-    env = senv.vector_env(popsize * missions, drones=drones, mission_time=td)
+    x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference))
+    es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed + 1, "verbose": -9})
+    env = mission_env(popsize * missions, drones, td, reference, threads)
     history = []
     for g in range(generations):
         t0 = time.perf_counter()
         cands = np.array(es.ask())
         seeds = [10_000 * (seed + 1) + g * missions + m for m in range(missions)] * popsize
-        ret, _, tn = run_episodes(env, np.repeat(cands, missions, axis=0), seeds)
+        ret, _, tn = run_episodes(env, np.repeat(cands, missions, axis=0), seeds, bool(reference))
         fit = ret.reshape(popsize, missions).mean(axis=1)
-        es.tell(list(cands), list(-fit))
         p = np.isfinite(tn).reshape(popsize, missions).mean(axis=1)
+        es.tell(list(cands), list(-(p + 1e-3 * fit) if fitness == "p_success" else -fit))
         history.append({"generation": g, "best_return": float(fit.max()), "mean_return": float(fit.mean()),
-                        "best_p_success": float(p[fit.argmax()]), "seconds": time.perf_counter() - t0})
+                        "best_p_success": float(p[fit.argmax()]), "mean_p_success": float(p.mean()),
+                        "seconds": time.perf_counter() - t0})
         log(f"t_d {td:g} s, generation {g}: best return {fit.max():.3f}, mean {fit.mean():.3f}, "
-            f"p_success of the best {p[fit.argmax()]:.3f} ({time.perf_counter() - t0:.1f} s)")
+            f"p_success of the best {p[fit.argmax()]:.3f}, mean {p.mean():.3f} ({time.perf_counter() - t0:.1f} s)",
+            flush=True)
+        if checkpoint is not None:
+            checkpoint.write_text(json.dumps({"td": td, "generation": g, "theta": list(es.result.xfavorite)}))
     return np.asarray(es.result.xfavorite), history
 
 
-def evaluate_policy(theta: np.ndarray, td: float, drones: int, runs: int, seed: int, batch: int = 500) -> dict:
+def evaluate_policy(theta: np.ndarray, td: float, drones: int, runs: int, seed: int, batch: int = 500,
+                    reference: str | None = None, threads: int = 0) -> dict:
     """p_success(td) of the policy over ``runs`` fresh missions, with its Wilson interval."""
     k = 0
     for start in range(0, runs, batch):
         m = min(batch, runs - start)
-        env = senv.vector_env(m, drones=drones, mission_time=td)
-        _, _, tn = run_episodes(env, np.tile(theta, (m, 1)), [seed + start + i for i in range(m)])
+        env = mission_env(m, drones, td, reference, threads)
+        _, _, tn = run_episodes(env, np.tile(theta, (m, 1)), [seed + start + i for i in range(m)], bool(reference))
         k += int((tn <= td).sum())
     lo, hi = wilson_interval(k, runs)
     return {"p_success": k / runs, "lo": float(lo), "hi": float(hi), "runs": runs}
@@ -152,10 +246,12 @@ def cross_evaluate(theta: np.ndarray, tds: list[float], drones: int, runs: int, 
     return out
 
 
-def evaluate_planners(tds: list[float], drones: int, runs: int, seed: int, planners=PLANNERS) -> dict:
+def evaluate_planners(tds: list[float], drones: int, runs: int, seed: int, planners=PLANNERS,
+                      threads: int | None = None) -> dict:
     out = {}
     for p in planners:
-        recs = swarmscout.simulate(swarmscout.Scenario(planner=p, drones=drones), runs=runs, seed=seed)
+        recs = swarmscout.simulate(swarmscout.Scenario(planner=p, drones=drones), runs=runs, seed=seed,
+                                   threads=threads)
         s = swarmscout.summarize(recs, tds)
         out[p] = {float(r.t_d): {"p_success": float(r.p_success), "lo": float(r.p_success_lo),
                                  "hi": float(r.p_success_hi), "runs": runs} for r in s.itertuples()}
@@ -173,9 +269,20 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--eval-runs", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="results/learn")
+    ap.add_argument("--policy", choices=("basic", "extended"), default="basic",
+                    help="basic: the 24-parameter policy; extended: also the tangent around the base station and "
+                         "weights that see the distance to it and to each neighbour (40 parameters)")
+    ap.add_argument("--reference", choices=PLANNERS, help="extended policy: also weigh the heading this "
+                    "built-in planner would fly now (8 more parameters), starting by following it")
+    ap.add_argument("--fitness", choices=("return", "p_success"), default="return",
+                    help="CMA-ES fitness: the mean return, or the fraction notified (ties broken by the return)")
+    ap.add_argument("--sigma", type=float, default=0.5, help="CMA-ES initial step size")
+    ap.add_argument("--threads", type=int, default=0, help="engine threads (0: every core)")
     ap.add_argument("--cross", metavar="JSON", help="instead of training: evaluate the policies saved in "
                     "this file at every --td, in missions as long as the longest t_d")
     a = ap.parse_args(argv)
+    if a.reference and a.policy != "extended":
+        ap.error("--reference: needs --policy extended")
     if a.cross:
         saved = json.loads(Path(a.cross).read_text())
         print("| policy | " + " | ".join(f"p_success at t_d = {td:g} s" for td in a.td) + " |")
@@ -187,19 +294,24 @@ def main(argv: list[str] | None = None) -> int:
         return 0
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    result: dict = {"drones": a.drones, "eval_runs": a.eval_runs, "policies": {}}
+    result: dict = {"drones": a.drones, "eval_runs": a.eval_runs, "policy": a.policy, "reference": a.reference,
+                    "policies": {}}
     for i, td in enumerate(a.td):
         t0 = time.perf_counter()
         gens = a.generations[min(i, len(a.generations) - 1)]
-        theta, hist = train(td, a.drones, gens, a.popsize, a.missions, a.seed)
+        theta, hist = train(td, a.drones, gens, a.popsize, a.missions, a.seed, policy=a.policy,
+                            reference=a.reference, fitness=a.fitness, sigma=a.sigma, threads=a.threads,
+                            checkpoint=out / "checkpoint.json")
         train_s = time.perf_counter() - t0
-        ev = evaluate_policy(theta, td, a.drones, a.eval_runs, seed=1_000_000 + a.seed)
+        ev = evaluate_policy(theta, td, a.drones, a.eval_runs, seed=1_000_000 + a.seed, reference=a.reference,
+                             threads=a.threads)
         result["policies"][str(td)] = {"theta": theta.tolist(), "history": hist, "train_seconds": train_s,
                                        "evaluation": ev}
         (out / "learn_planner.json").write_text(json.dumps(result, indent=1))
         print(f"t_d = {td:g} s: learned policy p_success {ev['p_success']:.3f} "
               f"[{ev['lo']:.3f}, {ev['hi']:.3f}] ({train_s:.0f} s of training)")
-    result["planners"] = evaluate_planners(a.td, a.drones, a.eval_runs, seed=2_000_000 + a.seed)
+    result["planners"] = evaluate_planners(a.td, a.drones, a.eval_runs, seed=2_000_000 + a.seed,
+                                           threads=a.threads or None)
     print("\n| planner | " + " | ".join(f"p_success at t_d = {td:g} s" for td in a.td) + " |")
     print("| --- | " + " | ".join("---" for _ in a.td) + " |")
     for p, by_td in result["planners"].items():
