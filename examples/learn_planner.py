@@ -185,14 +185,17 @@ def mission_env(num_envs: int, drones: int, td: float, reference: str | None = N
 
 def train(td: float, drones: int, generations: int, popsize: int, missions: int, seed: int,
           log=print, policy: str = "basic", reference: str | None = None, fitness: str = "return",
-          sigma: float = 0.5, threads: int = 0, checkpoint: Path | None = None) -> tuple[np.ndarray, list[dict]]:
+          sigma: float = 0.5, threads: int = 0, checkpoint: Path | None = None,
+          x0: np.ndarray | None = None) -> tuple[np.ndarray, list[dict]]:
     """CMA-ES over the policy's parameters for target duration ``td``; returns the best
     candidate's mean (the distribution's mean at the end) and the history; with ``checkpoint``,
-    that mean after every generation is written there too. ``fitness``: the mean
+    that mean after every generation is written there too. ``x0``: the start (default: see
+    ``initial_theta`` and ``initial_extended``). ``fitness``: the mean
     return, or the fraction of missions notified (``"p_success"``, ties broken by the return)."""
     import cma
 
-    x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference))
+    if x0 is None:
+        x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference))
     es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed + 1, "verbose": -9})
     env = mission_env(popsize * missions, drones, td, reference, threads)
     history = []
@@ -278,6 +281,9 @@ def main(argv: list[str] | None = None) -> int:
                     help="CMA-ES fitness: the mean return, or the fraction notified (ties broken by the return)")
     ap.add_argument("--sigma", type=float, default=0.5, help="CMA-ES initial step size")
     ap.add_argument("--threads", type=int, default=0, help="engine threads (0: every core)")
+    ap.add_argument("--init", metavar="JSON", help="start CMA-ES from the policy for each t_d in this "
+                    "learn_planner.json (or the checkpoint.json of a run), e.g. with more missions and a smaller "
+                    "--sigma")
     ap.add_argument("--cross", metavar="JSON", help="instead of training: evaluate the policies saved in "
                     "this file at every --td, in missions as long as the longest t_d")
     a = ap.parse_args(argv)
@@ -299,9 +305,13 @@ def main(argv: list[str] | None = None) -> int:
     for i, td in enumerate(a.td):
         t0 = time.perf_counter()
         gens = a.generations[min(i, len(a.generations) - 1)]
+        x0 = None
+        if a.init:
+            init = json.loads(Path(a.init).read_text())
+            x0 = np.asarray(init["theta"] if "theta" in init else init["policies"][str(td)]["theta"])
         theta, hist = train(td, a.drones, gens, a.popsize, a.missions, a.seed, policy=a.policy,
                             reference=a.reference, fitness=a.fitness, sigma=a.sigma, threads=a.threads,
-                            checkpoint=out / "checkpoint.json")
+                            checkpoint=out / "checkpoint.json", x0=x0)
         train_s = time.perf_counter() - t0
         ev = evaluate_policy(theta, td, a.drones, a.eval_runs, seed=1_000_000 + a.seed, reference=a.reference,
                              threads=a.threads)

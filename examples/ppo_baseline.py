@@ -97,17 +97,18 @@ class PerDrone(VectorEnv):
         return self._obs(obs, info), rep(r), rep(term), rep(trunc), info
 
 
-def per_drone_env(envs: int, drones: int, td: float, reference: str | None) -> PerDrone:
+def per_drone_env(envs: int, drones: int, td: float, reference: str | None, threads: int = 0) -> PerDrone:
     """``PerDrone`` over ``envs`` missions of ``td`` seconds; ``reference`` the planner whose
-    heading the drones observe (the scenario's planner), or None."""
-    fields = {"planner": reference} if reference else {}
-    return PerDrone(senv.vector_env(envs, drones=drones, mission_time=td, **fields), reference=bool(reference))
+    heading the drones observe (the scenario's planner), or None; ``threads`` the engine's."""
+    return PerDrone(learn_planner.mission_env(envs, drones, td, reference, threads), reference=bool(reference))
 
 
 def start_theta(cmaes: np.ndarray | None, reference: bool) -> np.ndarray:
     """The policy's linear weights to start from (24 of the CMA-ES policy, then 5 for the
     reference heading): the CMA-ES policy if given, else "follow the reference" with a
-    reference, else "fly on"."""
+    reference, else "fly on". An extended CMA-ES policy's weights are taken as they are."""
+    if cmaes is not None and len(cmaes) != 24:
+        return np.array(cmaes, float)
     theta = np.zeros(N_THETA)
     if cmaes is not None:
         theta[:24] = cmaes
@@ -123,7 +124,8 @@ N_THETA = 24 + 5
 
 def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, initial_log_std: float):
     """The skrl models: the equivariant Gaussian policy (its linear weights at ``theta``, see
-    ``start_theta``; the MLP's output at zero) and an MLP value function over the drone's
+    ``start_theta``; the MLP's output at zero), or with the 40 or 48 weights of the extended
+    CMA-ES policy that policy, its weights trained; and an MLP value function over the drone's
     observation. An observation of 13 + 7 K features holds the reference heading last."""
     import flax.linen as nn
     import jax.numpy as jnp
@@ -193,7 +195,26 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
             x = nn.tanh(nn.Dense(2 * hidden)(nn.tanh(nn.Dense(2 * hidden)(x))))
             return nn.Dense(1)(x), {}
 
-    models = {"policy": EquivariantPolicy(obs_space, act_space, device),
+    class ExtendedPolicy(GaussianMixin, Model):
+        """The extended CMA-ES policy of examples/learn_planner.py, its weights trainable from
+        ``theta``; the mean is its direction normalised to unit length, so that the Gaussian's
+        standard deviation is an angle (in rad, for small ones) whatever the weights' scale."""
+
+        def __init__(self, observation_space, action_space, device=None, **kwargs):
+            Model.__init__(self, observation_space=observation_space, action_space=action_space, device=device,
+                           **kwargs)
+            GaussianMixin.__init__(self, clip_actions=False, clip_log_std=True, min_log_std=-5.0, max_log_std=1.0)
+
+        @nn.compact
+        def __call__(self, inputs, role=""):
+            w = self.param("theta", lambda _: theta)
+            v = learn_planner.extended_direction(w, inputs["observations"], reference, xp=jnp)
+            v = v / jnp.maximum(jnp.linalg.norm(v, axis=-1, keepdims=True), 1e-6)
+            log_std = self.param("log_std", lambda _: jnp.full((2,), initial_log_std, jnp.float32))
+            return v, {"log_std": log_std}
+
+    extended = theta.shape[0] in (learn_planner.N_EXT, learn_planner.N_EXT_REF)
+    models = {"policy": (ExtendedPolicy if extended else EquivariantPolicy)(obs_space, act_space, device),
               "value": Value(obs_space, act_space, device)}
     for m in models.values():
         m.init_state_dict(role="")
@@ -202,7 +223,7 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
 
 def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Path, theta: np.ndarray,
           reference: str | None = None, hidden: int = 32, initial_log_std: float = -0.5, rollouts: int = 64,
-          log=print):
+          learning_rate: float = 3e-4, threads: int = 0, log=print):
     """A skrl PPO agent trained on missions of ``td`` seconds, one drone per sample, from the
     linear weights ``theta``; returns (policy, seconds, the training missions' outcomes)."""
     from skrl import config
@@ -215,11 +236,11 @@ def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Pat
     config.jax.backend = "numpy"
     set_seed(seed)
     t0 = time.perf_counter()
-    per = per_drone_env(envs, drones, td, reference)
+    per = per_drone_env(envs, drones, td, reference, threads)
     env = wrap_env(per, wrapper="gymnasium", verbose=False)
     spaces_ = dict(observation_space=env.observation_space, action_space=env.action_space, device=env.device)
     models = make_models(env.observation_space, env.action_space, env.device, theta, hidden, initial_log_std)
-    cfg = PPO_CFG(rollouts=rollouts, learning_epochs=4, mini_batches=8, learning_rate=3e-4, discount_factor=0.995,
+    cfg = PPO_CFG(rollouts=rollouts, learning_epochs=4, mini_batches=8, learning_rate=learning_rate, discount_factor=0.995,
                   gae_lambda=0.95, entropy_loss_scale=0.0, ratio_clip=0.2, value_clip=0.2, grad_norm_clip=0.5,
                   experiment={"directory": str(out / "skrl"), "experiment_name": f"ppo_{drones}_{td:g}",
                               "write_interval": 0, "checkpoint_interval": 0})
@@ -254,12 +275,12 @@ def policy_actions(policy, obs: np.ndarray) -> np.ndarray:
 
 
 def evaluate(policy, drones: int, td: float, runs: int, seed: int, reference: str | None = None,
-             batch: int = 500) -> dict:
+             batch: int = 500, threads: int = 0) -> dict:
     """p_success(td) of the policy's mean action over ``runs`` fresh missions."""
     k = 0
     for start in range(0, runs, batch):
         m = min(batch, runs - start)
-        env = per_drone_env(m, drones, td, reference)
+        env = per_drone_env(m, drones, td, reference, threads)
         obs, _ = env.reset(seed=seed + start)
         notified, done = np.zeros(m, bool), np.zeros(m, bool)
         while not done.all():
@@ -288,19 +309,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--start", choices=("cmaes", "reference", "fly-on"), default="cmaes",
                     help="the policy's starting point: the CMA-ES policy, following --reference, or flying on")
     ap.add_argument("--log-std", type=float, default=-0.5, help="the Gaussian's initial log standard deviation")
+    ap.add_argument("--lr", type=float, default=3e-4, help="PPO learning rate")
+    ap.add_argument("--threads", type=int, default=0, help="engine threads (0: every core)")
     ap.add_argument("--out", default="results/ppo")
     a = ap.parse_args(argv)
     if a.start == "reference" and not a.reference:
         ap.error("--start reference: needs --reference PLANNER")
     cmaes: dict[int, dict] = {}
+    cmaes_ref: dict[int, str | None] = {}  # the reference planner an extended CMA-ES policy observes
     for f in a.cmaes:
         saved = json.loads(Path(f).read_text())
         cmaes[int(saved["drones"])] = saved["policies"]
+        cmaes_ref[int(saved["drones"])] = saved.get("reference")
+        if a.start == "cmaes" and saved.get("reference") and saved["reference"] != a.reference:
+            ap.error(f"--start cmaes: the CMA-ES policy in {f} observes --reference {saved['reference']}")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
     rows = []
     for n in a.drones:
-        planners = learn_planner.evaluate_planners(a.td, n, a.eval_runs, seed=2_000_000 + a.seed, planners=PLANNERS)
+        planners = learn_planner.evaluate_planners(a.td, n, a.eval_runs, seed=2_000_000 + a.seed, planners=PLANNERS,
+                                                   threads=a.threads or None)
         for i, td in enumerate(a.td):
             saved = cmaes.get(n, {}).get(str(td))
             if a.start == "cmaes" and not saved:
@@ -308,14 +336,16 @@ def main(argv: list[str] | None = None) -> int:
             theta = start_theta(np.asarray(saved["theta"]) if a.start == "cmaes" else None, a.start == "reference")
             steps = a.timesteps[min(i, len(a.timesteps) - 1)]
             policy, seconds, outcomes = train(n, td, steps, a.envs, a.seed, out, theta, a.reference,
-                                              initial_log_std=a.log_std)
+                                              initial_log_std=a.log_std, learning_rate=a.lr, threads=a.threads)
             row = {"drones": n, "t_d": td, "train_seconds": seconds, "timesteps": steps, "envs": a.envs,
                    "start": a.start, "reference": a.reference, "log_std": a.log_std, "training_missions": outcomes,
-                   "ppo": evaluate(policy, n, td, a.eval_runs, seed=1_000_000 + a.seed, reference=a.reference),
+                   "lr": a.lr, "ppo": evaluate(policy, n, td, a.eval_runs, seed=1_000_000 + a.seed,
+                                               reference=a.reference, threads=a.threads),
                    **{p: planners[p][td] for p in PLANNERS}}
             if saved:
                 row["cmaes"] = learn_planner.evaluate_policy(np.asarray(saved["theta"]), td, n, a.eval_runs,
-                                                             seed=1_000_000 + a.seed)
+                                                             seed=1_000_000 + a.seed, reference=cmaes_ref.get(n),
+                                                             threads=a.threads)
                 row["cmaes_train_seconds"] = saved["train_seconds"]
             rows.append(row)
             (out / "ppo_baseline.json").write_text(json.dumps(rows, indent=1))
