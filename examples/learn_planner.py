@@ -75,32 +75,54 @@ def headings(theta: np.ndarray, obs: np.ndarray) -> np.ndarray:
 # vector to the base station turned by +90 degrees, for spirals around it), and weights that see the
 # distance to the base station (so that a drone can fly out early and come back in time) and, for a
 # neighbour, its distance. ``dist`` is the distance to the base station in half area sides.
+# ``--policy late`` adds one more scalar, how late the drone is: by how far (in r_c) it is beyond
+# the distance from which it could still fly back within r_c of the base station by t_d,
+# max(0, (rho - r_c - v (T - t)) / r_c), a hinge the linear weights cannot make of dist and time left.
 EXT_OWN = ("1", "knows", "route", "hops", "time left", "dist", "dist x time left", "dist^2")
 EXT_NB = ("1", "knows", "route", "time left", "dist", "route_k", "hops_k", "|r_k|")
 EXT_OWN_VECTORS = ("heading", "to the base station", "tangent")
 EXT_NB_VECTORS = ("position", "heading")
 N_EXT = len(EXT_OWN) * len(EXT_OWN_VECTORS) + len(EXT_NB) * len(EXT_NB_VECTORS)  # 40
 N_EXT_REF = N_EXT + len(EXT_OWN)  # 48: also a weight on the reference planner's heading
+N_LATE = N_EXT + len(EXT_OWN_VECTORS)  # 43: with "late"
+N_LATE_REF = N_LATE + len(EXT_OWN) + 1  # 52
 
 
-def extended_direction(theta, obs, reference: bool = False, xp=np):
+def extended_layout(n_params: int) -> tuple[bool, bool]:
+    """(observes the reference heading, has the "late" scalar) for an extended policy's size."""
+    return {N_EXT: (False, False), N_EXT_REF: (True, False), N_LATE: (False, True), N_LATE_REF: (True, True)}[n_params]
+
+
+def return_geometry(drones: int, td: float) -> tuple[float, float]:
+    """(L / r_c, v t_d / r_c) of the scenario, for the "late" scalar."""
+    sc = swarmscout.Scenario(drones=drones, mission_time=td)
+    return sc.area_side / sc.comm_range, sc.speed * td / sc.comm_range
+
+
+def extended_direction(theta, obs, reference: bool = False, xp=np, geometry: tuple[float, float] | None = None):
     """The extended policy's direction (not normalised) for observations ``obs`` (..., D), D = 11 +
     7 K, or 13 + 7 K with the reference planner's heading (cos, sin) last; ``theta`` (..., P)
-    broadcasts against ``obs``'s leading dimensions. ``xp`` is numpy or jax.numpy."""
+    broadcasts against ``obs``'s leading dimensions. ``xp`` is numpy or jax.numpy; ``geometry``
+    (see ``return_geometry``) is needed by a policy with the "late" scalar."""
     k = (obs.shape[-1] - 11 - (2 if reference else 0)) // 7
-    no, nv = len(EXT_OWN), len(EXT_NB)
+    late = extended_layout(theta.shape[-1])[1]
+    no, nv = len(EXT_OWN) + late, len(EXT_NB)
     bs = obs[..., 4:6]
     dist = xp.sqrt((bs * bs).sum(-1, keepdims=True))
     ubs = xp.where(dist > 0, bs / xp.maximum(dist, 1e-9), 0.0)
     tang = xp.concatenate([-ubs[..., 1:], ubs[..., :1]], -1)
     d = 2.0 * dist
     tl = obs[..., 9:10]
-    s = xp.concatenate([xp.ones_like(d), obs[..., 6:10], d, d * tl, d * d], -1)
+    s = [xp.ones_like(d), obs[..., 6:10], d, d * tl, d * d]
+    if late:
+        side, reach = geometry
+        s.append(xp.maximum(dist * side - 1.0 - reach * tl, 0.0))
+    s = xp.concatenate(s, -1)
     w = [(s * theta[..., i * no:(i + 1) * no]).sum(-1, keepdims=True) for i in range(3)]
     v = w[0] * obs[..., 2:4] + w[1] * ubs + w[2] * tang
     if reference:
         ref = obs[..., 11 + 7 * k:13 + 7 * k]
-        v = v + (s * theta[..., N_EXT:N_EXT_REF]).sum(-1, keepdims=True) * ref
+        v = v + (s * theta[..., 3 * no + 2 * nv:4 * no + 2 * nv]).sum(-1, keepdims=True) * ref
     if k:
         nb = obs[..., 11:11 + 7 * k].reshape(obs.shape[:-1] + (k, 7))
         r, u = nb[..., 1:3], nb[..., 3:5]
@@ -114,12 +136,13 @@ def extended_direction(theta, obs, reference: bool = False, xp=np):
     return v
 
 
-def policy_headings(theta: np.ndarray, obs: np.ndarray, reference: bool = False) -> np.ndarray:
+def policy_headings(theta: np.ndarray, obs: np.ndarray, reference: bool = False,
+                    geometry: tuple[float, float] | None = None) -> np.ndarray:
     """Headings (rad) of the basic (24 parameters) or the extended policy, ``theta`` (E, P) per
     environment, ``obs`` (E, N, D)."""
     if theta.shape[-1] == N_PARAMS:
         return headings(theta, obs)
-    v = extended_direction(theta[:, None, :], obs, reference)
+    v = extended_direction(theta[:, None, :], obs, reference, geometry=geometry)
     return np.arctan2(v[..., 1], v[..., 0]).astype(np.float64)
 
 
@@ -129,14 +152,14 @@ def with_reference(obs: np.ndarray, info: dict) -> np.ndarray:
     return np.concatenate([obs, np.cos(p), np.sin(p)], axis=-1, dtype=np.float32)
 
 
-def initial_extended(reference: bool = False) -> np.ndarray:
+def initial_extended(reference: bool = False, late: bool = False) -> np.ndarray:
     """The extended policy's start: with a reference, follow it; else a hand-made spiral: fly on,
     outward, turning along the tangent more the farther out, away from the neighbours, and
     home once you know."""
-    x = np.zeros(N_EXT_REF if reference else N_EXT)
-    no = len(EXT_OWN)
+    no, nv = len(EXT_OWN) + late, len(EXT_NB)
+    x = np.zeros(3 * no + 2 * nv + (no if reference else 0))
     if reference:
-        x[N_EXT] = 1.0
+        x[3 * no + 2 * nv] = 1.0
     else:
         x[0] = 1.0  # fly on
         x[no] = -1.0  # away from the base station
@@ -146,8 +169,19 @@ def initial_extended(reference: bool = False) -> np.ndarray:
     return x
 
 
-def run_episodes(env: senv.SearchVectorEnv, theta: np.ndarray, seeds: list[int],
-                 reference: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def add_late(theta: np.ndarray) -> np.ndarray:
+    """An extended policy's weights as a "late" policy's: the same policy, a zero weight on "late"."""
+    reference, late = extended_layout(len(theta))
+    if late:
+        return np.asarray(theta, float)
+    no, nv = len(EXT_OWN), len(EXT_NB)
+    own = [theta[i * no:(i + 1) * no] for i in range(3)] + ([theta[3 * no + 2 * nv:]] if reference else [])
+    own = [np.append(w, 0.0) for w in own]
+    return np.concatenate(own[:3] + [theta[3 * no:3 * no + 2 * nv]] + own[3:])
+
+
+def run_episodes(env: senv.SearchVectorEnv, theta: np.ndarray, seeds: list[int], reference: bool = False,
+                 geometry: tuple[float, float] | None = None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """One episode per environment of ``env`` (environment i: run 0 of ``seeds[i]``) under the
     policy ``theta[i]``. Returns each episode's return, t_detect and t_notify (s, NaN if none)."""
     obs, info = env.reset(seed=seeds)
@@ -158,7 +192,7 @@ def run_episodes(env: senv.SearchVectorEnv, theta: np.ndarray, seeds: list[int],
     live = np.ones(ne, bool)
     while live.any():
         o = with_reference(obs, info) if reference else obs
-        obs, r, te, tr, info = env.step(policy_headings(theta, o, reference))
+        obs, r, te, tr, info = env.step(policy_headings(theta, o, reference, geometry))
         ret += np.where(live, r, 0.0)
         ended = live & (te | tr)
         if ended.any():
@@ -195,7 +229,7 @@ def train(td: float, drones: int, generations: int, popsize: int, missions: int,
     import cma
 
     if x0 is None:
-        x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference))
+        x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference), policy == "late")
     es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed + 1, "verbose": -9})
     env = mission_env(popsize * missions, drones, td, reference, threads)
     history = []
@@ -203,7 +237,8 @@ def train(td: float, drones: int, generations: int, popsize: int, missions: int,
         t0 = time.perf_counter()
         cands = np.array(es.ask())
         seeds = [10_000 * (seed + 1) + g * missions + m for m in range(missions)] * popsize
-        ret, _, tn = run_episodes(env, np.repeat(cands, missions, axis=0), seeds, bool(reference))
+        ret, _, tn = run_episodes(env, np.repeat(cands, missions, axis=0), seeds, bool(reference),
+                                  return_geometry(drones, td))
         fit = ret.reshape(popsize, missions).mean(axis=1)
         p = np.isfinite(tn).reshape(popsize, missions).mean(axis=1)
         es.tell(list(cands), list(-(p + 1e-3 * fit) if fitness == "p_success" else -fit))
@@ -225,7 +260,8 @@ def evaluate_policy(theta: np.ndarray, td: float, drones: int, runs: int, seed: 
     for start in range(0, runs, batch):
         m = min(batch, runs - start)
         env = mission_env(m, drones, td, reference, threads)
-        _, _, tn = run_episodes(env, np.tile(theta, (m, 1)), [seed + start + i for i in range(m)], bool(reference))
+        _, _, tn = run_episodes(env, np.tile(theta, (m, 1)), [seed + start + i for i in range(m)], bool(reference),
+                                return_geometry(drones, td))
         k += int((tn <= td).sum())
     lo, hi = wilson_interval(k, runs)
     return {"p_success": k / runs, "lo": float(lo), "hi": float(hi), "runs": runs}
@@ -272,9 +308,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--eval-runs", type=int, default=2000)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", default="results/learn")
-    ap.add_argument("--policy", choices=("basic", "extended"), default="basic",
+    ap.add_argument("--policy", choices=("basic", "extended", "late"), default="basic",
                     help="basic: the 24-parameter policy; extended: also the tangent around the base station and "
-                         "weights that see the distance to it and to each neighbour (40 parameters)")
+                         "weights that see the distance to it and to each neighbour (40 parameters); late: "
+                         "extended, the weights also seeing how late the drone is to come back (43)")
     ap.add_argument("--reference", choices=PLANNERS, help="extended policy: also weigh the heading this "
                     "built-in planner would fly now (8 more parameters), starting by following it")
     ap.add_argument("--fitness", choices=("return", "p_success"), default="return",
@@ -283,12 +320,12 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--threads", type=int, default=0, help="engine threads (0: every core)")
     ap.add_argument("--init", metavar="JSON", help="start CMA-ES from the policy for each t_d in this "
                     "learn_planner.json (or the checkpoint.json of a run), e.g. with more missions and a smaller "
-                    "--sigma")
+                    "--sigma; an extended policy's weights start a late one with a zero weight on late")
     ap.add_argument("--cross", metavar="JSON", help="instead of training: evaluate the policies saved in "
                     "this file at every --td, in missions as long as the longest t_d")
     a = ap.parse_args(argv)
-    if a.reference and a.policy != "extended":
-        ap.error("--reference: needs --policy extended")
+    if a.reference and a.policy == "basic":
+        ap.error("--reference: needs --policy extended or late")
     if a.cross:
         saved = json.loads(Path(a.cross).read_text())
         print("| policy | " + " | ".join(f"p_success at t_d = {td:g} s" for td in a.td) + " |")
@@ -309,6 +346,8 @@ def main(argv: list[str] | None = None) -> int:
         if a.init:
             init = json.loads(Path(a.init).read_text())
             x0 = np.asarray(init["theta"] if "theta" in init else init["policies"][str(td)]["theta"])
+            if a.policy == "late":
+                x0 = add_late(x0)
         theta, hist = train(td, a.drones, gens, a.popsize, a.missions, a.seed, policy=a.policy,
                             reference=a.reference, fitness=a.fitness, sigma=a.sigma, threads=a.threads,
                             checkpoint=out / "checkpoint.json", x0=x0)

@@ -122,10 +122,11 @@ def start_theta(cmaes: np.ndarray | None, reference: bool) -> np.ndarray:
 N_THETA = 24 + 5
 
 
-def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, initial_log_std: float):
+def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, initial_log_std: float,
+                geometry: tuple[float, float] | None = None):
     """The skrl models: the equivariant Gaussian policy (its linear weights at ``theta``, see
-    ``start_theta``; the MLP's output at zero), or with the 40 or 48 weights of the extended
-    CMA-ES policy that policy, its weights trained; and an MLP value function over the drone's
+    ``start_theta``; the MLP's output at zero), or with the 40 to 52 weights of an extended
+    CMA-ES policy (see ``learn_planner.extended_layout``) that policy, its weights trained; and an MLP value function over the drone's
     observation. An observation of 13 + 7 K features holds the reference heading last."""
     import flax.linen as nn
     import jax.numpy as jnp
@@ -208,12 +209,13 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
         @nn.compact
         def __call__(self, inputs, role=""):
             w = self.param("theta", lambda _: theta)
-            v = learn_planner.extended_direction(w, inputs["observations"], reference, xp=jnp)
+            v = learn_planner.extended_direction(w, inputs["observations"], reference, xp=jnp, geometry=geometry)
             v = v / jnp.maximum(jnp.linalg.norm(v, axis=-1, keepdims=True), 1e-6)
             log_std = self.param("log_std", lambda _: jnp.full((2,), initial_log_std, jnp.float32))
             return v, {"log_std": log_std}
 
-    extended = theta.shape[0] in (learn_planner.N_EXT, learn_planner.N_EXT_REF)
+    extended = theta.shape[0] in (learn_planner.N_EXT, learn_planner.N_EXT_REF, learn_planner.N_LATE,
+                                  learn_planner.N_LATE_REF)
     models = {"policy": (ExtendedPolicy if extended else EquivariantPolicy)(obs_space, act_space, device),
               "value": Value(obs_space, act_space, device)}
     for m in models.values():
@@ -239,7 +241,8 @@ def train(drones: int, td: float, timesteps: int, envs: int, seed: int, out: Pat
     per = per_drone_env(envs, drones, td, reference, threads)
     env = wrap_env(per, wrapper="gymnasium", verbose=False)
     spaces_ = dict(observation_space=env.observation_space, action_space=env.action_space, device=env.device)
-    models = make_models(env.observation_space, env.action_space, env.device, theta, hidden, initial_log_std)
+    models = make_models(env.observation_space, env.action_space, env.device, theta, hidden, initial_log_std,
+                         learn_planner.return_geometry(drones, td))
     cfg = PPO_CFG(rollouts=rollouts, learning_epochs=4, mini_batches=8, learning_rate=learning_rate, discount_factor=0.995,
                   gae_lambda=0.95, entropy_loss_scale=0.0, ratio_clip=0.2, value_clip=0.2, grad_norm_clip=0.5,
                   experiment={"directory": str(out / "skrl"), "experiment_name": f"ppo_{drones}_{td:g}",
