@@ -2,7 +2,8 @@
 environment, then compared with the paper's planners on p_success.
 
     python examples/learn_planner.py [--td 300 2400] [--generations 30] [--popsize 12]
-        [--missions 32] [--eval-runs 2000] [--out results/learn]
+        [--missions 32] [--eval-runs 2000] [--out results/learn] [--policy basic|extended|late]
+        [--reference PLANNER] [--fitness return|p_success] [--sigma 0.5] [--init JSON] [--threads 0]
 
 Why CMA-ES (the ``cma`` package): the policy is small (24 numbers), the reward is sparse (the
 base station notified or not, once per episode) and every candidate can be scored on many
@@ -22,6 +23,15 @@ is ``atan2(v_y, v_x)``. Rotation-equivariant, shared by all drones, 5 + 5 + 7 + 
 parameters. It can express "go on", "go home once you know", "spread from neighbours" and
 "stay near those with a route", among others: the paper's schemes are built from the same
 ingredients (docs/planners.md).
+
+``--policy extended`` (40 parameters) adds the tangent around the base station (the unit vector
+to it turned by 90 degrees) as a third own vector, and lets the weights see the distance to the
+base station (with its square and its product with the time left) and, for a neighbour, its
+distance; ``--policy late`` (43) also a hinge, how far the drone is beyond the distance from
+which it could still come back within r_c of the base station by t_d. With ``--reference
+PLANNER`` either also weighs the heading that built-in planner would fly now (one more observed
+vector, 48 or 52 parameters) and starts by following it. ``--fitness p_success`` scores a
+candidate by the fraction of its missions notified; ``--init`` starts CMA-ES from a saved policy.
 
 Each generation scores every candidate on the same ``--missions`` missions (common random
 numbers), all candidates in one vector env; the fitness is the mean episode return under the

@@ -32,6 +32,9 @@ planners):
   weights: the CMA-ES policy (``--start cmaes``, a warm start), "follow the reference planner"
   (``--start reference``: the heading that ``--reference`` would fly is one more observed
   vector), or "fly on" (``--start fly-on``).
+- **or the extended CMA-ES policy itself.** With ``--start cmaes`` and a policy of
+  ``learn_planner.py --policy extended`` or ``late``, the Gaussian's mean is that policy's
+  direction normalised to unit length, and PPO trains its weights (``ExtendedPolicy``).
 """
 
 from __future__ import annotations
