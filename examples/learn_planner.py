@@ -228,7 +228,7 @@ def mission_env(num_envs: int, drones: int, td: float, reference: str | None = N
 
 
 def train(td: float, drones: int, generations: int, popsize: int, missions: int, seed: int,
-          log=print, policy: str = "basic", reference: str | None = None, fitness: str = "return",
+          log=None, policy: str = "basic", reference: str | None = None, fitness: str = "return",
           sigma: float = 0.5, threads: int = 0, checkpoint: Path | None = None,
           x0: np.ndarray | None = None) -> tuple[np.ndarray, list[dict]]:
     """CMA-ES over the policy's parameters for target duration ``td``; returns the best
@@ -238,6 +238,7 @@ def train(td: float, drones: int, generations: int, popsize: int, missions: int,
     return, or the fraction of missions notified (``"p_success"``, ties broken by the return)."""
     import cma
 
+    log = log or (lambda msg: print(msg, flush=True))  # a long run's progress shows as it goes
     if x0 is None:
         x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference), policy == "late")
     es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed + 1, "verbose": -9})
@@ -256,8 +257,7 @@ def train(td: float, drones: int, generations: int, popsize: int, missions: int,
                         "best_p_success": float(p[fit.argmax()]), "mean_p_success": float(p.mean()),
                         "seconds": time.perf_counter() - t0})
         log(f"t_d {td:g} s, generation {g}: best return {fit.max():.3f}, mean {fit.mean():.3f}, "
-            f"p_success of the best {p[fit.argmax()]:.3f}, mean {p.mean():.3f} ({time.perf_counter() - t0:.1f} s)",
-            flush=True)
+            f"p_success of the best {p[fit.argmax()]:.3f}, mean {p.mean():.3f} ({time.perf_counter() - t0:.1f} s)")
         if checkpoint is not None:
             checkpoint.write_text(json.dumps({"td": td, "generation": g, "theta": list(es.result.xfavorite)}))
     return np.asarray(es.result.xfavorite), history
