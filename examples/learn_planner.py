@@ -98,9 +98,23 @@ N_LATE = N_EXT + len(EXT_OWN_VECTORS)  # 43: with "late"
 N_LATE_REF = N_LATE + len(EXT_OWN) + 1  # 52
 
 
+_EXTENDED_LAYOUTS = {N_EXT: (False, False), N_EXT_REF: (True, False), N_LATE: (False, True), N_LATE_REF: (True, True)}
+
+
 def extended_layout(n_params: int) -> tuple[bool, bool]:
     """(observes the reference heading, has the "late" scalar) for an extended policy's size."""
-    return {N_EXT: (False, False), N_EXT_REF: (True, False), N_LATE: (False, True), N_LATE_REF: (True, True)}[n_params]
+    return _EXTENDED_LAYOUTS[n_params]
+
+
+def is_extended(n_params: int) -> bool:
+    """Whether a policy of ``n_params`` weights is an extended (or late) one, not the basic 24."""
+    return n_params in _EXTENDED_LAYOUTS
+
+
+def policy_size(policy: str, reference: bool) -> int:
+    """The number of weights of ``--policy`` (with ``--reference`` or not)."""
+    return {"basic": N_PARAMS, "extended": N_EXT_REF if reference else N_EXT,
+            "late": N_LATE_REF if reference else N_LATE}[policy]
 
 
 def return_geometry(drones: int, td: float) -> tuple[float, float]:
@@ -243,13 +257,13 @@ def train(td: float, drones: int, generations: int, popsize: int, missions: int,
         x0 = initial_theta() if policy == "basic" else initial_extended(bool(reference), policy == "late")
     es = cma.CMAEvolutionStrategy(x0, sigma, {"popsize": popsize, "seed": seed + 1, "verbose": -9})
     env = mission_env(popsize * missions, drones, td, reference, threads)
+    geometry = return_geometry(drones, td)
     history = []
     for g in range(generations):
         t0 = time.perf_counter()
         cands = np.array(es.ask())
         seeds = [10_000 * (seed + 1) + g * missions + m for m in range(missions)] * popsize
-        ret, _, tn = run_episodes(env, np.repeat(cands, missions, axis=0), seeds, bool(reference),
-                                  return_geometry(drones, td))
+        ret, _, tn = run_episodes(env, np.repeat(cands, missions, axis=0), seeds, bool(reference), geometry)
         fit = ret.reshape(popsize, missions).mean(axis=1)
         p = np.isfinite(tn).reshape(popsize, missions).mean(axis=1)
         es.tell(list(cands), list(-(p + 1e-3 * fit) if fitness == "p_success" else -fit))
@@ -356,8 +370,12 @@ def main(argv: list[str] | None = None) -> int:
         if a.init:
             init = json.loads(Path(a.init).read_text())
             x0 = np.asarray(init["theta"] if "theta" in init else init["policies"][str(td)]["theta"])
-            if a.policy == "late":
+            if a.policy == "late" and is_extended(len(x0)):
                 x0 = add_late(x0)
+            want = policy_size(a.policy, bool(a.reference))
+            if len(x0) != want:
+                ap.error(f"--init: {a.init} holds a policy of {len(x0)} weights; --policy {a.policy}"
+                         f"{' with --reference' if a.reference else ''} has {want}")
         theta, hist = train(td, a.drones, gens, a.popsize, a.missions, a.seed, policy=a.policy,
                             reference=a.reference, fitness=a.fitness, sigma=a.sigma, threads=a.threads,
                             checkpoint=out / "checkpoint.json", x0=x0)

@@ -110,7 +110,7 @@ def start_theta(cmaes: np.ndarray | None, reference: bool) -> np.ndarray:
     """The policy's linear weights to start from (24 of the CMA-ES policy, then 5 for the
     reference heading): the CMA-ES policy if given, else "follow the reference" with a
     reference, else "fly on". An extended CMA-ES policy's weights are taken as they are."""
-    if cmaes is not None and len(cmaes) != 24:
+    if cmaes is not None and learn_planner.is_extended(len(cmaes)):
         return np.array(cmaes, float)
     theta = np.zeros(N_THETA)
     if cmaes is not None:
@@ -217,8 +217,7 @@ def make_models(obs_space, act_space, device, theta: np.ndarray, hidden: int, in
             log_std = self.param("log_std", lambda _: jnp.full((2,), initial_log_std, jnp.float32))
             return v, {"log_std": log_std}
 
-    extended = theta.shape[0] in (learn_planner.N_EXT, learn_planner.N_EXT_REF, learn_planner.N_LATE,
-                                  learn_planner.N_LATE_REF)
+    extended = learn_planner.is_extended(theta.shape[0])
     models = {"policy": (ExtendedPolicy if extended else EquivariantPolicy)(obs_space, act_space, device),
               "value": Value(obs_space, act_space, device)}
     for m in models.values():
