@@ -14,6 +14,8 @@
 //! [`Views`] is what the planners and notifications read, whoever fills it: the [`Model`] here,
 //! or the outside (a network simulator), through the same type.
 
+use std::collections::VecDeque;
+
 use crate::config::{Config, NetworkConfig};
 use crate::radio::Links;
 use crate::rng::{key_uniform, Key};
@@ -158,6 +160,29 @@ pub struct Air<'a, L> {
     pub spread: bool,
 }
 
+/// How far (as a fraction of the disc's range) two drones may close or open their distance
+/// within one [`Window`]: its length is this much of the range over their top speeds.
+const WINDOW_SLACK: f64 = 0.05;
+/// A window's margin beyond the drones' travel, for the rounding of positions (m).
+const WINDOW_EPS: f64 = 1e-6;
+
+/// The links of one disc graph over a window of time, found once for the messages sent in it.
+///
+/// A drone never moves faster than its top speed, so from the distances at the window's start
+/// a pair whose distance is farther than its travel in the window from the range is linked,
+/// or unlinked, at every instant of the window; only the pairs near the range (`maybe`) are
+/// tested at a message's own instant, as a message without the window would test every pair.
+#[derive(Clone, Debug, Default)]
+struct Window {
+    /// The window: messages sent in `[start, end]` (none yet: an empty window).
+    start: f64,
+    end: f64,
+    /// Per drone, `width` words each: the drones it is linked to throughout the window, and
+    /// the drones whose link must be tested at the instant.
+    sure: Vec<u64>,
+    maybe: Vec<u64>,
+}
+
 /// The engine's protocol model: every drone's neighbour table and topology messages.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -182,6 +207,13 @@ pub struct Model {
     hello_seq: Vec<u64>,
     next_tc: Vec<f64>,
     tc_seq: Vec<u64>,
+    /// The next message of every schedule, hellos and topology messages apart, each queue in
+    /// the order its messages are sent: `(time, sender)`, ties by sender. A message's successor
+    /// is one interval later, near the back of its queue, where it is inserted.
+    due: [VecDeque<(f64, u32)>; 2],
+    /// Each drone's top speed (m/s), and the links of the current window (disc graphs only).
+    vmax: Vec<f64>,
+    window: Window,
     /// Scratch of the searches.
     queue: Vec<usize>,
     seen: Vec<bool>,
@@ -212,6 +244,13 @@ impl Model {
             hello_seq: vec![0; n + 1],
             next_tc: vec![0.0; n],
             tc_seq: vec![0; n],
+            due: [VecDeque::with_capacity(n + 1), VecDeque::with_capacity(n)],
+            vmax: cfg.team.drone_speeds.clone().unwrap_or_else(|| vec![cfg.team.speed; n]),
+            window: Window {
+                start: f64::INFINITY,
+                end: f64::NEG_INFINITY,
+                ..Window::default()
+            },
             queue: Vec::with_capacity(n + 1),
             seen: vec![false; n + 1],
             first: vec![NO_ROUTE; n + 1],
@@ -222,11 +261,54 @@ impl Model {
         };
         for i in 0..=n {
             m.next_hello[i] = m.emission(Kind::Hello, i, 0);
+            m.schedule(Kind::Hello, i);
         }
         for i in 0..n {
             m.next_tc[i] = m.emission(Kind::Topology, i, 0);
+            m.schedule(Kind::Topology, i);
         }
         m
+    }
+
+    /// Puts the next message of `kind` from `from` in the queue of [`next_emission`](Self::next_emission).
+    fn schedule(&mut self, kind: Kind, from: usize) {
+        let (t, rank) = match kind {
+            Kind::Hello => (self.next_hello[from], 0),
+            _ => (self.next_tc[from], 1),
+        };
+        debug_assert!(t > 0.0);
+        let key = (t, from as u32);
+        let q = &mut self.due[rank];
+        let at = q.iter().rposition(|e| *e < key).map_or(0, |k| k + 1);
+        q.insert(at, key);
+    }
+
+    /// Moves the schedule of `kind` from `from` on past message `seq`.
+    fn advance(&mut self, kind: Kind, from: usize, seq: u64) {
+        let q = &mut self.due[matches!(kind, Kind::Topology) as usize];
+        // the message sent is the earliest of its kind (unless a caller sends out of turn)
+        match q.front() {
+            Some(&(_, f)) if f as usize == from => {
+                q.pop_front();
+            }
+            _ => {
+                if let Some(k) = q.iter().position(|&(_, f)| f as usize == from) {
+                    q.remove(k);
+                }
+            }
+        }
+        let t = self.emission(kind, from, seq + 1);
+        match kind {
+            Kind::Hello => {
+                self.hello_seq[from] = seq + 1;
+                self.next_hello[from] = t;
+            }
+            _ => {
+                self.tc_seq[from] = seq + 1;
+                self.next_tc[from] = t;
+            }
+        }
+        self.schedule(kind, from);
     }
 
     /// When message `seq` of `kind` from `from` is sent: the end of its interval, up to
@@ -264,28 +346,22 @@ impl Model {
     /// schedule moves on.
     pub fn skip(&mut self, hello: bool, from: usize) {
         if hello {
-            self.hello_seq[from] += 1;
-            self.next_hello[from] = self.emission(Kind::Hello, from, self.hello_seq[from]);
+            self.advance(Kind::Hello, from, self.hello_seq[from]);
         } else {
-            self.tc_seq[from] += 1;
-            self.next_tc[from] = self.emission(Kind::Topology, from, self.tc_seq[from]);
+            self.advance(Kind::Topology, from, self.tc_seq[from]);
         }
     }
 
-    /// The earliest message sent before `te` (drone or BS, and its time), if any.
+    /// The earliest message sent before `te` (drone or BS, and its time), if any; of messages
+    /// due at one instant, hellos first, each kind in the order of its senders.
     pub fn next_emission(&self, te: f64) -> Option<(bool, usize, f64)> {
-        let mut best: Option<(bool, usize, f64)> = None;
-        for (i, &t) in self.next_hello.iter().enumerate() {
-            if t < te && best.is_none_or(|b| t < b.2) {
-                best = Some((true, i, t));
-            }
-        }
-        for (i, &t) in self.next_tc.iter().enumerate() {
-            if t < te && best.is_none_or(|b| t < b.2) {
-                best = Some((false, i, t));
-            }
-        }
-        best
+        let first = match (self.due[0].front(), self.due[1].front()) {
+            (Some(&(h, i)), Some(&(c, _))) if h <= c => (true, i, h),
+            (_, Some(&(c, j))) => (false, j, c),
+            (Some(&(h, i)), None) => (true, i, h),
+            (None, None) => return None,
+        };
+        (first.2 < te).then_some((first.0, first.1 as usize, first.2))
     }
 
     /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`,
@@ -293,12 +369,12 @@ impl Model {
     pub fn hello<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
         let (n, xs, ys, links) = (self.n, air.xs, air.ys, air.links);
         let seq = self.hello_seq[from];
-        self.hello_seq[from] += 1;
-        self.next_hello[from] = self.emission(Kind::Hello, from, seq + 1);
+        self.advance(Kind::Hello, from, seq);
         let mut learnt = false;
         if L::UNIFORM_DISC && from < n {
-            // one disc, every drone active: which drones it reaches is one branch-free pass
-            self.reached_by(from, xs, ys, links);
+            // one disc, every drone active: its links of the window, tested at this instant
+            // only where the window cannot tell
+            self.reached_by(from, me.t, xs, ys, links);
             for word in 0..self.width {
                 let mut heard = self.mask[word];
                 while heard != 0 {
@@ -342,8 +418,7 @@ impl Model {
     pub fn topology<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
         let (n, t, xs, ys, links) = (self.n, me.t, air.xs, air.ys, air.links);
         let seq = self.tc_seq[from];
-        self.tc_seq[from] += 1;
-        self.next_tc[from] = self.emission(Kind::Topology, from, seq + 1);
+        self.advance(Kind::Topology, from, seq);
         let start = self.words.len();
         self.words.resize(start + self.width, 0);
         for j in 0..n {
@@ -361,12 +436,19 @@ impl Model {
         // flood: every drone that receives it relays it once, over the links of the instant.
         // A relay's links are tested only toward the drones the message has not reached yet
         // (the others could not take it again), so each pair's link is decided at most once,
-        // always as `link(lower index, higher index)`; `adj` marks the active drones.
+        // always as `link(lower index, higher index)`. `adj` marks the drones a relay may
+        // reach: the active ones, or (one disc) those the window does not rule out.
         let w = self.width;
-        self.adj.clear();
-        self.adj.resize(w, 0);
-        for a in (0..n).filter(|&a| links.active(a)) {
-            self.adj[a / 64] |= 1 << (a % 64);
+        let disc = L::UNIFORM_DISC;
+        if disc {
+            self.cover(t, xs, ys, links);
+        }
+        if !disc {
+            self.adj.clear();
+            self.adj.resize(w, 0);
+            for a in (0..n).filter(|&a| links.active(a)) {
+                self.adj[a / 64] |= 1 << (a % 64);
+            }
         }
         let mut learnt = false;
         self.bits.clear();
@@ -381,11 +463,20 @@ impl Model {
             let (xr, yr) = (xs[r], ys[r]);
             let relays = links.active(r);
             for word in 0..w {
-                let mut fresh = if relays { self.adj[word] & !self.bits[word] } else { 0 };
+                let (sure, reach) = if disc {
+                    let (s, m) = (self.window.sure[r * w + word], self.window.maybe[r * w + word]);
+                    (s, s | m)
+                } else {
+                    (0, self.adj[word])
+                };
+                let mut fresh = if relays { reach & !self.bits[word] } else { 0 };
                 while fresh != 0 {
                     let k = word * 64 + fresh.trailing_zeros() as usize;
+                    let bit = fresh & fresh.wrapping_neg();
                     fresh &= fresh - 1;
-                    let linked = if r < k {
+                    let linked = if sure & bit != 0 {
+                        true
+                    } else if r < k {
                         links.link(r, k, d2(xr, yr, xs[k], ys[k]))
                     } else {
                         links.link(k, r, d2(xs[k], ys[k], xr, yr))
@@ -395,37 +486,83 @@ impl Model {
                     }
                     self.bits[word] |= 1 << (k % 64);
                     self.queue.push(k);
-                    learnt |= self.receive_tc(k, from, id, air.spread, air.knows);
+                    learnt |= self.receive_tc(k, from, &me, id, air.spread, air.knows);
                 }
             }
         }
         learnt
     }
 
-    /// One disc graph ([`Links::UNIFORM_DISC`]): the drones linked to drone `r` (itself
-    /// excluded), as bits into `mask`, in one pass without branches. (A hello's receivers;
-    /// a flood tests only the drones it has not reached yet, fewer.)
-    fn reached_by<L: Links>(&mut self, r: usize, xs: &[f64], ys: &[f64], links: &L) {
-        let (xr, yr) = (xs[r], ys[r]);
+    /// One disc graph ([`Links::UNIFORM_DISC`]): the drones linked to drone `r` at `t` (itself
+    /// excluded), as bits into `mask`: the window's sure links, and those of its pairs near
+    /// the range that hold at `t`.
+    fn reached_by<L: Links>(&mut self, r: usize, t: f64, xs: &[f64], ys: &[f64], links: &L) {
+        self.cover(t, xs, ys, links);
+        let (w, (xr, yr)) = (self.width, (xs[r], ys[r]));
         self.mask.clear();
-        for (c, (xc, yc)) in xs.chunks(64).zip(ys.chunks(64)).enumerate() {
-            let mut m = 0u64;
-            for (b, (&x, &y)) in xc.iter().zip(yc).enumerate() {
-                m |= (links.link(r, c * 64 + b, d2(xr, yr, x, y)) as u64) << b;
+        for word in 0..w {
+            let mut m = self.window.sure[r * w + word];
+            let mut maybe = self.window.maybe[r * w + word];
+            while maybe != 0 {
+                let j = word * 64 + maybe.trailing_zeros() as usize;
+                let bit = maybe & maybe.wrapping_neg();
+                maybe &= maybe - 1;
+                if links.link(r, j, d2(xr, yr, xs[j], ys[j])) {
+                    m |= bit;
+                }
             }
             self.mask.push(m);
         }
-        self.mask[r / 64] &= !(1 << (r % 64));
     }
 
-    /// Drone `k` receives topology message `id` from `from`; returns whether it newly learnt
-    /// of the target (under `spread`).
-    fn receive_tc(&mut self, k: usize, from: usize, id: u32, spread: bool, knows: &mut [bool]) -> bool {
-        let state = self.msgs[id as usize].state;
+    /// Makes the window hold `t` (a message's instant; `xs, ys`: the positions then): if it
+    /// does not, a new window starts at `t`, its pairs classed from the distances at `t`.
+    fn cover<L: Links>(&mut self, t: f64, xs: &[f64], ys: &[f64], links: &L) {
+        let win = &mut self.window;
+        if win.start <= t && t <= win.end {
+            return;
+        }
+        let (n, w, r) = (self.n, self.width, links.reach());
+        let top = self.vmax.iter().fold(0.0f64, |a, &v| a.max(v));
+        let length = if top > 0.0 {
+            WINDOW_SLACK * r / (2.0 * top)
+        } else {
+            f64::INFINITY
+        };
+        win.start = t;
+        win.end = t + length;
+        win.sure.clear();
+        win.sure.resize(n * w, 0);
+        win.maybe.clear();
+        win.maybe.resize(n * w, 0);
+        for i in 0..n {
+            for j in i + 1..n {
+                let travel = if top > 0.0 {
+                    (self.vmax[i] + self.vmax[j]) * length
+                } else {
+                    0.0
+                };
+                let margin = travel + WINDOW_EPS;
+                let d = d2(xs[i], ys[i], xs[j], ys[j]);
+                let near = r - margin;
+                let (sure, out) = (near > 0.0 && d <= near * near, d > (r + margin) * (r + margin));
+                if out {
+                    continue;
+                }
+                let rows = if sure { &mut win.sure } else { &mut win.maybe };
+                rows[i * w + j / 64] |= 1 << (j % 64);
+                rows[j * w + i / 64] |= 1 << (i % 64);
+            }
+        }
+    }
+
+    /// Drone `k` receives topology message `id` from `from`, sent from `state`; returns whether
+    /// it newly learnt of the target (under `spread`).
+    fn receive_tc(&mut self, k: usize, from: usize, state: &Heard, id: u32, spread: bool, knows: &mut [bool]) -> bool {
         let slot = k * self.n + from;
         if self.tc[slot] == NONE || self.tc_state[slot].t <= state.t {
             self.tc[slot] = id;
-            self.tc_state[slot] = state;
+            self.tc_state[slot] = *state;
         }
         if spread && state.knows && !knows[k] {
             knows[k] = true;
@@ -451,17 +588,23 @@ impl Model {
     /// its topology message, if either is still held; into `out`.
     pub fn heard(&self, i: usize, t: f64, out: &mut Vec<Heard>) {
         out.clear();
+        out.extend(self.known(i, t));
+    }
+
+    /// What drone `i` knows of the others at `t`, as [`heard`](Self::heard) lists it, without
+    /// keeping it.
+    pub fn known(&self, i: usize, t: f64) -> impl Iterator<Item = &Heard> {
         let n = self.n;
         let (hold, tc_hold) = (self.p.neighbor_hold_time, self.p.tc_hold_time);
         let hellos = &self.hello[i * (n + 1)..i * (n + 1) + n];
         let tcs = &self.tc_state[i * n..i * n + n];
-        for (j, (a, b)) in hellos.iter().zip(tcs).enumerate() {
+        hellos.iter().zip(tcs).enumerate().filter_map(move |(j, (a, b))| {
             let (h, c) = (t - a.t <= hold, t - b.t <= tc_hold);
             if j == i || !(h || c) {
-                continue;
+                return None;
             }
-            out.push(if c && (!h || b.t > a.t) { *b } else { *a });
-        }
+            Some(if c && (!h || b.t > a.t) { b } else { a })
+        })
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).

@@ -25,11 +25,16 @@ pub(crate) struct Protocol {
     pub next_try: Vec<f64>,
     /// Notifications sent so far (the counter of their random draws).
     pub tries: u64,
-    /// The deciding drone's picture of the swarm, and its scratch.
+    /// The deciding drone's picture of the swarm.
+    picture: Picture,
+    headings: Vec<f64>,
+}
+
+/// A deciding drone's picture of the swarm, and its scratch.
+struct Picture {
     belief: Swarm,
     knows: Vec<bool>,
     due: Vec<bool>,
-    headings: Vec<f64>,
     /// The unit vectors of the last headings seen of each drone (the tables hold a few: the
     /// heading of its last hello, of its last topology message, of older ones), `UNITS` each.
     unit: Vec<[(f64, f64, f64); UNITS]>,
@@ -37,40 +42,27 @@ pub(crate) struct Protocol {
     park: f64,
 }
 
-impl Protocol {
-    pub fn new(cfg: &Config, seed: u64, run: u64) -> Self {
-        let n = cfg.team.drones;
-        let far = cfg
-            .max_comm_range()
-            .max(cfg.links.comm_range)
-            .max(cfg.sensing.sensing_range)
-            .max(cfg.links.bs_range);
-        let side = cfg.world.area_side;
-        Protocol {
-            model: Some(Model::new(cfg, seed, run)),
-            views: Views::empty(n),
-            next_try: vec![f64::INFINITY; n],
-            tries: 0,
-            belief: Swarm::at(n, 0.0, 0.0),
-            knows: vec![false; n],
-            due: vec![false; n],
-            headings: vec![0.0; n],
-            unit: vec![[(f64::NAN, 0.0, 0.0); UNITS]; n],
-            park: -(side + 4.0 * (far + side)),
-        }
-    }
-
-    /// Drone `i`'s picture of the swarm at `t` from its view: itself as it is, the drones it
-    /// heard of as heard (moved on along the heard heading and speed with `dead_reckoning`),
-    /// every other drone parked beyond every range.
-    fn believe(&mut self, cfg: &Config, t: f64, truth: &Swarm, knows: &[bool], i: usize) {
+impl Picture {
+    /// Drone `i`'s picture of the swarm at `t` from what it heard (`heard`): itself as it is,
+    /// the drones it heard of as heard (moved on along the heard heading and speed with
+    /// `dead_reckoning`), every other drone parked beyond every range.
+    #[allow(clippy::too_many_arguments)]
+    fn believe<'h>(
+        &mut self,
+        cfg: &Config,
+        t: f64,
+        truth: &Swarm,
+        knows: &[bool],
+        i: usize,
+        heard: impl Iterator<Item = &'h Heard>,
+    ) {
         let b = &mut self.belief;
         b.x.fill(self.park);
         b.y.fill(self.park);
         b.speed.fill(0.0);
         self.knows.fill(false);
         self.due.fill(false);
-        for h in &self.views.heard[i] {
+        for h in heard {
             let j = h.id as usize;
             let units = &mut self.unit[j];
             let bits = h.heading.to_bits();
@@ -104,6 +96,32 @@ impl Protocol {
         self.knows[i] = knows[i];
         self.due[i] = true;
     }
+}
+
+impl Protocol {
+    pub fn new(cfg: &Config, seed: u64, run: u64) -> Self {
+        let n = cfg.team.drones;
+        let far = cfg
+            .max_comm_range()
+            .max(cfg.links.comm_range)
+            .max(cfg.sensing.sensing_range)
+            .max(cfg.links.bs_range);
+        let side = cfg.world.area_side;
+        Protocol {
+            model: Some(Model::new(cfg, seed, run)),
+            views: Views::empty(n),
+            next_try: vec![f64::INFINITY; n],
+            tries: 0,
+            picture: Picture {
+                belief: Swarm::at(n, 0.0, 0.0),
+                knows: vec![false; n],
+                due: vec![false; n],
+                unit: vec![[(f64::NAN, 0.0, 0.0); UNITS]; n],
+                park: -(side + 4.0 * (far + side)),
+            },
+            headings: vec![0.0; n],
+        }
+    }
 
     /// The headings of the due drones, each from its own view (in index order, so the
     /// planner's random draws come in the order of one decision over the truth).
@@ -121,25 +139,27 @@ impl Protocol {
     ) {
         let routes = planner.reacts_to_detection();
         if let Some(model) = self.model.as_mut() {
-            for i in (0..truth.len()).filter(|&i| due[i]) {
-                model.heard(i, t, &mut self.views.heard[i]);
-                if routes && knows[i] {
-                    (self.views.next_hop[i], self.views.hops[i]) = model.route(i, t);
-                }
+            for i in (0..truth.len()).filter(|&i| due[i] && routes && knows[i]) {
+                (self.views.next_hop[i], self.views.hops[i]) = model.route(i, t);
             }
         }
         for i in 0..truth.len() {
             if !due[i] {
                 continue;
             }
-            self.believe(cfg, t, truth, knows, i);
-            self.headings.copy_from_slice(&self.belief.heading);
+            // the engine's tables are read in place; views from outside as given
+            let pic = &mut self.picture;
+            match self.model.as_ref() {
+                Some(model) => pic.believe(cfg, t, truth, knows, i, model.known(i, t)),
+                None => pic.believe(cfg, t, truth, knows, i, self.views.heard[i].iter()),
+            }
+            self.headings.copy_from_slice(&pic.belief.heading);
             let view = View {
                 cfg,
                 t,
-                swarm: &self.belief,
-                due: &self.due,
-                knows: &self.knows,
+                swarm: &pic.belief,
+                due: &pic.due,
+                knows: &pic.knows,
                 bs: cfg.bs(),
                 next_hop: Some(&self.views.next_hop),
             };
