@@ -759,6 +759,50 @@ mod tests {
     }
 
     #[test]
+    fn the_window_gives_every_link_a_test_at_the_instant_would() {
+        // drones at top speed, turning at random, many of them near the range of each other:
+        // the links a hello finds through the window are those of a test of every pair then
+        let mut c = cfg(40);
+        c.team.drone_speeds = Some((0..40).map(|i| 1.0 + (i % 7) as f64 * 3.0).collect());
+        let links = Disc::of(&c);
+        let r = c.links.comm_range;
+        let mut m = Model::new(&c, 1, 0);
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        // a cluster about one range across, so that many pairs sit near the range
+        let mut xs: Vec<f64> = (0..40).map(|_| 2000.0 + 1.2 * r * uniform()).collect();
+        let mut ys: Vec<f64> = (0..40).map(|_| 2000.0 + 1.2 * r * uniform()).collect();
+        let (mut t, mut near, mut windows) = (0.0, 0, 0);
+        for _ in 0..400 {
+            let dt = 0.3 * uniform();
+            for i in 0..40 {
+                let (s, c) = (2.0 * std::f64::consts::PI * uniform()).sin_cos();
+                let v = m.vmax[i] * uniform().max(0.5);
+                xs[i] += v * dt * c;
+                ys[i] += v * dt * s;
+            }
+            t += dt;
+            let start = m.window.start;
+            let from = (uniform() * 40.0) as usize;
+            m.reached_by(from, t, &xs, &ys, &links);
+            windows += (m.window.start != start) as usize;
+            for j in 0..40 {
+                let d2 = d2(xs[from], ys[from], xs[j], ys[j]);
+                let linked = j != from && links.link(from, j, d2);
+                assert_eq!(m.mask[j / 64] >> (j % 64) & 1 == 1, linked, "{from} -> {j} at {t}");
+                near += ((d2.sqrt() - r).abs() < 1.0) as usize;
+            }
+        }
+        assert!(windows > 10, "{windows} windows");
+        assert!(near > 0, "no pair came within 1 m of the range");
+    }
+
+    #[test]
     fn every_reception_is_lost_with_a_loss_of_one() {
         let mut c = cfg(3);
         c.network.message_loss = 1.0;
