@@ -97,15 +97,14 @@ fn external_views_are_what_the_planners_read() {
     // drone 0 hears drone 1 right beside it, to its east: it turns away, west
     let me = (m.swarm().x[0], m.swarm().y[0]);
     let mut views = swarmscout_core::network::protocol::Views::empty(3);
-    views.heard[0].push(swarmscout_core::network::protocol::Heard {
-        id: 1,
-        x: me.0 + 1.0,
-        y: me.1,
-        heading: 0.0,
-        speed: 5.0,
-        t: m.time(),
-        knows: false,
-    });
+    views.heard[0].push(swarmscout_core::network::protocol::Heard::new(
+        1,
+        (me.0 + 1.0, me.1),
+        0.0,
+        5.0,
+        m.time(),
+        false,
+    ));
     m.set_views(views.clone()).unwrap();
     assert_eq!(m.views().unwrap(), &views);
     let h = m.planned_headings().unwrap().to_vec();

@@ -613,15 +613,7 @@ impl PyMission {
             .into_iter()
             .map(|t| {
                 t.into_iter()
-                    .map(|(id, x, y, heading, speed, t, knows)| Heard {
-                        id,
-                        x,
-                        y,
-                        heading,
-                        speed,
-                        t,
-                        knows,
-                    })
+                    .map(|(id, x, y, heading, speed, t, knows)| Heard::new(id, (x, y), heading, speed, t, knows))
                     .collect()
             })
             .collect();

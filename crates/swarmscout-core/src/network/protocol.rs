@@ -38,6 +38,28 @@ pub struct Heard {
     pub t: f64,
     /// Whether the sender knew of the target.
     pub knows: bool,
+    /// The unit vector of `heading`, `(cos, sin)` as [`Heard::new`] computes them (carried so
+    /// that a picture of the swarm needs no trigonometry).
+    pub ux: f64,
+    pub uy: f64,
+}
+
+impl Heard {
+    /// The state of drone `id` at `t`, with the unit vector of its heading.
+    pub fn new(id: u32, (x, y): (f64, f64), heading: f64, speed: f64, t: f64, knows: bool) -> Self {
+        let (uy, ux) = crate::math::sin_cos(heading);
+        Heard {
+            id,
+            x,
+            y,
+            heading,
+            speed,
+            t,
+            knows,
+            ux,
+            uy,
+        }
+    }
 }
 
 /// Every drone's view: what it heard of the other drones, and its route to the BS.
@@ -148,6 +170,8 @@ const UNHEARD: Heard = Heard {
     speed: 0.0,
     t: f64::NEG_INFINITY,
     knows: false,
+    ux: 1.0,
+    uy: 0.0,
 };
 
 /// The medium of one message: every drone's position at its sending instant, the radio then,
@@ -594,17 +618,35 @@ impl Model {
     /// What drone `i` knows of the others at `t`, as [`heard`](Self::heard) lists it, without
     /// keeping it.
     pub fn known(&self, i: usize, t: f64) -> impl Iterator<Item = &Heard> {
+        let (hellos, tcs) = self.rows(i);
+        hellos
+            .iter()
+            .zip(tcs)
+            .enumerate()
+            .filter_map(move |(j, (a, b))| if j == i { None } else { self.newest(a, b, t) })
+    }
+
+    /// Drone `i`'s last hello and last topology message from each drone, by sender (either
+    /// may be stale: see [`newest`](Self::newest)).
+    #[inline]
+    pub fn rows(&self, i: usize) -> (&[Heard], &[Heard]) {
         let n = self.n;
-        let (hold, tc_hold) = (self.p.neighbor_hold_time, self.p.tc_hold_time);
-        let hellos = &self.hello[i * (n + 1)..i * (n + 1) + n];
-        let tcs = &self.tc_state[i * n..i * n + n];
-        hellos.iter().zip(tcs).enumerate().filter_map(move |(j, (a, b))| {
-            let (h, c) = (t - a.t <= hold, t - b.t <= tc_hold);
-            if j == i || !(h || c) {
-                return None;
-            }
-            Some(if c && (!h || b.t > a.t) { b } else { a })
-        })
+        (
+            &self.hello[i * (n + 1)..i * (n + 1) + n],
+            &self.tc_state[i * n..i * n + n],
+        )
+    }
+
+    /// What a drone knows at `t` of the sender of hello `a` and topology message `b`: the
+    /// newer of the two still held, if either is.
+    #[inline]
+    pub fn newest<'a>(&self, a: &'a Heard, b: &'a Heard, t: f64) -> Option<&'a Heard> {
+        let (h, c) = (t - a.t <= self.p.neighbor_hold_time, t - b.t <= self.p.tc_hold_time);
+        match (h, c) {
+            (false, false) => None,
+            _ if c && (!h || b.t > a.t) => Some(b),
+            _ => Some(a),
+        }
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).
@@ -707,15 +749,7 @@ mod tests {
     }
 
     fn state(id: usize, x: f64, y: f64, t: f64) -> Heard {
-        Heard {
-            id: id as u32,
-            x,
-            y,
-            heading: 0.0,
-            speed: 0.0,
-            t,
-            knows: false,
-        }
+        Heard::new(id as u32, (x, y), 0.0, 0.0, t, false)
     }
 
     #[test]
@@ -781,7 +815,7 @@ mod tests {
         for _ in 0..400 {
             let dt = 0.3 * uniform();
             for i in 0..40 {
-                let (s, c) = (2.0 * std::f64::consts::PI * uniform()).sin_cos();
+                let (s, c) = crate::math::sin_cos(2.0 * std::f64::consts::PI * uniform());
                 let v = m.vmax[i] * uniform().max(0.5);
                 xs[i] += v * dt * c;
                 ys[i] += v * dt * s;

@@ -110,10 +110,15 @@ impl Workspace {
 
     /// Every drone's position at time `t` of the current period, into `ix, iy`.
     pub fn positions_at(&mut self, s: &Swarm, t: f64) {
-        for i in 0..s.len() {
-            let d = s.speed[i] * (t - self.at[i]);
-            self.ix[i] = self.ax[i] + d * s.ux[i];
-            self.iy[i] = self.ay[i] + d * s.uy[i];
+        // every slice cut to the team's size, so that the loop needs no bounds checks
+        let n = s.len();
+        let (ix, iy) = (&mut self.ix[..n], &mut self.iy[..n]);
+        let (ax, ay, at) = (&self.ax[..n], &self.ay[..n], &self.at[..n]);
+        let (speed, ux, uy) = (&s.speed[..n], &s.ux[..n], &s.uy[..n]);
+        for i in 0..n {
+            let d = speed[i] * (t - at[i]);
+            ix[i] = ax[i] + d * ux[i];
+            iy[i] = ay[i] + d * uy[i];
         }
     }
 

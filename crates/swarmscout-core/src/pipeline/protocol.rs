@@ -12,9 +12,6 @@ use crate::radio::Links;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
-/// The headings whose unit vectors are kept per drone.
-const UNITS: usize = 3;
-
 /// A mission's protocol network: its views, who sends the notification when, and the
 /// scratch of the decisions.
 pub(crate) struct Protocol {
@@ -35,58 +32,21 @@ struct Picture {
     belief: Swarm,
     knows: Vec<bool>,
     due: Vec<bool>,
-    /// The unit vectors of the last headings seen of each drone (the tables hold a few: the
-    /// heading of its last hello, of its last topology message, of older ones), `UNITS` each.
-    unit: Vec<[(f64, f64, f64); UNITS]>,
     /// Where a drone that the deciding drone knows nothing of is placed: beyond every range.
     park: f64,
 }
 
 impl Picture {
-    /// Drone `i`'s picture of the swarm at `t` from what it heard (`heard`): itself as it is,
-    /// the drones it heard of as heard (moved on along the heard heading and speed with
-    /// `dead_reckoning`), every other drone parked beyond every range.
-    #[allow(clippy::too_many_arguments)]
-    fn believe<'h>(
-        &mut self,
-        cfg: &Config,
-        t: f64,
-        truth: &Swarm,
-        knows: &[bool],
-        i: usize,
-        heard: impl Iterator<Item = &'h Heard>,
-    ) {
+    /// Starts drone `i`'s picture of the swarm: every other drone parked beyond every range,
+    /// until [`place`](Self::place) puts the drones it heard of where it heard them.
+    fn start(&mut self, truth: &Swarm, knows: &[bool], i: usize) {
         let b = &mut self.belief;
         b.x.fill(self.park);
         b.y.fill(self.park);
         b.speed.fill(0.0);
         self.knows.fill(false);
         self.due.fill(false);
-        for h in heard {
-            let j = h.id as usize;
-            let units = &mut self.unit[j];
-            let bits = h.heading.to_bits();
-            let u = match units.iter().position(|u| u.0.to_bits() == bits) {
-                Some(k) => units[k],
-                None => {
-                    // the newest first: the oldest is dropped
-                    let (sn, cs) = crate::math::sin_cos(h.heading);
-                    units.rotate_right(1);
-                    units[0] = (h.heading, cs, sn);
-                    units[0]
-                }
-            };
-            (b.heading[j], b.ux[j], b.uy[j]) = u;
-            b.speed[j] = h.speed;
-            let d = if cfg.network.dead_reckoning {
-                h.speed * (t - h.t)
-            } else {
-                0.0
-            };
-            b.x[j] = h.x + d * b.ux[j];
-            b.y[j] = h.y + d * b.uy[j];
-            self.knows[j] = h.knows;
-        }
+        // itself as it is
         b.x[i] = truth.x[i];
         b.y[i] = truth.y[i];
         b.heading[i] = truth.heading[i];
@@ -95,6 +55,40 @@ impl Picture {
         b.speed[i] = truth.speed[i];
         self.knows[i] = knows[i];
         self.due[i] = true;
+    }
+
+    /// Every drone that drone `i` knows of in the engine's `model` at `t`, as [`place`](Self::place)
+    /// puts one (its loop written out over slices cut to the team's size, which spares the
+    /// bounds checks of eight arrays per drone: a third of a decision's instructions).
+    fn place_known(&mut self, model: &Model, i: usize, t: f64, dead_reckoning: bool) {
+        let (hellos, tcs) = model.rows(i);
+        let n = hellos.len();
+        let b = &mut self.belief;
+        let (x, y, heading) = (&mut b.x[..n], &mut b.y[..n], &mut b.heading[..n]);
+        let (ux, uy, speed, knows) = (&mut b.ux[..n], &mut b.uy[..n], &mut b.speed[..n], &mut self.knows[..n]);
+        for (j, (a, c)) in hellos.iter().zip(&tcs[..n]).enumerate() {
+            let Some(h) = model.newest(a, c, t).filter(|_| j != i) else {
+                continue;
+            };
+            (heading[j], ux[j], uy[j], speed[j]) = (h.heading, h.ux, h.uy, h.speed);
+            let d = if dead_reckoning { h.speed * (t - h.t) } else { 0.0 };
+            x[j] = h.x + d * h.ux;
+            y[j] = h.y + d * h.uy;
+            knows[j] = h.knows;
+        }
+    }
+
+    /// Drone `j` as heard in `h`, moved on to `t` along the heard heading and speed when
+    /// `dead_reckoning`.
+    #[inline]
+    fn place(&mut self, j: usize, h: &Heard, t: f64, dead_reckoning: bool) {
+        let b = &mut self.belief;
+        (b.heading[j], b.ux[j], b.uy[j]) = (h.heading, h.ux, h.uy);
+        b.speed[j] = h.speed;
+        let d = if dead_reckoning { h.speed * (t - h.t) } else { 0.0 };
+        b.x[j] = h.x + d * h.ux;
+        b.y[j] = h.y + d * h.uy;
+        self.knows[j] = h.knows;
     }
 }
 
@@ -116,7 +110,6 @@ impl Protocol {
                 belief: Swarm::at(n, 0.0, 0.0),
                 knows: vec![false; n],
                 due: vec![false; n],
-                unit: vec![[(f64::NAN, 0.0, 0.0); UNITS]; n],
                 park: -(side + 4.0 * (far + side)),
             },
             headings: vec![0.0; n],
@@ -147,11 +140,17 @@ impl Protocol {
             if !due[i] {
                 continue;
             }
-            // the engine's tables are read in place; views from outside as given
-            let pic = &mut self.picture;
+            // drone i's picture of the swarm: itself as it is, the others as it heard of them
+            // (the engine's tables read in place, or the views given from outside)
+            let (pic, dr) = (&mut self.picture, cfg.network.dead_reckoning);
+            pic.start(truth, knows, i);
             match self.model.as_ref() {
-                Some(model) => pic.believe(cfg, t, truth, knows, i, model.known(i, t)),
-                None => pic.believe(cfg, t, truth, knows, i, self.views.heard[i].iter()),
+                Some(model) => pic.place_known(model, i, t, dr),
+                None => {
+                    for h in &self.views.heard[i] {
+                        pic.place(h.id as usize, h, t, dr);
+                    }
+                }
             }
             self.headings.copy_from_slice(&pic.belief.heading);
             let view = View {
@@ -185,6 +184,7 @@ impl<P: Planner> Mission<P> {
             w.positions_at(&self.swarm, t);
             let s = &self.swarm;
             let me = if from < n {
+                // the swarm keeps every heading with its unit vector, as `Heard::new` computes it
                 Heard {
                     id: from as u32,
                     x: w.ix[from],
@@ -193,18 +193,12 @@ impl<P: Planner> Mission<P> {
                     speed: s.speed[from],
                     t,
                     knows: w.knows[from],
+                    ux: s.ux[from],
+                    uy: s.uy[from],
                 }
             } else {
                 let (bx, by) = self.cfg.bs();
-                Heard {
-                    id: from as u32,
-                    x: bx,
-                    y: by,
-                    heading: 0.0,
-                    speed: 0.0,
-                    t,
-                    knows: false,
-                }
+                Heard::new(from as u32, (bx, by), 0.0, 0.0, t, false)
             };
             let sends = from == n || w.active[from];
             if !sends {
