@@ -4,6 +4,7 @@ frequent, and the views a caller gives from outside."""
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -140,3 +141,30 @@ def test_external_views_need_the_protocol_network():
         Mission(protocol(), network_views="ns3")
     with pytest.raises(ScenarioError, match="ideal"):
         Mission(Scenario(drones=3)).views()
+
+
+#: protocol records pinned when the model's links, schedule and pictures were made cheaper: a
+#: disc graph at the paper's density, every planner, loss with dead reckoning, component
+#: knowledge, drones of different and redrawn speeds (the link windows' margins), the general
+#: radio; any change to them is a change of the model, not a refactor
+PINNED = {
+    "coverage_26": (dict(planner="coverage", drones=26, mission_time=900.0), "c4530abe259d55a5"),
+    "connectivity_15": (dict(planner="connectivity", drones=15), "01fd9704a136f272"),
+    "dtd_loss_dr": (dict(planner="detect_then_deliver", drones=10, message_loss=0.2, dead_reckoning=True),
+                    "987269f187f35276"),
+    "hybrid_component_500": (dict(planner="hybrid", drones=10, info="component", comm_range=500.0, bs_range=500.0),
+                             "53a363916c146fab"),
+    "speeds_disc": (dict(planner="coverage", drones=12, drone_speeds=[1.0, 9.0] * 6,
+                         speed_model="uniform_per_decision", mission_time=1200.0), "5ba2c413fed6aac6"),
+    "speeds_log_distance": (dict(planner="connectivity", drones=8, drone_speeds=[3.0, 5.0, 7.0, 5.0, 2.0, 6.0, 5.0, 4.0],
+                                 radio="log_distance", shadowing_sigma_db=4.0, mission_time=1200.0),
+                            "f5d87b31a3974386"),
+}
+
+
+@pytest.mark.parametrize("name", sorted(PINNED))
+def test_protocol_records_are_those_pinned(name):
+    kw, digest = PINNED[name]
+    df = simulate(Scenario(network="protocol", **kw), runs=40, seed=21, threads=1)
+    assert df.t_detect.notna().any()
+    assert hashlib.sha256(df.to_csv(float_format="%.17g").encode()).hexdigest()[:16] == digest

@@ -11,7 +11,7 @@ use crate::planners::Planner;
 use crate::swarm::Swarm;
 
 /// Whether drone `i`, flying straight on, stays inside the area for `duration` seconds.
-#[inline]
+#[inline(always)]
 fn stays_inside(cfg: &Config, s: &Swarm, i: usize, duration: f64) -> bool {
     let d = s.speed[i] * duration;
     let side = cfg.world.area_side;
