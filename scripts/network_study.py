@@ -175,7 +175,7 @@ def point_name(planner: str, drones: int, rc: float) -> str:
     return f"{planner}-{drones}-{rc:g}"
 
 
-def run_loop(out: Path, point: tuple[str, int, float], runs: int, task_runs: int) -> None:
+def run_loop(out: Path, point: tuple[str, int, float], runs: int, task_runs: int, workers: int = 1) -> None:
     from swarmscout.ns3.closed_loop import ClosedLoopEngine, ClosedLoopOptions
 
     planner, drones, rc = point
@@ -184,7 +184,7 @@ def run_loop(out: Path, point: tuple[str, int, float], runs: int, task_runs: int
     engine = ClosedLoopEngine(ClosedLoopOptions(routing="olsr"), td=LOOP_TD)
     # in steps of 20 runs, each finished with its runs.parquet: a stopped study keeps its tables
     for n in [*range(20, runs, 20), runs]:
-        _sweep(spec, out / "loop" / point_name(*point), n, 1, task_runs=task_runs, engine=engine)
+        _sweep(spec, out / "loop" / point_name(*point), n, workers, task_runs=task_runs, engine=engine)
 
 
 def run_replay(out: Path, point: tuple[str, int, float], runs: int, first_run: int, jobs: int) -> None:
@@ -563,7 +563,8 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "report"))
     ap.add_argument("--runs", type=int, default=None, help="runs per point (1000; loop, fit, replay: 200; cost: 4)")
     ap.add_argument("--first-run", type=int, default=0, help="replay: the first run")
-    ap.add_argument("--threads", type=int, default=1, help="threads of the engine's sweeps (1)")
+    ap.add_argument("--threads", type=int, default=1,
+                    help="threads of the engine's sweeps; loop: closed-loop tasks at a time, each with its ns-3 (1)")
     ap.add_argument("--jobs", type=int, default=1, help="replay: ns-3 processes at a time (1)")
     ap.add_argument("--task-runs", type=int, default=10, help="loop: runs per task file (10)")
     ap.add_argument("--drones", type=int, default=6, help="cost: the team's size (6)")
@@ -576,7 +577,7 @@ def main(argv: list[str] | None = None) -> None:
     elif a.what == "hello":
         _sweep(hello_spec(), a.out / "hello", a.runs or 1000, a.threads)
     elif a.what == "loop":
-        run_loop(a.out, parse_point(a.point), a.runs or 200, a.task_runs)
+        run_loop(a.out, parse_point(a.point), a.runs or 200, a.task_runs, a.threads)
     elif a.what == "fit":
         point = parse_point(a.point)
         _sweep(model_spec(FIT_LOSS, *point), a.out / "fit" / point_name(*point), a.runs or 200, a.threads)
