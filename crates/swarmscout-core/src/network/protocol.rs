@@ -187,8 +187,9 @@ pub struct Air<'a, L> {
 /// How far (as a fraction of the disc's range) two drones may close or open their distance
 /// within one [`Window`]: its length is this much of the range over their top speeds.
 const WINDOW_SLACK: f64 = 0.05;
-/// A window's margin beyond the drones' travel, for the rounding of positions (m).
-const WINDOW_EPS: f64 = 1e-6;
+/// A window's margin beyond the drones' travel, for the rounding of positions: this much of a
+/// metre, and this fraction of the area's side and the range (the positions' magnitudes).
+const WINDOW_EPS: (f64, f64) = (1e-6, 1e-9);
 
 /// The links of one disc graph over a window of time, found once for the messages sent in it.
 ///
@@ -238,6 +239,8 @@ pub struct Model {
     /// Each drone's top speed (m/s), and the links of the current window (disc graphs only).
     vmax: Vec<f64>,
     window: Window,
+    /// The windows' margin for rounding (m, see [`WINDOW_EPS`]).
+    window_eps: f64,
     /// Scratch of the searches.
     queue: Vec<usize>,
     seen: Vec<bool>,
@@ -275,6 +278,7 @@ impl Model {
                 end: f64::NEG_INFINITY,
                 ..Window::default()
             },
+            window_eps: WINDOW_EPS.0 + WINDOW_EPS.1 * (cfg.world.area_side + cfg.links.comm_range),
             queue: Vec::with_capacity(n + 1),
             seen: vec![false; n + 1],
             first: vec![NO_ROUTE; n + 1],
@@ -566,7 +570,7 @@ impl Model {
                 } else {
                     0.0
                 };
-                let margin = travel + WINDOW_EPS;
+                let margin = travel + self.window_eps;
                 let d = d2(xs[i], ys[i], xs[j], ys[j]);
                 let near = r - margin;
                 let (sure, out) = (near > 0.0 && d <= near * near, d > (r + margin) * (r + margin));
@@ -794,9 +798,17 @@ mod tests {
 
     #[test]
     fn the_window_gives_every_link_a_test_at_the_instant_would() {
-        // drones at top speed, turning at random, many of them near the range of each other:
-        // the links a hello finds through the window are those of a test of every pair then
+        // the paper's area, and one so large that positions round to a fraction of a micrometre
+        window_against_every_pair(4000.0);
+        window_against_every_pair(4e9);
+    }
+
+    /// Drones at top speed, turning at random, many of them near the range of each other, in
+    /// the middle of an area of side `side`: the links a hello finds through the window are
+    /// those of a test of every pair then.
+    fn window_against_every_pair(side: f64) {
         let mut c = cfg(40);
+        c.world.area_side = side;
         c.team.drone_speeds = Some((0..40).map(|i| 1.0 + (i % 7) as f64 * 3.0).collect());
         let links = Disc::of(&c);
         let r = c.links.comm_range;
@@ -809,8 +821,8 @@ mod tests {
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
         // a cluster about one range across, so that many pairs sit near the range
-        let mut xs: Vec<f64> = (0..40).map(|_| 2000.0 + 1.2 * r * uniform()).collect();
-        let mut ys: Vec<f64> = (0..40).map(|_| 2000.0 + 1.2 * r * uniform()).collect();
+        let mut xs: Vec<f64> = (0..40).map(|_| side / 2.0 + 1.2 * r * uniform()).collect();
+        let mut ys: Vec<f64> = (0..40).map(|_| side / 2.0 + 1.2 * r * uniform()).collect();
         let (mut t, mut near, mut windows) = (0.0, 0, 0);
         for _ in 0..400 {
             let dt = 0.3 * uniform();
