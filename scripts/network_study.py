@@ -558,15 +558,26 @@ def _agree(r: Any, m: str) -> str:
     return ("yes " if r[m + "_agree"] else "**no** ") + d
 
 
+def _count(text: str) -> int:
+    """A whole number >= 1, for argparse (which then exits 2 naming the option)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = 0
+    if n < 1:
+        raise argparse.ArgumentTypeError(f"`{text}` is not a whole number >= 1")
+    return n
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "report"))
-    ap.add_argument("--runs", type=int, default=None, help="runs per point (1000; loop, fit, replay: 200; cost: 4)")
+    ap.add_argument("--runs", type=_count, default=None, help="runs per point (1000; loop, fit, replay: 200; cost: 4)")
     ap.add_argument("--first-run", type=int, default=0, help="replay: the first run")
-    ap.add_argument("--threads", type=int, default=1,
+    ap.add_argument("--threads", type=_count, default=1,
                     help="threads of the engine's sweeps; loop: closed-loop tasks at a time, each with its ns-3 (1)")
-    ap.add_argument("--jobs", type=int, default=1, help="replay: ns-3 processes at a time (1)")
-    ap.add_argument("--task-runs", type=int, default=10, help="loop: runs per task file (10)")
+    ap.add_argument("--jobs", type=_count, default=1, help="replay: ns-3 processes at a time (1)")
+    ap.add_argument("--task-runs", type=_count, default=10, help="loop: runs per task file (10)")
     ap.add_argument("--drones", type=int, default=6, help="cost: the team's size (6)")
     ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay: planner:drones:comm_range")
     ap.add_argument("--out", type=Path, default=Path("results/network-study"))

@@ -84,3 +84,15 @@ def test_fit_picks_the_loss_whose_runs_are_nearest(study):
     ns3 = runs(60.0)
     model = {0.0: runs(5.0), 0.1: runs(55.0), 0.3: runs(400.0)}
     assert study.fit_loss(ns3, model, 2400.0) == 0.1
+
+
+@pytest.mark.parametrize("args", [["loop", "--threads", "0"], ["replay", "--jobs", "-1"], ["fit", "--runs", "x"],
+                                  ["loop", "--task-runs", "0"]])
+def test_counts_out_of_range_exit_2_naming_the_option(study, args, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        study.main([*args, "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert f"argument {args[1]}: `{args[2]}` is not a whole number >= 1" in err
+    assert "Traceback" not in err
+    assert not any(tmp_path.iterdir())
