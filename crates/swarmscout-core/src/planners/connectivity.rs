@@ -40,6 +40,9 @@ pub struct Connectivity {
     /// Table I reading: the drones that move in the current drone's predictions (it and its
     /// neighbours); every other entry of `nx, ny, px, py` is the drone's current position.
     moving: Vec<usize>,
+    /// One drone's own view: the drone whose R+ is still to be searched, when its rule needs
+    /// it (most decisions keep their heading on R_next and never do).
+    plus_pending: Option<usize>,
 }
 
 /// Drone `i`'s position `dt` ahead flying straight (clipped to the area under the `clip`
@@ -110,6 +113,7 @@ impl Connectivity {
     pub fn prepare(&mut self, view: &View) {
         let s = view.swarm;
         self.net.grid.build(&s.x, &s.y, view.cfg.links.comm_range);
+        self.plus_pending = None;
         if view.cfg.planners.predict_moves == PredictMoves::All {
             self.predict_routes(view);
         }
@@ -125,7 +129,8 @@ impl Connectivity {
         let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
         predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
         // one drone's own view (protocol network): its hop counts are all it needs, and a
-        // search that stops at it finds them (and those of every drone nearer the BS)
+        // search that stops at it finds them (and those of every drone nearer the BS); its R+
+        // waits for the rule to ask ([`plus_own`](Self::plus_own))
         let own = view.next_hop.and_then(|_| view.due.iter().position(|&d| d));
         if let Some(i) = own {
             let h = self
@@ -134,9 +139,7 @@ impl Connectivity {
             self.next_hops.clear();
             self.next_hops.resize(s.len(), -1);
             self.next_hops[i] = h;
-            predict(s, ti, side, clip, &mut self.px, &mut self.py);
-            self.net
-                .hops_to_bs_near_until(&self.px, &self.py, &links, slack(cfg, ti), i);
+            self.plus_pending = Some(i);
             return;
         }
         let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, slack(cfg, ts));
@@ -144,6 +147,18 @@ impl Connectivity {
         self.next_hops.extend_from_slice(hops);
         predict(s, ti, side, clip, &mut self.px, &mut self.py);
         self.net.hops_to_bs_near(&self.px, &self.py, &links, slack(cfg, ti));
+    }
+
+    /// One drone's own view: R+ for drone `i` (positions `px, py`, its hop count and those of
+    /// the drones nearer the BS in `net.hops`), every drone moving, as
+    /// [`predict_routes`](Self::predict_routes) would have found it.
+    fn plus_own(&mut self, view: &View, i: usize) {
+        let cfg = view.cfg;
+        let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
+        let (ti, side) = (cfg.timing.time_step, cfg.world.area_side);
+        predict(view.swarm, ti, side, clip, &mut self.px, &mut self.py);
+        self.net
+            .hops_to_bs_near_until(&self.px, &self.py, &Disc::of(cfg), slack(cfg, ti), i);
     }
 
     /// Table I reading, before the first drone: every prediction starts at the current
@@ -284,6 +299,9 @@ impl Connectivity {
         }
         if per_drone {
             self.plus_for(view, i);
+        }
+        if let Some(j) = self.plus_pending.take() {
+            self.plus_own(view, j);
         }
         if self.net.hops[i] >= 0 {
             let nearest = cfg.planners.next_hop_tie == NextHopTie::Nearest;
