@@ -10,6 +10,9 @@
 //!   it once, `per_hop_delay` per hop, each reception lossy; it expires after `tc_hold_time`.
 //! - A drone's routes are the shortest-hop paths over the links it knows: its own neighbour
 //!   table and the neighbour tables of the topology messages it holds.
+//! - A topology message is kept once; a drone holds, of each originator, the index of the
+//!   last message that reached it (an originator sends in time order, so it is the newest by
+//!   sending time, as a drone keeps them).
 //!
 //! [`Views`] is what the planners and notifications read, whoever fills it: the [`Model`] here,
 //! or the outside (a network simulator), through the same type.
@@ -206,6 +209,14 @@ struct Window {
     /// the drones whose link must be tested at the instant.
     sure: Vec<u64>,
     maybe: Vec<u64>,
+    /// The components of the sure links: each drone's, and each component's drones (`width`
+    /// words each). A message without loss reaches its sender's component at its instant:
+    /// these components, joined by the links of `maybe` that hold then.
+    comp: Vec<u32>,
+    members: Vec<u64>,
+    /// Per component (`width` words each): its drones with a `maybe` link out of it, the only
+    /// ones whose links can join another component to a message's.
+    rim: Vec<u64>,
 }
 
 /// The engine's protocol model: every drone's neighbour table and topology messages.
@@ -218,11 +229,11 @@ pub struct Model {
     /// `hello[i * (n + 1) + j]`: the last hello drone `i` received from `j` (`j = n`: the BS).
     /// (`t` is -infinity where none was received: never fresh.)
     hello: Vec<Heard>,
-    /// `tc[i * n + j]`: the latest topology message from `j` that drone `i` holds (in `msgs`).
+    /// `tc[i * n + j]`: the latest topology message from `j` that drone `i` received (in
+    /// `msgs`; `NONE`: none), and its sending time beside it (-infinity: none), so that a
+    /// table is read from flat arrays.
     tc: Vec<u32>,
-    /// `tc_state[i * n + j]`: the state of that message, beside it (`t` -infinity: none), so
-    /// that a table is read from two flat arrays.
-    tc_state: Vec<Heard>,
+    tc_t: Vec<f64>,
     msgs: Vec<Tc>,
     /// The neighbour sets of the messages, `width` 64-bit words each.
     words: Vec<u64>,
@@ -234,8 +245,10 @@ pub struct Model {
     tc_seq: Vec<u64>,
     /// The next message of every schedule, hellos and topology messages apart, each queue in
     /// the order its messages are sent: `(time, sender)`, ties by sender. A message's successor
-    /// is one interval later, near the back of its queue, where it is inserted.
-    due: [VecDeque<(f64, u32)>; 2],
+    /// is one interval later, near the back of its queue, where it is inserted. The times are
+    /// kept as their bits: every time is positive, and the bits of positive floats are in
+    /// their order (whole-number comparisons, cheaper than floats').
+    due: [VecDeque<(u64, u32)>; 2],
     /// Each drone's top speed (m/s), and the links of the current window (disc graphs only).
     vmax: Vec<f64>,
     window: Window,
@@ -263,7 +276,7 @@ impl Model {
             run,
             hello: vec![UNHEARD; n * (n + 1)],
             tc: vec![NONE; n * n],
-            tc_state: vec![UNHEARD; n * n],
+            tc_t: vec![f64::NEG_INFINITY; n * n],
             msgs: Vec::new(),
             words: Vec::new(),
             width: n.div_ceil(64),
@@ -304,8 +317,9 @@ impl Model {
             Kind::Hello => (self.next_hello[from], 0),
             _ => (self.next_tc[from], 1),
         };
+        // (seq + 1) x interval, at most half of an interval early: positive
         debug_assert!(t > 0.0);
-        let key = (t, from as u32);
+        let key = (t.to_bits(), from as u32);
         let q = &mut self.due[rank];
         let at = q.iter().rposition(|e| *e < key).map_or(0, |k| k + 1);
         q.insert(at, key);
@@ -389,7 +403,8 @@ impl Model {
             (Some(&(h, i)), None) => (true, i, h),
             (None, None) => return None,
         };
-        (first.2 < te).then_some((first.0, first.1 as usize, first.2))
+        let t = f64::from_bits(first.2);
+        (t < te).then_some((first.0, first.1 as usize, t))
     }
 
     /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`,
@@ -470,6 +485,10 @@ impl Model {
         let disc = L::UNIFORM_DISC;
         if disc {
             self.cover(t, xs, ys, links);
+            if self.p.message_loss == 0.0 {
+                self.component(from, xs, ys, links);
+                return self.received(from, id, me.knows && air.spread, air.knows);
+            }
         }
         if !disc {
             self.adj.clear();
@@ -478,7 +497,6 @@ impl Model {
                 self.adj[a / 64] |= 1 << (a % 64);
             }
         }
-        let mut learnt = false;
         self.bits.clear();
         self.bits.resize(w, 0);
         self.bits[from / 64] |= 1 << (from % 64);
@@ -514,11 +532,87 @@ impl Model {
                     }
                     self.bits[word] |= 1 << (k % 64);
                     self.queue.push(k);
-                    learnt |= self.receive_tc(k, from, &me, id, air.spread, air.knows);
+                }
+            }
+        }
+        self.received(from, id, me.knows && air.spread, air.knows)
+    }
+
+    /// The drones of `bits` other than `from` received message `id` from `from` (each now
+    /// holds it: it is the newest from `from`); those that did not know of the target learn
+    /// of it when `tells`. Returns whether one did.
+    fn received(&mut self, from: usize, id: u32, tells: bool, knows: &mut [bool]) -> bool {
+        let t = self.msgs[id as usize].state.t;
+        let n = self.n;
+        self.bits[from / 64] &= !(1 << (from % 64));
+        let mut learnt = false;
+        for (word, &b) in self.bits.iter().enumerate() {
+            let mut got = b;
+            while got != 0 {
+                let k = word * 64 + got.trailing_zeros() as usize;
+                got &= got - 1;
+                self.tc[k * n + from] = id;
+                self.tc_t[k * n + from] = t;
+                if tells {
+                    learnt |= !knows[k];
+                    knows[k] = true;
                 }
             }
         }
         learnt
+    }
+
+    /// One disc graph, no loss: the drones a message from `from` reaches at the instant of the
+    /// positions `xs, ys` (the window covering it), into `bits`, `from` among them: the
+    /// component of `from` over the links then. It is the flood's set: without loss every
+    /// drone linked to one reached is reached, whatever the order of the relays.
+    fn component<L: Links>(&mut self, from: usize, xs: &[f64], ys: &[f64], links: &L) {
+        let (w, win) = (self.width, &self.window);
+        self.bits.clear();
+        self.bits.resize(w, 0);
+        self.queue.clear();
+        // whole components of sure links at a time; each drone's near-range links tested once
+        let c = win.comp[from] as usize;
+        for word in 0..w {
+            self.bits[word] |= win.members[c * w + word];
+        }
+        self.queue.push(from);
+        let mut head = 0;
+        // `queue`: the drones whose components joined, one per component
+        while head < self.queue.len() {
+            let c = win.comp[self.queue[head]] as usize;
+            head += 1;
+            for mw in 0..w {
+                let mut m = win.rim[c * w + mw];
+                while m != 0 {
+                    let r = mw * 64 + m.trailing_zeros() as usize;
+                    m &= m - 1;
+                    let (xr, yr) = (xs[r], ys[r]);
+                    for word in 0..w {
+                        let mut near = win.maybe[r * w + word] & !self.bits[word];
+                        while near != 0 {
+                            let k = word * 64 + near.trailing_zeros() as usize;
+                            near &= near - 1;
+                            if self.bits[k / 64] & (1 << (k % 64)) != 0 {
+                                continue;
+                            }
+                            let linked = if r < k {
+                                links.link(r, k, d2(xr, yr, xs[k], ys[k]))
+                            } else {
+                                links.link(k, r, d2(xs[k], ys[k], xr, yr))
+                            };
+                            if linked {
+                                let ck = win.comp[k] as usize;
+                                for cw in 0..w {
+                                    self.bits[cw] |= win.members[ck * w + cw];
+                                }
+                                self.queue.push(k);
+                            }
+                        }
+                    }
+                }
+            }
+        }
     }
 
     /// One disc graph ([`Links::UNIFORM_DISC`]): the drones linked to drone `r` at `t` (itself
@@ -582,21 +676,49 @@ impl Model {
                 rows[j * w + i / 64] |= 1 << (i % 64);
             }
         }
-    }
-
-    /// Drone `k` receives topology message `id` from `from`, sent from `state`; returns whether
-    /// it newly learnt of the target (under `spread`).
-    fn receive_tc(&mut self, k: usize, from: usize, state: &Heard, id: u32, spread: bool, knows: &mut [bool]) -> bool {
-        let slot = k * self.n + from;
-        if self.tc[slot] == NONE || self.tc_state[slot].t <= state.t {
-            self.tc[slot] = id;
-            self.tc_state[slot] = *state;
+        if self.p.message_loss > 0.0 {
+            // floods with loss go relay by relay: no components
+            return;
         }
-        if spread && state.knows && !knows[k] {
-            knows[k] = true;
-            return true;
+        // the components of the sure links, numbered in the order of their lowest drone
+        let queue = &mut self.queue;
+        win.comp.clear();
+        win.comp.resize(n, NONE);
+        win.members.clear();
+        let mut c = 0;
+        for first in 0..n {
+            if win.comp[first] != NONE {
+                continue;
+            }
+            win.members.resize((c as usize + 1) * w, 0);
+            win.comp[first] = c;
+            queue.clear();
+            queue.push(first);
+            while let Some(u) = queue.pop() {
+                win.members[c as usize * w + u / 64] |= 1 << (u % 64);
+                for word in 0..w {
+                    let mut next = win.sure[u * w + word];
+                    while next != 0 {
+                        let v = word * 64 + next.trailing_zeros() as usize;
+                        next &= next - 1;
+                        if win.comp[v] == NONE {
+                            win.comp[v] = c;
+                            queue.push(v);
+                        }
+                    }
+                }
+            }
+            c += 1;
         }
-        false
+        win.rim.clear();
+        win.rim.resize(c as usize * w, 0);
+        for r in 0..n {
+            let c = win.comp[r] as usize;
+            let out = (0..w).any(|word| win.maybe[r * w + word] & !win.members[c * w + word] != 0);
+            if out {
+                win.rim[c * w + r / 64] |= 1 << (r % 64);
+            }
+        }
     }
 
     #[inline]
@@ -604,6 +726,7 @@ impl Model {
         t - self.hello[i * (self.n + 1) + j].t <= self.p.neighbor_hold_time
     }
 
+    /// The topology message from `j` that drone `i` holds at `t`, if it is still fresh.
     #[inline]
     fn fresh_tc(&self, i: usize, j: usize, t: f64) -> Option<&Tc> {
         let id = self.tc[i * self.n + j];
@@ -622,33 +745,34 @@ impl Model {
     /// What drone `i` knows of the others at `t`, as [`heard`](Self::heard) lists it, without
     /// keeping it.
     pub fn known(&self, i: usize, t: f64) -> impl Iterator<Item = &Heard> {
-        let (hellos, tcs) = self.rows(i);
+        let (hellos, ids, sent) = self.rows(i);
         hellos
             .iter()
-            .zip(tcs)
+            .zip(ids.iter().zip(sent))
             .enumerate()
-            .filter_map(move |(j, (a, b))| if j == i { None } else { self.newest(a, b, t) })
+            .filter_map(move |(j, (a, (&id, &b)))| if j == i { None } else { self.newest(a, id, b, t) })
     }
 
-    /// Drone `i`'s last hello and last topology message from each drone, by sender (either
-    /// may be stale: see [`newest`](Self::newest)).
+    /// Drone `i`'s last hello and last topology message (its index and sending time) from each
+    /// drone, by sender (either may be stale: see [`newest`](Self::newest)).
     #[inline]
-    pub fn rows(&self, i: usize) -> (&[Heard], &[Heard]) {
+    pub fn rows(&self, i: usize) -> (&[Heard], &[u32], &[f64]) {
         let n = self.n;
         (
             &self.hello[i * (n + 1)..i * (n + 1) + n],
-            &self.tc_state[i * n..i * n + n],
+            &self.tc[i * n..i * n + n],
+            &self.tc_t[i * n..i * n + n],
         )
     }
 
-    /// What a drone knows at `t` of the sender of hello `a` and topology message `b`: the
-    /// newer of the two still held, if either is.
+    /// What a drone knows at `t` of the sender of hello `a` and of topology message `id` sent
+    /// at `b`: the newer of the two still held, if either is.
     #[inline]
-    pub fn newest<'a>(&self, a: &'a Heard, b: &'a Heard, t: f64) -> Option<&'a Heard> {
-        let (h, c) = (t - a.t <= self.p.neighbor_hold_time, t - b.t <= self.p.tc_hold_time);
+    pub fn newest<'a>(&'a self, a: &'a Heard, id: u32, b: f64, t: f64) -> Option<&'a Heard> {
+        let (h, c) = (t - a.t <= self.p.neighbor_hold_time, t - b <= self.p.tc_hold_time);
         match (h, c) {
             (false, false) => None,
-            _ if c && (!h || b.t > a.t) => Some(b),
+            _ if c && (!h || b > a.t) => Some(&self.msgs[id as usize].state),
             _ => Some(a),
         }
     }
@@ -799,17 +923,21 @@ mod tests {
     #[test]
     fn the_window_gives_every_link_a_test_at_the_instant_would() {
         // the paper's area, and one so large that positions round to a fraction of a micrometre
-        window_against_every_pair(4000.0);
-        window_against_every_pair(4e9);
+        // (a cluster about one range across), and 70 drones (two words a set) spread over eight
+        // ranges, in several components
+        window_against_every_pair(4000.0, 40, 1.2);
+        window_against_every_pair(4e9, 40, 1.2);
+        window_against_every_pair(4000.0, 70, 8.0);
     }
 
     /// Drones at top speed, turning at random, many of them near the range of each other, in
     /// the middle of an area of side `side`: the links a hello finds through the window are
-    /// those of a test of every pair then.
-    fn window_against_every_pair(side: f64) {
-        let mut c = cfg(40);
+    /// those of a test of every pair then, and a lossless flood reaches the drones a search
+    /// over every pair's test reaches.
+    fn window_against_every_pair(side: f64, n: usize, across: f64) {
+        let mut c = cfg(n);
         c.world.area_side = side;
-        c.team.drone_speeds = Some((0..40).map(|i| 1.0 + (i % 7) as f64 * 3.0).collect());
+        c.team.drone_speeds = Some((0..n).map(|i| 1.0 + (i % 7) as f64 * 3.0).collect());
         let links = Disc::of(&c);
         let r = c.links.comm_range;
         let mut m = Model::new(&c, 1, 0);
@@ -820,13 +948,13 @@ mod tests {
             state ^= state << 17;
             (state >> 11) as f64 / (1u64 << 53) as f64
         };
-        // a cluster about one range across, so that many pairs sit near the range
-        let mut xs: Vec<f64> = (0..40).map(|_| side / 2.0 + 1.2 * r * uniform()).collect();
-        let mut ys: Vec<f64> = (0..40).map(|_| side / 2.0 + 1.2 * r * uniform()).collect();
-        let (mut t, mut near, mut windows) = (0.0, 0, 0);
+        // a cluster `across` ranges across, so that many pairs sit near the range
+        let mut xs: Vec<f64> = (0..n).map(|_| side / 2.0 + across * r * uniform()).collect();
+        let mut ys: Vec<f64> = (0..n).map(|_| side / 2.0 + across * r * uniform()).collect();
+        let (mut t, mut near, mut windows, mut parts) = (0.0, 0, 0, 0);
         for _ in 0..400 {
             let dt = 0.3 * uniform();
-            for i in 0..40 {
+            for i in 0..n {
                 let (s, c) = crate::math::sin_cos(2.0 * std::f64::consts::PI * uniform());
                 let v = m.vmax[i] * uniform().max(0.5);
                 xs[i] += v * dt * c;
@@ -834,18 +962,43 @@ mod tests {
             }
             t += dt;
             let start = m.window.start;
-            let from = (uniform() * 40.0) as usize;
+            let from = (uniform() * n as f64) as usize;
             m.reached_by(from, t, &xs, &ys, &links);
             windows += (m.window.start != start) as usize;
-            for j in 0..40 {
+            for j in 0..n {
                 let d2 = d2(xs[from], ys[from], xs[j], ys[j]);
                 let linked = j != from && links.link(from, j, d2);
                 assert_eq!(m.mask[j / 64] >> (j % 64) & 1 == 1, linked, "{from} -> {j} at {t}");
                 near += ((d2.sqrt() - r).abs() < 1.0) as usize;
             }
+            // a lossless flood's receivers (its sender among them): the component, against a
+            // search testing every pair
+            m.component(from, &xs, &ys, &links);
+            let mut reached = vec![false; n];
+            let mut queue = vec![from];
+            reached[from] = true;
+            while let Some(u) = queue.pop() {
+                for v in 0..n {
+                    if !reached[v] && links.link(u, v, d2(xs[u], ys[u], xs[v], ys[v])) {
+                        reached[v] = true;
+                        queue.push(v);
+                    }
+                }
+            }
+            for (j, &got) in reached.iter().enumerate() {
+                assert_eq!(
+                    m.bits[j / 64] >> (j % 64) & 1 == 1,
+                    got,
+                    "flood from {from} reaching {j} at {t}"
+                );
+            }
+            parts += reached.contains(&false) as usize;
         }
         assert!(windows > 10, "{windows} windows");
         assert!(near > 0, "no pair came within 1 m of the range");
+        if across > 2.0 {
+            assert!(parts > 100, "only {parts} floods of 400 left a drone out");
+        }
     }
 
     #[test]

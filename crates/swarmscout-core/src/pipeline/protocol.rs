@@ -61,13 +61,13 @@ impl Picture {
     /// puts one (its loop written out over slices cut to the team's size, which spares the
     /// bounds checks of eight arrays per drone: a third of a decision's instructions).
     fn place_known(&mut self, model: &Model, i: usize, t: f64, dead_reckoning: bool) {
-        let (hellos, tcs) = model.rows(i);
+        let (hellos, ids, sent) = model.rows(i);
         let n = hellos.len();
         let b = &mut self.belief;
         let (x, y, heading) = (&mut b.x[..n], &mut b.y[..n], &mut b.heading[..n]);
         let (ux, uy, speed, knows) = (&mut b.ux[..n], &mut b.uy[..n], &mut b.speed[..n], &mut self.knows[..n]);
-        for (j, (a, c)) in hellos.iter().zip(&tcs[..n]).enumerate() {
-            let Some(h) = model.newest(a, c, t).filter(|_| j != i) else {
+        for (j, (a, (&id, &c))) in hellos.iter().zip(ids[..n].iter().zip(&sent[..n])).enumerate() {
+            let Some(h) = model.newest(a, id, c, t).filter(|_| j != i) else {
                 continue;
             };
             (heading[j], ux[j], uy[j], speed[j]) = (h.heading, h.ux, h.uy, h.speed);
