@@ -29,6 +29,7 @@ and k only), so the connectivity planner's gain over coverage is measured on pai
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import math
 import os
@@ -372,6 +373,49 @@ def loop_report(out: Path) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
+NETWORKS = ("ideal", "protocol model", "ns-3 closed loop")
+
+
+def loop_planners(out: Path, planners: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
+    """Every planner with a closed loop, on its closed-loop runs: its metrics under the ideal
+    network and the protocol model (the ``planners`` grid's runs of those numbers: the same
+    targets) and under the ns-3 closed loop, at both t_d; and, where coverage and connectivity
+    both ran in closed loop, connectivity's gain over coverage under each network, on the runs
+    all six have."""
+    rows, gains = [], []
+    loops: dict[tuple[int, float], dict[str, pd.DataFrame]] = {}
+    for folder in sorted((out / "loop").glob("*")):
+        ns3 = _read(folder)
+        if ns3 is None:
+            continue
+        # the closed loop flies t_d = LOOP_TD with the target there from t = 0: its success
+        # within a shorter t_d is its notification by then, as in the grid's runs
+        ns3 = ns3.drop(columns="t_d", errors="ignore")
+        planner, drones, rc = folder.name.rsplit("-", 2)
+        loops.setdefault((int(drones), float(rc)), {})[planner] = ns3
+    for (n, rc), by_planner in sorted(loops.items()):
+        nets: dict[str, dict[str, pd.DataFrame]] = {}
+        for planner, ns3 in by_planner.items():
+            runs = ns3["run"].to_numpy()
+            grid = {net: _point(planners, planner=planner, drones=n, comm_range=rc, network=net)
+                    for net in ("ideal", "protocol")}
+            nets[planner] = {"ideal": grid["ideal"][grid["ideal"].run.isin(runs)],
+                             "protocol model": grid["protocol"][grid["protocol"].run.isin(runs)],
+                             "ns-3 closed loop": ns3}
+            for td in TDS:
+                for net, d in nets[planner].items():
+                    rows.append(dict(t_d=td, drones=n, comm_range=rc, planner=planner, network=net,
+                                     **metrics_row(d, td)))
+        if "coverage" in nets and "connectivity" in nets:
+            both = functools.reduce(np.intersect1d, (d.run.to_numpy() for p in ("coverage", "connectivity")
+                                                     for d in nets[p].values()))
+            for td in TDS:
+                for net in NETWORKS:
+                    cov, conn = (nets[p][net][nets[p][net].run.isin(both)] for p in ("coverage", "connectivity"))
+                    gains.append(dict(t_d=td, drones=n, comm_range=rc, network=net, **gain_row(cov, conn, td)))
+    return pd.DataFrame(rows), pd.DataFrame(gains)
+
+
 GAIN_PANELS = (("gain_delay", "delay from detection (both notified):\ncoverage - connectivity (s)"),
                ("gain_time", "restricted mean time to notify:\ncoverage - connectivity (s)"),
                ("gain_p_success", "p_success:\nconnectivity - coverage"))
@@ -481,6 +525,30 @@ def print_loop(loop: pd.DataFrame) -> None:
         print(f"| {r.point} ({r.runs_of}) | {r.runs} | {r.against} | {cells} |")
 
 
+def print_loop_planners(metrics: pd.DataFrame, gains: pd.DataFrame) -> None:
+    short, long = TDS
+    print("\n### the planners under the three networks, on the closed loop's runs\n")
+    print(f"| r_c (m) | N | planner | runs | p_success, t_d = {short:g} s: ideal | protocol model | ns-3 closed loop "
+          f"| p_success, t_d = {long:g} s: ideal | protocol model | ns-3 closed loop "
+          f"| delay (s), t_d = {long:g} s: ideal | protocol model | ns-3 closed loop |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|---|")
+    for (rc, n, planner), g in metrics.groupby(["comm_range", "drones", "planner"], sort=False):
+        r = {(row.t_d, row.network): row._asdict() for row in g.itertuples()}
+        cells = [fmt_p(r[td, net], "p_success") for td in TDS for net in NETWORKS]
+        cells += [fmt_t(r[long, net], "time_notify") for net in NETWORKS]
+        print(f"| {rc:g} | {n} | {planner} | {r[long, NETWORKS[-1]]['runs']} | {' | '.join(cells)} |")
+    print("\n### connectivity's gain over coverage under the three networks (paired, closed loop's runs)\n")
+    print("| t_d (s) | r_c (m) | N | pairs | p_success: ideal | protocol model | ns-3 closed loop "
+          "| delay (s), both notified: ideal | protocol model | ns-3 closed loop |")
+    print("|---|---|---|---|---|---|---|---|---|---|")
+    for (td, rc, n), g in gains.groupby(["t_d", "comm_range", "drones"], sort=False):
+        r = {row.network: row._asdict() for row in g.itertuples()}
+        cells = " | ".join(_signed(r[net], "gain_p_success", 3) for net in NETWORKS)
+        # within the short t_d a notification is almost always immediate: no delay to compare
+        delays = " | ".join(_signed(r[net], "gain_delay", 0) if td == long else "-" for net in NETWORKS)
+        print(f"| {td:g} | {rc:g} | {n} | {r[NETWORKS[-1]]['pairs']} | {cells} | {delays} |")
+
+
 #: CPU s per simulated s of a 26-drone closed-loop run (coverage, r_c = 1000 m, docs/ns3.md's
 #: measurement), for the points where none is measured here.
 CPU_PER_SIM_S_26 = 0.08
@@ -545,6 +613,11 @@ def report(out: Path, img: Path) -> None:
     if len(loop):
         loop.to_csv(out / "loop_agreement.csv", index=False)
         print_loop(loop)
+    loop_metrics, loop_gains = loop_planners(out, df)
+    if len(loop_metrics):
+        loop_metrics.to_csv(out / "loop_planners.csv", index=False)
+        loop_gains.to_csv(out / "loop_gain.csv", index=False)
+        print_loop_planners(loop_metrics, loop_gains)
 
 
 def _signed(r: Any, m: str, digits: int) -> str:

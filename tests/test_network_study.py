@@ -96,3 +96,32 @@ def test_counts_out_of_range_exit_2_naming_the_option(study, args, capsys, tmp_p
     assert f"argument {args[1]}: `{args[2]}` is not a whole number >= 1" in err
     assert "Traceback" not in err
     assert not any(tmp_path.iterdir())
+
+
+def test_loop_planners_count_a_closed_loop_success_by_its_notification_time(study, tmp_path):
+    # closed-loop runs fly t_d = 2400 s (their t_d column); their success within 300 s is their
+    # notification by 300 s, and the gain pairs only the runs that all six sets have
+    def frame(t_notify, runs, **extra):
+        t = np.asarray(t_notify, float)
+        return pd.DataFrame({"run": runs, "t_detect": np.where(np.isnan(t), np.nan, t - 10.0), "immediate": False,
+                             "t_notify": t, **extra})
+
+    loops = {"coverage": [100.0, 500.0, np.nan, 200.0], "connectivity": [50.0, 250.0, 2000.0, 100.0]}
+    for planner, t in loops.items():
+        folder = tmp_path / "loop" / f"{planner}-6-1000"
+        folder.mkdir(parents=True)
+        frame(t, [0, 1, 2, 3], t_d=2400.0).to_parquet(folder / "runs.parquet")
+    grid = pd.concat([frame([90.0, 400.0, np.nan, 310.0, 5.0], [0, 1, 2, 3, 4], planner=p, drones=6, comm_range=1000.0,
+                            network=net)
+                      for p in loops for net in ("ideal", "protocol")], ignore_index=True)
+    grid = grid[~((grid.planner == "connectivity") & (grid.network == "ideal") & (grid.run == 3))]
+    metrics, gains = study.loop_planners(tmp_path, grid)
+    ns3 = metrics[(metrics.network == "ns-3 closed loop") & (metrics.t_d == 300.0)].set_index("planner")
+    assert ns3.loc["coverage", "p_success"] == pytest.approx(2 / 4)
+    assert ns3.loc["connectivity", "p_success"] == pytest.approx(3 / 4)
+    ideal = metrics[(metrics.network == "ideal") & (metrics.t_d == 300.0)].set_index("planner")
+    assert ideal.loc["coverage", "runs"] == 4  # run 4 has no closed-loop twin
+    assert ideal.loc["connectivity", "runs"] == 3
+    g = gains[(gains.network == "ns-3 closed loop") & (gains.t_d == 300.0)].iloc[0]
+    assert g["pairs"] == 3  # run 3 is missing from one of the six
+    assert g["gain_p_success"] == pytest.approx((0 + 1 + 0) / 3)
