@@ -489,8 +489,7 @@ impl Model {
                 self.component(from, xs, ys, links);
                 return self.received(from, id, me.knows && air.spread, air.knows);
             }
-        }
-        if !disc {
+        } else {
             self.adj.clear();
             self.adj.resize(w, 0);
             for a in (0..n).filter(|&a| links.active(a)) {
