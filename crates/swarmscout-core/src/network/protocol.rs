@@ -189,7 +189,7 @@ pub struct Air<'a, L> {
 
 /// How far (as a fraction of the disc's range) two drones may close or open their distance
 /// within one [`Window`]: its length is this much of the range over their top speeds.
-const WINDOW_SLACK: f64 = 0.05;
+const WINDOW_SLACK: f64 = 0.1;
 /// A window's margin beyond the drones' travel, for the rounding of positions: this much of a
 /// metre, and this fraction of the area's side and the range (the positions' magnitudes).
 const WINDOW_EPS: (f64, f64) = (1e-6, 1e-9);
