@@ -467,6 +467,31 @@ def hello_figure(path: Path, hello: pd.DataFrame, td: float = 2400.0) -> Path:
                    "Protocol network: connectivity's gain vs hello interval and loss (paired 95% intervals)")
 
 
+def loop_figure(path: Path, metrics: pd.DataFrame) -> Path:
+    """p_success of each planner with a closed loop, at both t_d, under the three networks, on
+    the closed loop's runs: one panel per planner and t_d, the points along x."""
+    import matplotlib.pyplot as plt
+
+    planners = [p for p in PLANNERS if p in set(metrics.planner)]
+    points = sorted({(int(n), float(rc)) for n, rc in zip(metrics.drones, metrics.comm_range)})
+    fig, axes = plt.subplots(len(TDS), len(planners), figsize=(4 * len(planners), 7), sharey="row", squeeze=False)
+    for row, td in enumerate(TDS):
+        for col, planner in enumerate(planners):
+            ax = axes[row, col]
+            for k, (net, colour) in enumerate(zip(NETWORKS, ("tab:grey", "tab:blue", "tab:red"))):
+                g = metrics[(metrics.t_d == td) & (metrics.planner == planner) & (metrics.network == net)]
+                at = {(int(r.drones), float(r.comm_range)): r for r in g.itertuples()}
+                xs = [i + 0.2 * (k - 1) for i, pt in enumerate(points) if pt in at]
+                rs = [at[pt] for pt in points if pt in at]
+                ax.errorbar(xs, [r.p_success for r in rs],
+                            yerr=[[r.p_success - r.p_success_lo for r in rs], [r.p_success_hi - r.p_success for r in rs]],
+                            fmt="o", capsize=2, color=colour, label=net)
+            ax.set_xticks(range(len(points)), [f"{n}\n{rc:g} m" for n, rc in points], fontsize=8)
+            ax.set(title=f"{planner}, t_d = {td:g} s", ylabel="p_success" if col == 0 else None)
+    return _finish(fig, axes, path, "drones, r_c",
+                   "p_success under the ideal network, the protocol model and ns-3 in closed loop (95% Wilson)")
+
+
 def _finish(fig: Any, axes: Any, path: Path, xlabel: str, title: str) -> Path:
     """Label the bottom row, add the legend and the title, write the figure to ``path``."""
     import matplotlib.pyplot as plt
@@ -617,6 +642,7 @@ def report(out: Path, img: Path) -> None:
     if len(loop_metrics):
         loop_metrics.to_csv(out / "loop_planners.csv", index=False)
         loop_gains.to_csv(out / "loop_gain.csv", index=False)
+        print(f"wrote {loop_figure(img / 'network_loop.png', loop_metrics)}")
         print_loop_planners(loop_metrics, loop_gains)
 
 

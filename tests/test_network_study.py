@@ -125,3 +125,5 @@ def test_loop_planners_count_a_closed_loop_success_by_its_notification_time(stud
     g = gains[(gains.network == "ns-3 closed loop") & (gains.t_d == 300.0)].iloc[0]
     assert g["pairs"] == 3  # run 3 is missing from one of the six
     assert g["gain_p_success"] == pytest.approx((0 + 1 + 0) / 3)
+    path = study.loop_figure(tmp_path / "loop.png", metrics)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
