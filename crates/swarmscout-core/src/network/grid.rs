@@ -34,6 +34,12 @@ pub struct Grid {
 }
 
 impl Grid {
+    /// Whether the grid of `n` points is a plain scan: its queries visit the points in index
+    /// order.
+    pub fn scans(n: usize) -> bool {
+        n < BRUTE_FORCE_BELOW
+    }
+
     /// Bucket the points with cells of side at least `cell`. Below a few dozen points the
     /// queries are a plain scan.
     pub fn build(&mut self, xs: &[f64], ys: &[f64], cell: f64) {

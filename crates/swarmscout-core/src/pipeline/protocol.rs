@@ -7,7 +7,7 @@ use super::detect::Sensing;
 use crate::config::{Config, Info};
 use crate::mission::{radio_links, Mission};
 use crate::network::protocol::{Air, Heard, Model, Views, BS_HOP, NO_ROUTE};
-use crate::planners::{Planner, View};
+use crate::planners::{Own, Planner, View};
 use crate::radio::Links;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
@@ -25,6 +25,10 @@ pub(crate) struct Protocol {
     /// The deciding drone's picture of the swarm.
     picture: Picture,
     headings: Vec<f64>,
+    /// The positions a deciding drone knows of the others, for planners that decide from
+    /// them alone.
+    known_x: Vec<f64>,
+    known_y: Vec<f64>,
 }
 
 /// A deciding drone's picture of the swarm, and its scratch.
@@ -45,8 +49,13 @@ impl Picture {
         b.y.fill(self.park);
         b.speed.fill(0.0);
         self.knows.fill(false);
+        self.own(truth, knows, i);
+    }
+
+    /// Drone `i` in its own picture as it is, the only one due.
+    fn own(&mut self, truth: &Swarm, knows: &[bool], i: usize) {
+        let b = &mut self.belief;
         self.due.fill(false);
-        // itself as it is
         b.x[i] = truth.x[i];
         b.y[i] = truth.y[i];
         b.heading[i] = truth.heading[i];
@@ -57,10 +66,20 @@ impl Picture {
         self.due[i] = true;
     }
 
-    /// Every drone that drone `i` knows of in the engine's `model` at `t`, as [`place`](Self::place)
-    /// puts one (its loop written out over slices cut to the team's size, which spares the
-    /// bounds checks of eight arrays per drone: a third of a decision's instructions).
-    fn place_known(&mut self, model: &Model, i: usize, t: f64, dead_reckoning: bool) {
+    /// Drone `i`'s picture from the engine's `model` at `t`: as [`start`](Self::start) and then
+    /// [`place`](Self::place) for every drone it knows of would make it, in one pass (a drone
+    /// it knows nothing of parked where it is met; the loop over slices cut to the team's size,
+    /// which spares the bounds checks of eight arrays per drone).
+    fn start_known(
+        &mut self,
+        model: &Model,
+        truth: &Swarm,
+        knows_now: &[bool],
+        i: usize,
+        t: f64,
+        dead_reckoning: bool,
+    ) {
+        let park = self.park;
         let (hellos, ids, sent) = model.rows(i);
         let n = hellos.len();
         let b = &mut self.belief;
@@ -68,14 +87,14 @@ impl Picture {
         let (ux, uy, speed, knows) = (&mut b.ux[..n], &mut b.uy[..n], &mut b.speed[..n], &mut self.knows[..n]);
         for (j, (a, (&id, &c))) in hellos.iter().zip(ids[..n].iter().zip(&sent[..n])).enumerate() {
             let Some(h) = model.newest(a, id, c, t).filter(|_| j != i) else {
+                (x[j], y[j], speed[j], knows[j]) = (park, park, 0.0, false);
                 continue;
             };
             (heading[j], ux[j], uy[j], speed[j]) = (h.heading, h.ux, h.uy, h.speed);
-            let d = if dead_reckoning { h.speed * (t - h.t) } else { 0.0 };
-            x[j] = h.x + d * h.ux;
-            y[j] = h.y + d * h.uy;
+            (x[j], y[j]) = heard_at(h, t, dead_reckoning);
             knows[j] = h.knows;
         }
+        self.own(truth, knows_now, i);
     }
 
     /// Drone `j` as heard in `h`, moved on to `t` along the heard heading and speed when
@@ -85,10 +104,32 @@ impl Picture {
         let b = &mut self.belief;
         (b.heading[j], b.ux[j], b.uy[j]) = (h.heading, h.ux, h.uy);
         b.speed[j] = h.speed;
-        let d = if dead_reckoning { h.speed * (t - h.t) } else { 0.0 };
-        b.x[j] = h.x + d * h.ux;
-        b.y[j] = h.y + d * h.uy;
+        (b.x[j], b.y[j]) = heard_at(h, t, dead_reckoning);
         self.knows[j] = h.knows;
+    }
+}
+
+/// Where a drone heard in `h` is at `t`: where it was heard, or, when `dead_reckoning`, moved
+/// on along the heard heading and speed.
+#[inline(always)]
+fn heard_at(h: &Heard, t: f64, dead_reckoning: bool) -> (f64, f64) {
+    let d = if dead_reckoning { h.speed * (t - h.t) } else { 0.0 };
+    (h.x + d * h.ux, h.y + d * h.uy)
+}
+
+/// The positions at `t` of the drones that drone `i` knows of in `model`, in index order,
+/// where [`Picture::start_known`] places them, into `xs, ys`.
+fn known_positions(model: &Model, i: usize, t: f64, dead_reckoning: bool, xs: &mut Vec<f64>, ys: &mut Vec<f64>) {
+    xs.clear();
+    ys.clear();
+    let (hellos, ids, sent) = model.rows(i);
+    let n = hellos.len();
+    for (j, (a, (&id, &c))) in hellos.iter().zip(ids[..n].iter().zip(&sent[..n])).enumerate() {
+        if let Some(h) = model.newest(a, id, c, t).filter(|_| j != i) {
+            let (x, y) = heard_at(h, t, dead_reckoning);
+            xs.push(x);
+            ys.push(y);
+        }
     }
 }
 
@@ -113,6 +154,8 @@ impl Protocol {
                 park: -(side + 4.0 * (far + side)),
             },
             headings: vec![0.0; n],
+            known_x: Vec::with_capacity(n),
+            known_y: Vec::with_capacity(n),
         }
     }
 
@@ -136,17 +179,33 @@ impl Protocol {
                 (self.views.next_hop[i], self.views.hops[i]) = model.route(i, t);
             }
         }
+        // a planner that reads only the others' positions decides from those the drone knows,
+        // without a picture (the engine's model; views from outside make the picture)
+        let from_positions = self.model.is_some() && planner.decides_from_positions(cfg, truth.len());
         for i in 0..truth.len() {
             if !due[i] {
+                continue;
+            }
+            if let (true, Some(model)) = (from_positions, self.model.as_ref()) {
+                let (xs, ys) = (&mut self.known_x, &mut self.known_y);
+                known_positions(model, i, t, cfg.network.dead_reckoning, xs, ys);
+                let me = Own {
+                    x: truth.x[i],
+                    y: truth.y[i],
+                    heading: truth.heading[i],
+                    ux: truth.ux[i],
+                    uy: truth.uy[i],
+                };
+                headings[i] = planner.decide_from_positions(cfg, me, xs, ys).unwrap_or(me.heading);
                 continue;
             }
             // drone i's picture of the swarm: itself as it is, the others as it heard of them
             // (the engine's tables read in place, or the views given from outside)
             let (pic, dr) = (&mut self.picture, cfg.network.dead_reckoning);
-            pic.start(truth, knows, i);
             match self.model.as_ref() {
-                Some(model) => pic.place_known(model, i, t, dr),
+                Some(model) => pic.start_known(model, truth, knows, i, t, dr),
                 None => {
+                    pic.start(truth, knows, i);
                     for h in &self.views.heard[i] {
                         pic.place(h.id as usize, h, t, dr);
                     }

@@ -2,8 +2,8 @@
 //! inversely proportional to their distance; a pull along the current heading of magnitude
 //! `1/r` keeps a drone from backtracking.
 
-use super::{Planner, View};
-use crate::config::NeighborRange;
+use super::{Own, Planner, View};
+use crate::config::{Config, NeighborRange};
 use crate::math;
 use crate::network::Grid;
 use crate::rng::Rng;
@@ -13,46 +13,88 @@ pub struct Coverage {
     grid: Grid,
 }
 
+/// The pushes of the neighbours on one drone at `(xi, yi)`, added one neighbour at a time (in
+/// the order given: the sum's rounding depends on it).
+struct Pushes {
+    xi: f64,
+    yi: f64,
+    r2: f64,
+    fx: f64,
+    fy: f64,
+    any: bool,
+}
+
+impl Pushes {
+    fn on((xi, yi): (f64, f64), range: f64) -> Self {
+        Pushes {
+            xi,
+            yi,
+            r2: range * range,
+            fx: 0.0,
+            fy: 0.0,
+            any: false,
+        }
+    }
+
+    /// The push of a drone at `(xj, yj)`, if it is within range.
+    #[inline(always)]
+    fn add(&mut self, xj: f64, yj: f64) {
+        let dx = self.xi - xj;
+        let dy = self.yi - yj;
+        let d2 = dx * dx + dy * dy;
+        if d2 <= self.r2 {
+            self.any = true;
+            if d2 > 0.0 {
+                // (1/d) * unit(P_i - P_j) = (P_i - P_j) / d^2
+                self.fx += dx / d2;
+                self.fy += dy / d2;
+            }
+        }
+    }
+
+    /// The resultant `R_v` of a drone heading `(ux, uy)`, or `None` without a neighbour.
+    fn resultant(&self, cfg: &Config, (ux, uy): (f64, f64)) -> Option<(f64, f64)> {
+        if !self.any {
+            return None;
+        }
+        let g = cfg.planners.repulsion_gain;
+        let inv_r = 1.0 / cfg.sensing.sensing_range;
+        Some((ux * inv_r + g * self.fx, uy * inv_r + g * self.fy))
+    }
+}
+
+/// The heading along a resultant, `None` (keep the heading) without one or when it is zero.
+fn heading_along(resultant: Option<(f64, f64)>) -> Option<f64> {
+    resultant
+        .filter(|&(rx, ry)| rx != 0.0 || ry != 0.0)
+        .map(|(rx, ry)| math::atan2(ry, rx))
+}
+
+/// The neighbour range of the coverage rule.
+fn neighbor_range(cfg: &Config) -> f64 {
+    match cfg.planners.coverage_neighbor_range {
+        NeighborRange::Comm => cfg.links.comm_range,
+        NeighborRange::Sensing => cfg.sensing.sensing_range,
+    }
+}
+
 impl Coverage {
     /// The coverage resultant `R_v` of drone `i` (unnormalised), or `None` when it has no
     /// neighbour within `range`. Shared with planners that blend it with other forces.
     pub fn resultant(&self, view: &View, i: usize, range: f64) -> Option<(f64, f64)> {
         let s = view.swarm;
-        let cfg = view.cfg;
-        let r2 = range * range;
-        let (xi, yi) = (s.x[i], s.y[i]);
-        let mut any = false;
-        let (mut fx, mut fy) = (0.0, 0.0);
-        self.grid.for_each_near(&s.x, &s.y, xi, yi, range, |j, xj, yj| {
-            if j == i {
-                return;
-            }
-            let dx = xi - xj;
-            let dy = yi - yj;
-            let d2 = dx * dx + dy * dy;
-            if d2 <= r2 {
-                any = true;
-                if d2 > 0.0 {
-                    // (1/d) * unit(P_i - P_j) = (P_i - P_j) / d^2
-                    fx += dx / d2;
-                    fy += dy / d2;
-                }
+        let mut pushes = Pushes::on((s.x[i], s.y[i]), range);
+        self.grid.for_each_near(&s.x, &s.y, s.x[i], s.y[i], range, |j, xj, yj| {
+            if j != i {
+                pushes.add(xj, yj);
             }
         });
-        if !any {
-            return None;
-        }
-        let g = cfg.planners.repulsion_gain;
-        let inv_r = 1.0 / cfg.sensing.sensing_range;
-        Some((s.ux[i] * inv_r + g * fx, s.uy[i] * inv_r + g * fy))
+        pushes.resultant(view.cfg, (s.ux[i], s.uy[i]))
     }
 
     /// Prepare the neighbour grid for this snapshot; returns the neighbour range used.
     pub fn prepare(&mut self, view: &View) -> f64 {
-        let range = match view.cfg.planners.coverage_neighbor_range {
-            NeighborRange::Comm => view.cfg.links.comm_range,
-            NeighborRange::Sensing => view.cfg.sensing.sensing_range,
-        };
+        let range = neighbor_range(view.cfg);
         self.grid.build(&view.swarm.x, &view.swarm.y, range);
         range
     }
@@ -65,11 +107,23 @@ impl Planner for Coverage {
             if !view.due[i] {
                 continue;
             }
-            if let Some((rx, ry)) = self.resultant(view, i, range) {
-                if rx != 0.0 || ry != 0.0 {
-                    headings[i] = math::atan2(ry, rx);
-                }
+            if let Some(h) = heading_along(self.resultant(view, i, range)) {
+                headings[i] = h;
             }
         }
+    }
+
+    /// The rule reads the neighbours' positions only, and, while its grid is a plain scan,
+    /// adds their pushes in index order: the order of the positions given.
+    fn decides_from_positions(&self, _cfg: &Config, n: usize) -> bool {
+        Grid::scans(n)
+    }
+
+    fn decide_from_positions(&mut self, cfg: &Config, me: Own, xs: &[f64], ys: &[f64]) -> Option<f64> {
+        let mut pushes = Pushes::on((me.x, me.y), neighbor_range(cfg));
+        for (&x, &y) in xs.iter().zip(ys) {
+            pushes.add(x, y);
+        }
+        heading_along(pushes.resultant(cfg, (me.ux, me.uy)))
     }
 }

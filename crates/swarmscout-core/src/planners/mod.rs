@@ -45,6 +45,17 @@ pub struct View<'a> {
     pub next_hop: Option<&'a [i64]>,
 }
 
+/// One due drone as it is, for [`Planner::decide_from_positions`]: position (m), heading (rad)
+/// and its unit vector.
+#[derive(Clone, Copy, Debug)]
+pub struct Own {
+    pub x: f64,
+    pub y: f64,
+    pub heading: f64,
+    pub ux: f64,
+    pub uy: f64,
+}
+
 /// A distributed path planner: every drone runs it at its decision times.
 pub trait Planner {
     /// Whether decisions depend on who knows of the target. The engine may assume that the
@@ -62,6 +73,22 @@ pub trait Planner {
     /// Write the new heading (rad) of every due drone into `headings` (prefilled with the
     /// current headings). Draw randomness only from `rng`.
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng);
+    /// Whether, for a team of `n`, [`decide`](Planner::decide) reads nothing of the other
+    /// drones but their positions and draws nothing, so that under the protocol network one
+    /// drone's decision can be made from the positions it knows
+    /// ([`decide_from_positions`](Planner::decide_from_positions)) without a picture of the
+    /// whole swarm.
+    fn decides_from_positions(&self, _cfg: &Config, _n: usize) -> bool {
+        false
+    }
+    /// The new heading of drone `me`, the only one due, from `xs, ys`: the positions of the
+    /// other drones it knows of, in index order; `None` keeps its heading. The heading
+    /// [`decide`](Planner::decide) gives on a picture of the swarm holding these drones (and
+    /// the others beyond every range). Called only when
+    /// [`decides_from_positions`](Planner::decides_from_positions) is true.
+    fn decide_from_positions(&mut self, _cfg: &Config, _me: Own, _xs: &[f64], _ys: &[f64]) -> Option<f64> {
+        None
+    }
 }
 
 /// A planner borrowed for one run (batches reuse one planner per thread).
@@ -77,6 +104,12 @@ impl<P: Planner + ?Sized> Planner for &mut P {
     }
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
         (**self).decide(view, headings, rng)
+    }
+    fn decides_from_positions(&self, cfg: &Config, n: usize) -> bool {
+        (**self).decides_from_positions(cfg, n)
+    }
+    fn decide_from_positions(&mut self, cfg: &Config, me: Own, xs: &[f64], ys: &[f64]) -> Option<f64> {
+        (**self).decide_from_positions(cfg, me, xs, ys)
     }
 }
 
@@ -150,5 +183,11 @@ impl Planner for AnyPlanner {
     }
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
         dispatch!(self, p => p.decide(view, headings, rng))
+    }
+    fn decides_from_positions(&self, cfg: &Config, n: usize) -> bool {
+        dispatch!(self, p => p.decides_from_positions(cfg, n))
+    }
+    fn decide_from_positions(&mut self, cfg: &Config, me: Own, xs: &[f64], ys: &[f64]) -> Option<f64> {
+        dispatch!(self, p => p.decide_from_positions(cfg, me, xs, ys))
     }
 }
