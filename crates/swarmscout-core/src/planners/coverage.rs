@@ -127,3 +127,80 @@ impl Planner for Coverage {
         heading_along(pushes.resultant(cfg, (me.ux, me.uy)))
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::swarm::Swarm;
+
+    /// A drone's heading from the positions it knows is the one the rule gives on a picture of
+    /// the swarm with those drones where it knows them and the others beyond every range, to
+    /// the last bit (the pushes are added in the same order).
+    #[test]
+    fn the_heading_from_positions_is_the_heading_on_the_picture() {
+        let cfg = Config::paper("coverage", 26);
+        let mut state = 0x9e37_79b9_7f4a_7c15u64;
+        let mut uniform = move || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let far = -1e6;
+        let mut planner = Coverage::default();
+        let (mut turned, mut kept) = (0, 0);
+        for _ in 0..500 {
+            let n = 2 + (uniform() * 40.0) as usize;
+            assert!(planner.decides_from_positions(&cfg, n));
+            let mut s = Swarm::at(n, 0.0, 0.0);
+            let i = (uniform() * n as f64) as usize;
+            let (mut xs, mut ys) = (Vec::new(), Vec::new());
+            for j in 0..n {
+                // clustered, some exactly on top of each other, some unknown to drone i
+                let (x, y) = (2000.0 + 1500.0 * uniform(), 2000.0 + 1500.0 * uniform());
+                let (x, y) = if j > 0 && uniform() < 0.05 {
+                    (s.x[j - 1], s.y[j - 1])
+                } else {
+                    (x, y)
+                };
+                let known = j == i || uniform() < 0.8;
+                (s.x[j], s.y[j]) = if known { (x, y) } else { (far, far) };
+                s.set_heading(j, 6.0 * uniform() - 3.0);
+                if known && j != i {
+                    xs.push(x);
+                    ys.push(y);
+                }
+            }
+            let mut due = vec![false; n];
+            due[i] = true;
+            let view = View {
+                cfg: &cfg,
+                t: 0.0,
+                swarm: &s,
+                due: &due,
+                knows: &vec![false; n],
+                bs: cfg.bs(),
+                next_hop: None,
+            };
+            let mut headings = s.heading.clone();
+            planner.decide(&view, &mut headings, &mut Rng::stream(1, 0, crate::rng::Purpose::Swarm));
+            let me = Own {
+                x: s.x[i],
+                y: s.y[i],
+                heading: s.heading[i],
+                ux: s.ux[i],
+                uy: s.uy[i],
+            };
+            let got = planner.decide_from_positions(&cfg, me, &xs, &ys).unwrap_or(me.heading);
+            assert_eq!(got.to_bits(), headings[i].to_bits(), "drone {i} of {n}");
+            if got != s.heading[i] {
+                turned += 1;
+            } else {
+                kept += 1;
+            }
+        }
+        assert!(turned > 100 && kept > 10, "{turned} turned, {kept} kept their heading");
+        // from a team the grid buckets, the order of the pushes is the grid's: not from positions
+        assert!(!planner.decides_from_positions(&cfg, 200));
+    }
+}
