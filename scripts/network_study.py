@@ -376,13 +376,8 @@ def loop_report(out: Path) -> pd.DataFrame:
 NETWORKS = ("ideal", "protocol model", "ns-3 closed loop")
 
 
-def loop_planners(out: Path, planners: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame]:
-    """Every planner with a closed loop, on its closed-loop runs: its metrics under the ideal
-    network and the protocol model (the ``planners`` grid's runs of those numbers: the same
-    targets) and under the ns-3 closed loop, at both t_d; and, where coverage and connectivity
-    both ran in closed loop, connectivity's gain over coverage under each network, on the runs
-    all six have."""
-    rows, gains = [], []
+def _closed_loops(out: Path) -> dict[tuple[int, float], dict[str, pd.DataFrame]]:
+    """The closed loop's runs under OUT/loop, by (drones, r_c) and planner."""
     loops: dict[tuple[int, float], dict[str, pd.DataFrame]] = {}
     for folder in sorted((out / "loop").glob("*")):
         ns3 = _read(folder)
@@ -393,7 +388,29 @@ def loop_planners(out: Path, planners: pd.DataFrame) -> tuple[pd.DataFrame, pd.D
         ns3 = ns3.drop(columns="t_d", errors="ignore")
         planner, drones, rc = folder.name.rsplit("-", 2)
         loops.setdefault((int(drones), float(rc)), {})[planner] = ns3
-    for (n, rc), by_planner in sorted(loops.items()):
+    return loops
+
+
+def _closed_loop_diffs(ns3: pd.DataFrame, nets: dict[str, pd.DataFrame], **at: Any) -> list[dict[str, Any]]:
+    """The closed loop's p_success minus each engine network's, paired by run, at both t_d."""
+    rows = []
+    for td in TDS:
+        for net in NETWORKS[:2]:
+            a, b = pair_by_run(ns3, nets[net])
+            m, lo, hi, k = paired_gain(notified(a.t_notify, td).astype(float), notified(b.t_notify, td).astype(float))
+            rows.append(dict(t_d=td, **at, against=net, pairs=k, diff=m, diff_lo=lo, diff_hi=hi))
+    return rows
+
+
+def loop_planners(out: Path, planners: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame]:
+    """Every planner with a closed loop, on its closed-loop runs: its metrics under the ideal
+    network and the protocol model (the ``planners`` grid's runs of those numbers: the same
+    targets) and under the ns-3 closed loop, at both t_d, and the closed loop's p_success
+    minus each engine network's, paired by run; and, where coverage and connectivity both ran
+    in closed loop, connectivity's gain over coverage under each network, on the runs all six
+    have."""
+    rows, gains, diffs = [], [], []
+    for (n, rc), by_planner in sorted(_closed_loops(out).items()):
         nets: dict[str, dict[str, pd.DataFrame]] = {}
         for planner, ns3 in by_planner.items():
             runs = ns3["run"].to_numpy()
@@ -402,10 +419,9 @@ def loop_planners(out: Path, planners: pd.DataFrame) -> tuple[pd.DataFrame, pd.D
             nets[planner] = {"ideal": grid["ideal"][grid["ideal"].run.isin(runs)],
                              "protocol model": grid["protocol"][grid["protocol"].run.isin(runs)],
                              "ns-3 closed loop": ns3}
-            for td in TDS:
-                for net, d in nets[planner].items():
-                    rows.append(dict(t_d=td, drones=n, comm_range=rc, planner=planner, network=net,
-                                     **metrics_row(d, td)))
+            rows += [dict(t_d=td, drones=n, comm_range=rc, planner=planner, network=net, **metrics_row(d, td))
+                     for td in TDS for net, d in nets[planner].items()]
+            diffs += _closed_loop_diffs(ns3, nets[planner], drones=n, comm_range=rc, planner=planner)
         if "coverage" in nets and "connectivity" in nets:
             both = functools.reduce(np.intersect1d, (d.run.to_numpy() for p in ("coverage", "connectivity")
                                                      for d in nets[p].values()))
@@ -413,7 +429,7 @@ def loop_planners(out: Path, planners: pd.DataFrame) -> tuple[pd.DataFrame, pd.D
                 for net in NETWORKS:
                     cov, conn = (nets[p][net][nets[p][net].run.isin(both)] for p in ("coverage", "connectivity"))
                     gains.append(dict(t_d=td, drones=n, comm_range=rc, network=net, **gain_row(cov, conn, td)))
-    return pd.DataFrame(rows), pd.DataFrame(gains)
+    return pd.DataFrame(rows), pd.DataFrame(gains), pd.DataFrame(diffs)
 
 
 GAIN_PANELS = (("gain_delay", "delay from detection (both notified):\ncoverage - connectivity (s)"),
@@ -550,7 +566,7 @@ def print_loop(loop: pd.DataFrame) -> None:
         print(f"| {r.point} ({r.runs_of}) | {r.runs} | {r.against} | {cells} |")
 
 
-def print_loop_planners(metrics: pd.DataFrame, gains: pd.DataFrame) -> None:
+def print_loop_planners(metrics: pd.DataFrame, gains: pd.DataFrame, diffs: pd.DataFrame) -> None:
     short, long = TDS
     print("\n### the planners under the three networks, on the closed loop's runs\n")
     print(f"| r_c (m) | N | planner | runs | p_success, t_d = {short:g} s: ideal | protocol model | ns-3 closed loop "
@@ -562,6 +578,14 @@ def print_loop_planners(metrics: pd.DataFrame, gains: pd.DataFrame) -> None:
         cells = [fmt_p(r[td, net], "p_success") for td in TDS for net in NETWORKS]
         cells += [fmt_t(r[long, net], "time_notify") for net in NETWORKS]
         print(f"| {rc:g} | {n} | {planner} | {r[long, NETWORKS[-1]]['runs']} | {' | '.join(cells)} |")
+    print("\n### the ns-3 closed loop's p_success minus the engine's (paired by run)\n")
+    print(f"| r_c (m) | N | planner | pairs | t_d = {short:g} s: - ideal | - protocol model "
+          f"| t_d = {long:g} s: - ideal | - protocol model |")
+    print("|---|---|---|---|---|---|---|---|")
+    for (rc, n, planner), g in diffs.groupby(["comm_range", "drones", "planner"], sort=False):
+        r = {(row.t_d, row.against): row._asdict() for row in g.itertuples()}
+        cells = [_signed_diff(r[td, net]) for td in TDS for net in NETWORKS[:2]]
+        print(f"| {rc:g} | {n} | {planner} | {r[long, NETWORKS[0]]['pairs']} | {' | '.join(cells)} |")
     print("\n### connectivity's gain over coverage under the three networks (paired, closed loop's runs)\n")
     print("| t_d (s) | r_c (m) | N | pairs | p_success: ideal | protocol model | ns-3 closed loop "
           "| delay (s), both notified: ideal | protocol model | ns-3 closed loop |")
@@ -638,12 +662,19 @@ def report(out: Path, img: Path) -> None:
     if len(loop):
         loop.to_csv(out / "loop_agreement.csv", index=False)
         print_loop(loop)
-    loop_metrics, loop_gains = loop_planners(out, df)
+    loop_metrics, loop_gains, loop_diffs = loop_planners(out, df)
     if len(loop_metrics):
         loop_metrics.to_csv(out / "loop_planners.csv", index=False)
         loop_gains.to_csv(out / "loop_gain.csv", index=False)
+        loop_diffs.to_csv(out / "loop_planners_diff.csv", index=False)
         print(f"wrote {loop_figure(img / 'network_loop.png', loop_metrics)}")
-        print_loop_planners(loop_metrics, loop_gains)
+        print_loop_planners(loop_metrics, loop_gains, loop_diffs)
+
+
+def _signed_diff(r: dict[str, Any]) -> str:
+    """A paired difference with its interval, in bold where the interval leaves out 0."""
+    text = f"{r['diff']:+.3f} [{r['diff_lo']:+.3f}, {r['diff_hi']:+.3f}]"
+    return f"**{text}**" if r["diff_lo"] > 0 or r["diff_hi"] < 0 else text
 
 
 def _signed(r: Any, m: str, digits: int) -> str:

@@ -115,7 +115,7 @@ def test_loop_planners_count_a_closed_loop_success_by_its_notification_time(stud
                             network=net)
                       for p in loops for net in ("ideal", "protocol")], ignore_index=True)
     grid = grid[~((grid.planner == "connectivity") & (grid.network == "ideal") & (grid.run == 3))]
-    metrics, gains = study.loop_planners(tmp_path, grid)
+    metrics, gains, diffs = study.loop_planners(tmp_path, grid)
     ns3 = metrics[(metrics.network == "ns-3 closed loop") & (metrics.t_d == 300.0)].set_index("planner")
     assert ns3.loc["coverage", "p_success"] == pytest.approx(2 / 4)
     assert ns3.loc["connectivity", "p_success"] == pytest.approx(3 / 4)
@@ -125,5 +125,9 @@ def test_loop_planners_count_a_closed_loop_success_by_its_notification_time(stud
     g = gains[(gains.network == "ns-3 closed loop") & (gains.t_d == 300.0)].iloc[0]
     assert g["pairs"] == 3  # run 3 is missing from one of the six
     assert g["gain_p_success"] == pytest.approx((0 + 1 + 0) / 3)
+    # the closed loop minus the grid, paired: coverage within 300 s notified 100 and 200 (ns-3)
+    # against 90 (both networks): +1/4 over its four runs
+    d = diffs[(diffs.planner == "coverage") & (diffs.t_d == 300.0) & (diffs.against == "ideal")].iloc[0]
+    assert (d["pairs"], d["diff"]) == (4, pytest.approx(1 / 4))
     path = study.loop_figure(tmp_path / "loop.png", metrics)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
