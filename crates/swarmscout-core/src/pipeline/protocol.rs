@@ -189,13 +189,7 @@ impl Protocol {
             if let (true, Some(model)) = (from_positions, self.model.as_ref()) {
                 let (xs, ys) = (&mut self.known_x, &mut self.known_y);
                 known_positions(model, i, t, cfg.network.dead_reckoning, xs, ys);
-                let me = Own {
-                    x: truth.x[i],
-                    y: truth.y[i],
-                    heading: truth.heading[i],
-                    ux: truth.ux[i],
-                    uy: truth.uy[i],
-                };
+                let me = Own::of(truth, i);
                 headings[i] = planner.decide_from_positions(cfg, me, xs, ys).unwrap_or(me.heading);
                 continue;
             }

@@ -184,13 +184,7 @@ mod tests {
             };
             let mut headings = s.heading.clone();
             planner.decide(&view, &mut headings, &mut Rng::stream(1, 0, crate::rng::Purpose::Swarm));
-            let me = Own {
-                x: s.x[i],
-                y: s.y[i],
-                heading: s.heading[i],
-                ux: s.ux[i],
-                uy: s.uy[i],
-            };
+            let me = Own::of(&s, i);
             let got = planner.decide_from_positions(&cfg, me, &xs, &ys).unwrap_or(me.heading);
             assert_eq!(got.to_bits(), headings[i].to_bits(), "drone {i} of {n}");
             if got != s.heading[i] {

@@ -56,6 +56,20 @@ pub struct Own {
     pub uy: f64,
 }
 
+impl Own {
+    /// Drone `i` of `swarm` as it is.
+    #[inline]
+    pub fn of(swarm: &Swarm, i: usize) -> Self {
+        Own {
+            x: swarm.x[i],
+            y: swarm.y[i],
+            heading: swarm.heading[i],
+            ux: swarm.ux[i],
+            uy: swarm.uy[i],
+        }
+    }
+}
+
 /// A distributed path planner: every drone runs it at its decision times.
 pub trait Planner {
     /// Whether decisions depend on who knows of the target. The engine may assume that the
