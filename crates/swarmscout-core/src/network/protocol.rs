@@ -17,7 +17,6 @@
 //! [`Views`] is what the planners and notifications read, whoever fills it: the [`Model`] here,
 //! or the outside (a network simulator), through the same type.
 
-use std::collections::VecDeque;
 
 use crate::config::{Config, NetworkConfig};
 use crate::radio::Links;
@@ -219,6 +218,67 @@ struct Window {
     rim: Vec<u64>,
 }
 
+/// A schedule: every sender's next message as `(time, sender)`, the least sent first (ties by
+/// sender). The times are kept as their bits: every time is positive, and the bits of positive
+/// floats are in their order (whole-number comparisons, cheaper than floats').
+///
+/// A message's successor is one interval later, after every message still due in the current
+/// round of sends (the jitter is at most half an interval), so the schedule is two lists: the
+/// round being sent, sorted, read from a cursor, and the next round, appended as it comes and
+/// sorted when its turn comes. A message due before the end of the current round (a sender
+/// called out of turn) is inserted in its place there, so the order holds whatever the calls.
+#[derive(Clone, Debug, Default)]
+struct Due {
+    now: Vec<(u64, u32)>,
+    at: usize,
+    later: Vec<(u64, u32)>,
+}
+
+impl Due {
+    fn with_capacity(n: usize) -> Self {
+        Due {
+            now: Vec::with_capacity(n),
+            at: 0,
+            later: Vec::with_capacity(n),
+        }
+    }
+
+    /// The next message: the least of the current round, the next round's once it is empty.
+    #[inline]
+    fn first(&mut self) -> Option<(u64, u32)> {
+        if self.at == self.now.len() && !self.later.is_empty() {
+            std::mem::swap(&mut self.now, &mut self.later);
+            self.later.clear();
+            self.at = 0;
+            self.now.sort_unstable();
+        }
+        self.now.get(self.at).copied()
+    }
+
+    #[inline]
+    fn push(&mut self, key: (u64, u32)) {
+        match self.now[self.at..].last() {
+            Some(&last) if key < last => {
+                let k = self.at + self.now[self.at..].partition_point(|&e| e < key);
+                self.now.insert(k, key);
+            }
+            _ => self.later.push(key),
+        }
+    }
+
+    /// Takes `from`'s message out (the first, unless a sender is called out of turn).
+    #[inline]
+    fn remove(&mut self, from: u32) {
+        if self.first().is_some_and(|(_, f)| f == from) {
+            self.at += 1;
+        } else if let Some(k) = self.now[self.at..].iter().position(|&(_, f)| f == from) {
+            self.now.remove(self.at + k);
+        } else if let Some(k) = self.later.iter().position(|&(_, f)| f == from) {
+            self.later.swap_remove(k);
+        }
+    }
+}
+
 /// The engine's protocol model: every drone's neighbour table and topology messages.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -243,12 +303,8 @@ pub struct Model {
     hello_seq: Vec<u64>,
     next_tc: Vec<f64>,
     tc_seq: Vec<u64>,
-    /// The next message of every schedule, hellos and topology messages apart, each queue in
-    /// the order its messages are sent: `(time, sender)`, ties by sender. A message's successor
-    /// is one interval later, near the back of its queue, where it is inserted. The times are
-    /// kept as their bits: every time is positive, and the bits of positive floats are in
-    /// their order (whole-number comparisons, cheaper than floats').
-    due: [VecDeque<(u64, u32)>; 2],
+    /// The next message of every schedule, hellos and topology messages apart.
+    due: [Due; 2],
     /// Each drone's top speed (m/s), and the links of the current window (disc graphs only).
     vmax: Vec<f64>,
     window: Window,
@@ -284,7 +340,7 @@ impl Model {
             hello_seq: vec![0; n + 1],
             next_tc: vec![0.0; n],
             tc_seq: vec![0; n],
-            due: [VecDeque::with_capacity(n + 1), VecDeque::with_capacity(n)],
+            due: [Due::with_capacity(n + 1), Due::with_capacity(n)],
             vmax: cfg.team.drone_speeds.clone().unwrap_or_else(|| vec![cfg.team.speed; n]),
             window: Window {
                 start: f64::INFINITY,
@@ -319,26 +375,14 @@ impl Model {
         };
         // (seq + 1) x interval, at most half of an interval early: positive
         debug_assert!(t > 0.0);
-        let key = (t.to_bits(), from as u32);
-        let q = &mut self.due[rank];
-        let at = q.iter().rposition(|e| *e < key).map_or(0, |k| k + 1);
-        q.insert(at, key);
+        self.due[rank].push((t.to_bits(), from as u32));
     }
 
     /// Moves the schedule of `kind` from `from` on past message `seq`.
     fn advance(&mut self, kind: Kind, from: usize, seq: u64) {
         let q = &mut self.due[matches!(kind, Kind::Topology) as usize];
         // the message sent is the earliest of its kind (unless a caller sends out of turn)
-        match q.front() {
-            Some(&(_, f)) if f as usize == from => {
-                q.pop_front();
-            }
-            _ => {
-                if let Some(k) = q.iter().position(|&(_, f)| f as usize == from) {
-                    q.remove(k);
-                }
-            }
-        }
+        q.remove(from as u32);
         let t = self.emission(kind, from, seq + 1);
         match kind {
             Kind::Hello => {
@@ -396,11 +440,11 @@ impl Model {
 
     /// The earliest message sent before `te` (drone or BS, and its time), if any; of messages
     /// due at one instant, hellos first, each kind in the order of its senders.
-    pub fn next_emission(&self, te: f64) -> Option<(bool, usize, f64)> {
-        let first = match (self.due[0].front(), self.due[1].front()) {
-            (Some(&(h, i)), Some(&(c, _))) if h <= c => (true, i, h),
-            (_, Some(&(c, j))) => (false, j, c),
-            (Some(&(h, i)), None) => (true, i, h),
+    pub fn next_emission(&mut self, te: f64) -> Option<(bool, usize, f64)> {
+        let first = match (self.due[0].first(), self.due[1].first()) {
+            (Some((h, i)), Some((c, _))) if h <= c => (true, i, h),
+            (_, Some((c, j))) => (false, j, c),
+            (Some((h, i)), None) => (true, i, h),
             (None, None) => return None,
         };
         let t = f64::from_bits(first.2);
@@ -771,9 +815,21 @@ impl Model {
         let (h, c) = (t - a.t <= self.p.neighbor_hold_time, t - b <= self.p.tc_hold_time);
         match (h, c) {
             (false, false) => None,
-            _ if c && (!h || b > a.t) => Some(&self.msgs[id as usize].state),
+            _ if c && (!h || b > a.t) => Some(self.message(id)),
             _ => Some(a),
         }
+    }
+
+    /// How long a hello and a topology message are held (s).
+    #[inline]
+    pub fn hold_times(&self) -> (f64, f64) {
+        (self.p.neighbor_hold_time, self.p.tc_hold_time)
+    }
+
+    /// The sender's state in topology message `id` (as [`rows`](Self::rows) gives it).
+    #[inline]
+    pub fn message(&self, id: u32) -> &Heard {
+        &self.msgs[id as usize].state
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).
@@ -781,6 +837,10 @@ impl Model {
         let (n, w) = (self.n, self.width);
         if self.fresh_hello(i, n, t) {
             return (BS_HOP, 1);
+        }
+        // no route without a drone it knows to link to the BS
+        if (0..n).all(|u| u == i || !self.fresh_tc(i, u, t).is_some_and(|m| m.bs)) {
+            return (NO_ROUTE, -1);
         }
         // the links i knows: its own table, and the neighbour lists of the topology messages
         // it holds (links are symmetric); `bits`: the drones it knows to link to the BS

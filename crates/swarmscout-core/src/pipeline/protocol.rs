@@ -25,8 +25,8 @@ pub(crate) struct Protocol {
     /// The deciding drone's picture of the swarm.
     picture: Picture,
     headings: Vec<f64>,
-    /// The positions a deciding drone knows of the others, for planners that decide from
-    /// them alone.
+    /// Every drone's position as the deciding drone knows it (parked where it knows nothing),
+    /// for planners that decide from them alone.
     known_x: Vec<f64>,
     known_y: Vec<f64>,
 }
@@ -117,19 +117,28 @@ fn heard_at(h: &Heard, t: f64, dead_reckoning: bool) -> (f64, f64) {
     (h.x + d * h.ux, h.y + d * h.uy)
 }
 
-/// The positions at `t` of the drones that drone `i` knows of in `model`, in index order,
-/// where [`Picture::start_known`] places them, into `xs, ys`.
-fn known_positions(model: &Model, i: usize, t: f64, dead_reckoning: bool, xs: &mut Vec<f64>, ys: &mut Vec<f64>) {
-    xs.clear();
-    ys.clear();
+/// Every drone's position at `t` as drone `i` knows it in `model`, by index, into `xs, ys`
+/// (`n` each): where [`Picture::start_known`] places the drones `i` knows of, and `park`
+/// (beyond every range) for the others and for `i` itself. No list is built: a parked drone
+/// is no neighbour, so the planner's sums are those over the known drones in index order.
+fn known_positions(model: &Model, i: usize, t: f64, dead_reckoning: bool, park: f64, xs: &mut [f64], ys: &mut [f64]) {
     let (hellos, ids, sent) = model.rows(i);
     let n = hellos.len();
-    for (j, (a, (&id, &c))) in hellos.iter().zip(ids[..n].iter().zip(&sent[..n])).enumerate() {
-        if let Some(h) = model.newest(a, id, c, t).filter(|_| j != i) {
-            let (x, y) = heard_at(h, t, dead_reckoning);
-            xs.push(x);
-            ys.push(y);
-        }
+    let (xs, ys, ids, sent) = (&mut xs[..n], &mut ys[..n], &ids[..n], &sent[..n]);
+    let (hold_hello, hold_tc) = model.hold_times();
+    // `Model::newest` for every drone, without a branch on what is known
+    for j in 0..n {
+        let (a, b) = (&hellos[j], sent[j]);
+        let (h, c) = (t - a.t <= hold_hello, t - b <= hold_tc);
+        let h_of = if c && (!h || b > a.t) { model.message(ids[j]) } else { a };
+        let (x, y) = if dead_reckoning {
+            heard_at(h_of, t, true)
+        } else {
+            (h_of.x, h_of.y)
+        };
+        let known = (h || c) && j != i;
+        xs[j] = if known { x } else { park };
+        ys[j] = if known { y } else { park };
     }
 }
 
@@ -154,8 +163,8 @@ impl Protocol {
                 park: -(side + 4.0 * (far + side)),
             },
             headings: vec![0.0; n],
-            known_x: Vec::with_capacity(n),
-            known_y: Vec::with_capacity(n),
+            known_x: vec![0.0; n],
+            known_y: vec![0.0; n],
         }
     }
 
@@ -188,7 +197,7 @@ impl Protocol {
             }
             if let (true, Some(model)) = (from_positions, self.model.as_ref()) {
                 let (xs, ys) = (&mut self.known_x, &mut self.known_y);
-                known_positions(model, i, t, cfg.network.dead_reckoning, xs, ys);
+                known_positions(model, i, t, cfg.network.dead_reckoning, self.picture.park, xs, ys);
                 let me = Own::of(truth, i);
                 headings[i] = planner.decide_from_positions(cfg, me, xs, ys).unwrap_or(me.heading);
                 continue;

@@ -139,13 +139,8 @@ mod tests {
     #[test]
     fn the_heading_from_positions_is_the_heading_on_the_picture() {
         let cfg = Config::paper("coverage", 26);
-        let mut state = 0x9e37_79b9_7f4a_7c15u64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut draws = Rng::stream(9, 0, crate::rng::Purpose::Swarm);
+        let mut uniform = move || draws.uniform();
         let far = -1e6;
         let mut planner = Coverage::default();
         let (mut turned, mut kept) = (0, 0);
@@ -154,7 +149,8 @@ mod tests {
             assert!(planner.decides_from_positions(&cfg, n));
             let mut s = Swarm::at(n, 0.0, 0.0);
             let i = (uniform() * n as f64) as usize;
-            let (mut xs, mut ys) = (Vec::new(), Vec::new());
+            // the positions drone i knows, by index: the others beyond every range
+            let (mut xs, mut ys) = (vec![far; n], vec![far; n]);
             for j in 0..n {
                 // clustered, some exactly on top of each other, some unknown to drone i
                 let (x, y) = (2000.0 + 1500.0 * uniform(), 2000.0 + 1500.0 * uniform());
@@ -167,8 +163,7 @@ mod tests {
                 (s.x[j], s.y[j]) = if known { (x, y) } else { (far, far) };
                 s.set_heading(j, 6.0 * uniform() - 3.0);
                 if known && j != i {
-                    xs.push(x);
-                    ys.push(y);
+                    (xs[j], ys[j]) = (x, y);
                 }
             }
             let mut due = vec![false; n];

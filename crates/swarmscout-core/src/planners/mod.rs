@@ -95,10 +95,11 @@ pub trait Planner {
     fn decides_from_positions(&self, _cfg: &Config, _n: usize) -> bool {
         false
     }
-    /// The new heading of drone `me`, the only one due, from `xs, ys`: the positions of the
-    /// other drones it knows of, in index order; `None` keeps its heading. The heading
-    /// [`decide`](Planner::decide) gives on a picture of the swarm holding these drones (and
-    /// the others beyond every range). Called only when
+    /// The new heading of drone `me`, the only one due, from `xs, ys`: every drone's position
+    /// as `me` knows it, by index, with the drones it knows nothing of (and `me` itself)
+    /// beyond every range; `None` keeps its heading. The heading
+    /// [`decide`](Planner::decide) gives on a picture of the swarm holding these positions.
+    /// Called only when
     /// [`decides_from_positions`](Planner::decides_from_positions) is true.
     fn decide_from_positions(&mut self, _cfg: &Config, _me: Own, _xs: &[f64], _ys: &[f64]) -> Option<f64> {
         None
