@@ -176,11 +176,46 @@ const UNHEARD: Heard = Heard {
     uy: 0.0,
 };
 
+/// Where the drones are at one instant `t`: each flies straight on from `(x, y)` at time
+/// `since`, at `speed` along `(ux, uy)`. A position is computed when a message reads it (a
+/// message in a window reads few), as the engine's stepping computes it.
+#[derive(Clone, Copy, Debug)]
+pub struct Places<'a> {
+    pub x: &'a [f64],
+    pub y: &'a [f64],
+    pub since: &'a [f64],
+    pub speed: &'a [f64],
+    pub ux: &'a [f64],
+    pub uy: &'a [f64],
+    pub t: f64,
+}
+
+impl<'a> Places<'a> {
+    /// Drones standing at `(x, y)` (`zeros`: as many zeros).
+    pub fn still(x: &'a [f64], y: &'a [f64], zeros: &'a [f64]) -> Self {
+        Places {
+            x,
+            y,
+            since: zeros,
+            speed: zeros,
+            ux: zeros,
+            uy: zeros,
+            t: 0.0,
+        }
+    }
+
+    /// Drone `j`'s position at `t`.
+    #[inline(always)]
+    pub fn at(&self, j: usize) -> (f64, f64) {
+        let d = self.speed[j] * (self.t - self.since[j]);
+        (self.x[j] + d * self.ux[j], self.y[j] + d * self.uy[j])
+    }
+}
+
 /// The medium of one message: every drone's position at its sending instant, the radio then,
 /// and who knows of the target (updated when `spread`: knowledge travels in the messages).
 pub struct Air<'a, L> {
-    pub xs: &'a [f64],
-    pub ys: &'a [f64],
+    pub places: Places<'a>,
     pub links: &'a L,
     pub knows: &'a mut [bool],
     pub spread: bool,
@@ -315,6 +350,9 @@ pub struct Model {
     seen: Vec<bool>,
     first: Vec<i64>,
     depth: Vec<i64>,
+    /// The positions at a window's start.
+    px: Vec<f64>,
+    py: Vec<f64>,
     /// A bit matrix of links, `width` words per drone, and a bit set of drones.
     adj: Vec<u64>,
     bits: Vec<u64>,
@@ -352,6 +390,8 @@ impl Model {
             seen: vec![false; n + 1],
             first: vec![NO_ROUTE; n + 1],
             depth: vec![0; n + 1],
+            px: Vec::with_capacity(n),
+            py: Vec::with_capacity(n),
             adj: Vec::new(),
             bits: Vec::new(),
             mask: Vec::new(),
@@ -454,14 +494,14 @@ impl Model {
     /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`,
     /// over `air`. Returns whether a receiver newly learnt of the target (under `air.spread`).
     pub fn hello<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
-        let (n, xs, ys, links) = (self.n, air.xs, air.ys, air.links);
+        let (n, p, links) = (self.n, air.places, air.links);
         let seq = self.hello_seq[from];
         self.advance(Kind::Hello, from, seq);
         let mut learnt = false;
         if L::UNIFORM_DISC && from < n {
             // one disc, every drone active: its links of the window, tested at this instant
             // only where the window cannot tell
-            self.reached_by(from, me.t, xs, ys, links);
+            self.reached_by(from, me.t, &p, links);
             for word in 0..self.width {
                 let mut heard = self.mask[word];
                 while heard != 0 {
@@ -480,14 +520,16 @@ impl Model {
             return learnt;
         }
         let (bx, by) = links.bs();
+        let (xf, yf) = if from < n { p.at(from) } else { (bx, by) };
         for j in 0..n {
             if j == from || !links.active(j) {
                 continue;
             }
+            let (xj, yj) = p.at(j);
             let linked = if from == n {
-                links.bs_link(j, d2(xs[j], ys[j], bx, by))
+                links.bs_link(j, d2(xj, yj, bx, by))
             } else {
-                links.link(from, j, d2(xs[from], ys[from], xs[j], ys[j]))
+                links.link(from, j, d2(xf, yf, xj, yj))
             };
             if !linked || self.lost(Kind::Hello, seq, from, from, j) {
                 continue;
@@ -503,7 +545,7 @@ impl Model {
 
     /// Drone `from` sends its topology message at `me.t`, flooded over `air`'s links then.
     pub fn topology<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
-        let (n, t, xs, ys, links) = (self.n, me.t, air.xs, air.ys, air.links);
+        let (n, t, p, links) = (self.n, me.t, air.places, air.links);
         let seq = self.tc_seq[from];
         self.advance(Kind::Topology, from, seq);
         let start = self.words.len();
@@ -528,9 +570,9 @@ impl Model {
         let w = self.width;
         let disc = L::UNIFORM_DISC;
         if disc {
-            self.cover(t, xs, ys, links);
+            self.cover(t, &p, links);
             if self.p.message_loss == 0.0 {
-                self.component(from, xs, ys, links);
+                self.component(from, &p, links);
                 return self.received(from, id, me.knows && air.spread, air.knows);
             }
         } else {
@@ -549,7 +591,7 @@ impl Model {
         while head < self.queue.len() {
             let r = self.queue[head];
             head += 1;
-            let (xr, yr) = (xs[r], ys[r]);
+            let (xr, yr) = p.at(r);
             let relays = links.active(r);
             for word in 0..w {
                 let (sure, reach) = if disc {
@@ -565,10 +607,13 @@ impl Model {
                     fresh &= fresh - 1;
                     let linked = if sure & bit != 0 {
                         true
-                    } else if r < k {
-                        links.link(r, k, d2(xr, yr, xs[k], ys[k]))
                     } else {
-                        links.link(k, r, d2(xs[k], ys[k], xr, yr))
+                        let (xk, yk) = p.at(k);
+                        if r < k {
+                            links.link(r, k, d2(xr, yr, xk, yk))
+                        } else {
+                            links.link(k, r, d2(xk, yk, xr, yr))
+                        }
                     };
                     if !linked || self.lost(Kind::Topology, seq, from, r, k) {
                         continue;
@@ -606,10 +651,10 @@ impl Model {
     }
 
     /// One disc graph, no loss: the drones a message from `from` reaches at the instant of the
-    /// positions `xs, ys` (the window covering it), into `bits`, `from` among them: the
+    /// positions `p` (the window covering it), into `bits`, `from` among them: the
     /// component of `from` over the links then. It is the flood's set: without loss every
     /// drone linked to one reached is reached, whatever the order of the relays.
-    fn component<L: Links>(&mut self, from: usize, xs: &[f64], ys: &[f64], links: &L) {
+    fn component<L: Links>(&mut self, from: usize, p: &Places, links: &L) {
         let (w, win) = (self.width, &self.window);
         self.bits.clear();
         self.bits.resize(w, 0);
@@ -630,7 +675,7 @@ impl Model {
                 while m != 0 {
                     let r = mw * 64 + m.trailing_zeros() as usize;
                     m &= m - 1;
-                    let (xr, yr) = (xs[r], ys[r]);
+                    let (xr, yr) = p.at(r);
                     for word in 0..w {
                         let mut near = win.maybe[r * w + word] & !self.bits[word];
                         while near != 0 {
@@ -639,10 +684,11 @@ impl Model {
                             if self.bits[k / 64] & (1 << (k % 64)) != 0 {
                                 continue;
                             }
+                            let (xk, yk) = p.at(k);
                             let linked = if r < k {
-                                links.link(r, k, d2(xr, yr, xs[k], ys[k]))
+                                links.link(r, k, d2(xr, yr, xk, yk))
                             } else {
-                                links.link(k, r, d2(xs[k], ys[k], xr, yr))
+                                links.link(k, r, d2(xk, yk, xr, yr))
                             };
                             if linked {
                                 let ck = win.comp[k] as usize;
@@ -661,9 +707,9 @@ impl Model {
     /// One disc graph ([`Links::UNIFORM_DISC`]): the drones linked to drone `r` at `t` (itself
     /// excluded), as bits into `mask`: the window's sure links, and those of its pairs near
     /// the range that hold at `t`.
-    fn reached_by<L: Links>(&mut self, r: usize, t: f64, xs: &[f64], ys: &[f64], links: &L) {
-        self.cover(t, xs, ys, links);
-        let (w, (xr, yr)) = (self.width, (xs[r], ys[r]));
+    fn reached_by<L: Links>(&mut self, r: usize, t: f64, p: &Places, links: &L) {
+        self.cover(t, p, links);
+        let (w, (xr, yr)) = (self.width, p.at(r));
         self.mask.clear();
         for word in 0..w {
             let mut m = self.window.sure[r * w + word];
@@ -672,7 +718,8 @@ impl Model {
                 let j = word * 64 + maybe.trailing_zeros() as usize;
                 let bit = maybe & maybe.wrapping_neg();
                 maybe &= maybe - 1;
-                if links.link(r, j, d2(xr, yr, xs[j], ys[j])) {
+                let (xj, yj) = p.at(j);
+                if links.link(r, j, d2(xr, yr, xj, yj)) {
                     m |= bit;
                 }
             }
@@ -680,12 +727,20 @@ impl Model {
         }
     }
 
-    /// Makes the window hold `t` (a message's instant; `xs, ys`: the positions then): if it
+    /// Makes the window hold `t` (a message's instant; `p`: the positions then): if it
     /// does not, a new window starts at `t`, its pairs classed from the distances at `t`.
-    fn cover<L: Links>(&mut self, t: f64, xs: &[f64], ys: &[f64], links: &L) {
+    fn cover<L: Links>(&mut self, t: f64, p: &Places, links: &L) {
         let win = &mut self.window;
         if win.start <= t && t <= win.end {
             return;
+        }
+        let (xs, ys) = (&mut self.px, &mut self.py);
+        xs.clear();
+        ys.clear();
+        for j in 0..self.n {
+            let (x, y) = p.at(j);
+            xs.push(x);
+            ys.push(y);
         }
         let (n, w, r) = (self.n, self.width, links.reach());
         let top = self.vmax.iter().fold(0.0f64, |a, &v| a.max(v));
@@ -954,8 +1009,7 @@ mod tests {
         for round in 0..2 {
             let t = 1.0 + round as f64;
             let mut air = Air {
-                xs: &xs,
-                ys: &ys,
+                places: Places::still(&xs, &ys, &[0.0; 3]),
                 links: &links,
                 knows: &mut knows,
                 spread: false,
@@ -1022,7 +1076,9 @@ mod tests {
             t += dt;
             let start = m.window.start;
             let from = (uniform() * n as f64) as usize;
-            m.reached_by(from, t, &xs, &ys, &links);
+            let zeros = vec![0.0; n];
+            let places = Places::still(&xs, &ys, &zeros);
+            m.reached_by(from, t, &places, &links);
             windows += (m.window.start != start) as usize;
             for j in 0..n {
                 let d2 = d2(xs[from], ys[from], xs[j], ys[j]);
@@ -1032,7 +1088,7 @@ mod tests {
             }
             // a lossless flood's receivers (its sender among them): the component, against a
             // search testing every pair
-            m.component(from, &xs, &ys, &links);
+            m.component(from, &places, &links);
             let mut reached = vec![false; n];
             let mut queue = vec![from];
             reached[from] = true;
@@ -1072,8 +1128,7 @@ mod tests {
             let mut s = state(i, xs[i], ys[i], 1.0);
             s.knows = knows[i];
             let mut air = Air {
-                xs: &xs,
-                ys: &ys,
+                places: Places::still(&xs, &ys, &[0.0; 3]),
                 links: &links,
                 knows: &mut knows,
                 spread: true,

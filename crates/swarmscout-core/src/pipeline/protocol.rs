@@ -6,7 +6,7 @@
 use super::detect::Sensing;
 use crate::config::{Config, Info};
 use crate::mission::{radio_links, Mission};
-use crate::network::protocol::{Air, Heard, Model, Views, BS_HOP, NO_ROUTE};
+use crate::network::protocol::{Air, Heard, Model, Places, Views, BS_HOP, NO_ROUTE};
 use crate::planners::{Own, Planner, View};
 use crate::radio::Links;
 use crate::rng::Rng;
@@ -243,14 +243,24 @@ impl<P: Planner> Mission<P> {
         let n = self.swarm.len();
         let w = &mut self.work;
         while let Some((hello, from, t)) = model.next_emission(te) {
-            w.positions_at(&self.swarm, t);
             let s = &self.swarm;
+            // where the drones are at t, as the stepping would put them (computed as read)
+            let places = Places {
+                x: &w.ax,
+                y: &w.ay,
+                since: &w.at,
+                speed: &s.speed,
+                ux: &s.ux,
+                uy: &s.uy,
+                t,
+            };
             let me = if from < n {
                 // the swarm keeps every heading with its unit vector, as `Heard::new` computes it
+                let (x, y) = places.at(from);
                 Heard {
                     id: from as u32,
-                    x: w.ix[from],
-                    y: w.iy[from],
+                    x,
+                    y,
                     heading: s.heading[from],
                     speed: s.speed[from],
                     t,
@@ -269,8 +279,7 @@ impl<P: Planner> Mission<P> {
             }
             radio_links!(self, &w.active, inc, |links| {
                 let mut air = Air {
-                    xs: &w.ix,
-                    ys: &w.iy,
+                    places,
                     links,
                     knows: &mut w.knows,
                     spread,
@@ -296,12 +305,17 @@ impl<P: Planner> Mission<P> {
             return false;
         };
         let w = &mut self.work;
+        // whether a drone sends in this increment (a retry a second, by default: most send none)
+        let mut sends = false;
         for i in 0..n {
-            if w.knows[i] && w.active[i] && p.next_try[i] == f64::INFINITY {
-                p.next_try[i] = first_at.unwrap_or(te);
+            if w.knows[i] && w.active[i] {
+                if p.next_try[i] == f64::INFINITY {
+                    p.next_try[i] = first_at.unwrap_or(te);
+                }
+                sends |= p.next_try[i] <= te;
             }
         }
-        let Some(model) = p.model.as_mut() else {
+        let Some(model) = p.model.as_mut().filter(|_| sends) else {
             return false;
         };
         let s = &self.swarm;
