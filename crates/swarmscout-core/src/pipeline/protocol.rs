@@ -113,8 +113,12 @@ impl Picture {
 /// on along the heard heading and speed.
 #[inline(always)]
 fn heard_at(h: &Heard, t: f64, dead_reckoning: bool) -> (f64, f64) {
-    let d = if dead_reckoning { h.speed * (t - h.t) } else { 0.0 };
-    (h.x + d * h.ux, h.y + d * h.uy)
+    if dead_reckoning {
+        let d = h.speed * (t - h.t);
+        (h.x + d * h.ux, h.y + d * h.uy)
+    } else {
+        (h.x, h.y)
+    }
 }
 
 /// Every drone's position at `t` as drone `i` knows it in `model`, by index, into `xs, ys`
