@@ -548,17 +548,20 @@ impl Model {
         let (n, t, p, links) = (self.n, me.t, air.places, air.links);
         let seq = self.tc_seq[from];
         self.advance(Kind::Topology, from, seq);
+        // its neighbour table: the drones whose hello it still holds, 64 to a word
         let start = self.words.len();
-        self.words.resize(start + self.width, 0);
-        for j in 0..n {
-            if self.fresh_hello(from, j, t) {
-                self.words[start + j / 64] |= 1 << (j % 64);
-            }
+        let (row, hold) = (&self.hello[from * (n + 1)..(from + 1) * (n + 1)], self.p.neighbor_hold_time);
+        for chunk in row[..n].chunks(64) {
+            let word = chunk
+                .iter()
+                .enumerate()
+                .fold(0u64, |word, (b, h)| word | ((t - h.t <= hold) as u64) << b);
+            self.words.push(word);
         }
         let msg = Tc {
             state: me,
             start: start as u32,
-            bs: self.fresh_hello(from, n, t),
+            bs: t - row[n].t <= hold,
         };
         let id = self.msgs.len() as u32;
         self.msgs.push(msg);
