@@ -758,17 +758,22 @@ impl Model {
         win.sure.resize(n * w, 0);
         win.maybe.clear();
         win.maybe.resize(n * w, 0);
+        // a pair of top speeds `vi, vj` is linked throughout when its squared distance is at
+        // most the first bound (none when negative), unlinked when beyond the second
+        let eps = self.window_eps;
+        let bounds = |vi: f64, vj: f64| {
+            let travel = if top > 0.0 { (vi + vj) * length } else { 0.0 };
+            let margin = travel + eps;
+            let near = r - margin;
+            (if near > 0.0 { near * near } else { -1.0 }, (r + margin) * (r + margin))
+        };
+        let vmax = &self.vmax;
+        let same = vmax.iter().all(|&v| v == vmax[0]).then(|| bounds(vmax[0], vmax[0]));
         for i in 0..n {
             for j in i + 1..n {
-                let travel = if top > 0.0 {
-                    (self.vmax[i] + self.vmax[j]) * length
-                } else {
-                    0.0
-                };
-                let margin = travel + self.window_eps;
+                let (near2, far2) = same.unwrap_or_else(|| bounds(vmax[i], vmax[j]));
                 let d = d2(xs[i], ys[i], xs[j], ys[j]);
-                let near = r - margin;
-                let (sure, out) = (near > 0.0 && d <= near * near, d > (r + margin) * (r + margin));
+                let (sure, out) = (d <= near2, d > far2);
                 if out {
                     continue;
                 }
