@@ -12,7 +12,8 @@
 //!   table and the neighbour tables of the topology messages it holds.
 //! - A topology message is kept once; a drone holds, of each originator, the index of the
 //!   last message that reached it (an originator sends in time order, so it is the newest by
-//!   sending time, as a drone keeps them).
+//!   sending time, as a drone keeps them), and a copy of its sender's state beside its hellos',
+//!   so that a decision reads what it knows from two contiguous rows.
 //!
 //! [`Views`] is what the planners and notifications read, whoever fills it: the [`Model`] here,
 //! or the outside (a network simulator), through the same type.
@@ -325,10 +326,9 @@ pub struct Model {
     /// (`t` is -infinity where none was received: never fresh.)
     hello: Vec<Heard>,
     /// `tc[i * n + j]`: the latest topology message from `j` that drone `i` received (in
-    /// `msgs`; `NONE`: none), and its sending time beside it (-infinity: none), so that a
-    /// table is read from flat arrays.
+    /// `msgs`; `NONE`: none), and its sender's state (`t` -infinity: none, never fresh).
     tc: Vec<u32>,
-    tc_t: Vec<f64>,
+    tc_state: Vec<Heard>,
     msgs: Vec<Tc>,
     /// The neighbour sets of the messages, `width` 64-bit words each.
     words: Vec<u64>,
@@ -370,7 +370,7 @@ impl Model {
             run,
             hello: vec![UNHEARD; n * (n + 1)],
             tc: vec![NONE; n * n],
-            tc_t: vec![f64::NEG_INFINITY; n * n],
+            tc_state: vec![UNHEARD; n * n],
             msgs: Vec::new(),
             words: Vec::new(),
             width: n.div_ceil(64),
@@ -633,7 +633,7 @@ impl Model {
     /// holds it: it is the newest from `from`); those that did not know of the target learn
     /// of it when `tells`. Returns whether one did.
     fn received(&mut self, from: usize, id: u32, tells: bool, knows: &mut [bool]) -> bool {
-        let t = self.msgs[id as usize].state.t;
+        let state = self.msgs[id as usize].state;
         let n = self.n;
         self.bits[from / 64] &= !(1 << (from % 64));
         let mut learnt = false;
@@ -643,7 +643,7 @@ impl Model {
                 let k = word * 64 + got.trailing_zeros() as usize;
                 got &= got - 1;
                 self.tc[k * n + from] = id;
-                self.tc_t[k * n + from] = t;
+                self.tc_state[k * n + from] = state;
                 if tells {
                     learnt |= !knows[k];
                     knows[k] = true;
@@ -851,34 +851,30 @@ impl Model {
     /// What drone `i` knows of the others at `t`, as [`heard`](Self::heard) lists it, without
     /// keeping it.
     pub fn known(&self, i: usize, t: f64) -> impl Iterator<Item = &Heard> {
-        let (hellos, ids, sent) = self.rows(i);
+        let (hellos, tcs) = self.rows(i);
         hellos
             .iter()
-            .zip(ids.iter().zip(sent))
+            .zip(tcs)
             .enumerate()
-            .filter_map(move |(j, (a, (&id, &b)))| if j == i { None } else { self.newest(a, id, b, t) })
+            .filter_map(move |(j, (a, c))| if j == i { None } else { self.newest(a, c, t) })
     }
 
-    /// Drone `i`'s last hello and last topology message (its index and sending time) from each
-    /// drone, by sender (either may be stale: see [`newest`](Self::newest)).
+    /// Drone `i`'s last hello and the state in its last topology message from each drone, by
+    /// sender (either may be stale: see [`newest`](Self::newest)).
     #[inline]
-    pub fn rows(&self, i: usize) -> (&[Heard], &[u32], &[f64]) {
+    pub fn rows(&self, i: usize) -> (&[Heard], &[Heard]) {
         let n = self.n;
-        (
-            &self.hello[i * (n + 1)..i * (n + 1) + n],
-            &self.tc[i * n..i * n + n],
-            &self.tc_t[i * n..i * n + n],
-        )
+        (&self.hello[i * (n + 1)..i * (n + 1) + n], &self.tc_state[i * n..i * n + n])
     }
 
-    /// What a drone knows at `t` of the sender of hello `a` and of topology message `id` sent
-    /// at `b`: the newer of the two still held, if either is.
+    /// What a drone knows at `t` of the sender of hello `a` and of topology message `c`: the
+    /// newer of the two still held, if either is.
     #[inline]
-    pub fn newest<'a>(&'a self, a: &'a Heard, id: u32, b: f64, t: f64) -> Option<&'a Heard> {
-        let (h, c) = (t - a.t <= self.p.neighbor_hold_time, t - b <= self.p.tc_hold_time);
-        match (h, c) {
+    pub fn newest<'a>(&self, a: &'a Heard, c: &'a Heard, t: f64) -> Option<&'a Heard> {
+        let (h, k) = (t - a.t <= self.p.neighbor_hold_time, t - c.t <= self.p.tc_hold_time);
+        match (h, k) {
             (false, false) => None,
-            _ if c && (!h || b > a.t) => Some(self.message(id)),
+            _ if k && (!h || c.t > a.t) => Some(c),
             _ => Some(a),
         }
     }
@@ -887,12 +883,6 @@ impl Model {
     #[inline]
     pub fn hold_times(&self) -> (f64, f64) {
         (self.p.neighbor_hold_time, self.p.tc_hold_time)
-    }
-
-    /// The sender's state in topology message `id` (as [`rows`](Self::rows) gives it).
-    #[inline]
-    pub fn message(&self, id: u32) -> &Heard {
-        &self.msgs[id as usize].state
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).

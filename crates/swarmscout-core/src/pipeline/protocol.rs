@@ -80,13 +80,13 @@ impl Picture {
         dead_reckoning: bool,
     ) {
         let park = self.park;
-        let (hellos, ids, sent) = model.rows(i);
+        let (hellos, tcs) = model.rows(i);
         let n = hellos.len();
         let b = &mut self.belief;
         let (x, y, heading) = (&mut b.x[..n], &mut b.y[..n], &mut b.heading[..n]);
         let (ux, uy, speed, knows) = (&mut b.ux[..n], &mut b.uy[..n], &mut b.speed[..n], &mut self.knows[..n]);
-        for (j, (a, (&id, &c))) in hellos.iter().zip(ids[..n].iter().zip(&sent[..n])).enumerate() {
-            let Some(h) = model.newest(a, id, c, t).filter(|_| j != i) else {
+        for (j, (a, c)) in hellos.iter().zip(&tcs[..n]).enumerate() {
+            let Some(h) = model.newest(a, c, t).filter(|_| j != i) else {
                 (x[j], y[j], speed[j], knows[j]) = (park, park, 0.0, false);
                 continue;
             };
@@ -126,15 +126,15 @@ fn heard_at(h: &Heard, t: f64, dead_reckoning: bool) -> (f64, f64) {
 /// (beyond every range) for the others and for `i` itself. No list is built: a parked drone
 /// is no neighbour, so the planner's sums are those over the known drones in index order.
 fn known_positions(model: &Model, i: usize, t: f64, dead_reckoning: bool, park: f64, xs: &mut [f64], ys: &mut [f64]) {
-    let (hellos, ids, sent) = model.rows(i);
+    let (hellos, tcs) = model.rows(i);
     let n = hellos.len();
-    let (xs, ys, ids, sent) = (&mut xs[..n], &mut ys[..n], &ids[..n], &sent[..n]);
+    let (xs, ys, tcs) = (&mut xs[..n], &mut ys[..n], &tcs[..n]);
     let (hold_hello, hold_tc) = model.hold_times();
     // `Model::newest` for every drone, without a branch on what is known
     for j in 0..n {
-        let (a, b) = (&hellos[j], sent[j]);
-        let (h, c) = (t - a.t <= hold_hello, t - b <= hold_tc);
-        let h_of = if c && (!h || b > a.t) { model.message(ids[j]) } else { a };
+        let (a, b) = (&hellos[j], &tcs[j]);
+        let (h, c) = (t - a.t <= hold_hello, t - b.t <= hold_tc);
+        let h_of = if c && (!h || b.t > a.t) { b } else { a };
         let (x, y) = if dead_reckoning {
             heard_at(h_of, t, true)
         } else {
