@@ -1114,6 +1114,45 @@ mod tests {
         }
     }
 
+    proptest::proptest! {
+        /// The schedule gives the least pending message first, against a sorted set, whether
+        /// the first is sent and its successor comes (any time later, even before the round's
+        /// end) or a sender is called out of turn.
+        #[test]
+        fn the_schedule_gives_the_least_message_first(
+            steps in proptest::collection::vec((0u8..4, 0u32..12, 0.0..3.0f64), 1..400)
+        ) {
+            let key = |t: f64, s: u32| (t.to_bits(), s);
+            let (mut due, mut reference) = (Due::with_capacity(12), std::collections::BTreeSet::new());
+            for s in 0..12u32 {
+                let k = key(1.0 + (s % 5) as f64 * 0.25, s);
+                due.push(k);
+                reference.insert(k);
+            }
+            for (op, sender, dt) in steps {
+                let taken = if op < 3 {
+                    let first = due.first();
+                    proptest::prop_assert_eq!(first, reference.iter().next().copied());
+                    first
+                } else {
+                    reference.iter().find(|k| k.1 == sender).copied()
+                };
+                let Some((t, s)) = taken else { continue };
+                due.remove(s);
+                reference.remove(&(t, s));
+                let next = key(f64::from_bits(t) + dt, s);
+                due.push(next);
+                reference.insert(next);
+            }
+            while let Some(first) = due.first() {
+                proptest::prop_assert_eq!(Some(first), reference.iter().next().copied());
+                due.remove(first.1);
+                reference.remove(&first);
+            }
+            proptest::prop_assert!(reference.is_empty());
+        }
+    }
+
     #[test]
     fn every_reception_is_lost_with_a_loss_of_one() {
         let mut c = cfg(3);
