@@ -50,6 +50,14 @@ RECORD_BYTES = 400
 #: Bytes per drone of one mission's state and workspace (positions, headings, speeds, timers,
 #: neighbour grid, route searches), held once per thread.
 MISSION_DRONE_BYTES = 512
+#: Bytes per ordered pair of drones of a mission on the protocol network (`network =
+#: "protocol"`): what each drone holds of every other, its last hello (64) and its last
+#: topology message's state and index (68). Measured: 2000 drones, 20 s, one run: 567 MB
+#: resident, against 51 MB on the ideal network and 531 MB counted here.
+PROTOCOL_PAIR_BYTES = 132
+#: Bytes per topology message a protocol mission keeps (its sender's state and flags; its
+#: neighbour list adds 8 per 64 drones).
+PROTOCOL_MESSAGE_BYTES = 72
 #: Bytes per drone and frame of a recording (x, y, heading as float64, who knows as a byte,
 #: kept by the engine and again by the Recording's arrays).
 FRAME_DRONE_BYTES = 2 * (3 * 8 + 1)
@@ -183,6 +191,30 @@ def mission_increments(scenario: object) -> float:
     return math.ceil(float(scenario.mission_time) / float(scenario.time_step))  # type: ignore[attr-defined]
 
 
+def _protocol(scenario: object) -> bool:
+    return str(getattr(scenario, "network", "ideal")) == "protocol"
+
+
+def protocol_bytes(scenario: object) -> float:
+    """Bytes one mission's protocol network holds at its end (0 on the ideal network): every
+    drone's tables of every other, and every topology message sent."""
+    if not _protocol(scenario):
+        return 0.0
+    n = int(scenario.drones)  # type: ignore[attr-defined]
+    rounds = math.ceil(float(scenario.mission_time) / float(scenario.tc_interval)) + 1  # type: ignore[attr-defined]
+    return float(n) * (n + 1) * PROTOCOL_PAIR_BYTES + float(rounds) * n * (PROTOCOL_MESSAGE_BYTES + 8 * math.ceil(n / 64))
+
+
+def drone_work(scenario: object) -> float:
+    """Work of one increment of a mission, in drone-increments: a drone each, and on the
+    protocol network also what each decision reads, every other drone's entry in the deciding
+    drone's tables (a decision every ``decision_period / time_step`` increments)."""
+    n = float(scenario.drones)  # type: ignore[attr-defined]
+    if not _protocol(scenario):
+        return n
+    return n + n * n / float(scenario.steps_per_decision)  # type: ignore[attr-defined]
+
+
 def frame_bytes(drones: int) -> int:
     """Bytes of one frame of a recording."""
     return FRAME_DRONE_BYTES * drones + 16
@@ -264,11 +296,13 @@ def batch(scenario: object, runs: int, passes: int = 1, *, threads: int = 0, opt
     drones = int(scenario.drones)  # type: ignore[attr-defined]
     targets = int(getattr(scenario, "targets", 1))
     records = float(runs) * targets * passes
-    work = records * drones * mission_increments(scenario)
+    work = records * drone_work(scenario) * mission_increments(scenario)
     what = f"{runs} runs x {targets} target(s) x {passes} t_d pass(es) of {drones} drones x {mission_increments(scenario):.4g} increments"
+    if _protocol(scenario):
+        what += " on the protocol network (every drone's tables of every other)"
     also = ", drones, targets, or mission_time / time_step (increments)"
     missions = min(float(runs), float(threads if threads > 0 else cores()))
-    memory = records * RECORD_BYTES + missions * drones * MISSION_DRONE_BYTES
+    memory = records * RECORD_BYTES + missions * (drones * MISSION_DRONE_BYTES + protocol_bytes(scenario))
     return check(Request(what, work, memory, option, threads, also))
 
 

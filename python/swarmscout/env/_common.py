@@ -205,7 +205,7 @@ def _size(sc: Scenario, num_envs: int, headings: int, neighbours: int) -> None:
     # the engine keeps each step's headings of the episode (the state that copies replay)
     steps = math.ceil(float(sc.mission_time) / float(sc.decision_period))
     per_drone = dim * OBS_FEATURE_BYTES + limits.MISSION_DRONE_BYTES + HEADING_LOG_BYTES * steps
-    memory = float(num_envs) * sc.drones * per_drone + 8.0 * headings
+    memory = float(num_envs) * (sc.drones * per_drone + limits.protocol_bytes(sc)) + 8.0 * headings
     what = f"{num_envs} environment(s) of {sc.drones} drones x {dim} features and {headings} headings"
     limits.check(limits.Request(what, 0.0, memory, "num_envs, neighbours, headings", 1, ", or drones"))
 

@@ -252,7 +252,7 @@ def check_sweep_request(sw: "Sweep", task_runs: int, backend: Any, out: Path | N
     records = sum(sw.runs * p.scenario.targets * (passes if p.scenario.target_start == "uniform" else 1) for p in sw.points)
     work = sum(
         sw.runs * p.scenario.targets * (passes if p.scenario.target_start == "uniform" else 1)
-        * p.scenario.drones * limits.mission_increments(p.scenario)
+        * limits.drone_work(p.scenario) * limits.mission_increments(p.scenario)
         for p in sw.points
     )
     local = backend == "local" or getattr(backend, "name", None) == "local"
