@@ -1052,13 +1052,8 @@ mod tests {
         let links = Disc::of(&c);
         let r = c.links.comm_range;
         let mut m = Model::new(&c, 1, 0);
-        let mut state = 0x2545_f491_4f6c_dd1du64;
-        let mut uniform = move || {
-            state ^= state << 13;
-            state ^= state >> 7;
-            state ^= state << 17;
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut draws = crate::rng::Rng::stream(3, 0, crate::rng::Purpose::Swarm);
+        let mut uniform = move || draws.uniform();
         // a cluster `across` ranges across, so that many pairs sit near the range
         let mut xs: Vec<f64> = (0..n).map(|_| side / 2.0 + across * r * uniform()).collect();
         let mut ys: Vec<f64> = (0..n).map(|_| side / 2.0 + across * r * uniform()).collect();
