@@ -18,6 +18,8 @@
 //! [`Views`] is what the planners and notifications read, whoever fills it: the [`Model`] here,
 //! or the outside (a network simulator), through the same type.
 
+use std::cmp::Reverse;
+use std::collections::BinaryHeap;
 
 use crate::config::{Config, NetworkConfig};
 use crate::radio::Links;
@@ -254,67 +256,6 @@ struct Window {
     rim: Vec<u64>,
 }
 
-/// A schedule: every sender's next message as `(time, sender)`, the least sent first (ties by
-/// sender). The times are kept as their bits: every time is positive, and the bits of positive
-/// floats are in their order (whole-number comparisons, cheaper than floats').
-///
-/// A message's successor is one interval later, after every message still due in the current
-/// round of sends (the jitter is at most half an interval), so the schedule is two lists: the
-/// round being sent, sorted, read from a cursor, and the next round, appended as it comes and
-/// sorted when its turn comes. A message due before the end of the current round (a sender
-/// called out of turn) is inserted in its place there, so the order holds whatever the calls.
-#[derive(Clone, Debug, Default)]
-struct Due {
-    now: Vec<(u64, u32)>,
-    at: usize,
-    later: Vec<(u64, u32)>,
-}
-
-impl Due {
-    fn with_capacity(n: usize) -> Self {
-        Due {
-            now: Vec::with_capacity(n),
-            at: 0,
-            later: Vec::with_capacity(n),
-        }
-    }
-
-    /// The next message: the least of the current round, the next round's once it is empty.
-    #[inline]
-    fn first(&mut self) -> Option<(u64, u32)> {
-        if self.at == self.now.len() && !self.later.is_empty() {
-            std::mem::swap(&mut self.now, &mut self.later);
-            self.later.clear();
-            self.at = 0;
-            self.now.sort_unstable();
-        }
-        self.now.get(self.at).copied()
-    }
-
-    #[inline]
-    fn push(&mut self, key: (u64, u32)) {
-        match self.now[self.at..].last() {
-            Some(&last) if key < last => {
-                let k = self.at + self.now[self.at..].partition_point(|&e| e < key);
-                self.now.insert(k, key);
-            }
-            _ => self.later.push(key),
-        }
-    }
-
-    /// Takes `from`'s message out (the first, unless a sender is called out of turn).
-    #[inline]
-    fn remove(&mut self, from: u32) {
-        if self.first().is_some_and(|(_, f)| f == from) {
-            self.at += 1;
-        } else if let Some(k) = self.now[self.at..].iter().position(|&(_, f)| f == from) {
-            self.now.remove(self.at + k);
-        } else if let Some(k) = self.later.iter().position(|&(_, f)| f == from) {
-            self.later.swap_remove(k);
-        }
-    }
-}
-
 /// The engine's protocol model: every drone's neighbour table and topology messages.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -338,8 +279,11 @@ pub struct Model {
     hello_seq: Vec<u64>,
     next_tc: Vec<f64>,
     tc_seq: Vec<u64>,
-    /// The next message of every schedule, hellos and topology messages apart.
-    due: [Due; 2],
+    /// The next message of every schedule, hellos and topology messages apart, each a heap
+    /// whose least is sent first: `(time, sender)`, ties by sender. The times are kept as their
+    /// bits: every time is positive, and the bits of positive floats are in their order
+    /// (whole-number comparisons, cheaper than floats').
+    due: [BinaryHeap<Reverse<(u64, u32)>>; 2],
     /// Each drone's top speed (m/s), and the links of the current window (disc graphs only).
     vmax: Vec<f64>,
     window: Window,
@@ -378,7 +322,7 @@ impl Model {
             hello_seq: vec![0; n + 1],
             next_tc: vec![0.0; n],
             tc_seq: vec![0; n],
-            due: [Due::with_capacity(n + 1), Due::with_capacity(n)],
+            due: [BinaryHeap::with_capacity(n + 1), BinaryHeap::with_capacity(n)],
             vmax: cfg.team.drone_speeds.clone().unwrap_or_else(|| vec![cfg.team.speed; n]),
             window: Window {
                 start: f64::INFINITY,
@@ -415,14 +359,19 @@ impl Model {
         };
         // (seq + 1) x interval, at most half of an interval early: positive
         debug_assert!(t > 0.0);
-        self.due[rank].push((t.to_bits(), from as u32));
+        self.due[rank].push(Reverse((t.to_bits(), from as u32)));
     }
 
     /// Moves the schedule of `kind` from `from` on past message `seq`.
     fn advance(&mut self, kind: Kind, from: usize, seq: u64) {
         let q = &mut self.due[matches!(kind, Kind::Topology) as usize];
         // the message sent is the earliest of its kind (unless a caller sends out of turn)
-        q.remove(from as u32);
+        match q.peek() {
+            Some(&Reverse((_, f))) if f as usize == from => {
+                q.pop();
+            }
+            _ => q.retain(|&Reverse((_, f))| f as usize != from),
+        }
         let t = self.emission(kind, from, seq + 1);
         match kind {
             Kind::Hello => {
@@ -480,11 +429,11 @@ impl Model {
 
     /// The earliest message sent before `te` (drone or BS, and its time), if any; of messages
     /// due at one instant, hellos first, each kind in the order of its senders.
-    pub fn next_emission(&mut self, te: f64) -> Option<(bool, usize, f64)> {
-        let first = match (self.due[0].first(), self.due[1].first()) {
-            (Some((h, i)), Some((c, _))) if h <= c => (true, i, h),
-            (_, Some((c, j))) => (false, j, c),
-            (Some((h, i)), None) => (true, i, h),
+    pub fn next_emission(&self, te: f64) -> Option<(bool, usize, f64)> {
+        let first = match (self.due[0].peek(), self.due[1].peek()) {
+            (Some(&Reverse((h, i))), Some(&Reverse((c, _)))) if h <= c => (true, i, h),
+            (_, Some(&Reverse((c, j)))) => (false, j, c),
+            (Some(&Reverse((h, i))), None) => (true, i, h),
             (None, None) => return None,
         };
         let t = f64::from_bits(first.2);
@@ -550,7 +499,10 @@ impl Model {
         self.advance(Kind::Topology, from, seq);
         // its neighbour table: the drones whose hello it still holds, 64 to a word
         let start = self.words.len();
-        let (row, hold) = (&self.hello[from * (n + 1)..(from + 1) * (n + 1)], self.p.neighbor_hold_time);
+        let (row, hold) = (
+            &self.hello[from * (n + 1)..(from + 1) * (n + 1)],
+            self.p.neighbor_hold_time,
+        );
         for chunk in row[..n].chunks(64) {
             let word = chunk
                 .iter()
@@ -864,7 +816,10 @@ impl Model {
     #[inline]
     pub fn rows(&self, i: usize) -> (&[Heard], &[Heard]) {
         let n = self.n;
-        (&self.hello[i * (n + 1)..i * (n + 1) + n], &self.tc_state[i * n..i * n + n])
+        (
+            &self.hello[i * (n + 1)..i * (n + 1) + n],
+            &self.tc_state[i * n..i * n + n],
+        )
     }
 
     /// What a drone knows at `t` of the sender of hello `a` and of topology message `c`: the
@@ -1106,45 +1061,6 @@ mod tests {
         assert!(near > 0, "no pair came within 1 m of the range");
         if across > 2.0 {
             assert!(parts > 100, "only {parts} floods of 400 left a drone out");
-        }
-    }
-
-    proptest::proptest! {
-        /// The schedule gives the least pending message first, against a sorted set, whether
-        /// the first is sent and its successor comes (any time later, even before the round's
-        /// end) or a sender is called out of turn.
-        #[test]
-        fn the_schedule_gives_the_least_message_first(
-            steps in proptest::collection::vec((0u8..4, 0u32..12, 0.0..3.0f64), 1..400)
-        ) {
-            let key = |t: f64, s: u32| (t.to_bits(), s);
-            let (mut due, mut reference) = (Due::with_capacity(12), std::collections::BTreeSet::new());
-            for s in 0..12u32 {
-                let k = key(1.0 + (s % 5) as f64 * 0.25, s);
-                due.push(k);
-                reference.insert(k);
-            }
-            for (op, sender, dt) in steps {
-                let taken = if op < 3 {
-                    let first = due.first();
-                    proptest::prop_assert_eq!(first, reference.iter().next().copied());
-                    first
-                } else {
-                    reference.iter().find(|k| k.1 == sender).copied()
-                };
-                let Some((t, s)) = taken else { continue };
-                due.remove(s);
-                reference.remove(&(t, s));
-                let next = key(f64::from_bits(t) + dt, s);
-                due.push(next);
-                reference.insert(next);
-            }
-            while let Some(first) = due.first() {
-                proptest::prop_assert_eq!(Some(first), reference.iter().next().copied());
-                due.remove(first.1);
-                reference.remove(&first);
-            }
-            proptest::prop_assert!(reference.is_empty());
         }
     }
 
