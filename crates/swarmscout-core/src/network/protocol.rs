@@ -256,6 +256,51 @@ struct Window {
     rim: Vec<u64>,
 }
 
+impl Window {
+    /// The components of the sure links, numbered in the order of their lowest drone, and
+    /// each component's rim (`n` drones, `w` words a set; `queue`: scratch).
+    fn components(&mut self, n: usize, w: usize, queue: &mut Vec<usize>) {
+        let win = self;
+        win.comp.clear();
+        win.comp.resize(n, NONE);
+        win.members.clear();
+        let mut c = 0;
+        for first in 0..n {
+            if win.comp[first] != NONE {
+                continue;
+            }
+            win.members.resize((c as usize + 1) * w, 0);
+            win.comp[first] = c;
+            queue.clear();
+            queue.push(first);
+            while let Some(u) = queue.pop() {
+                win.members[c as usize * w + u / 64] |= 1 << (u % 64);
+                for word in 0..w {
+                    let mut next = win.sure[u * w + word];
+                    while next != 0 {
+                        let v = word * 64 + next.trailing_zeros() as usize;
+                        next &= next - 1;
+                        if win.comp[v] == NONE {
+                            win.comp[v] = c;
+                            queue.push(v);
+                        }
+                    }
+                }
+            }
+            c += 1;
+        }
+        win.rim.clear();
+        win.rim.resize(c as usize * w, 0);
+        for r in 0..n {
+            let c = win.comp[r] as usize;
+            let out = (0..w).any(|word| win.maybe[r * w + word] & !win.members[c * w + word] != 0);
+            if out {
+                win.rim[c * w + r / 64] |= 1 << (r % 64);
+            }
+        }
+    }
+}
+
 /// The engine's protocol model: every drone's neighbour table and topology messages.
 #[derive(Clone, Debug)]
 pub struct Model {
@@ -738,45 +783,7 @@ impl Model {
             // floods with loss go relay by relay: no components
             return;
         }
-        // the components of the sure links, numbered in the order of their lowest drone
-        let queue = &mut self.queue;
-        win.comp.clear();
-        win.comp.resize(n, NONE);
-        win.members.clear();
-        let mut c = 0;
-        for first in 0..n {
-            if win.comp[first] != NONE {
-                continue;
-            }
-            win.members.resize((c as usize + 1) * w, 0);
-            win.comp[first] = c;
-            queue.clear();
-            queue.push(first);
-            while let Some(u) = queue.pop() {
-                win.members[c as usize * w + u / 64] |= 1 << (u % 64);
-                for word in 0..w {
-                    let mut next = win.sure[u * w + word];
-                    while next != 0 {
-                        let v = word * 64 + next.trailing_zeros() as usize;
-                        next &= next - 1;
-                        if win.comp[v] == NONE {
-                            win.comp[v] = c;
-                            queue.push(v);
-                        }
-                    }
-                }
-            }
-            c += 1;
-        }
-        win.rim.clear();
-        win.rim.resize(c as usize * w, 0);
-        for r in 0..n {
-            let c = win.comp[r] as usize;
-            let out = (0..w).any(|word| win.maybe[r * w + word] & !win.members[c * w + word] != 0);
-            if out {
-                win.rim[c * w + r / 64] |= 1 << (r % 64);
-            }
-        }
+        win.components(n, w, &mut self.queue);
     }
 
     #[inline]
