@@ -16,6 +16,7 @@ import numpy as np
 import pytest
 
 import swarmscout
+from swarmscout import limits
 from swarmscout.cli import main
 from swarmscout.errors import EnvironmentProblem, RequestTooLarge, ScenarioError, environment_error
 
@@ -288,22 +289,25 @@ def test_a_protocol_mission_is_sized_by_every_drones_tables(monkeypatch, capsys)
     # drones squared, and a request is refused by them before anything is allocated
     monkeypatch.setenv("SWARMSCOUT_MAX_MEMORY", str(8 * 2**30))
     big = dict(drones=20000, mission_time=100)
-    assert swarmscout.limits.batch(swarmscout.Scenario(**big), 2).memory < 2**30
+    assert limits.batch(swarmscout.Scenario(**big), 2).memory < 2**30
     with pytest.raises(RequestTooLarge, match="protocol network"):
-        swarmscout.limits.batch(swarmscout.Scenario(**big, network="protocol"), 2)
+        limits.batch(swarmscout.Scenario(**big, network="protocol"), 2)
     t0 = time.perf_counter()
     code, err = cli(capsys, "run", "--set", "network=protocol", "--set", "drones=20000", "--runs", "2", "-q")
     assert code == 2 and "in memory" in err and "Traceback" not in err, err
     assert time.perf_counter() - t0 < 5
     # the tables of 2000 drones (one run of 20 s holds 567 MB; 51 MB on the ideal network)
-    tables = swarmscout.limits.protocol_bytes(swarmscout.Scenario(drones=2000, mission_time=20, network="protocol"))
+    tables = limits.protocol_bytes(swarmscout.Scenario(drones=2000, mission_time=20, network="protocol"))
     assert 0.4e9 < tables < 0.6e9
     # and the work: every decision reads the deciding drone's entry of every other drone
     monkeypatch.setenv("SWARMSCOUT_MAX_SECONDS", "1")
     point = dict(drones=500, mission_time=2500)
-    swarmscout.limits.batch(swarmscout.Scenario(**point), 10)
+    limits.batch(swarmscout.Scenario(**point), 10)
     with pytest.raises(RequestTooLarge, match="SWARMSCOUT_MAX_SECONDS"):
-        swarmscout.limits.batch(swarmscout.Scenario(**point, network="protocol"), 10)
+        limits.batch(swarmscout.Scenario(**point, network="protocol"), 10)
+    # and every message sent: a hello every 0.01 s instead of 2 s is 200 times the hellos
+    chatty = swarmscout.Scenario(network="protocol", hello_interval=0.01, tc_interval=0.01)
+    assert limits.drone_work(chatty) > 10 * limits.drone_work(swarmscout.Scenario(network="protocol"))
 
 
 def test_recording_is_sized_before_it_runs():

@@ -27,6 +27,7 @@ import numbers
 import os
 import re
 from dataclasses import dataclass
+from typing import Any
 
 from .errors import RequestTooLarge, ScenarioError
 
@@ -58,6 +59,12 @@ PROTOCOL_PAIR_BYTES = 132
 #: Bytes per topology message a protocol mission keeps (its sender's state and flags; its
 #: neighbour list adds 8 per 64 drones).
 PROTOCOL_MESSAGE_BYTES = 72
+#: Drone-increments a protocol message (a hello or a topology message) counts for: the engine
+#: spends about 1,200 instructions a message at the paper's point (its schedule, its
+#: receptions), but the estimate counts every increment of the mission while most runs end at
+#: the notification; with 5, the paper's point (2000 runs, 26 drones) is estimated at 1.7 s on
+#: 2 cores and takes 2.2 s.
+PROTOCOL_MESSAGE_WORK = 5.0
 #: Bytes per drone and frame of a recording (x, y, heading as float64, who knows as a byte,
 #: kept by the engine and again by the Recording's arrays).
 FRAME_DRONE_BYTES = 2 * (3 * 8 + 1)
@@ -208,11 +215,15 @@ def protocol_bytes(scenario: object) -> float:
 def drone_work(scenario: object) -> float:
     """Work of one increment of a mission, in drone-increments: a drone each, and on the
     protocol network also what each decision reads, every other drone's entry in the deciding
-    drone's tables (a decision every ``decision_period / time_step`` increments)."""
+    drone's tables (a decision every ``decision_period / time_step`` increments), and the
+    messages every drone sends (a hello every ``hello_interval``, a topology message every
+    ``tc_interval``)."""
     n = float(scenario.drones)  # type: ignore[attr-defined]
     if not _protocol(scenario):
         return n
-    return n + n * n / float(scenario.steps_per_decision)  # type: ignore[attr-defined]
+    sc: Any = scenario
+    messages = n * float(sc.time_step) * (1.0 / float(sc.hello_interval) + 1.0 / float(sc.tc_interval))
+    return n + n * n / float(sc.steps_per_decision) + PROTOCOL_MESSAGE_WORK * messages
 
 
 def frame_bytes(drones: int) -> int:
