@@ -24,6 +24,7 @@ use std::collections::BinaryHeap;
 use crate::config::{Config, NetworkConfig};
 use crate::radio::Links;
 use crate::rng::{key_uniform, Key};
+use crate::swarm::Swarm;
 
 /// `next_hop` of a drone without a route to the BS.
 pub const NO_ROUTE: i64 = -1;
@@ -194,6 +195,21 @@ pub struct Places<'a> {
 }
 
 impl<'a> Places<'a> {
+    /// The drones of `swarm` at `t`, each flying on from `(x, y)` at time `since` (the
+    /// engine's positions at the last turn, as its stepping keeps them).
+    #[inline]
+    pub fn flying(x: &'a [f64], y: &'a [f64], since: &'a [f64], swarm: &'a Swarm, t: f64) -> Self {
+        Places {
+            x,
+            y,
+            since,
+            speed: &swarm.speed,
+            ux: &swarm.ux,
+            uy: &swarm.uy,
+            t,
+        }
+    }
+
     /// Drones standing at `(x, y)` (`zeros`: as many zeros).
     pub fn still(x: &'a [f64], y: &'a [f64], zeros: &'a [f64]) -> Self {
         Places {
@@ -833,18 +849,16 @@ impl Model {
     /// newer of the two still held, if either is.
     #[inline]
     pub fn newest<'a>(&self, a: &'a Heard, c: &'a Heard, t: f64) -> Option<&'a Heard> {
-        let (h, k) = (t - a.t <= self.p.neighbor_hold_time, t - c.t <= self.p.tc_hold_time);
-        match (h, k) {
-            (false, false) => None,
-            _ if k && (!h || c.t > a.t) => Some(c),
-            _ => Some(a),
-        }
+        let (h, held) = self.pick(a, c, t);
+        held.then_some(h)
     }
 
-    /// How long a hello and a topology message are held (s).
-    #[inline]
-    pub fn hold_times(&self) -> (f64, f64) {
-        (self.p.neighbor_hold_time, self.p.tc_hold_time)
+    /// [`newest`](Self::newest) without a branch on the answer: the state it gives when either
+    /// is held (`a` when neither is), and whether either is.
+    #[inline(always)]
+    pub fn pick<'a>(&self, a: &'a Heard, c: &'a Heard, t: f64) -> (&'a Heard, bool) {
+        let (h, k) = (t - a.t <= self.p.neighbor_hold_time, t - c.t <= self.p.tc_hold_time);
+        (if k && (!h || c.t > a.t) { c } else { a }, h || k)
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).

@@ -129,18 +129,11 @@ fn known_positions(model: &Model, i: usize, t: f64, dead_reckoning: bool, park: 
     let (hellos, tcs) = model.rows(i);
     let n = hellos.len();
     let (xs, ys, tcs) = (&mut xs[..n], &mut ys[..n], &tcs[..n]);
-    let (hold_hello, hold_tc) = model.hold_times();
     // `Model::newest` for every drone, without a branch on what is known
     for j in 0..n {
-        let (a, b) = (&hellos[j], &tcs[j]);
-        let (h, c) = (t - a.t <= hold_hello, t - b.t <= hold_tc);
-        let h_of = if c && (!h || b.t > a.t) { b } else { a };
-        let (x, y) = if dead_reckoning {
-            heard_at(h_of, t, true)
-        } else {
-            (h_of.x, h_of.y)
-        };
-        let known = (h || c) && j != i;
+        let (h, held) = model.pick(&hellos[j], &tcs[j], t);
+        let (x, y) = heard_at(h, t, dead_reckoning);
+        let known = held && j != i;
         xs[j] = if known { x } else { park };
         ys[j] = if known { y } else { park };
     }
@@ -248,16 +241,7 @@ impl<P: Planner> Mission<P> {
         let w = &mut self.work;
         while let Some((hello, from, t)) = model.next_emission(te) {
             let s = &self.swarm;
-            // where the drones are at t, as the stepping would put them (computed as read)
-            let places = Places {
-                x: &w.ax,
-                y: &w.ay,
-                since: &w.at,
-                speed: &s.speed,
-                ux: &s.ux,
-                uy: &s.uy,
-                t,
-            };
+            let places = Places::flying(&w.ax, &w.ay, &w.at, s, t);
             let me = if from < n {
                 // the swarm keeps every heading with its unit vector, as `Heard::new` computes it
                 let (x, y) = places.at(from);
@@ -342,10 +326,7 @@ impl<P: Planner> Mission<P> {
                         if nh == NO_ROUTE {
                             break None;
                         }
-                        let at = |j: usize| {
-                            let d = s.speed[j] * (t - w.at[j]);
-                            (w.ax[j] + d * s.ux[j], w.ay[j] + d * s.uy[j])
-                        };
+                        let at = |j: usize| Places::flying(&w.ax, &w.ay, &w.at, s, t).at(j);
                         let (xc, yc) = at(cur);
                         let (to, linked) = if nh == BS_HOP {
                             (n, links.bs_link(cur, dist2(xc, yc, bx, by)))
