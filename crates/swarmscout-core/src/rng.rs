@@ -39,18 +39,44 @@ pub enum Key {
 /// words, so that each word changes every output bit. Used as a counter-based generator.
 #[inline]
 pub fn key_hash(seed: u64, run: u64, key: Key, counter: u64, a: u64, b: u64) -> u64 {
-    let mut h = seed ^ 0x5851_F42D_4C95_7F2D;
-    for w in [run, key as u64, counter, a, b] {
-        let mut st = h ^ w.wrapping_mul(0x9E37_79B9_7F4A_7C15);
-        h = splitmix64(&mut st);
-    }
-    h
+    KeyStream::new(seed, run, key).hash(counter, a, b)
 }
 
 /// Uniform in [0, 1) from [`key_hash`], 53 bits.
 #[inline]
 pub fn key_uniform(seed: u64, run: u64, key: Key, counter: u64, a: u64, b: u64) -> f64 {
-    (key_hash(seed, run, key, counter, a, b) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    KeyStream::new(seed, run, key).uniform(counter, a, b)
+}
+
+/// [`key_hash`] with `(seed, run, key)` fixed: the chain over those words done once, for a
+/// model that draws many times under one key.
+#[derive(Clone, Copy, Debug)]
+pub struct KeyStream(u64);
+
+impl KeyStream {
+    #[inline]
+    pub fn new(seed: u64, run: u64, key: Key) -> Self {
+        KeyStream(chain(chain(seed ^ 0x5851_F42D_4C95_7F2D, run), key as u64))
+    }
+
+    /// `key_hash(seed, run, key, counter, a, b)`.
+    #[inline]
+    pub fn hash(self, counter: u64, a: u64, b: u64) -> u64 {
+        chain(chain(chain(self.0, counter), a), b)
+    }
+
+    /// `key_uniform(seed, run, key, counter, a, b)`.
+    #[inline]
+    pub fn uniform(self, counter: u64, a: u64, b: u64) -> f64 {
+        (self.hash(counter, a, b) >> 11) as f64 * (1.0 / (1u64 << 53) as f64)
+    }
+}
+
+/// One link of [`key_hash`]'s chain: word `w` mixed into `h`.
+#[inline(always)]
+fn chain(h: u64, w: u64) -> u64 {
+    let mut st = h ^ w.wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    splitmix64(&mut st)
 }
 
 #[inline]

@@ -23,7 +23,7 @@ use std::collections::BinaryHeap;
 
 use crate::config::{Config, NetworkConfig};
 use crate::radio::Links;
-use crate::rng::{key_uniform, Key};
+use crate::rng::{Key, KeyStream};
 use crate::swarm::Swarm;
 
 /// `next_hop` of a drone without a route to the BS.
@@ -48,6 +48,18 @@ pub struct Heard {
     /// that a picture of the swarm needs no trigonometry).
     pub ux: f64,
     pub uy: f64,
+}
+
+/// Where a drone heard in `h` is at `t`: where it was heard, or, when `dead_reckoning`, moved
+/// on along the heard heading and speed.
+#[inline(always)]
+pub fn heard_at(h: &Heard, t: f64, dead_reckoning: bool) -> (f64, f64) {
+    if dead_reckoning {
+        let d = h.speed * (t - h.t);
+        (h.x + d * h.ux, h.y + d * h.uy)
+    } else {
+        (h.x, h.y)
+    }
 }
 
 impl Heard {
@@ -322,8 +334,9 @@ impl Window {
 pub struct Model {
     n: usize,
     p: NetworkConfig,
-    seed: u64,
-    run: u64,
+    /// The draws of the jitter and of the losses (the run's keys, chained once).
+    jitter: KeyStream,
+    loss: KeyStream,
     /// `hello[i * (n + 1) + j]`: the last hello drone `i` received from `j` (`j = n`: the BS).
     /// (`t` is -infinity where none was received: never fresh.)
     hello: Vec<Heard>,
@@ -371,8 +384,8 @@ impl Model {
         let mut m = Model {
             n,
             p,
-            seed,
-            run,
+            jitter: KeyStream::new(seed, run, Key::Jitter),
+            loss: KeyStream::new(seed, run, Key::Message),
             hello: vec![UNHEARD; n * (n + 1)],
             tc: vec![NONE; n * n],
             tc_state: vec![UNHEARD; n * n],
@@ -425,14 +438,6 @@ impl Model {
 
     /// Moves the schedule of `kind` from `from` on past message `seq`.
     fn advance(&mut self, kind: Kind, from: usize, seq: u64) {
-        let q = &mut self.due[matches!(kind, Kind::Topology) as usize];
-        // the message sent is the earliest of its kind (unless a caller sends out of turn)
-        match q.peek() {
-            Some(&Reverse((_, f))) if f as usize == from => {
-                q.pop();
-            }
-            _ => q.retain(|&Reverse((_, f))| f as usize != from),
-        }
         let t = self.emission(kind, from, seq + 1);
         match kind {
             Kind::Hello => {
@@ -444,7 +449,19 @@ impl Model {
                 self.next_tc[from] = t;
             }
         }
-        self.schedule(kind, from);
+        // the message sent is the earliest of its kind (unless a caller sends out of turn): its
+        // entry takes the next time in place, one sift down the heap (the order of the queue is
+        // the total order of its entries, however the heap is kept)
+        let q = &mut self.due[matches!(kind, Kind::Topology) as usize];
+        let entry = Reverse((t.to_bits(), from as u32));
+        if q.peek().is_some_and(|&Reverse((_, f))| f as usize == from) {
+            if let Some(mut top) = q.peek_mut() {
+                *top = entry;
+            }
+        } else {
+            q.retain(|&Reverse((_, f))| f as usize != from);
+            q.push(entry);
+        }
     }
 
     /// When message `seq` of `kind` from `from` is sent: the end of its interval, up to
@@ -454,22 +471,14 @@ impl Model {
             Kind::Topology => self.p.tc_interval,
             _ => self.p.hello_interval,
         };
-        let u = key_uniform(self.seed, self.run, Key::Jitter, seq, word(kind, from, 0), 0);
+        let u = self.jitter.uniform(seq, word(kind, from, 0), 0);
         (seq + 1) as f64 * every - self.p.jitter * every * u
     }
 
     /// Whether one reception (`seq` of `kind` from `from`, relayed by `relay`, at `to`) is lost.
     #[inline]
     fn lost(&self, kind: Kind, seq: u64, from: usize, relay: usize, to: usize) -> bool {
-        self.p.message_loss > 0.0
-            && key_uniform(
-                self.seed,
-                self.run,
-                Key::Message,
-                seq,
-                word(kind, from, relay),
-                to as u64,
-            ) < self.p.message_loss
+        self.p.message_loss > 0.0 && self.loss.uniform(seq, word(kind, from, relay), to as u64) < self.p.message_loss
     }
 
     /// Whether hop `relay -> to` of notification `seq` from drone `from` is lost.
@@ -859,6 +868,20 @@ impl Model {
     pub fn pick<'a>(&self, a: &'a Heard, c: &'a Heard, t: f64) -> (&'a Heard, bool) {
         let (h, k) = (t - a.t <= self.p.neighbor_hold_time, t - c.t <= self.p.tc_hold_time);
         (if k && (!h || c.t > a.t) { c } else { a }, h || k)
+    }
+
+    /// Calls `f(x, y)` for every drone that drone `i` knows of at `t`, in index order, with
+    /// where [`heard_at`] places it (`i` itself left out).
+    #[inline(always)]
+    pub fn for_each_known(&self, i: usize, t: f64, dead_reckoning: bool, mut f: impl FnMut(f64, f64)) {
+        let (hellos, tcs) = self.rows(i);
+        for (j, (a, c)) in hellos.iter().zip(&tcs[..hellos.len()]).enumerate() {
+            let (h, held) = self.pick(a, c, t);
+            if held && j != i {
+                let (x, y) = heard_at(h, t, dead_reckoning);
+                f(x, y);
+            }
+        }
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).

@@ -6,8 +6,8 @@
 use super::detect::Sensing;
 use crate::config::{Config, Info};
 use crate::mission::{radio_links, Mission};
-use crate::network::protocol::{Air, Heard, Model, Places, Views, BS_HOP, NO_ROUTE};
-use crate::planners::{Own, Planner, View};
+use crate::network::protocol::{heard_at, Air, Heard, Model, Places, Views, BS_HOP, NO_ROUTE};
+use crate::planners::{Known, Own, Planner, View};
 use crate::radio::Links;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
@@ -25,10 +25,6 @@ pub(crate) struct Protocol {
     /// The deciding drone's picture of the swarm.
     picture: Picture,
     headings: Vec<f64>,
-    /// Every drone's position as the deciding drone knows it (parked where it knows nothing),
-    /// for planners that decide from them alone.
-    known_x: Vec<f64>,
-    known_y: Vec<f64>,
 }
 
 /// A deciding drone's picture of the swarm, and its scratch.
@@ -109,36 +105,6 @@ impl Picture {
     }
 }
 
-/// Where a drone heard in `h` is at `t`: where it was heard, or, when `dead_reckoning`, moved
-/// on along the heard heading and speed.
-#[inline(always)]
-fn heard_at(h: &Heard, t: f64, dead_reckoning: bool) -> (f64, f64) {
-    if dead_reckoning {
-        let d = h.speed * (t - h.t);
-        (h.x + d * h.ux, h.y + d * h.uy)
-    } else {
-        (h.x, h.y)
-    }
-}
-
-/// Every drone's position at `t` as drone `i` knows it in `model`, by index, into `xs, ys`
-/// (`n` each): where [`Picture::start_known`] places the drones `i` knows of, and `park`
-/// (beyond every range) for the others and for `i` itself. No list is built: a parked drone
-/// is no neighbour, so the planner's sums are those over the known drones in index order.
-fn known_positions(model: &Model, i: usize, t: f64, dead_reckoning: bool, park: f64, xs: &mut [f64], ys: &mut [f64]) {
-    let (hellos, tcs) = model.rows(i);
-    let n = hellos.len();
-    let (xs, ys, tcs) = (&mut xs[..n], &mut ys[..n], &tcs[..n]);
-    // `Model::newest` for every drone, without a branch on what is known
-    for j in 0..n {
-        let (h, held) = model.pick(&hellos[j], &tcs[j], t);
-        let (x, y) = heard_at(h, t, dead_reckoning);
-        let known = held && j != i;
-        xs[j] = if known { x } else { park };
-        ys[j] = if known { y } else { park };
-    }
-}
-
 impl Protocol {
     pub fn new(cfg: &Config, seed: u64, run: u64) -> Self {
         let n = cfg.team.drones;
@@ -160,8 +126,6 @@ impl Protocol {
                 park: -(side + 4.0 * (far + side)),
             },
             headings: vec![0.0; n],
-            known_x: vec![0.0; n],
-            known_y: vec![0.0; n],
         }
     }
 
@@ -193,10 +157,14 @@ impl Protocol {
                 continue;
             }
             if let (true, Some(model)) = (from_positions, self.model.as_ref()) {
-                let (xs, ys) = (&mut self.known_x, &mut self.known_y);
-                known_positions(model, i, t, cfg.network.dead_reckoning, self.picture.park, xs, ys);
+                let known = Known::Tables {
+                    model,
+                    me: i,
+                    t,
+                    dead_reckoning: cfg.network.dead_reckoning,
+                };
                 let me = Own::of(truth, i);
-                headings[i] = planner.decide_from_positions(cfg, me, xs, ys).unwrap_or(me.heading);
+                headings[i] = planner.decide_from_positions(cfg, me, &known).unwrap_or(me.heading);
                 continue;
             }
             // drone i's picture of the swarm: itself as it is, the others as it heard of them

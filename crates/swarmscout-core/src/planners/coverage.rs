@@ -2,7 +2,7 @@
 //! inversely proportional to their distance; a pull along the current heading of magnitude
 //! `1/r` keeps a drone from backtracking.
 
-use super::{Own, Planner, View};
+use super::{Known, Own, Planner, View};
 use crate::config::{Config, NeighborRange};
 use crate::math;
 use crate::network::Grid;
@@ -119,11 +119,9 @@ impl Planner for Coverage {
         Grid::scans(n)
     }
 
-    fn decide_from_positions(&mut self, cfg: &Config, me: Own, xs: &[f64], ys: &[f64]) -> Option<f64> {
+    fn decide_from_positions(&mut self, cfg: &Config, me: Own, known: &Known) -> Option<f64> {
         let mut pushes = Pushes::on((me.x, me.y), neighbor_range(cfg));
-        for (&x, &y) in xs.iter().zip(ys) {
-            pushes.add(x, y);
-        }
+        known.for_each(|x, y| pushes.add(x, y));
         heading_along(pushes.resultant(cfg, (me.ux, me.uy)))
     }
 }
@@ -180,7 +178,9 @@ mod tests {
             let mut headings = s.heading.clone();
             planner.decide(&view, &mut headings, &mut Rng::stream(1, 0, crate::rng::Purpose::Swarm));
             let me = Own::of(&s, i);
-            let got = planner.decide_from_positions(&cfg, me, &xs, &ys).unwrap_or(me.heading);
+            let got = planner
+                .decide_from_positions(&cfg, me, &Known::Positions(&xs, &ys))
+                .unwrap_or(me.heading);
             assert_eq!(got.to_bits(), headings[i].to_bits(), "drone {i} of {n}");
             if got != s.heading[i] {
                 turned += 1;

@@ -21,6 +21,7 @@ pub use random_direction::RandomDirection;
 pub use static_net::StaticNet;
 
 use crate::config::Config;
+use crate::network::protocol::Model;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
 
@@ -70,6 +71,40 @@ impl Own {
     }
 }
 
+/// The other drones' positions as one due drone knows them, for
+/// [`Planner::decide_from_positions`].
+pub enum Known<'a> {
+    /// Every drone's position by index, those the drone knows nothing of (and the drone
+    /// itself) beyond every range.
+    Positions(&'a [f64], &'a [f64]),
+    /// Drone `me`'s tables in the protocol model at `t`: the drones it holds a hello or a
+    /// topology message of, where it heard them (moved on along the heard heading and speed
+    /// when `dead_reckoning`).
+    Tables {
+        model: &'a Model,
+        me: usize,
+        t: f64,
+        dead_reckoning: bool,
+    },
+}
+
+impl Known<'_> {
+    /// Calls `f(x, y)` for the drones known, in index order (the parked ones of
+    /// [`Known::Positions`] included: they are no one's neighbours).
+    #[inline(always)]
+    pub fn for_each(&self, mut f: impl FnMut(f64, f64)) {
+        match *self {
+            Known::Positions(xs, ys) => xs.iter().zip(ys).for_each(|(&x, &y)| f(x, y)),
+            Known::Tables {
+                model,
+                me,
+                t,
+                dead_reckoning,
+            } => model.for_each_known(me, t, dead_reckoning, f),
+        }
+    }
+}
+
 /// A distributed path planner: every drone runs it at its decision times.
 pub trait Planner {
     /// Whether decisions depend on who knows of the target. The engine may assume that the
@@ -95,13 +130,12 @@ pub trait Planner {
     fn decides_from_positions(&self, _cfg: &Config, _n: usize) -> bool {
         false
     }
-    /// The new heading of drone `me`, the only one due, from `xs, ys`: every drone's position
-    /// as `me` knows it, by index, with the drones it knows nothing of (and `me` itself)
-    /// beyond every range; `None` keeps its heading. The heading
+    /// The new heading of drone `me`, the only one due, from the positions it knows of the
+    /// others (`known`, in index order); `None` keeps its heading. The heading
     /// [`decide`](Planner::decide) gives on a picture of the swarm holding these positions.
     /// Called only when
     /// [`decides_from_positions`](Planner::decides_from_positions) is true.
-    fn decide_from_positions(&mut self, _cfg: &Config, _me: Own, _xs: &[f64], _ys: &[f64]) -> Option<f64> {
+    fn decide_from_positions(&mut self, _cfg: &Config, _me: Own, _known: &Known) -> Option<f64> {
         None
     }
 }
@@ -123,8 +157,8 @@ impl<P: Planner + ?Sized> Planner for &mut P {
     fn decides_from_positions(&self, cfg: &Config, n: usize) -> bool {
         (**self).decides_from_positions(cfg, n)
     }
-    fn decide_from_positions(&mut self, cfg: &Config, me: Own, xs: &[f64], ys: &[f64]) -> Option<f64> {
-        (**self).decide_from_positions(cfg, me, xs, ys)
+    fn decide_from_positions(&mut self, cfg: &Config, me: Own, known: &Known) -> Option<f64> {
+        (**self).decide_from_positions(cfg, me, known)
     }
 }
 
@@ -202,7 +236,7 @@ impl Planner for AnyPlanner {
     fn decides_from_positions(&self, cfg: &Config, n: usize) -> bool {
         dispatch!(self, p => p.decides_from_positions(cfg, n))
     }
-    fn decide_from_positions(&mut self, cfg: &Config, me: Own, xs: &[f64], ys: &[f64]) -> Option<f64> {
-        dispatch!(self, p => p.decide_from_positions(cfg, me, xs, ys))
+    fn decide_from_positions(&mut self, cfg: &Config, me: Own, known: &Known) -> Option<f64> {
+        dispatch!(self, p => p.decide_from_positions(cfg, me, known))
     }
 }
