@@ -253,6 +253,10 @@ impl<P: Planner> Mission<P> {
     /// drone that knows sends it along its own route when its retry time comes; returns
     /// whether the BS has it.
     pub(crate) fn notify_protocol(&mut self, inc: u64, te: f64, sensing: Sensing) -> bool {
+        // no drone knows of the target before its first detection
+        if !self.progress.detected {
+            return false;
+        }
         let n = self.swarm.len();
         let first_at = sensing.first.map(|f| f.t_check);
         let retry = self.cfg.network.notify_retry_interval;
