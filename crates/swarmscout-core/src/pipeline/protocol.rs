@@ -156,6 +156,7 @@ impl Protocol {
             if !due[i] {
                 continue;
             }
+            let me = Own::of(truth, i);
             if let (true, Some(model)) = (from_positions, self.model.as_ref()) {
                 let known = Known::Tables {
                     model,
@@ -163,8 +164,12 @@ impl Protocol {
                     t,
                     dead_reckoning: cfg.network.dead_reckoning,
                 };
-                let me = Own::of(truth, i);
                 headings[i] = planner.decide_from_positions(cfg, me, &known).unwrap_or(me.heading);
+                continue;
+            }
+            // a decision that keeps the heading whatever the drone knows needs no picture
+            if planner.keeps_heading(cfg, me) {
+                headings[i] = me.heading;
                 continue;
             }
             // drone i's picture of the swarm: itself as it is, the others as it heard of them

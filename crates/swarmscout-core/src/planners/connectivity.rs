@@ -1,7 +1,7 @@
 //! Connectivity-based planner (paper Fig. 2): a drone that will lose its route to the BS
 //! within one period turns toward the last contact point of the node it should stay with.
 
-use super::{Planner, View};
+use super::{Own, Planner, View};
 use crate::config::{LastContactPoint, NextHopTie, PredictBoundary, PredictMoves};
 use crate::geometry::{contact_time, dist2};
 use crate::math;
@@ -49,8 +49,14 @@ pub struct Connectivity {
 /// reading).
 #[inline(always)]
 fn ahead(s: &Swarm, i: usize, dt: f64, side: f64, clip: bool) -> (f64, f64) {
-    let mut x = s.x[i] + s.speed[i] * dt * s.ux[i];
-    let mut y = s.y[i] + s.speed[i] * dt * s.uy[i];
+    ahead_of(Own::of(s, i), dt, side, clip)
+}
+
+/// [`ahead`] for one drone as it is.
+#[inline(always)]
+fn ahead_of(me: Own, dt: f64, side: f64, clip: bool) -> (f64, f64) {
+    let mut x = me.x + me.speed * dt * me.ux;
+    let mut y = me.y + me.speed * dt * me.uy;
     if clip {
         x = x.clamp(0.0, side);
         y = y.clamp(0.0, side);
@@ -84,6 +90,20 @@ fn predict_some(s: &Swarm, dt: f64, cfg: &crate::config::Config, only: &[usize],
     }
 }
 
+/// Every drone moving (`predict_moves = "all"`): whether drone `me` will be within r_bs of the
+/// BS after t_s, flying straight. Its hop count in R_next is then 1 whoever else moves (a
+/// search would stop at its first step), so its rule keeps its heading, reading nothing of the
+/// others and drawing nothing.
+fn within_bs_after(cfg: &crate::config::Config, me: Own) -> bool {
+    if cfg.planners.predict_moves != PredictMoves::All {
+        return false;
+    }
+    let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
+    let (x, y) = ahead_of(me, cfg.timing.decision_period, cfg.world.area_side, clip);
+    let links = Disc::of(cfg);
+    dist2(x, y, links.bs.0, links.bs.1) <= links.bs_range * links.bs_range
+}
+
 /// The grid's slack for positions `dt` ahead: no drone moves farther than the largest speed
 /// allows (clipping into the area only shortens a move), with a margin far above rounding (a
 /// larger slack only widens the grid's cell ranges).
@@ -112,11 +132,30 @@ impl Connectivity {
     /// Build the neighbour grid of this snapshot and, with every drone moving, R_next and R+.
     pub fn prepare(&mut self, view: &View) {
         let s = view.swarm;
-        self.net.grid.build(&s.x, &s.y, view.cfg.links.comm_range);
         self.plus_pending = None;
-        if view.cfg.planners.predict_moves == PredictMoves::All {
+        let all = view.cfg.planners.predict_moves == PredictMoves::All;
+        if all && self.own_within_bs(view) {
+            return;
+        }
+        self.net.grid.build(&s.x, &s.y, view.cfg.links.comm_range);
+        if all {
             self.predict_routes(view);
         }
+    }
+
+    /// One drone's own view (protocol network): when its rule keeps its heading whatever it
+    /// knows ([`within_bs_after`]), `next_hops` says so and nothing more is prepared.
+    fn own_within_bs(&mut self, view: &View) -> bool {
+        let Some(i) = view.next_hop.and_then(|_| view.due.iter().position(|&d| d)) else {
+            return false;
+        };
+        if !within_bs_after(view.cfg, Own::of(view.swarm, i)) {
+            return false;
+        }
+        self.next_hops.clear();
+        self.next_hops.resize(view.swarm.len(), -1);
+        self.next_hops[i] = 1;
+        true
     }
 
     /// R_next (hop counts in `next_hops`) and R+ (in `net.hops`, positions `px, py`), every
@@ -343,6 +382,10 @@ impl Connectivity {
 }
 
 impl Planner for Connectivity {
+    fn keeps_heading(&self, cfg: &crate::config::Config, me: Own) -> bool {
+        within_bs_after(cfg, me)
+    }
+
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
         let s = view.swarm;
         self.for_each_choice(view, rng, |i, c| match c {

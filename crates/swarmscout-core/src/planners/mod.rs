@@ -46,8 +46,8 @@ pub struct View<'a> {
     pub next_hop: Option<&'a [i64]>,
 }
 
-/// One due drone as it is, for [`Planner::decide_from_positions`]: position (m), heading (rad)
-/// and its unit vector.
+/// One due drone as it is, for [`Planner::decide_from_positions`] and
+/// [`Planner::keeps_heading`]: position (m), heading (rad), its unit vector, and speed (m/s).
 #[derive(Clone, Copy, Debug)]
 pub struct Own {
     pub x: f64,
@@ -55,11 +55,12 @@ pub struct Own {
     pub heading: f64,
     pub ux: f64,
     pub uy: f64,
+    pub speed: f64,
 }
 
 impl Own {
     /// Drone `i` of `swarm` as it is.
-    #[inline]
+    #[inline(always)]
     pub fn of(swarm: &Swarm, i: usize) -> Self {
         Own {
             x: swarm.x[i],
@@ -67,6 +68,7 @@ impl Own {
             heading: swarm.heading[i],
             ux: swarm.ux[i],
             uy: swarm.uy[i],
+            speed: swarm.speed[i],
         }
     }
 }
@@ -138,6 +140,13 @@ pub trait Planner {
     fn decide_from_positions(&mut self, _cfg: &Config, _me: Own, _known: &Known) -> Option<f64> {
         None
     }
+    /// Under the protocol network, whether drone `me`, the only one due, keeps its heading
+    /// whatever it knows of the others (so that its decision needs no picture of the swarm):
+    /// [`decide`](Planner::decide) on any view of the swarm with `me` as it is leaves its
+    /// heading as it is, and draws nothing.
+    fn keeps_heading(&self, _cfg: &Config, _me: Own) -> bool {
+        false
+    }
 }
 
 /// A planner borrowed for one run (batches reuse one planner per thread).
@@ -159,6 +168,9 @@ impl<P: Planner + ?Sized> Planner for &mut P {
     }
     fn decide_from_positions(&mut self, cfg: &Config, me: Own, known: &Known) -> Option<f64> {
         (**self).decide_from_positions(cfg, me, known)
+    }
+    fn keeps_heading(&self, cfg: &Config, me: Own) -> bool {
+        (**self).keeps_heading(cfg, me)
     }
 }
 
@@ -238,5 +250,8 @@ impl Planner for AnyPlanner {
     }
     fn decide_from_positions(&mut self, cfg: &Config, me: Own, known: &Known) -> Option<f64> {
         dispatch!(self, p => p.decide_from_positions(cfg, me, known))
+    }
+    fn keeps_heading(&self, cfg: &Config, me: Own) -> bool {
+        dispatch!(self, p => p.keeps_heading(cfg, me))
     }
 }
