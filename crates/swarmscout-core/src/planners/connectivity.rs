@@ -395,3 +395,82 @@ impl Planner for Connectivity {
         });
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::config::Config;
+    use crate::rng::Purpose;
+
+    /// A drone the rule says keeps its heading from its own state alone keeps it, and draws
+    /// nothing, whatever its picture of the others, with or without the shortcut (every route
+    /// searched); drones just beyond the BS's reach after the period are among those that turn.
+    #[test]
+    fn a_drone_kept_by_its_own_state_keeps_its_heading_on_any_picture() {
+        let cfg = Config::paper("connectivity", 26);
+        let (bx, by) = cfg.bs();
+        let (rb, reach) = (cfg.links.bs_range, cfg.max_speed() * cfg.timing.decision_period);
+        let mut draws = Rng::stream(7, 0, Purpose::Swarm);
+        let mut uniform = move || draws.uniform();
+        let mut planner = Connectivity::default();
+        let (mut kept, mut turned, mut near) = (0, 0, 0);
+        for _ in 0..3000 {
+            let n = 2 + (uniform() * 8.0) as usize;
+            let mut s = Swarm::at(n, bx, by);
+            for j in 0..n {
+                // around the BS out to twice its range; some drones isolated, some in chains
+                let (r, a) = (2.0 * rb * uniform().sqrt(), 6.3 * uniform());
+                let (sn, cs) = math::sin_cos(a);
+                (s.x[j], s.y[j]) = ((bx + r * cs).max(0.0), (by + r * sn).max(0.0));
+                s.set_heading(j, 6.0 * uniform() - 3.0);
+                s.speed[j] = cfg.max_speed() * (0.5 + 0.5 * uniform());
+            }
+            let i = (uniform() * n as f64) as usize;
+            if uniform() < 0.5 {
+                // on the rim of the BS's reach: in or out of it after the period by a few metres
+                let (r, a) = (rb + 2.0 * reach * (uniform() - 0.5), 6.3 * uniform());
+                let (sn, cs) = math::sin_cos(a);
+                (s.x[i], s.y[i]) = ((bx + r * cs).max(0.0), (by + r * sn).max(0.0));
+            }
+            let me = Own::of(&s, i);
+            let keeps = planner.keeps_heading(&cfg, me);
+            let mut due = vec![false; n];
+            due[i] = true;
+            let next_hop = vec![-1; n];
+            let view = View {
+                cfg: &cfg,
+                t: 0.0,
+                swarm: &s,
+                due: &due,
+                knows: &vec![false; n],
+                bs: (bx, by),
+                next_hop: Some(&next_hop),
+            };
+            let mut headings = s.heading.clone();
+            let mut rng = Rng::stream(3, 0, Purpose::Swarm);
+            let mut untouched = rng.clone();
+            planner.decide(&view, &mut headings, &mut rng);
+            // the same decision with every route searched (no view of its own: no shortcut)
+            let whole = View { next_hop: None, ..view };
+            let mut searched = s.heading.clone();
+            let mut rng_searched = untouched.clone();
+            planner.decide(&whole, &mut searched, &mut rng_searched);
+            let (ax, ay) = ahead(&s, i, cfg.timing.decision_period, cfg.world.area_side, false);
+            let beyond = dist2(ax, ay, bx, by).sqrt() - rb;
+            if keeps {
+                for (h, r) in [(&headings, &mut rng), (&searched, &mut rng_searched)] {
+                    assert_eq!(h[i].to_bits(), s.heading[i].to_bits(), "drone {i} of {n}");
+                    assert_eq!(r.uniform().to_bits(), untouched.clone().uniform().to_bits());
+                }
+                kept += 1;
+            } else if headings[i] != s.heading[i] {
+                turned += 1;
+                near += usize::from(beyond > 0.0 && beyond < reach);
+            }
+        }
+        assert!(
+            kept > 300 && turned > 300 && near > 30,
+            "{kept} kept, {turned} turned, {near} near the BS's reach"
+        );
+    }
+}
