@@ -586,6 +586,9 @@ def print_loop_planners(metrics: pd.DataFrame, gains: pd.DataFrame, diffs: pd.Da
         r = {(row.t_d, row.against): row._asdict() for row in g.itertuples()}
         cells = [_signed_diff(r[td, net]) for td in TDS for net in NETWORKS[:2]]
         print(f"| {rc:g} | {n} | {planner} | {r[long, NETWORKS[0]]['pairs']} | {' | '.join(cells)} |")
+    if gains.empty:
+        # no point of the closed loop has both coverage and connectivity (yet)
+        return
     print("\n### connectivity's gain over coverage under the three networks (paired, closed loop's runs)\n")
     print("| t_d (s) | r_c (m) | N | pairs | p_success: ideal | protocol model | ns-3 closed loop "
           "| delay (s), both notified: ideal | protocol model | ns-3 closed loop |")

@@ -131,3 +131,22 @@ def test_loop_planners_count_a_closed_loop_success_by_its_notification_time(stud
     assert (d["pairs"], d["diff"]) == (4, pytest.approx(1 / 4))
     path = study.loop_figure(tmp_path / "loop.png", metrics)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_loop_tables_print_when_no_point_has_both_coverage_and_connectivity(study, tmp_path, capsys):
+    # one closed-loop point of one planner: the planners' table and the differences print, and
+    # the gain table (which needs coverage and connectivity at one point) is left out
+    runs = [0, 1, 2]
+    t = np.array([100.0, np.nan, 900.0])
+    base = {"run": runs, "t_detect": t - 10.0, "immediate": False, "t_notify": t}
+    folder = tmp_path / "loop" / "hybrid-26-500"
+    folder.mkdir(parents=True)
+    pd.DataFrame({**base, "t_d": 2400.0}).to_parquet(folder / "runs.parquet")
+    grid = pd.concat([pd.DataFrame({**base, "planner": "hybrid", "drones": 26, "comm_range": 500.0, "network": net})
+                      for net in ("ideal", "protocol")], ignore_index=True)
+    metrics, gains, diffs = study.loop_planners(tmp_path, grid)
+    assert gains.empty and len(metrics) and len(diffs)
+    study.print_loop_planners(metrics, gains, diffs)
+    out = capsys.readouterr().out
+    assert "| 500 | 26 | hybrid | 3 |" in out
+    assert "gain over coverage" not in out
