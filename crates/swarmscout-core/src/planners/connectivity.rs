@@ -448,7 +448,7 @@ mod tests {
             };
             let mut headings = s.heading.clone();
             let mut rng = Rng::stream(3, 0, Purpose::Swarm);
-            let mut untouched = rng.clone();
+            let untouched = rng.clone();
             planner.decide(&view, &mut headings, &mut rng);
             // the same decision with every route searched (no view of its own: no shortcut)
             let whole = View { next_hop: None, ..view };
