@@ -434,18 +434,8 @@ mod tests {
             }
             let me = Own::of(&s, i);
             let keeps = planner.keeps_heading(&cfg, me);
-            let mut due = vec![false; n];
-            due[i] = true;
-            let next_hop = vec![-1; n];
-            let view = View {
-                cfg: &cfg,
-                t: 0.0,
-                swarm: &s,
-                due: &due,
-                knows: &vec![false; n],
-                bs: (bx, by),
-                next_hop: Some(&next_hop),
-            };
+            let (one, next_hop) = (crate::planners::OneDue::new(n, i), vec![-1; n]);
+            let view = one.view(&cfg, &s, Some(&next_hop));
             let mut headings = s.heading.clone();
             let mut rng = Rng::stream(3, 0, Purpose::Swarm);
             let untouched = rng.clone();

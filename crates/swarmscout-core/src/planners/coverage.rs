@@ -164,17 +164,8 @@ mod tests {
                     (xs[j], ys[j]) = (x, y);
                 }
             }
-            let mut due = vec![false; n];
-            due[i] = true;
-            let view = View {
-                cfg: &cfg,
-                t: 0.0,
-                swarm: &s,
-                due: &due,
-                knows: &vec![false; n],
-                bs: cfg.bs(),
-                next_hop: None,
-            };
+            let one = crate::planners::OneDue::new(n, i);
+            let view = one.view(&cfg, &s, None);
             let mut headings = s.heading.clone();
             planner.decide(&view, &mut headings, &mut Rng::stream(1, 0, crate::rng::Purpose::Swarm));
             let me = Own::of(&s, i);

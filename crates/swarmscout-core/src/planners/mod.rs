@@ -73,6 +73,39 @@ impl Own {
     }
 }
 
+/// For tests: the scratch of a view in which one drone alone is due and none knows of the
+/// target.
+#[cfg(test)]
+pub(crate) struct OneDue {
+    due: Vec<bool>,
+    knows: Vec<bool>,
+}
+
+#[cfg(test)]
+impl OneDue {
+    pub(crate) fn new(n: usize, i: usize) -> Self {
+        let mut due = vec![false; n];
+        due[i] = true;
+        OneDue {
+            due,
+            knows: vec![false; n],
+        }
+    }
+
+    /// The view of `swarm` at t = 0 (`next_hop`: as [`View::next_hop`]).
+    pub(crate) fn view<'a>(&'a self, cfg: &'a Config, swarm: &'a Swarm, next_hop: Option<&'a [i64]>) -> View<'a> {
+        View {
+            cfg,
+            t: 0.0,
+            swarm,
+            due: &self.due,
+            knows: &self.knows,
+            bs: cfg.bs(),
+            next_hop,
+        }
+    }
+}
+
 /// The other drones' positions as one due drone knows them, for
 /// [`Planner::decide_from_positions`].
 pub enum Known<'a> {
