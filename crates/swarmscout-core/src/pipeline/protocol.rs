@@ -172,6 +172,19 @@ impl Protocol {
                 headings[i] = me.heading;
                 continue;
             }
+            // ... or on the picture its tables would make, as the planner can tell from them
+            if let Some(model) = self.model.as_ref() {
+                let known = Known::Tables {
+                    model,
+                    me: i,
+                    t,
+                    dead_reckoning: cfg.network.dead_reckoning,
+                };
+                if planner.keeps_heading_known(cfg, me, i, &known) {
+                    headings[i] = me.heading;
+                    continue;
+                }
+            }
             // drone i's picture of the swarm: itself as it is, the others as it heard of them
             // (the engine's tables read in place, or the views given from outside)
             let (pic, dr) = (&mut self.picture, cfg.network.dead_reckoning);

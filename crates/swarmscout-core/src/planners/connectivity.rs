@@ -1,11 +1,11 @@
 //! Connectivity-based planner (paper Fig. 2): a drone that will lose its route to the BS
 //! within one period turns toward the last contact point of the node it should stay with.
 
-use super::{Own, Planner, View};
+use super::{Known, Own, Planner, View};
 use crate::config::{LastContactPoint, NextHopTie, PredictBoundary, PredictMoves};
 use crate::geometry::{contact_time, dist2};
 use crate::math;
-use crate::network::Network;
+use crate::network::{Grid, Network};
 use crate::radio::Disc;
 use crate::rng::Rng;
 use crate::swarm::Swarm;
@@ -43,6 +43,9 @@ pub struct Connectivity {
     /// One drone's own view: the drone whose R+ is still to be searched, when its rule needs
     /// it (most decisions keep their heading on R_next and never do).
     plus_pending: Option<usize>,
+    /// One drone's own view: the drone that [`Planner::keeps_heading_known`] found without a
+    /// route in R_next, so that the decision that follows need not search it again.
+    no_next_route: Option<usize>,
 }
 
 /// Drone `i`'s position `dt` ahead flying straight (clipped to the area under the `clip`
@@ -133,13 +136,14 @@ impl Connectivity {
     pub fn prepare(&mut self, view: &View) {
         let s = view.swarm;
         self.plus_pending = None;
+        let no_next_route = self.no_next_route.take();
         let all = view.cfg.planners.predict_moves == PredictMoves::All;
         if all && self.own_within_bs(view) {
             return;
         }
         self.net.grid.build(&s.x, &s.y, view.cfg.links.comm_range);
         if all {
-            self.predict_routes(view);
+            self.predict_routes(view, no_next_route);
         }
     }
 
@@ -159,28 +163,33 @@ impl Connectivity {
     }
 
     /// R_next (hop counts in `next_hops`) and R+ (in `net.hops`, positions `px, py`), every
-    /// drone moving, on the grid of the current positions.
-    fn predict_routes(&mut self, view: &View) {
+    /// drone moving, on the grid of the current positions (`no_next_route`: the due drone of
+    /// an own view already known to have no route in R_next).
+    fn predict_routes(&mut self, view: &View, no_next_route: Option<usize>) {
         let cfg = view.cfg;
         let links = Disc::of(cfg);
         let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
         let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
-        predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
-        // one drone's own view (protocol network): its hop counts are all it needs, and a
-        // search that stops at it finds them (and those of every drone nearer the BS); its R+
-        // waits for the rule to ask ([`plus_own`](Self::plus_own))
+        // one drone's own view (protocol network): its hop count is all it needs, and a
+        // search outward from it finds it; its R+ waits for the rule to ask
+        // ([`plus_own`](Self::plus_own))
         let own = view.next_hop.and_then(|_| view.due.iter().position(|&d| d));
         if let Some(i) = own {
-            let h = self
-                .net
-                .hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i);
+            let h = if no_next_route == Some(i) {
+                -1
+            } else {
+                predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
+                self.net
+                    .hops_to_bs_from_near(&self.nx, &self.ny, &links, slack(cfg, ts), i)
+            };
             self.next_hops.clear();
             self.next_hops.resize(s.len(), -1);
             self.next_hops[i] = h;
             self.plus_pending = Some(i);
             return;
         }
+        predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
         let hops = self.net.hops_to_bs_near(&self.nx, &self.ny, &links, slack(cfg, ts));
         self.next_hops.clear();
         self.next_hops.extend_from_slice(hops);
@@ -386,6 +395,51 @@ impl Planner for Connectivity {
         within_bs_after(cfg, me)
     }
 
+    /// Every drone moving, a few dozen drones: whether drone `i` has a route in R_next over the
+    /// drones it knows (each predicted from where it heard it, as on its picture; the drones it
+    /// knows nothing of are parked beyond every range there and take no part), found by a
+    /// search outward from it without a picture. With a route the rule keeps its heading and
+    /// draws nothing; without one the decision that follows reuses the answer.
+    fn keeps_heading_known(&mut self, cfg: &crate::config::Config, me: Own, i: usize, known: &Known) -> bool {
+        self.no_next_route = None;
+        let Known::Tables {
+            model,
+            t,
+            dead_reckoning,
+            ..
+        } = *known
+        else {
+            return false;
+        };
+        // (not under the clip reading: there the picture's parked drones are clipped into the
+        // area's corner, where they take part in its routes, and the known drones alone would
+        // not say what the picture says)
+        let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
+        if cfg.planners.predict_moves != PredictMoves::All || clip || !Grid::scans(cfg.team.drones) {
+            return false;
+        }
+        let (ts, side) = (cfg.timing.decision_period, cfg.world.area_side);
+        // the drone first, then those it knows, each as `predict` moves it on its picture
+        let (nx, ny, n) = (&mut self.nx, &mut self.ny, cfg.team.drones);
+        nx.resize(n, 0.0);
+        ny.resize(n, 0.0);
+        (nx[0], ny[0]) = ahead_of(me, ts, side, false);
+        let mut k = 1;
+        model.for_each_known_state(i, t, dead_reckoning, |h, x, y| {
+            (nx[k], ny[k]) = (x + h.speed * ts * h.ux, y + h.speed * ts * h.uy);
+            k += 1;
+        });
+        if self
+            .net
+            .hops_to_bs_from_scan(&self.nx[..k], &self.ny[..k], &Disc::of(cfg), 0)
+            >= 0
+        {
+            return true;
+        }
+        self.no_next_route = Some(i);
+        false
+    }
+
     fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
         let s = view.swarm;
         self.for_each_choice(view, rng, |i, c| match c {
@@ -462,5 +516,47 @@ mod tests {
             kept > 300 && turned > 300 && near > 30,
             "{kept} kept, {turned} turned, {near} near the BS's reach"
         );
+    }
+
+    /// The rule without the shortcut from a drone's tables: every decision that its own state
+    /// does not settle is made on its picture.
+    struct OnPictures(Connectivity);
+
+    impl Planner for OnPictures {
+        fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
+            self.0.decide(view, headings, rng)
+        }
+        fn keeps_heading(&self, cfg: &Config, me: Own) -> bool {
+            self.0.keeps_heading(cfg, me)
+        }
+    }
+
+    #[test]
+    fn the_shortcut_from_a_drones_tables_changes_no_record() {
+        use crate::config::NetworkModel;
+        use std::sync::atomic::AtomicBool;
+        // the paper's point at both ranges, loss with dead reckoning, a small team
+        for (n, rc, loss, dr) in [
+            (26, 1000.0, 0.0, false),
+            (26, 500.0, 0.0, false),
+            (15, 1000.0, 0.2, true),
+            (8, 700.0, 0.1, false),
+        ] {
+            let mut cfg = Config::paper("connectivity", n);
+            cfg.network.network = NetworkModel::Protocol;
+            (cfg.links.comm_range, cfg.links.bs_range) = (rc, rc);
+            (cfg.network.message_loss, cfg.network.dead_reckoning) = (loss, dr);
+            cfg.world.mission_time = 1200.0;
+            let with = crate::run_batch(&cfg, 5, 0, 24, 1, None).unwrap();
+            let stop = AtomicBool::new(false);
+            let without = crate::run_batch_with(&cfg, || OnPictures(Connectivity::default()), 5, 0, 24, 1, None, &stop)
+                .unwrap()
+                .unwrap();
+            assert_eq!(
+                format!("{with:?}"),
+                format!("{without:?}"),
+                "{n} drones, r_c = {rc}, loss {loss}"
+            );
+        }
     }
 }
