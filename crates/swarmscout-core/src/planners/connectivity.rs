@@ -5,6 +5,7 @@ use super::{Known, Own, Planner, View};
 use crate::config::{LastContactPoint, NextHopTie, PredictBoundary, PredictMoves};
 use crate::geometry::{contact_time, dist2};
 use crate::math;
+use crate::network::protocol::heard_at;
 use crate::network::{Grid, Network};
 use crate::radio::Disc;
 use crate::rng::Rng;
@@ -419,21 +420,32 @@ impl Planner for Connectivity {
             return false;
         }
         let (ts, side) = (cfg.timing.decision_period, cfg.world.area_side);
-        // the drone first, then those it knows, each as `predict` moves it on its picture
+        // the drone first, then those it knows, each as `predict` moves it on its picture; a
+        // neighbour there linked to the BS (the drone itself is not, or it would have been
+        // kept by its own state) is a route of two hops, and the rule keeps its heading
+        let links = Disc::of(cfg);
+        let (rc2, rb2) = (links.comm_range * links.comm_range, links.bs_range * links.bs_range);
         let (nx, ny, n) = (&mut self.nx, &mut self.ny, cfg.team.drones);
         nx.resize(n, 0.0);
         ny.resize(n, 0.0);
-        (nx[0], ny[0]) = ahead_of(me, ts, side, false);
+        let (mx, my) = ahead_of(me, ts, side, false);
+        (nx[0], ny[0]) = (mx, my);
         let mut k = 1;
-        model.for_each_known_state(i, t, dead_reckoning, |h, x, y| {
-            (nx[k], ny[k]) = (x + h.speed * ts * h.ux, y + h.speed * ts * h.uy);
+        let (hellos, tcs) = model.rows(i);
+        for (j, (a, c)) in hellos.iter().zip(&tcs[..hellos.len()]).enumerate() {
+            let (h, held) = model.pick(a, c, t);
+            if !held || j == i {
+                continue;
+            }
+            let (x, y) = heard_at(h, t, dead_reckoning);
+            let (px, py) = (x + h.speed * ts * h.ux, y + h.speed * ts * h.uy);
+            if dist2(px, py, links.bs.0, links.bs.1) <= rb2 && dist2(px, py, mx, my) <= rc2 {
+                return true;
+            }
+            (nx[k], ny[k]) = (px, py);
             k += 1;
-        });
-        if self
-            .net
-            .hops_to_bs_from_scan(&self.nx[..k], &self.ny[..k], &Disc::of(cfg), 0)
-            >= 0
-        {
+        }
+        if self.net.hops_to_bs_from_scan(&self.nx[..k], &self.ny[..k], &links, 0) >= 0 {
             return true;
         }
         self.no_next_route = Some(i);
