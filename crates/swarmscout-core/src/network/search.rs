@@ -16,6 +16,8 @@ use crate::radio::{Disc, Links};
 pub struct Network {
     pub hops: Vec<i32>,
     queue: Vec<u32>,
+    /// The second search of [`Network::links_to_bs_scan`].
+    other: Vec<u32>,
     pub grid: Grid,
 }
 
@@ -113,69 +115,51 @@ impl Network {
         self.search_from_bs::<L, true>(xs, ys, links, stop)[stop]
     }
 
-    /// Drone `from`'s hop count of [`hops_to_bs_near_until`](Self::hops_to_bs_near_until)
-    /// (-1 without a route), found by a search outward from the drone. A breadth-first search
-    /// finds every drone of one hop count before any of the next, so the first drone found
-    /// linked to the BS is a nearest one and the search stops there, before it looks further.
-    /// Disc graphs only (their links are symmetric, so a search may run either way); `hops`
-    /// then holds hop counts from `from`, not from the BS.
-    pub fn hops_to_bs_from_near(&mut self, xs: &[f64], ys: &[f64], links: &Disc, slack: f64, from: usize) -> i32 {
-        self.grid.rebind(xs, ys, slack);
-        let scan = self.grid.is_scan();
-        self.search_from_drone(xs, ys, links, from, scan)
-    }
-
-    /// [`hops_to_bs_from_near`](Self::hops_to_bs_from_near) by a plain scan of the drones at
-    /// `xs, ys`, without the grid (for a few dozen drones; each step looks at every drone).
-    pub fn hops_to_bs_from_scan(&mut self, xs: &[f64], ys: &[f64], links: &Disc, from: usize) -> i32 {
-        self.search_from_drone(xs, ys, links, from, true)
-    }
-
-    fn search_from_drone(&mut self, xs: &[f64], ys: &[f64], links: &Disc, from: usize, scan: bool) -> i32 {
+    /// Whether drone `from` has a route to the BS over the drones at `xs, ys`, by a plain scan
+    /// of them (for a few dozen drones; each step looks at every drone): two searches, one
+    /// outward from the drones linked to the BS and one outward from `from`, a step of each in
+    /// turn, until one finds a drone the other has reached (a route) or either has no drone
+    /// left to look from (none: it has found its whole component), so that the smaller side
+    /// ends it. Disc graphs only (their links are symmetric, so a search may run either way).
+    /// `hops` then holds which search reached each drone (0 the BS's, 1 the drone's, -1
+    /// neither), not hop counts.
+    pub fn links_to_bs_scan(&mut self, xs: &[f64], ys: &[f64], links: &Disc, from: usize) -> bool {
         let (bx, by) = links.bs();
-        let bs = |j: usize| links.bs_link(j, dist2(xs[j], ys[j], bx, by));
-        if bs(from) {
-            return 1;
-        }
         self.reset(xs.len());
-        self.hops[from] = 0;
-        self.queue.push(from as u32);
-        if !scan {
-            self.grid.take(from);
+        self.other.clear();
+        for (j, (&x, &y)) in xs.iter().zip(ys).enumerate() {
+            if links.bs_link(j, dist2(x, y, bx, by)) {
+                if j == from {
+                    return true;
+                }
+                self.hops[j] = 0;
+                self.queue.push(j as u32);
+            }
         }
+        self.hops[from] = 1;
+        self.other.push(from as u32);
         let r2 = links.reach() * links.reach();
-        let mut head = 0;
-        while head < self.queue.len() {
-            let u = self.queue[head] as usize;
-            head += 1;
-            let (ux, uy, hop) = (xs[u], ys[u], self.hops[u] + 1);
-            let mut found = false;
-            if scan {
+        let mut heads = [0, 0];
+        loop {
+            for side in 0..2 {
+                let queue = if side == 0 { &mut self.queue } else { &mut self.other };
+                let Some(&u) = queue.get(heads[side]) else {
+                    return false;
+                };
+                heads[side] += 1;
+                let (ux, uy) = (xs[u as usize], ys[u as usize]);
                 for (j, ((h, &xj), &yj)) in self.hops.iter_mut().zip(xs).zip(ys).enumerate() {
-                    if *h < 0 && dist2(xj, yj, ux, uy) <= r2 {
-                        *h = hop;
-                        self.queue.push(j as u32);
-                        if bs(j) {
-                            found = true;
-                            break;
+                    if dist2(xj, yj, ux, uy) <= r2 {
+                        if *h < 0 {
+                            *h = side as i32;
+                            queue.push(j as u32);
+                        } else if *h != side as i32 {
+                            return true;
                         }
                     }
                 }
-            } else {
-                let (hops, queue) = (&mut self.hops, &mut self.queue);
-                self.grid.near_untaken(ux, uy, links.reach(), |j| {
-                    if hops[j] < 0 {
-                        hops[j] = hop;
-                        queue.push(j as u32);
-                        found |= bs(j);
-                    }
-                });
-            }
-            if found {
-                return hop + 1;
             }
         }
-        -1
     }
 
     /// Hop counts from the BS; with `UNTIL`, the search ends as soon as drone `stop` has its
@@ -535,29 +519,27 @@ mod tests {
     }
 
     #[test]
-    fn a_search_outward_from_a_drone_gives_its_hop_count() {
-        // on a scan and on the grid (built on other positions, rebound), and by a plain scan
-        // of the drones alone, for every drone, reachable or not
-        for (n, rc) in [(20usize, 900.0), (47, 700.0), (48, 700.0), (300, 300.0)] {
-            let (xs, ys, mut rng) = scatter(17, n as u64, n);
-            let l = centred(rc, rc * 1.2);
+    fn two_searches_that_meet_find_whether_a_drone_has_a_route() {
+        // for every drone, reachable or not, in teams with long routes, isolated drones and
+        // drones by the BS, and with no drone by the BS at all
+        for (n, rc, rbs) in [
+            (20usize, 900.0, 1080.0),
+            (47, 700.0, 840.0),
+            (40, 600.0, 720.0),
+            (30, 600.0, 1.0),
+        ] {
+            let (xs, ys, _) = scatter(17, n as u64, n);
+            let l = centred(rc, rbs);
             let hops = Network::default().hops_to_bs(&xs, &ys, &l).to_vec();
-            assert!(
-                hops.iter().any(|&h| h > 3) && hops.contains(&-1) && hops.contains(&1),
-                "n={n}: no long route, isolated drone or drone by the BS"
-            );
-            // the grid of positions up to 25 m away
-            let (mut gx, mut gy) = (xs.clone(), ys.clone());
-            for i in 0..n {
-                let th = rng.angle();
-                gx[i] += 25.0 * math::cos(th);
-                gy[i] += 25.0 * math::sin(th);
+            if rbs > 1.0 {
+                assert!(
+                    hops.iter().any(|&h| h > 3) && hops.contains(&-1) && hops.contains(&1),
+                    "n={n}: no long route, isolated drone or drone by the BS"
+                );
             }
-            let (mut near, mut scan) = (Network::default(), Network::default());
-            near.grid.build(&gx, &gy, rc);
+            let mut net = Network::default();
             for i in 0..n {
-                assert_eq!(near.hops_to_bs_from_near(&xs, &ys, &l, 25.0, i), hops[i], "n={n} i={i}");
-                assert_eq!(scan.hops_to_bs_from_scan(&xs, &ys, &l, i), hops[i], "n={n} i={i}");
+                assert_eq!(net.links_to_bs_scan(&xs, &ys, &l, i), hops[i] >= 0, "n={n} i={i}");
             }
         }
     }

@@ -32,7 +32,7 @@ pub struct Connectivity {
     /// The grid of the current positions; after [`prepare`](Self::prepare) its hop counts are
     /// those of R+.
     net: Network,
-    /// Hop counts of R_next.
+    /// Hop counts of R_next (under one drone's own view only its entry, >= 0 when it has a route).
     next_hops: Vec<i32>,
     nx: Vec<f64>,
     ny: Vec<f64>,
@@ -172,8 +172,9 @@ impl Connectivity {
         let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
         let s = view.swarm;
         let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
-        // one drone's own view (protocol network): its hop count is all it needs, and a
-        // search outward from it finds it; its R+ waits for the rule to ask
+        // one drone's own view (protocol network): whether it has a route is all it needs
+        // (a search that stops at it finds its hop count, and those of every drone nearer the
+        // BS; a plain scan, two searches that meet); its R+ waits for the rule to ask
         // ([`plus_own`](Self::plus_own))
         let own = view.next_hop.and_then(|_| view.due.iter().position(|&d| d));
         if let Some(i) = own {
@@ -181,8 +182,16 @@ impl Connectivity {
                 -1
             } else {
                 predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
-                self.net
-                    .hops_to_bs_from_near(&self.nx, &self.ny, &links, slack(cfg, ts), i)
+                if Grid::scans(s.len()) {
+                    if self.net.links_to_bs_scan(&self.nx, &self.ny, &links, i) {
+                        1
+                    } else {
+                        -1
+                    }
+                } else {
+                    self.net
+                        .hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i)
+                }
             };
             self.next_hops.clear();
             self.next_hops.resize(s.len(), -1);
@@ -419,6 +428,35 @@ impl Planner for Connectivity {
         if cfg.planners.predict_moves != PredictMoves::All || clip || !Grid::scans(cfg.team.drones) {
             return false;
         }
+        let hit = self.route_next_known(cfg, me, i, model, t, dead_reckoning);
+        if !hit {
+            self.no_next_route = Some(i);
+        }
+        hit
+    }
+
+    fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
+        let s = view.swarm;
+        self.for_each_choice(view, rng, |i, c| match c {
+            Choice::Keep => {}
+            Choice::Heading(th) => headings[i] = th,
+            Choice::Pull(x, y) => headings[i] = pull_heading(s, i, (x, y)),
+        });
+    }
+}
+
+impl Connectivity {
+    /// [`Planner::keeps_heading_known`]'s search: whether drone `i` (`me`) has a route in
+    /// R_next over the drones it knows from `model`'s tables at `t`.
+    fn route_next_known(
+        &mut self,
+        cfg: &crate::config::Config,
+        me: Own,
+        i: usize,
+        model: &crate::network::protocol::Model,
+        t: f64,
+        dead_reckoning: bool,
+    ) -> bool {
         let (ts, side) = (cfg.timing.decision_period, cfg.world.area_side);
         // the drone first, then those it knows, each as `predict` moves it on its picture; a
         // neighbour there linked to the BS (the drone itself is not, or it would have been
@@ -445,20 +483,7 @@ impl Planner for Connectivity {
             (nx[k], ny[k]) = (px, py);
             k += 1;
         }
-        if self.net.hops_to_bs_from_scan(&self.nx[..k], &self.ny[..k], &links, 0) >= 0 {
-            return true;
-        }
-        self.no_next_route = Some(i);
-        false
-    }
-
-    fn decide(&mut self, view: &View, headings: &mut [f64], rng: &mut Rng) {
-        let s = view.swarm;
-        self.for_each_choice(view, rng, |i, c| match c {
-            Choice::Keep => {}
-            Choice::Heading(th) => headings[i] = th,
-            Choice::Pull(x, y) => headings[i] = pull_heading(s, i, (x, y)),
-        });
+        self.net.links_to_bs_scan(&self.nx[..k], &self.ny[..k], &links, 0)
     }
 }
 
