@@ -59,13 +59,23 @@ fn ahead(s: &Swarm, i: usize, dt: f64, side: f64, clip: bool) -> (f64, f64) {
 /// [`ahead`] for one drone as it is.
 #[inline(always)]
 fn ahead_of(me: Own, dt: f64, side: f64, clip: bool) -> (f64, f64) {
-    let mut x = me.x + me.speed * dt * me.ux;
-    let mut y = me.y + me.speed * dt * me.uy;
-    if clip {
-        x = x.clamp(0.0, side);
-        y = y.clamp(0.0, side);
+    let x = me.x + me.speed * dt * me.ux;
+    let y = me.y + me.speed * dt * me.uy;
+    (clipped(x, me.speed, side, clip), clipped(y, me.speed, side, clip))
+}
+
+/// A predicted coordinate `p` of a drone of speed `v`, clipped to the area under the `clip`
+/// reading. A drone that does not move is not clipped: a flying drone that stands still is in
+/// the area, where clipping changes nothing, and a drone's picture under the protocol network
+/// holds the drones it knows nothing of standing still beyond every range, where they must stay
+/// (clipped, they would all stand at the area's corner, and be relays there).
+#[inline(always)]
+fn clipped(p: f64, v: f64, side: f64, clip: bool) -> f64 {
+    if clip && v != 0.0 {
+        p.clamp(0.0, side)
+    } else {
+        p
     }
-    (x, y)
 }
 
 /// Every drone's position `dt` ahead, into `ox, oy`.
@@ -75,13 +85,11 @@ fn predict(s: &Swarm, dt: f64, side: f64, clip: bool, ox: &mut Vec<f64>, oy: &mu
     oy.resize(n, 0.0);
     // one pass per coordinate over equal-length slices (no bounds checks, vectorised); the
     // arithmetic of `ahead`, operation for operation
-    for (o, (x, (v, u))) in ox.iter_mut().zip(s.x.iter().zip(s.speed.iter().zip(&s.ux))) {
-        let p = x + v * dt * u;
-        *o = if clip { p.clamp(0.0, side) } else { p };
+    for (o, (x, (&v, u))) in ox.iter_mut().zip(s.x.iter().zip(s.speed.iter().zip(&s.ux))) {
+        *o = clipped(x + v * dt * u, v, side, clip);
     }
-    for (o, (y, (v, u))) in oy.iter_mut().zip(s.y.iter().zip(s.speed.iter().zip(&s.uy))) {
-        let p = y + v * dt * u;
-        *o = if clip { p.clamp(0.0, side) } else { p };
+    for (o, (y, (&v, u))) in oy.iter_mut().zip(s.y.iter().zip(s.speed.iter().zip(&s.uy))) {
+        *o = clipped(y + v * dt * u, v, side, clip);
     }
 }
 
@@ -421,11 +429,7 @@ impl Planner for Connectivity {
         else {
             return false;
         };
-        // (not under the clip reading: there the picture's parked drones are clipped into the
-        // area's corner, where they take part in its routes, and the known drones alone would
-        // not say what the picture says)
-        let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
-        if cfg.planners.predict_moves != PredictMoves::All || clip || !Grid::scans(cfg.team.drones) {
+        if cfg.planners.predict_moves != PredictMoves::All || !Grid::scans(cfg.team.drones) {
             return false;
         }
         let hit = self.route_next_known(cfg, me, i, model, t, dead_reckoning);
@@ -458,6 +462,7 @@ impl Connectivity {
         dead_reckoning: bool,
     ) -> bool {
         let (ts, side) = (cfg.timing.decision_period, cfg.world.area_side);
+        let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
         // the drone first, then those it knows, each as `predict` moves it on its picture; a
         // neighbour there linked to the BS (the drone itself is not, or it would have been
         // kept by its own state) is a route of two hops, and the rule keeps its heading
@@ -466,7 +471,7 @@ impl Connectivity {
         let (nx, ny, n) = (&mut self.nx, &mut self.ny, cfg.team.drones);
         nx.resize(n, 0.0);
         ny.resize(n, 0.0);
-        let (mx, my) = ahead_of(me, ts, side, false);
+        let (mx, my) = ahead_of(me, ts, side, clip);
         (nx[0], ny[0]) = (mx, my);
         let mut k = 1;
         let (hellos, tcs) = model.rows(i);
@@ -476,7 +481,10 @@ impl Connectivity {
                 continue;
             }
             let (x, y) = heard_at(h, t, dead_reckoning);
-            let (px, py) = (x + h.speed * ts * h.ux, y + h.speed * ts * h.uy);
+            let (px, py) = (
+                clipped(x + h.speed * ts * h.ux, h.speed, side, clip),
+                clipped(y + h.speed * ts * h.uy, h.speed, side, clip),
+            );
             if dist2(px, py, links.bs.0, links.bs.1) <= rb2 && dist2(px, py, mx, my) <= rc2 {
                 return true;
             }
@@ -553,6 +561,66 @@ mod tests {
             kept > 300 && turned > 300 && near > 30,
             "{kept} kept, {turned} turned, {near} near the BS's reach"
         );
+    }
+
+    /// Under the clip reading, the drones an own view knows nothing of (standing still beyond
+    /// every range) are no relays: drone 0 by the area's corner, which would have a route
+    /// through a drone standing at the corner, turns toward its one neighbour as it does under
+    /// the straight reading (no drone of this picture is clipped otherwise), and as it does
+    /// without the absent drone.
+    #[test]
+    fn a_drone_known_to_no_one_is_no_relay_under_the_clip_reading() {
+        let mut cfg = Config::paper("connectivity", 6);
+        (cfg.links.comm_range, cfg.links.bs_range) = (1000.0, 1000.0);
+        assert_eq!(cfg.bs(), (2000.0, 2000.0));
+        // 0 by the corner, 1 on the other edge, linked to the BS through 2 and 3; 0 and 1 are
+        // 1273 m apart, each 900 m from the corner; 4 is 0's neighbour, linked to no one
+        // else; 5 is absent, parked far off
+        let mut s = Swarm::at(6, 0.0, 0.0);
+        for (j, (x, y, th)) in [
+            (900.0, 10.0, 0.0),
+            (10.0, 900.0, 1.5),
+            (700.0, 1500.0, 0.7),
+            (1400.0, 1900.0, 0.3),
+            (1500.0, 300.0, 2.0),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            (s.x[j], s.y[j]) = (x, y);
+            s.set_heading(j, th);
+            s.speed[j] = 0.5;
+        }
+        (s.x[5], s.y[5], s.speed[5]) = (-50_000.0, -50_000.0, 0.0);
+        let decide = |cfg: &Config, s: &Swarm| {
+            let n = s.len();
+            let (one, next_hop) = (crate::planners::OneDue::new(n, 0), vec![-1; n]);
+            let mut headings = s.heading.clone();
+            Connectivity::default().decide(
+                &one.view(cfg, s, Some(&next_hop)),
+                &mut headings,
+                &mut Rng::stream(3, 0, Purpose::Swarm),
+            );
+            headings[0]
+        };
+        let straight = decide(&cfg, &s);
+        assert_ne!(straight, s.heading[0], "drone 0 has no route and should turn");
+        cfg.planners.predict_boundary = PredictBoundary::Clip;
+        assert_eq!(decide(&cfg, &s).to_bits(), straight.to_bits());
+        let mut five = cfg.clone();
+        five.team.drones = 5;
+        let mut without = s.clone();
+        for v in [
+            &mut without.x,
+            &mut without.y,
+            &mut without.heading,
+            &mut without.ux,
+            &mut without.uy,
+            &mut without.speed,
+        ] {
+            v.truncate(5);
+        }
+        assert_eq!(decide(&five, &without).to_bits(), straight.to_bits());
     }
 
     /// The rule without the shortcut from a drone's tables: every decision that its own state
