@@ -325,10 +325,7 @@ impl Connectivity {
         let rc = view.cfg.links.comm_range;
         let (vix, viy) = s.velocity(i);
         let mut best: Option<(f64, usize)> = None;
-        self.net.grid.for_each_candidate(s.x[i], s.y[i], rc, |j| {
-            if j == i || dist2(s.x[i], s.y[i], s.x[j], s.y[j]) > rc * rc {
-                return;
-            }
+        let mut consider = |j: usize| {
             let (vjx, vjy) = s.velocity(j);
             let tc = contact_time(s.x[j] - s.x[i], s.y[j] - s.y[i], vjx - vix, vjy - viy, rc);
             let better = match best {
@@ -338,7 +335,21 @@ impl Connectivity {
             if better {
                 best = Some((tc, j));
             }
-        });
+        };
+        let near = |j: usize| j != i && dist2(s.x[i], s.y[i], s.x[j], s.y[j]) <= rc * rc;
+        if self.net.grid.is_scan() {
+            // the grid's own order, with the distance tested in the loop (most drones are not
+            // neighbours, and the rest of the test is not made for them)
+            for j in (0..s.len()).filter(|&j| near(j)) {
+                consider(j);
+            }
+        } else {
+            self.net.grid.for_each_candidate(s.x[i], s.y[i], rc, |j| {
+                if near(j) {
+                    consider(j);
+                }
+            });
+        }
         best.map(|(_, j)| j)
     }
 
