@@ -884,20 +884,6 @@ impl Model {
         }
     }
 
-    /// [`for_each_known`](Self::for_each_known), with the state each position comes from:
-    /// `f(state, x, y)`.
-    #[inline(always)]
-    pub fn for_each_known_state(&self, i: usize, t: f64, dead_reckoning: bool, mut f: impl FnMut(&Heard, f64, f64)) {
-        let (hellos, tcs) = self.rows(i);
-        for (j, (a, c)) in hellos.iter().zip(&tcs[..hellos.len()]).enumerate() {
-            let (h, held) = self.pick(a, c, t);
-            if held && j != i {
-                let (x, y) = heard_at(h, t, dead_reckoning);
-                f(h, x, y);
-            }
-        }
-    }
-
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).
     pub fn route(&mut self, i: usize, t: f64) -> (i64, i64) {
         let (n, w) = (self.n, self.width);
