@@ -181,8 +181,8 @@ impl Connectivity {
         let s = view.swarm;
         let (ts, ti, side) = (cfg.timing.decision_period, cfg.timing.time_step, cfg.world.area_side);
         // one drone's own view (protocol network): whether it has a route is all it needs
-        // (a search that stops at it finds its hop count, and those of every drone nearer the
-        // BS; a plain scan, two searches that meet); its R+ waits for the rule to ask
+        // (for a few dozen drones two searches that meet say so; on the grid, a search from
+        // the BS that stops at the drone); its R+ waits for the rule to ask
         // ([`plus_own`](Self::plus_own))
         let own = view.next_hop.and_then(|_| view.due.iter().position(|&d| d));
         if let Some(i) = own {
@@ -426,9 +426,10 @@ impl Planner for Connectivity {
 
     /// Every drone moving, a few dozen drones: whether drone `i` has a route in R_next over the
     /// drones it knows (each predicted from where it heard it, as on its picture; the drones it
-    /// knows nothing of are parked beyond every range there and take no part), found by a
-    /// search outward from it without a picture. With a route the rule keeps its heading and
-    /// draws nothing; without one the decision that follows reuses the answer.
+    /// knows nothing of are parked beyond every range there and take no part), found without a
+    /// picture by two searches that meet, from the BS and from the drone. With a route the rule
+    /// keeps its heading and draws nothing; without one the decision that follows reuses the
+    /// answer.
     fn keeps_heading_known(&mut self, cfg: &crate::config::Config, me: Own, i: usize, known: &Known) -> bool {
         self.no_next_route = None;
         let Known::Tables {
