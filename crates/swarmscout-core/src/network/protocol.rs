@@ -874,14 +874,33 @@ impl Model {
     /// where [`heard_at`] places it (`i` itself left out).
     #[inline(always)]
     pub fn for_each_known(&self, i: usize, t: f64, dead_reckoning: bool, mut f: impl FnMut(f64, f64)) {
+        self.any_known(i, t, dead_reckoning, |_, x, y| {
+            f(x, y);
+            false
+        });
+    }
+
+    /// [`for_each_known`](Self::for_each_known) with the state each position comes from,
+    /// `f(state, x, y)`, until `f` says `true`; returns whether it did.
+    #[inline(always)]
+    pub fn any_known(
+        &self,
+        i: usize,
+        t: f64,
+        dead_reckoning: bool,
+        mut f: impl FnMut(&Heard, f64, f64) -> bool,
+    ) -> bool {
         let (hellos, tcs) = self.rows(i);
         for (j, (a, c)) in hellos.iter().zip(&tcs[..hellos.len()]).enumerate() {
             let (h, held) = self.pick(a, c, t);
             if held && j != i {
                 let (x, y) = heard_at(h, t, dead_reckoning);
-                f(x, y);
+                if f(h, x, y) {
+                    return true;
+                }
             }
         }
+        false
     }
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).

@@ -157,14 +157,15 @@ impl Protocol {
                 continue;
             }
             let me = Own::of(truth, i);
-            if let (true, Some(model)) = (from_positions, self.model.as_ref()) {
-                let known = Known::Tables {
-                    model,
-                    me: i,
-                    t,
-                    dead_reckoning: cfg.network.dead_reckoning,
-                };
-                headings[i] = planner.decide_from_positions(cfg, me, &known).unwrap_or(me.heading);
+            // what the drone knows, in the engine's model (views from outside make the picture)
+            let known = self.model.as_ref().map(|model| Known::Tables {
+                model,
+                me: i,
+                t,
+                dead_reckoning: cfg.network.dead_reckoning,
+            });
+            if let (true, Some(known)) = (from_positions, &known) {
+                headings[i] = planner.decide_from_positions(cfg, me, known).unwrap_or(me.heading);
                 continue;
             }
             // a decision that keeps the heading whatever the drone knows needs no picture
@@ -173,17 +174,9 @@ impl Protocol {
                 continue;
             }
             // ... or on the picture its tables would make, as the planner can tell from them
-            if let Some(model) = self.model.as_ref() {
-                let known = Known::Tables {
-                    model,
-                    me: i,
-                    t,
-                    dead_reckoning: cfg.network.dead_reckoning,
-                };
-                if planner.keeps_heading_known(cfg, me, i, &known) {
-                    headings[i] = me.heading;
-                    continue;
-                }
+            if known.is_some_and(|known| planner.keeps_heading_known(cfg, me, &known)) {
+                headings[i] = me.heading;
+                continue;
             }
             // drone i's picture of the swarm: itself as it is, the others as it heard of them
             // (the engine's tables read in place, or the views given from outside)

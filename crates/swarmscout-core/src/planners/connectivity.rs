@@ -5,7 +5,6 @@ use super::{Known, Own, Planner, View};
 use crate::config::{LastContactPoint, NextHopTie, PredictBoundary, PredictMoves};
 use crate::geometry::{contact_time, dist2};
 use crate::math;
-use crate::network::protocol::heard_at;
 use crate::network::{Grid, Network};
 use crate::radio::Disc;
 use crate::rng::Rng;
@@ -191,11 +190,8 @@ impl Connectivity {
             } else {
                 predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
                 if Grid::scans(s.len()) {
-                    if self.net.links_to_bs_scan(&self.nx, &self.ny, &links, i) {
-                        1
-                    } else {
-                        -1
-                    }
+                    // the count is not needed, only whether there is one
+                    [-1, 1][self.net.links_to_bs_scan(&self.nx, &self.ny, &links, i) as usize]
                 } else {
                     self.net
                         .hops_to_bs_near_until(&self.nx, &self.ny, &links, slack(cfg, ts), i)
@@ -430,13 +426,13 @@ impl Planner for Connectivity {
     /// picture by two searches that meet, from the BS and from the drone. With a route the rule
     /// keeps its heading and draws nothing; without one the decision that follows reuses the
     /// answer.
-    fn keeps_heading_known(&mut self, cfg: &crate::config::Config, me: Own, i: usize, known: &Known) -> bool {
+    fn keeps_heading_known(&mut self, cfg: &crate::config::Config, me: Own, known: &Known) -> bool {
         self.no_next_route = None;
         let Known::Tables {
             model,
+            me: i,
             t,
             dead_reckoning,
-            ..
         } = *known
         else {
             return false;
@@ -486,22 +482,17 @@ impl Connectivity {
         let (mx, my) = ahead_of(me, ts, side, clip);
         (nx[0], ny[0]) = (mx, my);
         let mut k = 1;
-        let (hellos, tcs) = model.rows(i);
-        for (j, (a, c)) in hellos.iter().zip(&tcs[..hellos.len()]).enumerate() {
-            let (h, held) = model.pick(a, c, t);
-            if !held || j == i {
-                continue;
-            }
-            let (x, y) = heard_at(h, t, dead_reckoning);
+        let two_hops = model.any_known(i, t, dead_reckoning, |h, x, y| {
             let (px, py) = (
                 clipped(x + h.speed * ts * h.ux, h.speed, side, clip),
                 clipped(y + h.speed * ts * h.uy, h.speed, side, clip),
             );
-            if dist2(px, py, links.bs.0, links.bs.1) <= rb2 && dist2(px, py, mx, my) <= rc2 {
-                return true;
-            }
             (nx[k], ny[k]) = (px, py);
             k += 1;
+            dist2(px, py, links.bs.0, links.bs.1) <= rb2 && dist2(px, py, mx, my) <= rc2
+        });
+        if two_hops {
+            return true;
         }
         self.net.links_to_bs_scan(&self.nx[..k], &self.ny[..k], &links, 0)
     }

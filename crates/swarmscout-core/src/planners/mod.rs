@@ -181,11 +181,11 @@ pub trait Planner {
         false
     }
     /// Under the protocol network, after [`keeps_heading`](Planner::keeps_heading) said no and
-    /// before a picture of the swarm is made: whether drone `me` (index `i`), the only one
-    /// due, keeps its heading on the picture that what it knows (`known`) would make, drawing
-    /// nothing. `false` when it does not, or cannot tell; [`decide`](Planner::decide) then
+    /// before a picture of the swarm is made: whether drone `me`, the only one due, keeps its
+    /// heading on the picture that what it knows (`known`: its tables, which name it) would
+    /// make, drawing nothing. `false` when it does not, or cannot tell; [`decide`](Planner::decide) then
     /// follows for the same drone on that picture, and may use what this found.
-    fn keeps_heading_known(&mut self, _cfg: &Config, _me: Own, _i: usize, _known: &Known) -> bool {
+    fn keeps_heading_known(&mut self, _cfg: &Config, _me: Own, _known: &Known) -> bool {
         false
     }
 }
@@ -213,8 +213,8 @@ impl<P: Planner + ?Sized> Planner for &mut P {
     fn keeps_heading(&self, cfg: &Config, me: Own) -> bool {
         (**self).keeps_heading(cfg, me)
     }
-    fn keeps_heading_known(&mut self, cfg: &Config, me: Own, i: usize, known: &Known) -> bool {
-        (**self).keeps_heading_known(cfg, me, i, known)
+    fn keeps_heading_known(&mut self, cfg: &Config, me: Own, known: &Known) -> bool {
+        (**self).keeps_heading_known(cfg, me, known)
     }
 }
 
@@ -298,7 +298,7 @@ impl Planner for AnyPlanner {
     fn keeps_heading(&self, cfg: &Config, me: Own) -> bool {
         dispatch!(self, p => p.keeps_heading(cfg, me))
     }
-    fn keeps_heading_known(&mut self, cfg: &Config, me: Own, i: usize, known: &Known) -> bool {
-        dispatch!(self, p => p.keeps_heading_known(cfg, me, i, known))
+    fn keeps_heading_known(&mut self, cfg: &Config, me: Own, known: &Known) -> bool {
+        dispatch!(self, p => p.keeps_heading_known(cfg, me, known))
     }
 }
