@@ -44,8 +44,9 @@ pub struct Connectivity {
     /// it (most decisions keep their heading on R_next and never do).
     plus_pending: Option<usize>,
     /// One drone's own view: the drone that [`Planner::keeps_heading_known`] found without a
-    /// route in R_next, so that the decision that follows need not search it again.
-    no_next_route: Option<usize>,
+    /// route in R_next, and the instant (its bits), so that the decision that follows need
+    /// not search it again (a decision of that drone at another instant searches).
+    no_next_route: Option<(usize, u64)>,
 }
 
 /// Drone `i`'s position `dt` ahead flying straight (clipped to the area under the `clip`
@@ -172,8 +173,8 @@ impl Connectivity {
 
     /// R_next (hop counts in `next_hops`) and R+ (in `net.hops`, positions `px, py`), every
     /// drone moving, on the grid of the current positions (`no_next_route`: the due drone of
-    /// an own view already known to have no route in R_next).
-    fn predict_routes(&mut self, view: &View, no_next_route: Option<usize>) {
+    /// an own view already known to have no route in R_next, and the instant).
+    fn predict_routes(&mut self, view: &View, no_next_route: Option<(usize, u64)>) {
         let cfg = view.cfg;
         let links = Disc::of(cfg);
         let clip = cfg.planners.predict_boundary == PredictBoundary::Clip;
@@ -185,7 +186,7 @@ impl Connectivity {
         // ([`plus_own`](Self::plus_own))
         let own = view.next_hop.and_then(|_| view.due.iter().position(|&d| d));
         if let Some(i) = own {
-            let h = if no_next_route == Some(i) {
+            let h = if no_next_route == Some((i, view.t.to_bits())) {
                 -1
             } else {
                 predict(s, ts, side, clip, &mut self.nx, &mut self.ny);
@@ -442,7 +443,7 @@ impl Planner for Connectivity {
         }
         let hit = self.route_next_known(cfg, me, i, model, t, dead_reckoning);
         if !hit {
-            self.no_next_route = Some(i);
+            self.no_next_route = Some((i, t.to_bits()));
         }
         hit
     }
@@ -624,6 +625,58 @@ mod tests {
             v.truncate(5);
         }
         assert_eq!(decide(&five, &without).to_bits(), straight.to_bits());
+    }
+
+    /// The answer "no route in R_next" that the shortcut leaves for the decision after it
+    /// holds for that drone at that instant only: drone 2, linked to the BS through drone 3,
+    /// keeps its heading (as a planner without the answer decides) when the answer was left
+    /// at another instant, and turns, as told, when it was left at this one.
+    #[test]
+    fn the_shortcuts_answer_holds_for_its_drone_at_its_instant_only() {
+        let mut cfg = Config::paper("connectivity", 4);
+        (cfg.links.comm_range, cfg.links.bs_range) = (1000.0, 1000.0);
+        assert_eq!(cfg.bs(), (2000.0, 2000.0));
+        let mut s = Swarm::at(4, 0.0, 0.0);
+        for (j, (x, y, th)) in [
+            (900.0, 10.0, 0.0),
+            (10.0, 900.0, 1.5),
+            (700.0, 1500.0, 0.7),
+            (1400.0, 1900.0, 0.3),
+        ]
+        .into_iter()
+        .enumerate()
+        {
+            (s.x[j], s.y[j]) = (x, y);
+            s.set_heading(j, th);
+            s.speed[j] = 0.5;
+        }
+        assert!(!Connectivity::default().keeps_heading(&cfg, Own::of(&s, 2)));
+        let (one, next_hop) = (crate::planners::OneDue::new(4, 2), vec![-1; 4]);
+        let view = one.view(&cfg, &s, Some(&next_hop));
+        let decide = |left: Option<(usize, u64)>| {
+            let mut planner = Connectivity {
+                no_next_route: left,
+                ..Connectivity::default()
+            };
+            let mut headings = s.heading.clone();
+            planner.decide(&view, &mut headings, &mut Rng::stream(3, 0, Purpose::Swarm));
+            assert_eq!(planner.no_next_route, None, "the answer is taken by the decision");
+            headings[2]
+        };
+        let fresh = decide(None);
+        assert_eq!(
+            fresh.to_bits(),
+            s.heading[2].to_bits(),
+            "drone 2 has a route and keeps its heading"
+        );
+        for other in [(2, 1.0f64.to_bits()), (1, view.t.to_bits())] {
+            assert_eq!(
+                decide(Some(other)).to_bits(),
+                fresh.to_bits(),
+                "answer left for {other:?}"
+            );
+        }
+        assert_ne!(decide(Some((2, view.t.to_bits()))), fresh);
     }
 
     /// The rule without the shortcut from a drone's tables: every decision that its own state
