@@ -16,7 +16,9 @@ def test_run_bench_reports_every_part(tmp_path):
     # the protocol network side by side with the ideal one
     (net,) = res["network"]
     assert net["drones"] == 4 and net["ideal"] > 0 and net["protocol"] > 0
-    assert net["cost"] == net["ideal"] / net["protocol"]
+    # the cost is that of paired rounds: the median of each round's ideal over protocol rate
+    assert len(net["costs"]) == 2 and net["cost_min"] <= net["cost"] <= net["cost_max"]
+    assert net["cost"] == (net["costs"][0] + net["costs"][1]) / 2
     # the Python planners side by side with the built-in one, on 1 and 2 threads
     py = res["python_planners"]
     assert [(r["form"], r["threads"]) for r in py] == [

@@ -105,9 +105,10 @@ def plumbing_overhead(scenario: Scenario, planner: Any, runs: int, threads: int,
     return {"calls": calls, "us_per_call": (wall - base) / calls * 1e6, "us_per_run": (wall - base) / runs * 1e6}
 
 
-def paired_rates(cases: Sequence[tuple[Scenario, Any, int]], repeats: int, threads: int,
+def paired_rates(cases: Sequence[tuple[Scenario, Any, int]], repeats: int, threads: int | None,
                  seed: int = 1) -> tuple[list[Rate], list[float]]:
-    """Runs per second of each case ``(scenario, planner or None, runs)`` on ``threads`` threads,
+    """Runs per second of each case ``(scenario, planner or None, runs)`` on ``threads`` threads
+    (all cores: ``None``),
     the cases taking turns within every repeat (paired rounds: a change of the machine's load
     falls on all of them alike); with the 1-minute load average at the start of each round."""
     for sc, planner, runs in cases:  # warm up
@@ -156,16 +157,21 @@ def python_planner_rates(drones: int = 26, runs: int = 400, repeats: int = 3, th
 def network_rates(planners: Sequence[str], drones: int = 26, runs: int = 2000, repeats: int = 3,
                   progress: Any = None) -> list[dict[str, Any]]:
     """The protocol network against the ideal one at the paper's point, side by side: runs per
-    second of each (all cores) and the protocol's cost as a multiple of the ideal's."""
+    second of each (all cores), in paired rounds (the ideal network, then the protocol one, in
+    every repeat), and the protocol's cost as a multiple of the ideal's: the median of the
+    rounds' costs, with their range (a change of the machine's speed between rounds falls on
+    both networks of a round alike)."""
     say = progress or (lambda msg: None)
     rows = []
     for planner in planners:
         say(f"network ideal and protocol, {planner} {drones} drones ({runs} runs x {repeats})")
-        ideal = engine_rate(paper_point(planner, drones), runs, repeats)
-        prot = engine_rate(paper_point(planner, drones, network="protocol"), runs, repeats)
+        cases = [(paper_point(planner, drones), None, runs), (paper_point(planner, drones, network="protocol"), None, runs)]
+        (ideal, prot), loads = paired_rates(cases, repeats, threads=None)
+        costs = [i / p for i, p in zip(ideal.rates, prot.rates)]
         rows.append({"planner": planner, "drones": drones, "runs": runs, "ideal": ideal.median,
                      "protocol": prot.median, "protocol_min": prot.low, "protocol_max": prot.high,
-                     "cost": ideal.median / prot.median})
+                     "cost": statistics.median(costs), "cost_min": min(costs), "cost_max": max(costs),
+                     "costs": costs, "load": [min(loads), max(loads)]})
     return rows
 
 

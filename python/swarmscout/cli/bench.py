@@ -64,13 +64,15 @@ def _python_table(rows: list[dict]) -> "object":
 def _network_table(rows: list[dict]) -> "object":
     from rich.table import Table
 
-    t = Table(title="ideal and protocol network side by side (paper point, all cores): runs per second",
+    t = Table(title="ideal and protocol network side by side (paper point, all cores, paired rounds): runs per second",
               title_justify="left")
-    for col in ("planner", "drones", "runs", "ideal runs/s", "protocol runs/s", "protocol cost (x ideal)"):
+    for col in ("planner", "drones", "runs", "ideal runs/s", "protocol runs/s", "protocol cost (x ideal)", "load"):
         t.add_column(col, justify="right")
     for r in rows:
         t.add_row(r["planner"], str(r["drones"]), str(r["runs"]), f"{r['ideal']:.0f}",
-                  f"{r['protocol']:.0f} ({r['protocol_min']:.0f} to {r['protocol_max']:.0f})", f"{r['cost']:.2f}")
+                  f"{r['protocol']:.0f} ({r['protocol_min']:.0f} to {r['protocol_max']:.0f})",
+                  f"{r['cost']:.2f} ({r['cost_min']:.2f} to {r['cost_max']:.2f})",
+                  f"{r['load'][0]:.1f} to {r['load'][1]:.1f}")
     return t
 
 
