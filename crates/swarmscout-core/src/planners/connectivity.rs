@@ -567,6 +567,32 @@ mod tests {
         );
     }
 
+    /// The first drones of the two small pictures below, on the paper's point with r_c = r_bs =
+    /// 1000 m (the BS at (2000, 2000)): 0 by the area's corner, 1 on the other edge, linked to
+    /// the BS through 2 and 3 (3 within its range); 0 and 1 are 1273 m apart, each 900 m from
+    /// the corner; 4 is 0's neighbour, linked to no one else. Each at 0.5 m/s.
+    const CORNER: [(f64, f64, f64); 5] = [
+        (900.0, 10.0, 0.0),
+        (10.0, 900.0, 1.5),
+        (700.0, 1500.0, 0.7),
+        (1400.0, 1900.0, 0.3),
+        (1500.0, 300.0, 2.0),
+    ];
+
+    /// `n` drones, the first of them at `CORNER`'s places, the others at (0, 0) standing still.
+    fn corner(n: usize) -> (Config, Swarm) {
+        let mut cfg = Config::paper("connectivity", n);
+        (cfg.links.comm_range, cfg.links.bs_range) = (1000.0, 1000.0);
+        assert_eq!(cfg.bs(), (2000.0, 2000.0));
+        let mut s = Swarm::at(n, 0.0, 0.0);
+        for (j, &(x, y, th)) in CORNER.iter().enumerate().take(n) {
+            (s.x[j], s.y[j]) = (x, y);
+            s.set_heading(j, th);
+            s.speed[j] = 0.5;
+        }
+        (cfg, s)
+    }
+
     /// Under the clip reading, the drones an own view knows nothing of (standing still beyond
     /// every range) are no relays: drone 0 by the area's corner, which would have a route
     /// through a drone standing at the corner, turns toward its one neighbour as it does under
@@ -574,27 +600,8 @@ mod tests {
     /// without the absent drone.
     #[test]
     fn a_drone_known_to_no_one_is_no_relay_under_the_clip_reading() {
-        let mut cfg = Config::paper("connectivity", 6);
-        (cfg.links.comm_range, cfg.links.bs_range) = (1000.0, 1000.0);
-        assert_eq!(cfg.bs(), (2000.0, 2000.0));
-        // 0 by the corner, 1 on the other edge, linked to the BS through 2 and 3; 0 and 1 are
-        // 1273 m apart, each 900 m from the corner; 4 is 0's neighbour, linked to no one
-        // else; 5 is absent, parked far off
-        let mut s = Swarm::at(6, 0.0, 0.0);
-        for (j, (x, y, th)) in [
-            (900.0, 10.0, 0.0),
-            (10.0, 900.0, 1.5),
-            (700.0, 1500.0, 0.7),
-            (1400.0, 1900.0, 0.3),
-            (1500.0, 300.0, 2.0),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            (s.x[j], s.y[j]) = (x, y);
-            s.set_heading(j, th);
-            s.speed[j] = 0.5;
-        }
+        // the corner's five, and 5 absent, parked far off
+        let (mut cfg, mut s) = corner(6);
         (s.x[5], s.y[5], s.speed[5]) = (-50_000.0, -50_000.0, 0.0);
         let decide = |cfg: &Config, s: &Swarm| {
             let n = s.len();
@@ -633,23 +640,7 @@ mod tests {
     /// at another instant, and turns, as told, when it was left at this one.
     #[test]
     fn the_shortcuts_answer_holds_for_its_drone_at_its_instant_only() {
-        let mut cfg = Config::paper("connectivity", 4);
-        (cfg.links.comm_range, cfg.links.bs_range) = (1000.0, 1000.0);
-        assert_eq!(cfg.bs(), (2000.0, 2000.0));
-        let mut s = Swarm::at(4, 0.0, 0.0);
-        for (j, (x, y, th)) in [
-            (900.0, 10.0, 0.0),
-            (10.0, 900.0, 1.5),
-            (700.0, 1500.0, 0.7),
-            (1400.0, 1900.0, 0.3),
-        ]
-        .into_iter()
-        .enumerate()
-        {
-            (s.x[j], s.y[j]) = (x, y);
-            s.set_heading(j, th);
-            s.speed[j] = 0.5;
-        }
+        let (cfg, s) = corner(4);
         assert!(!Connectivity::default().keeps_heading(&cfg, Own::of(&s, 2)));
         let (one, next_hop) = (crate::planners::OneDue::new(4, 2), vec![-1; 4]);
         let view = one.view(&cfg, &s, Some(&next_hop));
