@@ -11,6 +11,7 @@ the tables of docs/network.md.
     python scripts/network_study.py loop  --point coverage:6:1000 [--runs 200] [--first-run 0]
     python scripts/network_study.py replay --point coverage:6:1000 [--runs 200]
     python scripts/network_study.py cost  [--runs 4]                       # closed loop's CPU per run
+    python scripts/network_study.py trace --point connectivity:26:1000 [--first-run 0] [--runs 7]
     python scripts/network_study.py report [--img docs/img]
 
 ``planners``: coverage, connectivity, detect_then_deliver and hybrid, 6, 15 and 26 drones,
@@ -20,6 +21,9 @@ t_d = 300 and 2400 s (the target is there from t = 0, so one run gives both), se
 message_loss 0-0.3 at the points of ``HELLO_POINTS``. ``loop``: the ns-3 closed loop (OLSR) of
 one point, network = "protocol", in tasks of 10 runs. ``replay``: the open-loop ns-3 replay
 (OLSR, from 60 s before the detection) of the protocol model's own trajectories of that point.
+``trace``: runs of one point in closed loop beside the protocol model's own runs of the same
+numbers, decision by decision: when their flights part, and how many drones a drone knows
+under each between ``TRACE_WINDOW`` s (printed, nothing written).
 
 Runs share their targets across planners and networks (the target of run k depends on the seed
 and k only), so the connectivity planner's gain over coverage is measured on pairs of runs:
@@ -55,6 +59,8 @@ LOSS = (0.0, 0.1, 0.2, 0.3)
 HELLO_POINTS = ((6, 500.0), (26, 1000.0))
 #: The closed loop's decision-level t_d (s), as the ns-3 study's.
 LOOP_TD = 2400.0
+#: ``trace``: the decisions over which the drones known are averaged (s).
+TRACE_WINDOW = (150.0, 300.0)
 
 
 # ---------------------------------------------------------------- pure functions (tested)
@@ -114,6 +120,15 @@ def gain_row(cov: pd.DataFrame, conn: pd.DataFrame, td: float) -> dict[str, floa
         m, lo, hi, _ = paired_gain(a, b)
         out[name], out[f"{name}_lo"], out[f"{name}_hi"] = m, lo, hi
     return out
+
+
+def first_parting(times: Iterable[float], a: Iterable[Any], b: Iterable[Any]) -> float:
+    """The first of ``times`` at which the positions ``a`` and ``b`` (one array of drones'
+    positions per time) are not the same to the last bit; NaN if they never part."""
+    for t, pa, pb in zip(times, a, b):
+        if not np.array_equal(np.asarray(pa), np.asarray(pb)):
+            return float(t)
+    return math.nan
 
 
 def metrics_row(df: pd.DataFrame, td: float) -> dict[str, float]:
@@ -243,6 +258,48 @@ def run_cost(out: Path, runs: int, drones: int = 6) -> None:
 
 #: Message losses tried when fitting the protocol model to the ns-3 closed loop.
 FIT_LOSS = (0.0, 0.05, 0.1, 0.2, 0.3)
+
+
+def run_trace(point: tuple[str, int, float], runs: int, first_run: int) -> None:
+    """Each run of ``point`` in closed loop (OLSR) beside the protocol model's run of the same
+    number: the first decision at which the flights part, and the mean number of drones a drone
+    knows over the decisions within ``TRACE_WINDOW``, under each."""
+    from swarmscout import Mission, Scenario
+    from swarmscout.ns3.closed_loop import closed_loop_run
+
+    planner, drones, rc = point
+    sc = Scenario(network="protocol", planner=planner, drones=drones, comm_range=rc)
+    lo, hi = TRACE_WINDOW
+    print(f"| run | flights part at (s) | drones known, {lo:g}-{hi:g} s: ns-3 closed loop | protocol model "
+          "| t_detect (s): ns-3 closed loop | protocol model |")
+    print("|---|---|---|---|---|---|")
+    for run in range(first_run, first_run + runs):
+        trace: list[dict[str, Any]] = []
+        row = closed_loop_run(sc, SEED, run, LOOP_TD, trace=trace)
+        m = Mission(sc, SEED, run, target_duration=LOOP_TD if sc.target_start == "uniform" else None, until_end=True)
+        times, ns3_pos, model_pos, known = [], [], [], {"ns-3": [], "model": []}
+        for step in trace:
+            while not m.done and not (m.at_decision and m.time >= step["time"]):
+                m.step()
+            if m.done or m.time != step["time"]:
+                break
+            times.append(step["time"])
+            ns3_pos.append(step["positions"])
+            model_pos.append(m.observe().positions)
+            if lo <= step["time"] <= hi:
+                known["ns-3"].append(np.mean([len(t) for t in step["views"]["heard"]]))
+                known["model"].append(np.mean([len(t) for t in m.views().neighbours]))
+            if step["time"] > hi and not math.isnan(first_parting(times, ns3_pos, model_pos)):
+                break
+        parted = first_parting(times, ns3_pos, model_pos)
+        while not m.done and math.isnan(float(m.record().iloc[0]["t_detect"])):
+            m.step()
+        model_detect = float(m.record().iloc[0]["t_detect"])
+        # the closed loop ends at the notification: the flights are compared up to it
+        part = f"{parted:g}" if not math.isnan(parted) else f"not before {times[-1]:g}" if times else "-"
+        mean = {k: f"{np.mean(v):.1f}" if v else "-" for k, v in known.items()}
+        print(f"| {run} | {part} | {mean['ns-3']} | {mean['model']} | {row['t_detect']:.0f} | {model_detect:.0f} |",
+              flush=True)
 
 
 def difference(x: dict[str, float], y: dict[str, float], m: str) -> tuple[float, float, float]:
@@ -704,15 +761,16 @@ def _count(text: str) -> int:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "report"))
-    ap.add_argument("--runs", type=_count, default=None, help="runs per point (1000; loop, fit, replay: 200; cost: 4)")
-    ap.add_argument("--first-run", type=int, default=0, help="replay: the first run")
+    ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "trace", "report"))
+    ap.add_argument("--runs", type=_count, default=None,
+                    help="runs per point (1000; loop, fit, replay: 200; cost: 4; trace: 7)")
+    ap.add_argument("--first-run", type=int, default=0, help="replay, trace: the first run")
     ap.add_argument("--threads", type=_count, default=1,
                     help="threads of the engine's sweeps; loop: closed-loop tasks at a time, each with its ns-3 (1)")
     ap.add_argument("--jobs", type=_count, default=1, help="replay: ns-3 processes at a time (1)")
     ap.add_argument("--task-runs", type=_count, default=10, help="loop: runs per task file (10)")
     ap.add_argument("--drones", type=int, default=6, help="cost: the team's size (6)")
-    ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay: planner:drones:comm_range")
+    ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay, trace: planner:drones:comm_range")
     ap.add_argument("--out", type=Path, default=Path("results/network-study"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
     a = ap.parse_args(argv)
@@ -729,6 +787,8 @@ def main(argv: list[str] | None = None) -> None:
         run_replay(a.out, parse_point(a.point), a.runs or 200, a.first_run, a.jobs)
     elif a.what == "cost":
         run_cost(a.out, a.runs or 4, a.drones)
+    elif a.what == "trace":
+        run_trace(parse_point(a.point), a.runs or 7, a.first_run)
     else:
         report(a.out, a.img)
 

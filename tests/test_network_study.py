@@ -150,3 +150,15 @@ def test_loop_tables_print_when_no_point_has_both_coverage_and_connectivity(stud
     out = capsys.readouterr().out
     assert "| 500 | 26 | hybrid | 3 |" in out
     assert "gain over coverage" not in out
+
+
+def test_flights_part_at_the_first_time_a_position_differs_by_a_bit(study):
+    times = [0.0, 2.0, 4.0, 6.0]
+    a = [np.array([[1.0, 2.0], [3.0, 4.0]]) + t for t in times]
+    b = [p.copy() for p in a]
+    assert math.isnan(study.first_parting(times, a, b))
+    b[2][1, 0] = np.nextafter(b[2][1, 0], np.inf)  # one drone, one coordinate, one ulp
+    b[3][0, 0] += 5.0
+    assert study.first_parting(times, a, b) == 4.0
+    # positions as the closed loop's trace keeps them (lists) against arrays
+    assert study.first_parting(times, [p.tolist() for p in a], b) == 4.0

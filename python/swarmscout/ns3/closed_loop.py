@@ -328,7 +328,8 @@ def closed_loop_run(
 
     ``log_dir``: where ns-3's log is kept (default: a temporary folder, removed when the run
     succeeds, kept when it fails). ``trace``: a list that receives, at each decision, the
-    tables ns-3 answered and the views made from them. ``started``: called with the process
+    tables ns-3 answered, the views made from them, the true hop counts and the drones'
+    positions. ``started``: called with the process
     once it runs (for tests). ``cancel``: when set, the run stops at its next decision instant
     (raising ``KeyboardInterrupt``) and its ns-3 process with it."""
     opts = opts.check()
@@ -412,7 +413,8 @@ class _Loop:
         self.hook.views(views)
         self.decisions += 1
         if self.trace is not None:
-            step = {"time": self.m.time, "tables": tables, "views": views, "true_hops": self.obs.hops.tolist()}
+            step = {"time": self.m.time, "tables": tables, "views": views, "true_hops": self.obs.hops.tolist(),
+                    "positions": self.obs.positions.tolist()}
             if self.hook.on:
                 step["mission_views"] = self.hook.given()
             self.trace.append(step)
