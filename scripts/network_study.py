@@ -184,7 +184,9 @@ def parse_point(text: str) -> tuple[str, int, float]:
         planner, drones, rc = text.split(":")
         return planner, int(drones), float(rc)
     except ValueError:
-        raise SystemExit(f"--point: `{text}` is not allowed; write planner:drones:comm_range, e.g. coverage:6:1000") from None
+        from swarmscout.errors import ScenarioError
+
+        raise ScenarioError(f"--point: `{text}` is not allowed", "write planner:drones:comm_range, e.g. coverage:6:1000") from None
 
 
 def point_name(planner: str, drones: int, rc: float) -> str:
@@ -264,11 +266,12 @@ def run_trace(point: tuple[str, int, float], runs: int, first_run: int) -> None:
     """Each run of ``point`` in closed loop (OLSR) beside the protocol model's run of the same
     number: the first decision at which the flights part, and the mean number of drones a drone
     knows over the decisions within ``TRACE_WINDOW``, under each."""
-    from swarmscout import Mission, Scenario
+    from swarmscout import Mission
     from swarmscout.ns3.closed_loop import closed_loop_run
+    from swarmscout.scenario import make_scenario
 
     planner, drones, rc = point
-    sc = Scenario(network="protocol", planner=planner, drones=drones, comm_range=rc)
+    sc = make_scenario({"network": "protocol", "planner": planner, "drones": drones, "comm_range": rc}, "--point")
     lo, hi = TRACE_WINDOW
     print(f"| run | flights part at (s) | drones known, {lo:g}-{hi:g} s: ns-3 closed loop | protocol model "
           "| t_detect (s): ns-3 closed loop | protocol model |")
@@ -277,26 +280,26 @@ def run_trace(point: tuple[str, int, float], runs: int, first_run: int) -> None:
         trace: list[dict[str, Any]] = []
         row = closed_loop_run(sc, SEED, run, LOOP_TD, trace=trace)
         m = Mission(sc, SEED, run, target_duration=LOOP_TD if sc.target_start == "uniform" else None, until_end=True)
-        times, ns3_pos, model_pos, known = [], [], [], {"ns-3": [], "model": []}
+        parted, last, known = math.nan, None, {"ns-3": [], "model": []}
         for step in trace:
-            while not m.done and not (m.at_decision and m.time >= step["time"]):
+            t = step["time"]
+            while not m.done and not (m.at_decision and m.time >= t):
                 m.step()
-            if m.done or m.time != step["time"]:
+            if m.done or m.time != t:
                 break
-            times.append(step["time"])
-            ns3_pos.append(step["positions"])
-            model_pos.append(m.observe().positions)
-            if lo <= step["time"] <= hi:
-                known["ns-3"].append(np.mean([len(t) for t in step["views"]["heard"]]))
-                known["model"].append(np.mean([len(t) for t in m.views().neighbours]))
-            if step["time"] > hi and not math.isnan(first_parting(times, ns3_pos, model_pos)):
+            last = t
+            if math.isnan(parted):
+                parted = first_parting([t], [step["positions"]], [m.observe().positions])
+            if lo <= t <= hi:
+                known["ns-3"].append(np.mean([len(h) for h in step["views"]["heard"]]))
+                known["model"].append(np.mean([len(h) for h in m.views().neighbours]))
+            if t > hi and not math.isnan(parted):
                 break
-        parted = first_parting(times, ns3_pos, model_pos)
         while not m.done and math.isnan(float(m.record().iloc[0]["t_detect"])):
             m.step()
         model_detect = float(m.record().iloc[0]["t_detect"])
         # the closed loop ends at the notification: the flights are compared up to it
-        part = f"{parted:g}" if not math.isnan(parted) else f"not before {times[-1]:g}" if times else "-"
+        part = f"{parted:g}" if not math.isnan(parted) else f"not before {last:g}" if last is not None else "-"
         mean = {k: f"{np.mean(v):.1f}" if v else "-" for k, v in known.items()}
         print(f"| {run} | {part} | {mean['ns-3']} | {mean['model']} | {row['t_detect']:.0f} | {model_detect:.0f} |",
               flush=True)
@@ -748,6 +751,17 @@ def _agree(r: Any, m: str) -> str:
     return ("yes " if r[m + "_agree"] else "**no** ") + d
 
 
+def _index(text: str) -> int:
+    """A whole number >= 0, for argparse (which then exits 2 naming the option)."""
+    try:
+        n = int(text)
+    except ValueError:
+        n = -1
+    if n < 0:
+        raise argparse.ArgumentTypeError(f"`{text}` is not a whole number >= 0")
+    return n
+
+
 def _count(text: str) -> int:
     """A whole number >= 1, for argparse (which then exits 2 naming the option)."""
     try:
@@ -764,7 +778,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "trace", "report"))
     ap.add_argument("--runs", type=_count, default=None,
                     help="runs per point (1000; loop, fit, replay: 200; cost: 4; trace: 7)")
-    ap.add_argument("--first-run", type=int, default=0, help="replay, trace: the first run")
+    ap.add_argument("--first-run", type=_index, default=0, help="replay, trace: the first run")
     ap.add_argument("--threads", type=_count, default=1,
                     help="threads of the engine's sweeps; loop: closed-loop tasks at a time, each with its ns-3 (1)")
     ap.add_argument("--jobs", type=_count, default=1, help="replay: ns-3 processes at a time (1)")
@@ -774,6 +788,17 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", type=Path, default=Path("results/network-study"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
     a = ap.parse_args(argv)
+    from swarmscout.errors import SwarmscoutError
+
+    try:
+        _run(a)
+    except SwarmscoutError as err:
+        # a bad point or field: what is wrong and what is allowed, exit 2, no traceback
+        print(f"error: {err}", file=sys.stderr)
+        raise SystemExit(2) from None
+
+
+def _run(a: argparse.Namespace) -> None:
     if a.what == "planners":
         _sweep(planners_spec(), a.out / "planners", a.runs or 1000, a.threads)
     elif a.what == "hello":

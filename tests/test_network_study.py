@@ -98,6 +98,21 @@ def test_counts_out_of_range_exit_2_naming_the_option(study, args, capsys, tmp_p
     assert not any(tmp_path.iterdir())
 
 
+@pytest.mark.parametrize("args, says", [
+    (["trace", "--first-run", "-1"], "argument --first-run: `-1` is not a whole number >= 0"),
+    (["trace", "--point", "foo"], "--point: `foo` is not allowed"),
+    (["trace", "--point", "nosuch:6:1000"], "unknown planner `nosuch`"),
+    (["loop", "--point", "coverage:6:-5"], "comm_range: `-5` must be a finite number > 0"),
+])
+def test_a_bad_point_or_run_exits_2_saying_what_is_wrong(study, args, says, capsys, tmp_path):
+    with pytest.raises(SystemExit) as exc:
+        study.main([*args, "--out", str(tmp_path)])
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert says in err and "Traceback" not in err
+    assert not any(tmp_path.iterdir())
+
+
 def test_loop_planners_count_a_closed_loop_success_by_its_notification_time(study, tmp_path):
     # closed-loop runs fly t_d = 2400 s (their t_d column); their success within 300 s is their
     # notification by 300 s, and the gain pairs only the runs that all six sets have
