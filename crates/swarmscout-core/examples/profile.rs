@@ -4,7 +4,7 @@
 //! With `best` instead, the readings of scenarios/paper_best_reading.toml (decisions at every
 //! 0.2 s increment, predictions moving only the neighbours, ...).
 //! One thread unless the environment variable `T` gives another count (0: all cores); `RC`
-//! sets r_c (m); `NET=protocol` runs the protocol network.
+//! sets r_c (m); `NET=protocol` runs the protocol network (`TC=mpr` with `tc_senders = "mpr"`).
 use swarmscout_core::config::{
     DecisionEvery, Detection, Info, InitialHeading, LastContactPoint, PredictBoundary, PredictMoves,
 };
@@ -38,6 +38,9 @@ fn main() {
     }
     if std::env::var("NET").as_deref() == Ok("protocol") {
         cfg.network.network = swarmscout_core::config::NetworkModel::Protocol;
+        if std::env::var("TC").as_deref() == Ok("mpr") {
+            cfg.network.tc_senders = swarmscout_core::config::TcSenders::Mpr;
+        }
     }
     if let Some(rc) = std::env::var("RC").ok().and_then(|s| s.parse::<f64>().ok()) {
         cfg.links.comm_range = rc;

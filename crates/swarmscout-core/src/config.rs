@@ -143,6 +143,14 @@ crate::options! {
         Protocol = "protocol",
     }
 
+    /// Which drones send topology messages, and what they list.
+    TcSenders {
+        /// Every drone, listing every neighbour it holds a hello of.
+        All = "all",
+        /// OLSR's multipoint relays only, listing the neighbours that chose them.
+        Mpr = "mpr",
+    }
+
     /// Which drones can talk, for notification.
     Radio {
         /// A link within the range (the paper).
@@ -271,6 +279,8 @@ crate::scenario_fields! {
             "Protocol network: time between two topology messages of a drone, flooded over the links that exist (OLSR's TC_INTERVAL).";
         tc_hold_time: f64 = 15.0, "s", POSITIVE, Realism,
             "Protocol network: a drone's topology message is forgotten after this long (OLSR's TOP_HOLD_TIME, three intervals).";
+        tc_senders: TcSenders = TcSenders::All, "", Bounds::NONE, Realism,
+            "Protocol network: who sends topology messages. `all`: every drone, listing every drone it holds a hello of; `mpr`: as OLSR, only a drone that a neighbour chose as its multipoint relay (from the neighbours' neighbours that hellos list), listing the neighbours that chose it; a link then counts for routes once both ends hear each other, and two-hop routes come from the neighbours' hellos.";
         per_hop_delay: f64 = 0.005, "s", Bounds::closed(0.0, 10.0), Realism,
             "Protocol network: time a message takes over one link (topology floods and notifications).";
         message_loss: f64 = 0.0, "", UNIT, Realism,

@@ -10,6 +10,13 @@
 //!   it once, `per_hop_delay` per hop, each reception lossy; it expires after `tc_hold_time`.
 //! - A drone's routes are the shortest-hop paths over the links it knows: its own neighbour
 //!   table and the neighbour tables of the topology messages it holds.
+//! - With `tc_senders = "mpr"`, as OLSR: a hello also lists the drones its sender holds a hello
+//!   of and the neighbours it chose as multipoint relays (MPRs: few neighbours that reach every
+//!   drone two hops away, chosen as RFC 3626 section 8.3.1 does); a link counts once each end
+//!   is listed by the other's hello; only a drone chosen as MPR sends topology messages, and
+//!   they list the neighbours that chose it; the routes are over the symmetric links, the
+//!   neighbours' hellos (two hops) and those lists. The BS takes part as a node: it hears
+//!   hellos, chooses MPRs and can be chosen.
 //! - A topology message is kept once; a drone holds, of each originator, the index of the
 //!   last message that reached it (an originator sends in time order, so it is the newest by
 //!   sending time, as a drone keeps them), and a copy of its sender's state beside its hellos',
@@ -21,7 +28,7 @@
 use std::cmp::Reverse;
 use std::collections::BinaryHeap;
 
-use crate::config::{Config, NetworkConfig};
+use crate::config::{Config, NetworkConfig, TcSenders};
 use crate::radio::Links;
 use crate::rng::{Key, KeyStream};
 use crate::swarm::Swarm;
@@ -375,6 +382,21 @@ pub struct Model {
     adj: Vec<u64>,
     bits: Vec<u64>,
     mask: Vec<u64>,
+    /// `tc_senders = "mpr"` (the rest of these fields are empty otherwise).
+    mpr: bool,
+    /// Words of a set over the drones and the BS (bit `n`).
+    wb: usize,
+    /// `hseq[i * (n + 1) + j]`: which hello of `j` the one `i` holds is (rows for the BS too).
+    hseq: Vec<u64>,
+    /// The last `ring_k` hellos of each sender (the BS last): the hello's number, and the set
+    /// of the drones its sender held a hello of then and the set of its MPRs, `wb` words each.
+    ring_k: usize,
+    ring_seq: Vec<u64>,
+    ring: Vec<u64>,
+    /// Scratch of the MPR choice: six sets of `wb` words, and the symmetric neighbours with
+    /// where their hellos are in `ring`.
+    sets: Vec<u64>,
+    n1: Vec<(usize, usize)>,
 }
 
 impl Model {
@@ -386,7 +408,7 @@ impl Model {
             p,
             jitter: KeyStream::new(seed, run, Key::Jitter),
             loss: KeyStream::new(seed, run, Key::Message),
-            hello: vec![UNHEARD; n * (n + 1)],
+            hello: vec![UNHEARD; (n + 1) * (n + 1)],
             tc: vec![NONE; n * n],
             tc_state: vec![UNHEARD; n * n],
             msgs: Vec::new(),
@@ -413,7 +435,24 @@ impl Model {
             adj: Vec::new(),
             bits: Vec::new(),
             mask: Vec::new(),
+            mpr: false,
+            wb: (n + 1).div_ceil(64),
+            hseq: Vec::new(),
+            ring_k: 0,
+            ring_seq: Vec::new(),
+            ring: Vec::new(),
+            sets: Vec::new(),
+            n1: Vec::new(),
         };
+        if m.p.tc_senders == TcSenders::Mpr {
+            m.mpr = true;
+            m.ring_k = ring_slots(&m.p, cfg.world.mission_time, cfg.timing.time_step);
+            m.hseq = vec![u64::MAX; (n + 1) * (n + 1)];
+            m.ring_seq = vec![u64::MAX; (n + 1) * m.ring_k];
+            m.ring = vec![0; (n + 1) * m.ring_k * 2 * m.wb];
+            m.sets = vec![0; 6 * m.wb];
+            m.n1 = Vec::with_capacity(n + 1);
+        }
         for i in 0..=n {
             m.next_hello[i] = m.emission(Kind::Hello, i, 0);
             m.schedule(Kind::Hello, i);
@@ -513,6 +552,9 @@ impl Model {
     /// Drone (or, `from = n`, the BS) `from` sends its hello at `me.t`, from the state `me`,
     /// over `air`. Returns whether a receiver newly learnt of the target (under `air.spread`).
     pub fn hello<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
+        if self.mpr {
+            return self.hello_mpr(from, me, air);
+        }
         let (n, p, links) = (self.n, air.places, air.links);
         let seq = self.hello_seq[from];
         self.advance(Kind::Hello, from, seq);
@@ -567,23 +609,32 @@ impl Model {
         let (n, t, p, links) = (self.n, me.t, air.places, air.links);
         let seq = self.tc_seq[from];
         self.advance(Kind::Topology, from, seq);
-        // its neighbour table: the drones whose hello it still holds, 64 to a word
         let start = self.words.len();
-        let (row, hold) = (
-            &self.hello[from * (n + 1)..(from + 1) * (n + 1)],
-            self.p.neighbor_hold_time,
-        );
-        for chunk in row[..n].chunks(64) {
-            let word = chunk
-                .iter()
-                .enumerate()
-                .fold(0u64, |word, (b, h)| word | ((t - h.t <= hold) as u64) << b);
-            self.words.push(word);
-        }
+        let bs = if self.mpr {
+            // the neighbours that chose it as MPR (a drone none chose sends nothing)
+            let Some(bs) = self.selectors(from, t) else {
+                return false;
+            };
+            bs
+        } else {
+            // its neighbour table: the drones whose hello it still holds, 64 to a word
+            let (row, hold) = (
+                &self.hello[from * (n + 1)..(from + 1) * (n + 1)],
+                self.p.neighbor_hold_time,
+            );
+            for chunk in row[..n].chunks(64) {
+                let word = chunk
+                    .iter()
+                    .enumerate()
+                    .fold(0u64, |word, (b, h)| word | ((t - h.t <= hold) as u64) << b);
+                self.words.push(word);
+            }
+            t - row[n].t <= hold
+        };
         let msg = Tc {
             state: me,
             start: start as u32,
-            bs: t - row[n].t <= hold,
+            bs,
         };
         let id = self.msgs.len() as u32;
         self.msgs.push(msg);
@@ -905,6 +956,9 @@ impl Model {
 
     /// Drone `i`'s route at `t` over the links it knows: `(next hop, hops)` (see [`Views`]).
     pub fn route(&mut self, i: usize, t: f64) -> (i64, i64) {
+        if self.mpr {
+            return self.route_mpr(i, t);
+        }
         let (n, w) = (self.n, self.width);
         if self.fresh_hello(i, n, t) {
             return (BS_HOP, 1);
@@ -942,6 +996,13 @@ impl Model {
                 }
             }
         }
+        self.search(i)
+    }
+
+    /// The first drone of `bits` (those known to link to the BS) breadth-first from `i` over
+    /// `adj`, in index order within each drone's links: `(next hop, hops)`.
+    fn search(&mut self, i: usize) -> (i64, i64) {
+        let w = self.width;
         // breadth-first from i, in index order within each drone's links
         self.seen.iter_mut().for_each(|s| *s = false);
         self.queue.clear();
@@ -972,6 +1033,226 @@ impl Model {
         (NO_ROUTE, -1)
     }
 
+    // ------------------------------------------------------------ tc_senders = "mpr"
+
+    /// [`hello`](Self::hello) with `tc_senders = "mpr"`: the hello also carries the drones
+    /// (and the BS) its sender holds a hello of and the MPRs it chooses now; the BS receives
+    /// hellos too.
+    fn hello_mpr<L: Links>(&mut self, from: usize, me: Heard, air: &mut Air<L>) -> bool {
+        let (n, wb, p, links) = (self.n, self.wb, air.places, air.links);
+        let (seq, t) = (self.hello_seq[from], me.t);
+        self.advance(Kind::Hello, from, seq);
+        self.choose_mprs(from, t);
+        let slot = from * self.ring_k + (seq % self.ring_k as u64) as usize;
+        self.ring_seq[slot] = seq;
+        self.ring[slot * 2 * wb..(slot + 1) * 2 * wb].copy_from_slice(&self.sets[..2 * wb]);
+        let (bx, by) = links.bs();
+        let (xf, yf) = if from < n { p.at(from) } else { (bx, by) };
+        let mut learnt = false;
+        for j in 0..=n {
+            if j == from || j < n && !links.active(j) {
+                continue;
+            }
+            let linked = if j == n {
+                links.bs_link(from, d2(xf, yf, bx, by))
+            } else {
+                let (xj, yj) = p.at(j);
+                if from == n {
+                    links.bs_link(j, d2(xj, yj, bx, by))
+                } else {
+                    links.link(from, j, d2(xf, yf, xj, yj))
+                }
+            };
+            if !linked || self.lost(Kind::Hello, seq, from, from, j) {
+                continue;
+            }
+            self.hello[j * (n + 1) + from] = me;
+            self.hseq[j * (n + 1) + from] = seq;
+            if j < n && air.spread && from < n && me.knows && !air.knows[j] {
+                air.knows[j] = true;
+                learnt = true;
+            }
+        }
+        learnt
+    }
+
+    /// Where, in `ring`, the hello of `j` that `i` (the BS: `n`) holds at `t` is, if it is
+    /// still fresh: its sender's heard set at `base`, its MPRs at `base + wb`.
+    #[inline]
+    fn held(&self, i: usize, j: usize, t: f64) -> Option<usize> {
+        if !self.fresh_hello(i, j, t) {
+            return None;
+        }
+        let seq = self.hseq[i * (self.n + 1) + j];
+        let slot = j * self.ring_k + (seq % self.ring_k as u64) as usize;
+        // a fresh hello is among its sender's last `ring_k` (see `ring_slots`)
+        debug_assert_eq!(self.ring_seq[slot], seq);
+        (self.ring_seq[slot] == seq).then_some(slot * 2 * self.wb)
+    }
+
+    /// [`held`](Self::held) when the link is symmetric: the hello `i` holds of `j` lists `i`.
+    #[inline]
+    fn sym(&self, i: usize, j: usize, t: f64) -> Option<usize> {
+        self.held(i, j, t).filter(|&b| self.ring[b + i / 64] >> (i % 64) & 1 == 1)
+    }
+
+    /// Node `s` (a drone, or the BS as `n`) at `t`: into `sets[..wb]` the nodes it holds a
+    /// hello of, into `sets[wb..2 wb]` its MPRs: RFC 3626's heuristic (8.3.1) over its
+    /// symmetric neighbours N1 and the nodes N2 their hellos list (not in N1, not `s`): first
+    /// every neighbour that alone reaches a node of N2, then, while a node of N2 is not
+    /// reached, the neighbour that reaches most of those (the lowest index of a tie).
+    fn choose_mprs(&mut self, s: usize, t: f64) {
+        let (n, wb) = (self.n, self.wb);
+        let (mut sets, mut n1) = (std::mem::take(&mut self.sets), std::mem::take(&mut self.n1));
+        sets.iter_mut().for_each(|w| *w = 0);
+        n1.clear();
+        let (heard, rest) = sets.split_at_mut(wb);
+        let (mprs, rest) = rest.split_at_mut(wb);
+        let (once, rest) = rest.split_at_mut(wb);
+        let (twice, rest) = rest.split_at_mut(wb);
+        let (two_hop, left) = rest.split_at_mut(wb);
+        for j in (0..=n).filter(|&j| j != s) {
+            if self.fresh_hello(s, j, t) {
+                heard[j / 64] |= 1 << (j % 64);
+            }
+        }
+        // N1 (as `n1`: each neighbour's entry in `ring`) and the nodes it reaches
+        for j in (0..=n).filter(|&j| j != s) {
+            if let Some(b) = self.sym(s, j, t) {
+                n1.push((j, b));
+                for k in 0..wb {
+                    twice[k] |= once[k] & self.ring[b + k];
+                    once[k] |= self.ring[b + k];
+                }
+            }
+        }
+        // N2, and its nodes reached once; `once` becomes what no MPR reaches yet
+        for (k, word) in two_hop.iter_mut().enumerate() {
+            let mut skip = 0u64;
+            for &(j, _) in n1.iter().filter(|&&(j, _)| j / 64 == k) {
+                skip |= 1 << (j % 64);
+            }
+            if s / 64 == k {
+                skip |= 1 << (s % 64);
+            }
+            *word = once[k] & !skip;
+            twice[k] = *word & !twice[k];
+        }
+        left.copy_from_slice(two_hop);
+        for &(j, b) in &n1 {
+            if (0..wb).any(|k| self.ring[b + k] & twice[k] != 0) {
+                mprs[j / 64] |= 1 << (j % 64);
+                for (k, l) in left.iter_mut().enumerate() {
+                    *l &= !self.ring[b + k];
+                }
+            }
+        }
+        while left.iter().any(|&l| l != 0) {
+            let best = n1
+                .iter()
+                .filter(|&&(j, _)| mprs[j / 64] >> (j % 64) & 1 == 0)
+                .map(|&(j, b)| {
+                    let reach: u32 = (0..wb).map(|k| (self.ring[b + k] & left[k]).count_ones()).sum();
+                    (reach, std::cmp::Reverse(j), b)
+                })
+                .max();
+            let Some((reach, std::cmp::Reverse(j), b)) = best else {
+                break;
+            };
+            if reach == 0 {
+                break;
+            }
+            mprs[j / 64] |= 1 << (j % 64);
+            for (k, l) in left.iter_mut().enumerate() {
+                *l &= !self.ring[b + k];
+            }
+        }
+        (self.sets, self.n1) = (sets, n1);
+    }
+
+    /// Drone `s`'s MPR selectors at `t` (its symmetric neighbours whose hello chose it) into
+    /// `words` (drones, `width` words), and whether the BS is one; `None` when it has none.
+    fn selectors(&mut self, s: usize, t: f64) -> Option<bool> {
+        let n = self.n;
+        let start = self.words.len();
+        self.words.resize(start + self.width, 0);
+        let mut any = false;
+        let mut bs = false;
+        for j in (0..=n).filter(|&j| j != s) {
+            let chose = self
+                .sym(s, j, t)
+                .is_some_and(|b| self.ring[b + self.wb + s / 64] >> (s % 64) & 1 == 1);
+            if !chose {
+                continue;
+            }
+            any = true;
+            if j == n {
+                bs = true;
+            } else {
+                self.words[start + j / 64] |= 1 << (j % 64);
+            }
+        }
+        if !any {
+            self.words.truncate(start);
+            return None;
+        }
+        Some(bs)
+    }
+
+    /// [`route`](Self::route) with `tc_senders = "mpr"`: over the symmetric links of `i`, the
+    /// drones its neighbours' hellos list (two hops; a neighbour listing the BS links to it),
+    /// and the selector lists of the topology messages it holds.
+    fn route_mpr(&mut self, i: usize, t: f64) -> (i64, i64) {
+        let (n, w) = (self.n, self.width);
+        if self.sym(i, n, t).is_some() {
+            return (BS_HOP, 1);
+        }
+        self.adj.clear();
+        self.adj.resize(n * w, 0);
+        self.bits.clear();
+        self.bits.resize(w, 0);
+        let mut ends = false;
+        for j in (0..n).filter(|&j| j != i) {
+            let Some(b) = self.sym(i, j, t) else {
+                continue;
+            };
+            self.adj[i * w + j / 64] |= 1 << (j % 64);
+            self.adj[j * w + i / 64] |= 1 << (i % 64);
+            if self.ring[b + n / 64] >> (n % 64) & 1 == 1 {
+                self.bits[j / 64] |= 1 << (j % 64);
+                ends = true;
+            }
+            // the drones of the heard set (the BS's bit left out), one way: the search meets
+            // `j` one hop from `i`, before any of them
+            for word in 0..w {
+                let drones = if word == n / 64 { (1u64 << (n % 64)) - 1 } else { u64::MAX };
+                self.adj[j * w + word] |= self.ring[b + word] & drones;
+            }
+        }
+        for u in (0..n).filter(|&u| u != i) {
+            let Some(m) = self.fresh_tc(i, u, t).copied() else {
+                continue;
+            };
+            if m.bs {
+                self.bits[u / 64] |= 1 << (u % 64);
+                ends = true;
+            }
+            for word in 0..w {
+                let mut list = self.words[m.start as usize + word];
+                self.adj[u * w + word] |= list;
+                while list != 0 {
+                    let v = word * 64 + list.trailing_zeros() as usize;
+                    list &= list - 1;
+                    self.adj[v * w + u / 64] |= 1 << (u % 64);
+                }
+            }
+        }
+        if !ends {
+            return (NO_ROUTE, -1);
+        }
+        self.search(i)
+    }
+
     /// Every drone's view at `t` (their tables and routes), into `views`.
     pub fn views(&mut self, t: f64, views: &mut Views) {
         let n = self.n;
@@ -987,6 +1268,16 @@ impl Model {
             views.hops[i] = h;
         }
     }
+}
+
+/// How many of its last hellos a sender's ring keeps: more than it can send within a
+/// `neighbor_hold_time` and two increments (a hello is sent at least `1 - jitter` of an
+/// interval after the one before), and no more than a mission holds.
+fn ring_slots(p: &NetworkConfig, mission_time: f64, time_step: f64) -> usize {
+    let gap = p.hello_interval * (1.0 - p.jitter);
+    let within = ((p.neighbor_hold_time + 2.0 * time_step) / gap).floor();
+    let mission = (mission_time / gap).ceil();
+    (within.min(mission).max(0.0) as usize) + 3
 }
 
 #[inline]
