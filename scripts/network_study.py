@@ -37,6 +37,7 @@ import functools
 import json
 import math
 import os
+import re
 import sys
 import time
 from pathlib import Path
@@ -262,47 +263,184 @@ def run_cost(out: Path, runs: int, drones: int = 6) -> None:
 FIT_LOSS = (0.0, 0.05, 0.1, 0.2, 0.3)
 
 
+#: ``trace``: the protocol models traced beside the closed loop (a column each), by the
+#: scenario field that sets them apart.
+TRACE_MODELS = {"model": {}, "MPR model": {"tc_senders": "mpr"}}
+
+
 def run_trace(point: tuple[str, int, float], runs: int, first_run: int) -> None:
-    """Each run of ``point`` in closed loop (OLSR) beside the protocol model's run of the same
-    number: the first decision at which the flights part, and the mean number of drones a drone
-    knows over the decisions within ``TRACE_WINDOW``, under each."""
+    """Each run of ``point`` in closed loop (OLSR) beside the protocol models' runs of the same
+    number (``TRACE_MODELS``): the first decision at which the flights part, and the mean
+    number of drones a drone knows over the decisions within ``TRACE_WINDOW``, under each."""
     from swarmscout import Mission
     from swarmscout.ns3.closed_loop import closed_loop_run
     from swarmscout.scenario import make_scenario
 
     planner, drones, rc = point
-    sc = make_scenario({"network": "protocol", "planner": planner, "drones": drones, "comm_range": rc}, "--point")
+    fields = {"network": "protocol", "planner": planner, "drones": drones, "comm_range": rc}
+    sc = make_scenario(fields, "--point")
+    models = {name: make_scenario({**fields, **extra}, "--point") for name, extra in TRACE_MODELS.items()}
     lo, hi = TRACE_WINDOW
-    print(f"| run | flights part at (s) | drones known, {lo:g}-{hi:g} s: ns-3 closed loop | protocol model "
-          "| t_detect (s): ns-3 closed loop | protocol model |")
-    print("|---|---|---|---|---|---|")
+    names = list(models)
+    cols = [f"flights part from ns-3's at (s): {k}" for k in names]
+    cols += [f"drones known, {lo:g}-{hi:g} s: ns-3 closed loop"] + names
+    cols += ["t_detect (s): ns-3 closed loop"] + names
+    print("| run | " + " | ".join(cols) + " |")
+    print("|---" * (len(cols) + 1) + "|")
     for run in range(first_run, first_run + runs):
         trace: list[dict[str, Any]] = []
         row = closed_loop_run(sc, SEED, run, LOOP_TD, trace=trace)
-        m = Mission(sc, SEED, run, target_duration=LOOP_TD if sc.target_start == "uniform" else None, until_end=True)
-        parted, last, known = math.nan, None, {"ns-3": [], "model": []}
-        for step in trace:
-            t = step["time"]
-            while not m.done and not (m.at_decision and m.time >= t):
+        part, known, detect = [], {"ns-3": [np.mean([len(h) for h in s["views"]["heard"]]) for s in trace
+                                             if lo <= s["time"] <= hi]}, []
+        for name, msc in models.items():
+            m = Mission(msc, SEED, run, target_duration=LOOP_TD if msc.target_start == "uniform" else None,
+                        until_end=True)
+            parted, last, ks = math.nan, None, []
+            for step in trace:
+                t = step["time"]
+                while not m.done and not (m.at_decision and m.time >= t):
+                    m.step()
+                if m.done or m.time != t:
+                    break
+                last = t
+                if math.isnan(parted):
+                    parted = first_parting([t], [step["positions"]], [m.observe().positions])
+                if lo <= t <= hi:
+                    ks.append(np.mean([len(h) for h in m.views().neighbours]))
+                if t > hi and not math.isnan(parted):
+                    break
+            while not m.done and math.isnan(float(m.record().iloc[0]["t_detect"])):
                 m.step()
-            if m.done or m.time != t:
-                break
-            last = t
-            if math.isnan(parted):
-                parted = first_parting([t], [step["positions"]], [m.observe().positions])
-            if lo <= t <= hi:
-                known["ns-3"].append(np.mean([len(h) for h in step["views"]["heard"]]))
-                known["model"].append(np.mean([len(h) for h in m.views().neighbours]))
-            if t > hi and not math.isnan(parted):
-                break
-        while not m.done and math.isnan(float(m.record().iloc[0]["t_detect"])):
-            m.step()
-        model_detect = float(m.record().iloc[0]["t_detect"])
-        # the closed loop ends at the notification: the flights are compared up to it
-        part = f"{parted:g}" if not math.isnan(parted) else f"not before {last:g}" if last is not None else "-"
-        mean = {k: f"{np.mean(v):.1f}" if v else "-" for k, v in known.items()}
-        print(f"| {run} | {part} | {mean['ns-3']} | {mean['model']} | {row['t_detect']:.0f} | {model_detect:.0f} |",
-              flush=True)
+            detect.append(f"{float(m.record().iloc[0]['t_detect']):.0f}")
+            # the closed loop ends at the notification: the flights are compared up to it
+            part.append(f"{parted:g}" if not math.isnan(parted) else f"not before {last:g}" if last is not None else "-")
+            known[name] = ks
+        mean = [f"{np.mean(v):.1f}" if v else "-" for v in known.values()]
+        print(f"| {run} | " + " | ".join(part + mean + [f"{row['t_detect']:.0f}"] + detect) + " |", flush=True)
+
+
+# ---------------------------------------------------------------- ns-3's published figures
+
+#: A cell ``0.995 [0.972, 0.999]`` or ``29 [12, 46]`` of the agreement table.
+_CELL = r"([0-9.]+) \[([0-9.-]+), ([0-9.-]+)\]"
+
+
+def parse_agreement_table(text: str) -> dict[str, dict[str, dict[str, float]]]:
+    """ns-3's figures in the agreement table of docs/network.md: per point (``coverage-6-1000``),
+    per half (``all``: its 200 runs, ``odd``: its 100 odd runs), the closed loop's
+    ``p_detect``, ``p_notify`` and ``time_notify`` with their 95% intervals (``_lo``, ``_hi``),
+    read from the rows against the model with its defaults."""
+    row = re.compile(r"^\| (\w+-\d+-\d+) \((all|odd)\) \| (\d+) \| model \(defaults\) \| " + _CELL
+                     + r" / [^|]+\| [^|]+\| " + _CELL + r" / [^|]+\| [^|]+\| " + _CELL + " / ", re.M)
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for m in row.finditer(text):
+        point, half, runs, *cells = m.groups()
+        fig: dict[str, float] = {"runs": float(runs)}
+        for k, name in enumerate(AGREE):
+            v, lo, hi = (float(c) for c in cells[3 * k:3 * k + 3])
+            fig.update({name: v, f"{name}_lo": lo, f"{name}_hi": hi})
+        out.setdefault(point, {})[half] = fig
+    return out
+
+
+def even_half(all_runs: dict[str, float], odd: dict[str, float]) -> dict[str, float]:
+    """The even runs' figures from those of all runs and of the odd ones: the counts (and so
+    the proportions and their Wilson intervals) exactly, up to the table's rounding; the mean
+    delay from the sums; its interval from the standard deviation that all runs' interval
+    implies (half-width / 1.96 x sqrt(notified runs))."""
+    from swarmscout.metrics import Z95, wilson_interval
+
+    n_all, n_odd = all_runs["runs"], odd["runs"]
+    det = [round(all_runs["p_detect"] * n_all), round(odd["p_detect"] * n_odd)]
+    note = [round(all_runs["p_notify"] * det[0]), round(odd["p_notify"] * det[1])]
+    out: dict[str, float] = {"runs": n_all - n_odd}
+    for name, k, n in (("p_detect", det[0] - det[1], n_all - n_odd), ("p_notify", note[0] - note[1], det[0] - det[1])):
+        lo, hi = wilson_interval(k, n)
+        out.update({name: k / n if n else math.nan, f"{name}_lo": float(lo), f"{name}_hi": float(hi)})
+    k = note[0] - note[1]
+    mean = (all_runs["time_notify"] * note[0] - odd["time_notify"] * note[1]) / k if k else math.nan
+    sd = (all_runs["time_notify_hi"] - all_runs["time_notify"]) / Z95 * math.sqrt(note[0])
+    half = Z95 * sd / math.sqrt(k) if k else math.nan
+    out.update({"time_notify": mean, "time_notify_lo": mean - half, "time_notify_hi": mean + half})
+    return out
+
+
+def run_table(table: Path, fields: dict[str, Any]) -> None:
+    """The protocol model with ``fields`` against ns-3's published figures (``table``): at
+    every point of the table, runs 0-199 at each message loss of ``FIT_LOSS``; one loss for
+    all points, chosen on the even runs (the smallest sum over points and metrics of the
+    squared differences in units of their standard errors); the agreement on the odd runs and
+    on all, without loss and with the loss chosen."""
+    from swarmscout import simulate
+    from swarmscout.scenario import make_scenario
+
+    ns3 = parse_agreement_table(table.read_text())
+    if not ns3:
+        from swarmscout.errors import ScenarioError
+
+        raise ScenarioError(f"--table: `{table}` has no agreement table", "docs/network.md, or a copy of it")
+    runs: dict[tuple[str, float], pd.DataFrame] = {}
+    for point in sorted(ns3):
+        planner, drones, rc = point.split("-")
+        for loss in FIT_LOSS:
+            sc = make_scenario({"network": "protocol", "planner": planner, "drones": int(drones),
+                                "comm_range": float(rc), **fields, "message_loss": loss}, "--fields")
+            runs[(point, loss)] = simulate(sc, 200, SEED, target_durations=[LOOP_TD])
+
+    def z2(a: dict[str, float], b: dict[str, float]) -> float:
+        total = 0.0
+        for m in AGREE:
+            d, lo, hi = difference(a, b, m)
+            if math.isfinite(d) and hi > lo:
+                total += (d / ((hi - lo) / (2 * 1.959963984540054))) ** 2
+        return total
+
+    def half(df: pd.DataFrame, parity: int | None) -> dict[str, float]:
+        return metrics_row(df if parity is None else df[df.run % 2 == parity], LOOP_TD)
+
+    fit = {loss: sum(z2(even_half(ns3[p]["all"], ns3[p]["odd"]), half(runs[(p, loss)], 0)) for p in ns3)
+           for loss in FIT_LOSS}
+    chosen = min(fit, key=lambda x: fit[x])
+    print("fit on the even runs (sum of squared z over points and metrics): "
+          + ", ".join(f"{loss:g}: {v:.1f}" for loss, v in fit.items()) + f"; chosen {chosen:g}\n")
+    print("| point | runs | model | p_detect ns-3 / model | agree | p_notify ns-3 / model | agree | delay ns-3 / model (s) | agree |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    bad = {}
+    for name, parity in (("odd", 1), ("all", None)):
+        for loss in sorted({0.0, chosen}):
+            label = f"message_loss = {loss:g}" + (", fitted" if loss == chosen else "")
+            bad[(name, loss)] = 0
+            for p in sorted(ns3):
+                a, b = ns3[p][name], half(runs[(p, loss)], parity)
+                cells = []
+                for m in AGREE:
+                    d, lo, hi = difference(a, b, m)
+                    ok = lo <= 0 <= hi
+                    bad[(name, loss)] += not ok
+                    fa, fb = (fmt_p, fmt_p) if m.startswith("p_") else (fmt_t, fmt_t)
+                    cells.append(f"{fa(a, m)} / {fb(b, m)} | {'yes' if ok else '**no**'} {d:+.3g} [{lo:+.3g}, {hi:+.3g}]")
+                print(f"| {p} ({name}) | {int(a['runs'])} | {label} | " + " | ".join(cells) + " |")
+    print("\ncomparisons outside their interval (of 36): "
+          + ", ".join(f"{name} runs, loss {loss:g}: {k}" for (name, loss), k in bad.items()))
+
+
+def parse_fields(items: Iterable[str]) -> dict[str, Any]:
+    """``--fields name=value ...``: scenario fields, each value read as TOML (a bare word as a
+    string)."""
+    import tomllib
+
+    out: dict[str, Any] = {}
+    for item in items:
+        name, eq, value = item.partition("=")
+        if not eq or not name:
+            from swarmscout.errors import ScenarioError
+
+            raise ScenarioError(f"--fields: `{item}` is not allowed", "write name=value, e.g. tc_senders=mpr")
+        try:
+            out[name] = tomllib.loads(f"v = {value}")["v"]
+        except tomllib.TOMLDecodeError:
+            out[name] = value
+    return out
 
 
 def difference(x: dict[str, float], y: dict[str, float], m: str) -> tuple[float, float, float]:
@@ -775,7 +913,7 @@ def _count(text: str) -> int:
 
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "trace", "report"))
+    ap.add_argument("what", choices=("planners", "hello", "loop", "fit", "replay", "cost", "trace", "table", "report"))
     ap.add_argument("--runs", type=_count, default=None,
                     help="runs per point (1000; loop, fit, replay: 200; cost: 4; trace: 7)")
     ap.add_argument("--first-run", type=_index, default=0, help="replay, trace: the first run")
@@ -785,6 +923,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--task-runs", type=_count, default=10, help="loop: runs per task file (10)")
     ap.add_argument("--drones", type=int, default=6, help="cost: the team's size (6)")
     ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay, trace: planner:drones:comm_range")
+    ap.add_argument("--fields", nargs="*", default=[], help="table: the model's scenario fields, name=value ...")
+    ap.add_argument("--table", type=Path, default=Path("docs/network.md"),
+                    help="table: where ns-3's figures are (docs/network.md's agreement table)")
     ap.add_argument("--out", type=Path, default=Path("results/network-study"))
     ap.add_argument("--img", type=Path, default=Path("docs/img"))
     a = ap.parse_args(argv)
@@ -814,6 +955,8 @@ def _run(a: argparse.Namespace) -> None:
         run_cost(a.out, a.runs or 4, a.drones)
     elif a.what == "trace":
         run_trace(parse_point(a.point), a.runs or 7, a.first_run)
+    elif a.what == "table":
+        run_table(a.table, parse_fields(a.fields))
     else:
         report(a.out, a.img)
 

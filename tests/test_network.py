@@ -168,3 +168,55 @@ def test_protocol_records_are_those_pinned(name):
     df = simulate(Scenario(network="protocol", **kw), runs=40, seed=21, threads=1)
     assert df.t_detect.notna().any()
     assert hashlib.sha256(df.to_csv(float_format="%.17g").encode()).hexdigest()[:16] == digest
+
+
+# ---------------------------------------------------------------- tc_senders = "mpr"
+
+MPR_CASES = {
+    "connectivity_loss": dict(planner="connectivity", drones=12, message_loss=0.1, dead_reckoning=True, info="component"),
+    "coverage_log_distance_joins": dict(planner="coverage", drones=8, radio="log_distance", shadowing_sigma_db=3.0,
+                                        drone_join_times=[0.0] * 6 + [100.0, 100.0], battery_time=700.0),
+}
+
+
+@pytest.mark.parametrize("name", sorted(MPR_CASES))
+def test_with_mprs_identical_for_one_or_two_threads_and_for_any_stepping(name):
+    sc = protocol(tc_senders="mpr", **MPR_CASES[name])
+    one = simulate(sc, runs=16, seed=11, threads=1)
+    two = simulate(sc, runs=16, seed=11, threads=2)
+    pd.testing.assert_frame_equal(one, two)
+    assert one.t_notify.notna().any()
+    # a model of its own: not the records of every drone sending topology messages
+    assert not one.equals(simulate(protocol(**MPR_CASES[name]), runs=16, seed=11))
+    for run in (0, 5):
+        m = Mission(sc, seed=11, run=run)
+        while not m.done:
+            m.step(increments=7)
+        pd.testing.assert_frame_equal(m.record().reset_index(drop=True), one.iloc[[run]].reset_index(drop=True))
+
+
+def _known_and_routes(tc_senders: str, until: float) -> tuple[float, float]:
+    """The mean number of drones a drone knows, and the share of drones with a route, over
+    the decisions of runs 0-3 from 100 s to ``until`` (26 drones, r_c = 1000 m, coverage)."""
+    known, routes = [], []
+    for run in range(4):
+        m = Mission(Scenario(network="protocol", tc_senders=tc_senders, drones=26, planner="coverage",
+                             mission_time=until), seed=5, run=run, until_end=True)
+        while not m.done:
+            m.step(increments=20)
+            if m.time >= 100.0:
+                v = m.views()
+                known += [len(t) for t in v.neighbours]
+                routes += list(v.next_hop != -1)
+    return float(np.mean(known)), float(np.mean(routes))
+
+
+def test_with_mprs_a_spread_team_knows_fewer_drones_and_still_has_routes():
+    # as OLSR: only relays send topology messages, so a drone of a team spread over several
+    # ranges knows its neighbours and the relays, not every drone; the routes remain
+    known_all, routes_all = _known_and_routes("all", 300.0)
+    known_mpr, routes_mpr = _known_and_routes("mpr", 300.0)
+    assert known_all > 20.0
+    assert known_mpr < 0.8 * known_all
+    assert routes_all > 0.4
+    assert routes_mpr > 0.8 * routes_all

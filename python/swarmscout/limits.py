@@ -207,9 +207,17 @@ def protocol_bytes(scenario: object) -> float:
     drone's tables of every other, and every topology message sent."""
     if not _protocol(scenario):
         return 0.0
-    n = int(scenario.drones)  # type: ignore[attr-defined]
-    rounds = math.ceil(float(scenario.mission_time) / float(scenario.tc_interval)) + 1  # type: ignore[attr-defined]
-    return float(n) * (n + 1) * PROTOCOL_PAIR_BYTES + float(rounds) * n * (PROTOCOL_MESSAGE_BYTES + 8 * math.ceil(n / 64))
+    sc: Any = scenario
+    n = int(sc.drones)
+    rounds = math.ceil(float(sc.mission_time) / float(sc.tc_interval)) + 1
+    held = float(n) * (n + 1) * PROTOCOL_PAIR_BYTES + float(rounds) * n * (PROTOCOL_MESSAGE_BYTES + 8 * math.ceil(n / 64))
+    if str(getattr(sc, "tc_senders", "all")) == "mpr":
+        # the number of each held hello, and each sender's last hellos with two sets each
+        gap = float(sc.hello_interval) * (1.0 - float(sc.jitter))
+        slots = min(math.floor((float(sc.neighbor_hold_time) + 2.0 * float(sc.time_step)) / gap),
+                    math.ceil(float(sc.mission_time) / gap)) + 3
+        held += float(n + 1) * (n + 1) * 8 + float(n + 1) * slots * (8 + 16 * math.ceil((n + 1) / 64))
+    return held
 
 
 def drone_work(scenario: object) -> float:

@@ -617,19 +617,7 @@ impl Model {
             };
             bs
         } else {
-            // its neighbour table: the drones whose hello it still holds, 64 to a word
-            let (row, hold) = (
-                &self.hello[from * (n + 1)..(from + 1) * (n + 1)],
-                self.p.neighbor_hold_time,
-            );
-            for chunk in row[..n].chunks(64) {
-                let word = chunk
-                    .iter()
-                    .enumerate()
-                    .fold(0u64, |word, (b, h)| word | ((t - h.t <= hold) as u64) << b);
-                self.words.push(word);
-            }
-            t - row[n].t <= hold
+            self.neighbour_list(from, t)
         };
         let msg = Tc {
             state: me,
@@ -700,6 +688,24 @@ impl Model {
             }
         }
         self.received(from, id, me.knows && air.spread, air.knows)
+    }
+
+    /// Drone `from`'s neighbour table at `t` (the drones whose hello it still holds, 64 to a
+    /// word) into `words`; returns whether it holds the BS's.
+    fn neighbour_list(&mut self, from: usize, t: f64) -> bool {
+        let n = self.n;
+        let (row, hold) = (
+            &self.hello[from * (n + 1)..(from + 1) * (n + 1)],
+            self.p.neighbor_hold_time,
+        );
+        for chunk in row[..n].chunks(64) {
+            let word = chunk
+                .iter()
+                .enumerate()
+                .fold(0u64, |word, (b, h)| word | ((t - h.t <= hold) as u64) << b);
+            self.words.push(word);
+        }
+        t - row[n].t <= hold
     }
 
     /// The drones of `bits` other than `from` received message `id` from `from` (each now
@@ -1093,7 +1099,8 @@ impl Model {
     /// [`held`](Self::held) when the link is symmetric: the hello `i` holds of `j` lists `i`.
     #[inline]
     fn sym(&self, i: usize, j: usize, t: f64) -> Option<usize> {
-        self.held(i, j, t).filter(|&b| self.ring[b + i / 64] >> (i % 64) & 1 == 1)
+        self.held(i, j, t)
+            .filter(|&b| self.ring[b + i / 64] >> (i % 64) & 1 == 1)
     }
 
     /// Node `s` (a drone, or the BS as `n`) at `t`: into `sets[..wb]` the nodes it holds a
@@ -1225,7 +1232,11 @@ impl Model {
             // the drones of the heard set (the BS's bit left out), one way: the search meets
             // `j` one hop from `i`, before any of them
             for word in 0..w {
-                let drones = if word == n / 64 { (1u64 << (n % 64)) - 1 } else { u64::MAX };
+                let drones = if word == n / 64 {
+                    (1u64 << (n % 64)) - 1
+                } else {
+                    u64::MAX
+                };
                 self.adj[j * w + word] |= self.ring[b + word] & drones;
             }
         }
@@ -1338,6 +1349,110 @@ mod tests {
         m.views(2.0 + c.network.tc_hold_time + 0.1, &mut views);
         assert_eq!(views.next_hop, [NO_ROUTE; 3]);
         assert!(views.heard.iter().all(|h| h.is_empty()));
+    }
+
+    /// Drones still at `(xs, ys)`: `rounds` rounds at t = 1, 2, ...: a hello from the BS and
+    /// from every drone in index order, then a topology message from every drone.
+    fn rounds(m: &mut Model, c: &Config, xs: &[f64], ys: &[f64], rounds: usize) {
+        let (n, links) = (xs.len(), Disc::of(c));
+        let mut knows = vec![false; n];
+        let zeros = vec![0.0; n];
+        for round in 0..rounds {
+            let t = 1.0 + round as f64;
+            let mut air = Air {
+                places: Places::still(xs, ys, &zeros),
+                links: &links,
+                knows: &mut knows,
+                spread: false,
+            };
+            m.hello(n, state(n, 0.0, 0.0, t), &mut air);
+            for i in 0..n {
+                m.hello(i, state(i, xs[i], ys[i], t), &mut air);
+            }
+            for i in 0..n {
+                m.topology(i, state(i, xs[i], ys[i], t), &mut air);
+            }
+        }
+    }
+
+    /// The senders of the topology messages `m` holds, and what each listed (its last).
+    fn topology_lists(m: &Model) -> Vec<(u32, Vec<usize>, bool)> {
+        let mut out: Vec<(u32, Vec<usize>, bool)> = Vec::new();
+        for msg in &m.msgs {
+            let list = (0..m.n)
+                .filter(|&j| m.words[msg.start as usize + j / 64] >> (j % 64) & 1 == 1)
+                .collect();
+            out.retain(|(id, _, _)| *id != msg.state.id);
+            out.push((msg.state.id, list, msg.bs));
+        }
+        out.sort();
+        out
+    }
+
+    #[test]
+    fn with_mprs_a_chain_learns_its_route_a_round_later_and_only_relays_send_topology() {
+        // the chain of the test above: BS - 0 - 1 - 2 (1 and 2 150 m apart)
+        let mut c = cfg(3);
+        c.network.tc_senders = TcSenders::Mpr;
+        let (xs, ys) = ([2900.0, 3800.0, 3950.0], [2000.0; 3]);
+        let mut views = Views::empty(3);
+        let mut m = Model::new(&c, 1, 0);
+        rounds(&mut m, &c, &xs, &ys, 1);
+        m.views(1.0, &mut views);
+        // one hello each way: no link is known to be symmetric yet, no MPR chosen
+        assert_eq!(views.next_hop, [NO_ROUTE; 3]);
+        assert!(m.msgs.is_empty());
+        let mut m = Model::new(&c, 1, 0);
+        rounds(&mut m, &c, &xs, &ys, 2);
+        m.views(2.0, &mut views);
+        // 0 hears the BS both ways, 1 learns it from 0's hello (two hops); 2 chose 1 and 1
+        // chose 0 as MPRs, but the BS chose none yet: no one tells 2 of a link to the BS
+        assert_eq!(views.next_hop, [BS_HOP, 0, NO_ROUTE]);
+        assert_eq!(views.hops, [1, 2, -1]);
+        assert_eq!(topology_lists(&m), [(0, vec![1], false), (1, vec![2], false)]);
+        let mut m = Model::new(&c, 1, 0);
+        rounds(&mut m, &c, &xs, &ys, 3);
+        m.views(3.0, &mut views);
+        assert_eq!(views.next_hop, [BS_HOP, 0, 1]);
+        assert_eq!(views.hops, [1, 2, 3]);
+        // the BS chose 0 (its only way to 1), 0 chose 1 (its only way to 2); 2, chosen by
+        // none, never sent one
+        assert_eq!(topology_lists(&m), [(0, vec![1], true), (1, vec![0, 2], false)]);
+        assert_eq!(views.heard[2].iter().map(|h| h.id).collect::<Vec<_>>(), [0, 1]);
+        assert!(views.check(3).is_ok());
+        // the same chain with every drone sending: the route after two rounds
+        let c = cfg(3);
+        let mut m = Model::new(&c, 1, 0);
+        rounds(&mut m, &c, &xs, &ys, 2);
+        m.views(2.0, &mut views);
+        assert_eq!(views.next_hop, [BS_HOP, 0, 1]);
+    }
+
+    #[test]
+    fn mprs_are_the_neighbours_that_alone_reach_a_two_hop_node_then_the_widest() {
+        // far from the BS, r_c = 1000 m: s (0) with neighbours a (1), b (2), c (3), which reach
+        // x (4: a only), y (5: a and b) and z (6: c only); a-b, a-c, b-c, x-y linked
+        let pts = [
+            (100.0, 100.0),
+            (800.0, 100.0),
+            (600.0, 600.0),
+            (100.0, 800.0),
+            (1500.0, 100.0),
+            (1200.0, 900.0),
+            (100.0, 1500.0),
+        ];
+        let (xs, ys): (Vec<f64>, Vec<f64>) = pts.iter().copied().unzip();
+        let mut c = cfg(7);
+        c.network.tc_senders = TcSenders::Mpr;
+        let mut m = Model::new(&c, 1, 0);
+        rounds(&mut m, &c, &xs, &ys, 3);
+        // s chose a (alone to x) and c (alone to z), not b (y is a's already); y chose a over b
+        // (a tie, the lower index); b chose c (alone to z) and then a (x, a tie with y).
+        // So b, chosen by none, sends nothing; a and c list the neighbours that chose them.
+        assert_eq!(
+            topology_lists(&m),
+            [(1, vec![0, 2, 3, 4, 5], false), (3, vec![0, 1, 2, 6], false)]
+        );
     }
 
     #[test]
