@@ -365,20 +365,39 @@ def even_half(all_runs: dict[str, float], odd: dict[str, float]) -> dict[str, fl
     return out
 
 
+def squared_z(a: dict[str, float], b: dict[str, float]) -> float:
+    """The fit's criterion: the sum over ``AGREE`` of the squared differences ``a - b``, each in
+    units of its standard error (those without one left out)."""
+    from swarmscout.metrics import Z95
+
+    total = 0.0
+    for m in AGREE:
+        d, lo, hi = difference(a, b, m)
+        if math.isfinite(d) and hi > lo:
+            total += (d / ((hi - lo) / (2 * Z95))) ** 2
+    return total
+
+
+def _table_half(df: pd.DataFrame, parity: int | None) -> dict[str, float]:
+    return metrics_row(df if parity is None else df[df.run % 2 == parity], LOOP_TD)
+
+
 def run_table(table: Path, fields: dict[str, Any]) -> None:
     """The protocol model with ``fields`` against ns-3's published figures (``table``): at
     every point of the table, runs 0-199 at each message loss of ``FIT_LOSS``; one loss for
-    all points, chosen on the even runs (the smallest sum over points and metrics of the
-    squared differences in units of their standard errors); the agreement on the odd runs and
-    on all, without loss and with the loss chosen."""
+    all points, chosen on the even runs (the smallest sum over points and metrics of
+    ``squared_z``); the agreement on the odd runs and on all, without loss and with the loss
+    chosen."""
     from swarmscout import simulate
+    from swarmscout.errors import ScenarioError
     from swarmscout.scenario import make_scenario
 
-    ns3 = parse_agreement_table(table.read_text())
-    if not ns3:
-        from swarmscout.errors import ScenarioError
-
-        raise ScenarioError(f"--table: `{table}` has no agreement table", "docs/network.md, or a copy of it")
+    # the fields first: a bad one is refused before any table is read or run made
+    make_scenario({"network": "protocol", **fields, "message_loss": 0.0}, "--fields")
+    ns3 = parse_agreement_table(table.read_text()) if table.is_file() else {}
+    if not ns3 or any(set(halves) != {"all", "odd"} for halves in ns3.values()):
+        raise ScenarioError(f"--table: `{table}` has no agreement table with both halves of every point",
+                            "docs/network.md, or a copy of it")
     runs: dict[tuple[str, float], pd.DataFrame] = {}
     for point in sorted(ns3):
         planner, drones, rc = point.split("-")
@@ -386,19 +405,7 @@ def run_table(table: Path, fields: dict[str, Any]) -> None:
             sc = make_scenario({"network": "protocol", "planner": planner, "drones": int(drones),
                                 "comm_range": float(rc), **fields, "message_loss": loss}, "--fields")
             runs[(point, loss)] = simulate(sc, 200, SEED, target_durations=[LOOP_TD])
-
-    def z2(a: dict[str, float], b: dict[str, float]) -> float:
-        total = 0.0
-        for m in AGREE:
-            d, lo, hi = difference(a, b, m)
-            if math.isfinite(d) and hi > lo:
-                total += (d / ((hi - lo) / (2 * 1.959963984540054))) ** 2
-        return total
-
-    def half(df: pd.DataFrame, parity: int | None) -> dict[str, float]:
-        return metrics_row(df if parity is None else df[df.run % 2 == parity], LOOP_TD)
-
-    fit = {loss: sum(z2(even_half(ns3[p]["all"], ns3[p]["odd"]), half(runs[(p, loss)], 0)) for p in ns3)
+    fit = {loss: sum(squared_z(even_half(ns3[p]["all"], ns3[p]["odd"]), _table_half(runs[(p, loss)], 0)) for p in ns3)
            for loss in FIT_LOSS}
     chosen = min(fit, key=lambda x: fit[x])
     print("fit on the even runs (sum of squared z over points and metrics): "
@@ -409,19 +416,25 @@ def run_table(table: Path, fields: dict[str, Any]) -> None:
     for name, parity in (("odd", 1), ("all", None)):
         for loss in sorted({0.0, chosen}):
             label = f"message_loss = {loss:g}" + (", fitted" if loss == chosen else "")
-            bad[(name, loss)] = 0
-            for p in sorted(ns3):
-                a, b = ns3[p][name], half(runs[(p, loss)], parity)
-                cells = []
-                for m in AGREE:
-                    d, lo, hi = difference(a, b, m)
-                    ok = lo <= 0 <= hi
-                    bad[(name, loss)] += not ok
-                    fa, fb = (fmt_p, fmt_p) if m.startswith("p_") else (fmt_t, fmt_t)
-                    cells.append(f"{fa(a, m)} / {fb(b, m)} | {'yes' if ok else '**no**'} {d:+.3g} [{lo:+.3g}, {hi:+.3g}]")
-                print(f"| {p} ({name}) | {int(a['runs'])} | {label} | " + " | ".join(cells) + " |")
+            rows = [(p, agreement_cells(ns3[p][name], _table_half(runs[(p, loss)], parity))) for p in sorted(ns3)]
+            bad[(name, loss)] = sum(k for _, (_, k) in rows)
+            for p, (cells, _) in rows:
+                print(f"| {p} ({name}) | {int(ns3[p][name]['runs'])} | {label} | {cells} |")
     print("\ncomparisons outside their interval (of 36): "
           + ", ".join(f"{name} runs, loss {loss:g}: {k}" for (name, loss), k in bad.items()))
+
+
+def agreement_cells(a: dict[str, float], b: dict[str, float]) -> tuple[str, int]:
+    """The table's cells of ``a`` against ``b`` for each metric of ``AGREE``, and how many of
+    the differences' intervals leave out 0."""
+    cells, outside = [], 0
+    for m in AGREE:
+        d, lo, hi = difference(a, b, m)
+        ok = lo <= 0 <= hi
+        outside += not ok
+        f = fmt_p if m.startswith("p_") else fmt_t
+        cells.append(f"{f(a, m)} / {f(b, m)} | {'yes' if ok else '**no**'} {d:+.3g} [{lo:+.3g}, {hi:+.3g}]")
+    return " | ".join(cells), outside
 
 
 def parse_fields(items: Iterable[str]) -> dict[str, Any]:

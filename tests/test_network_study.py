@@ -103,6 +103,10 @@ def test_counts_out_of_range_exit_2_naming_the_option(study, args, capsys, tmp_p
     (["trace", "--point", "foo"], "--point: `foo` is not allowed"),
     (["trace", "--point", "nosuch:6:1000"], "unknown planner `nosuch`"),
     (["loop", "--point", "coverage:6:-5"], "comm_range: `-5` must be a finite number > 0"),
+    (["table", "--fields", "tc_senders=x"], "tc_senders: `x` is not allowed"),
+    (["table", "--fields", "nosuch=1"], "unknown field `nosuch`"),
+    (["table", "--fields", "tc_senders"], "--fields: `tc_senders` is not allowed"),
+    (["table", "--table", "no/such/file.md"], "--table: `no/such/file.md` has no agreement table"),
 ])
 def test_a_bad_point_or_run_exits_2_saying_what_is_wrong(study, args, says, capsys, tmp_path):
     with pytest.raises(SystemExit) as exc:
@@ -177,3 +181,32 @@ def test_flights_part_at_the_first_time_a_position_differs_by_a_bit(study):
     assert study.first_parting(times, a, b) == 4.0
     # positions as the closed loop's trace keeps them (lists) against arrays
     assert study.first_parting(times, [p.tolist() for p in a], b) == 4.0
+
+
+def test_the_even_half_of_a_published_table_is_what_its_runs_give(study):
+    # 200 runs of made-up detections and delays; the table's rows for all runs and the odd
+    # ones, printed as docs/network.md prints them, read back; the even half derived from them
+    rng = np.random.default_rng(4)
+    t_detect = np.where(rng.random(200) < 0.8, rng.uniform(0, 2000, 200), np.nan)
+    t_notify = np.where(rng.random(200) < 0.7, t_detect + rng.exponential(150, 200), np.nan)
+    df = pd.DataFrame({"run": np.arange(200), "t_detect": t_detect, "t_notify": t_notify,
+                       "immediate": np.zeros(200, bool)})
+    rows = []
+    for half, part in (("all", df), ("odd", df[df.run % 2 == 1])):
+        m = study.metrics_row(part, study.LOOP_TD)
+        cells = " | ".join(f"{(study.fmt_p if k.startswith('p_') else study.fmt_t)(m, k)} / x | yes +0 [-1, +1]"
+                           for k in study.AGREE)
+        rows.append(f"| coverage-6-1000 ({half}) | {len(part)} | model (defaults) | {cells} |")
+    table = study.parse_agreement_table("\n".join(["| point | runs |", *rows, "| other | row |"]))
+    assert set(table) == {"coverage-6-1000"} and set(table["coverage-6-1000"]) == {"all", "odd"}
+    even = study.even_half(table["coverage-6-1000"]["all"], table["coverage-6-1000"]["odd"])
+    want = study.metrics_row(df[df.run % 2 == 0], study.LOOP_TD)
+    for k in ("p_detect", "p_notify"):
+        for x in ("", "_lo", "_hi"):
+            assert even[k + x] == pytest.approx(want[k + x], abs=1e-12)
+    # the delays are printed to the second: the even mean is off by at most half a second per
+    # notified run of both printed means, over the even ones
+    notified = [want["time_notify_n"], study.metrics_row(df, study.LOOP_TD)["time_notify_n"]]
+    odd_n = notified[1] - notified[0]
+    assert abs(even["time_notify"] - want["time_notify"]) <= 0.5 * (notified[1] + odd_n) / notified[0]
+    assert even["time_notify_lo"] < even["time_notify"] < even["time_notify_hi"]

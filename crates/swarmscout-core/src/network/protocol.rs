@@ -692,6 +692,7 @@ impl Model {
 
     /// Drone `from`'s neighbour table at `t` (the drones whose hello it still holds, 64 to a
     /// word) into `words`; returns whether it holds the BS's.
+    #[inline(always)]
     fn neighbour_list(&mut self, from: usize, t: f64) -> bool {
         let n = self.n;
         let (row, hold) = (
