@@ -211,7 +211,11 @@ def test_the_state_is_versioned_and_checked() -> None:
     env.step(env.planner_actions())
     state = state_of(env)
     fmt, version = engine.state_versions()
-    assert fmt == 1 and version == engine.version()
+    # 2 since the scenario gained `tc_senders`: a state of the layout before is refused
+    assert fmt == 2 and version == engine.version()
+    before = state[:8] + struct.pack("<I", 1) + state[12:]
+    with pytest.raises(StateError, match=rf"format version 1 by engine {version}.*format version 2"):
+        engine.restore_vec_missions(before)
     assert state[:8] == b"SWSCVEC\0" and struct.unpack("<I", state[8:12])[0] == fmt
     other = state[:8] + struct.pack("<I", fmt + 1) + state[12:]
     with pytest.raises(StateError, match=rf"format version {fmt + 1} by engine {version}.*format version {fmt}"):

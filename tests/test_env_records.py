@@ -35,6 +35,7 @@ CASES = {
     "protocol_network": dict(network="protocol", hello_interval=1.0, jitter=0.1, neighbor_hold_time=4.0,
                              tc_interval=3.0, tc_hold_time=10.0, per_hop_delay=0.01, message_loss=0.2,
                              notify_retry_interval=0.5, dead_reckoning=True),
+    "protocol_network_mprs": dict(network="protocol", tc_senders="mpr", message_loss=0.1, info="component"),
     "all": dict(
         drone_speeds=[5.0, 5.0, 7.5, 7.5, 3.0, 3.0, 5.0, 9.0],
         drone_join_times=[0.0] * 6 + [100.0, 100.0], battery_time=1500.0,

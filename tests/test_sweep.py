@@ -280,6 +280,19 @@ def test_load_sweep_and_resolved_roundtrip(tmp_path: Path) -> None:
     assert sw.with_settings(runs=99).fingerprint() == sw.fingerprint()  # runs may change on resume
 
 
+def test_a_field_added_later_leaves_the_fingerprints_of_older_folders_at_its_default(tmp_path: Path) -> None:
+    # the fingerprint this sweep had before `tc_senders` existed: a folder made then resumes;
+    # a new field not in LATER_FIELDS would change it (and strand every folder made before)
+    path = tmp_path / "s.toml"
+    path.write_text('[sweep]\nruns = 10\nseed = 3\ntarget_durations = [100, 200]\n\n'
+                    '[scenario]\nplanner = ["coverage", "connectivity"]\ndrones = [4, 8]\ncomm_range = 700\n'
+                    'network = "protocol"\n')
+    sw = load_sweep(path)
+    assert sw.fingerprint() == "c0037b365e4336359aba86c7172a6aa3cab107d699c8e4734569b9004d654f90"
+    path.write_text(path.read_text() + 'tc_senders = "mpr"\n')
+    assert load_sweep(path).fingerprint() != sw.fingerprint()
+
+
 @pytest.mark.parametrize("name", ["sweep_example.toml", "sweep_paper_point.toml"])
 def test_shipped_sweeps_load(name: str) -> None:
     sw = load_sweep(ROOT / "scenarios" / name)

@@ -372,8 +372,9 @@ impl VecMissions {
 
 /// The first bytes of every saved [`VecMissions`] state.
 pub const STATE_MAGIC: &[u8; 8] = b"SWSCVEC\0";
-/// The version of the saved state's byte format; a state of another version is refused.
-pub const STATE_FORMAT: u32 = 1;
+/// The version of the saved state's byte format; a state of another version is refused. (2:
+/// the scenario gained `tc_senders`, which shifts the fields after it.)
+pub const STATE_FORMAT: u32 = 2;
 /// The engine version that saves and reads states (replaying a mission on another engine
 /// version could give other results, so its states are refused too).
 pub const ENGINE_VERSION: &str = env!("CARGO_PKG_VERSION");

@@ -58,6 +58,17 @@ LIST_FIELDS = frozenset(
 DEFAULT_TASK_RUNS = 250
 #: Version of the on-disk layout and of the fingerprint recipe.
 FORMAT = 1
+#: Scenario fields added after results folders were first written, with their defaults: a
+#: field at its default is left out of the fingerprint, so that a folder written before the
+#: field existed (whose records the default reproduces bit for bit) still resumes and extends.
+LATER_FIELDS: dict[str, Any] = {"tc_senders": "all"}
+
+
+def without_later_defaults(scenario: Mapping[str, Any]) -> dict[str, Any]:
+    """A scenario's fields (as ``model_dump(mode="json")`` gives them) without those of
+    ``LATER_FIELDS`` at their defaults: what a results folder's fingerprint and its task files
+    are compared by."""
+    return {k: v for k, v in scenario.items() if k not in LATER_FIELDS or v != LATER_FIELDS[k]}
 
 
 @dataclass(frozen=True)
@@ -108,7 +119,7 @@ class Sweep:
             "format": FORMAT,
             "seed": self.seed,
             "target_durations": list(self.target_durations),
-            "points": [p.scenario.model_dump(mode="json") for p in self.points],
+            "points": [without_later_defaults(p.scenario.model_dump(mode="json")) for p in self.points],
         }
         blob = json.dumps(payload, sort_keys=True, separators=(",", ":")).encode()
         return hashlib.sha256(blob).hexdigest()

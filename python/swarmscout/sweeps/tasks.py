@@ -258,9 +258,14 @@ def verify_task_file(path: Path, expect: dict[str, Any], read_data: bool = True)
     and what to do."""
     import pyarrow.parquet as pq
 
+    from .spec import without_later_defaults
+
     meta = read_task_metadata(path)
     for key, want in expect.items():
         have = meta.get(key)
+        if key == "scenario" and isinstance(have, dict) and isinstance(want, dict):
+            # a file written before a later field existed holds its scenario without it
+            have, want = without_later_defaults(have), without_later_defaults(want)
         if have != want:
             shown = "the point's scenario" if key == "scenario" else f"`{want}`"
             got = "another scenario" if key == "scenario" else f"`{have}`"

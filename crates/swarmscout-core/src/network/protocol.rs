@@ -580,19 +580,8 @@ impl Model {
             }
             return learnt;
         }
-        let (bx, by) = links.bs();
-        let (xf, yf) = if from < n { p.at(from) } else { (bx, by) };
         for j in 0..n {
-            if j == from || !links.active(j) {
-                continue;
-            }
-            let (xj, yj) = p.at(j);
-            let linked = if from == n {
-                links.bs_link(j, d2(xj, yj, bx, by))
-            } else {
-                links.link(from, j, d2(xf, yf, xj, yj))
-            };
-            if !linked || self.lost(Kind::Hello, seq, from, from, j) {
+            if j == from || !links.active(j) || !self.receives(from, j, seq, &p, links) {
                 continue;
             }
             self.hello[j * (n + 1) + from] = me;
@@ -688,6 +677,23 @@ impl Model {
             }
         }
         self.received(from, id, me.knows && air.spread, air.knows)
+    }
+
+    /// Whether `j` (a drone, or the BS as `n`) receives hello `seq` of `from` (a drone or the
+    /// BS) over `links` with the positions `p`: linked then, and the reception not lost.
+    #[inline(always)]
+    fn receives<L: Links>(&self, from: usize, j: usize, seq: u64, p: &Places, links: &L) -> bool {
+        let (n, (bx, by)) = (self.n, links.bs());
+        let at = |k: usize| if k < n { p.at(k) } else { (bx, by) };
+        let ((xf, yf), (xj, yj)) = (at(from), at(j));
+        let linked = if j == n {
+            links.bs_link(from, d2(xf, yf, bx, by))
+        } else if from == n {
+            links.bs_link(j, d2(xj, yj, bx, by))
+        } else {
+            links.link(from, j, d2(xf, yf, xj, yj))
+        };
+        linked && !self.lost(Kind::Hello, seq, from, from, j)
     }
 
     /// Drone `from`'s neighbour table at `t` (the drones whose hello it still holds, 64 to a
@@ -986,12 +992,23 @@ impl Model {
                 self.adj[j * w + i / 64] |= 1 << (i % 64);
             }
         }
+        self.add_topology(i, t);
+        self.search(i)
+    }
+
+    /// The lists of the topology messages drone `i` holds at `t` as links into `adj` (both
+    /// ways), their originators that list the BS into `bits`; returns whether one does.
+    #[inline(always)]
+    fn add_topology(&mut self, i: usize, t: f64) -> bool {
+        let (n, w) = (self.n, self.width);
+        let mut ends = false;
         for u in (0..n).filter(|&u| u != i) {
             let Some(m) = self.fresh_tc(i, u, t).copied() else {
                 continue;
             };
             if m.bs {
                 self.bits[u / 64] |= 1 << (u % 64);
+                ends = true;
             }
             for word in 0..w {
                 let mut list = self.words[m.start as usize + word];
@@ -1003,7 +1020,7 @@ impl Model {
                 }
             }
         }
-        self.search(i)
+        ends
     }
 
     /// The first drone of `bits` (those known to link to the BS) breadth-first from `i` over
@@ -1053,24 +1070,9 @@ impl Model {
         let slot = from * self.ring_k + (seq % self.ring_k as u64) as usize;
         self.ring_seq[slot] = seq;
         self.ring[slot * 2 * wb..(slot + 1) * 2 * wb].copy_from_slice(&self.sets[..2 * wb]);
-        let (bx, by) = links.bs();
-        let (xf, yf) = if from < n { p.at(from) } else { (bx, by) };
         let mut learnt = false;
         for j in 0..=n {
-            if j == from || j < n && !links.active(j) {
-                continue;
-            }
-            let linked = if j == n {
-                links.bs_link(from, d2(xf, yf, bx, by))
-            } else {
-                let (xj, yj) = p.at(j);
-                if from == n {
-                    links.bs_link(j, d2(xj, yj, bx, by))
-                } else {
-                    links.link(from, j, d2(xf, yf, xj, yj))
-                }
-            };
-            if !linked || self.lost(Kind::Hello, seq, from, from, j) {
+            if j == from || j < n && !links.active(j) || !self.receives(from, j, seq, &p, links) {
                 continue;
             }
             self.hello[j * (n + 1) + from] = me;
@@ -1241,24 +1243,7 @@ impl Model {
                 self.adj[j * w + word] |= self.ring[b + word] & drones;
             }
         }
-        for u in (0..n).filter(|&u| u != i) {
-            let Some(m) = self.fresh_tc(i, u, t).copied() else {
-                continue;
-            };
-            if m.bs {
-                self.bits[u / 64] |= 1 << (u % 64);
-                ends = true;
-            }
-            for word in 0..w {
-                let mut list = self.words[m.start as usize + word];
-                self.adj[u * w + word] |= list;
-                while list != 0 {
-                    let v = word * 64 + list.trailing_zeros() as usize;
-                    list &= list - 1;
-                    self.adj[v * w + u / 64] |= 1 << (u % 64);
-                }
-            }
-        }
+        ends |= self.add_topology(i, t);
         if !ends {
             return (NO_ROUTE, -1);
         }
