@@ -81,6 +81,8 @@ def test_frequent_messages_approach_the_ideal_network():
         ({"network": "protocol", "false_alarm_rate": 0.01}, "false_alarm_rate"),
         ({"network": "protocol", "planner": "static"}, "network"),
         ({"network": "oracle"}, "network"),
+        ({"network": "protocol", "tc_senders": "olsr"}, "tc_senders"),
+        ({"tc_senders": "mpr"}, "tc_senders"),
     ],
 )
 def test_out_of_bounds_fields_are_refused_naming_them(fields, named):
@@ -94,6 +96,11 @@ def test_the_cli_exits_2_naming_the_field(capsys):
     out, err = capsys.readouterr()
     assert code == 2, out + err
     assert "hello_interval" in err and "network = `protocol`" in err and "Traceback" not in out + err
+    # a choice is shown as it is written, not as a quoted string
+    code = main(["run", "--set", "tc_senders=mpr", "--runs", "2", "--quiet"])
+    out, err = capsys.readouterr()
+    assert code == 2, out + err
+    assert "tc_senders: `mpr` is used only by the protocol network" in err and "Traceback" not in out + err
 
 
 def test_external_views_drive_the_planners_and_the_notification():

@@ -214,8 +214,8 @@ def protocol_bytes(scenario: object) -> float:
     if str(getattr(sc, "tc_senders", "all")) == "mpr":
         # the number of each held hello, and each sender's last hellos with two sets each
         gap = float(sc.hello_interval) * (1.0 - float(sc.jitter))
-        slots = min(math.floor((float(sc.neighbor_hold_time) + 2.0 * float(sc.time_step)) / gap),
-                    math.ceil(float(sc.mission_time) / gap)) + 3
+        slots = 1 << (min(math.floor((float(sc.neighbor_hold_time) + 2.0 * float(sc.time_step)) / gap),
+                          math.ceil(float(sc.mission_time) / gap)) + 2).bit_length()
         held += float(n + 1) * (n + 1) * 8 + float(n + 1) * slots * (8 + 16 * math.ceil((n + 1) / 64))
     return held
 

@@ -394,9 +394,11 @@ impl Config {
                 .flatten()
                 .find(|(k, v)| default.get(k.as_str()) != Some(v))
             {
+                // a choice as written in a scenario (`mpr`, not `"mpr"`)
+                let value = value.as_str().map_or_else(|| value.to_string(), str::to_owned);
                 return Err(ConfigError::custom(
                     &[name.as_str(), "network"],
-                    value,
+                    &value,
                     format!("{name}: `{value}` is used only by the protocol network; set network = `protocol` as well, or leave {name} unset"),
                     "unset with network = `ideal`",
                 ));

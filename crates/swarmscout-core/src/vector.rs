@@ -1109,12 +1109,13 @@ mod tests {
                 assert!(a.same_bits(&b), "mission {e} at step {k}");
             }
         }
+        // another format (here the one before the scenario gained `tc_senders`) is refused
         let mut other = state.clone();
-        other[8] = 2;
+        other[8] = 1;
         let err = VecMissions::from_state(&other).err().unwrap();
-        assert!(matches!(err, StateError::Version { format: 2, .. }), "{err}");
+        assert!(matches!(err, StateError::Version { format: 1, .. }), "{err}");
         assert!(
-            err.to_string().contains("format version 2") && err.to_string().contains("format version 1"),
+            err.to_string().contains("format version 1") && err.to_string().contains("format version 2"),
             "{err}"
         );
         for cut in (0..state.len()).step_by(17) {

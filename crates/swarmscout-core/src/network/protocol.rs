@@ -1067,7 +1067,7 @@ impl Model {
         let (seq, t) = (self.hello_seq[from], me.t);
         self.advance(Kind::Hello, from, seq);
         self.choose_mprs(from, t);
-        let slot = from * self.ring_k + (seq % self.ring_k as u64) as usize;
+        let slot = from * self.ring_k + (seq as usize & (self.ring_k - 1));
         self.ring_seq[slot] = seq;
         self.ring[slot * 2 * wb..(slot + 1) * 2 * wb].copy_from_slice(&self.sets[..2 * wb]);
         let mut learnt = false;
@@ -1093,7 +1093,7 @@ impl Model {
             return None;
         }
         let seq = self.hseq[i * (self.n + 1) + j];
-        let slot = j * self.ring_k + (seq % self.ring_k as u64) as usize;
+        let slot = j * self.ring_k + (seq as usize & (self.ring_k - 1));
         // a fresh hello is among its sender's last `ring_k` (see `ring_slots`)
         debug_assert_eq!(self.ring_seq[slot], seq);
         (self.ring_seq[slot] == seq).then_some(slot * 2 * self.wb)
@@ -1269,12 +1269,14 @@ impl Model {
 
 /// How many of its last hellos a sender's ring keeps: more than it can send within a
 /// `neighbor_hold_time` and two increments (a hello is sent at least `1 - jitter` of an
-/// interval after the one before), and no more than a mission holds.
+/// interval after the one before), and about no more than a mission holds; a power of two (a
+/// hello's slot is the low bits of its number).
 fn ring_slots(p: &NetworkConfig, mission_time: f64, time_step: f64) -> usize {
     let gap = p.hello_interval * (1.0 - p.jitter);
     let within = ((p.neighbor_hold_time + 2.0 * time_step) / gap).floor();
     let mission = (mission_time / gap).ceil();
-    (within.min(mission).max(0.0) as usize) + 3
+    // (a ring too large for the machine is refused before the run, by the memory estimate)
+    ((within.min(mission).clamp(0.0, 4_294_967_296.0) as usize) + 3).next_power_of_two()
 }
 
 #[inline]
