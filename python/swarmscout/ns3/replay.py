@@ -94,7 +94,7 @@ NOT_REPLAYED: dict[str, tuple[Callable[[Any], bool], str]] = {
 #: recording's flights; ns-3 then runs its own routing over them.
 REPLAYED = ("drone_speeds", "drone_join_times", "battery_time", "drone_sensing_ranges", "detection_model",
             "detection_p0", "detection_falloff", "target_speed", "network", "hello_interval", "jitter",
-            "neighbor_hold_time", "tc_interval", "tc_hold_time", "per_hop_delay", "message_loss",
+            "neighbor_hold_time", "tc_interval", "tc_hold_time", "tc_senders", "per_hop_delay", "message_loss",
             "notify_retry_interval", "dead_reckoning")
 #: Realism fields that only matter with a refused value of another field (the radio's).
 ONLY_WITH = {name: "radio" for name in ("tx_power_dbm", "path_loss_ref_db", "path_loss_ref_distance",

@@ -580,8 +580,9 @@ impl Model {
             }
             return learnt;
         }
+        let at = if from < n { p.at(from) } else { links.bs() };
         for j in 0..n {
-            if j == from || !links.active(j) || !self.receives(from, j, seq, &p, links) {
+            if j == from || !links.active(j) || !self.receives(from, at, j, seq, &p, links) {
                 continue;
             }
             self.hello[j * (n + 1) + from] = me;
@@ -680,12 +681,13 @@ impl Model {
     }
 
     /// Whether `j` (a drone, or the BS as `n`) receives hello `seq` of `from` (a drone or the
-    /// BS) over `links` with the positions `p`: linked then, and the reception not lost.
+    /// BS, at `(xf, yf)`) over `links` with the positions `p`: linked then, and the reception
+    /// not lost.
     #[inline(always)]
-    fn receives<L: Links>(&self, from: usize, j: usize, seq: u64, p: &Places, links: &L) -> bool {
+    #[allow(clippy::too_many_arguments)]
+    fn receives<L: Links>(&self, from: usize, (xf, yf): (f64, f64), j: usize, seq: u64, p: &Places, links: &L) -> bool {
         let (n, (bx, by)) = (self.n, links.bs());
-        let at = |k: usize| if k < n { p.at(k) } else { (bx, by) };
-        let ((xf, yf), (xj, yj)) = (at(from), at(j));
+        let (xj, yj) = if j < n { p.at(j) } else { (bx, by) };
         let linked = if j == n {
             links.bs_link(from, d2(xf, yf, bx, by))
         } else if from == n {
@@ -1071,18 +1073,47 @@ impl Model {
         self.ring_seq[slot] = seq;
         self.ring[slot * 2 * wb..(slot + 1) * 2 * wb].copy_from_slice(&self.sets[..2 * wb]);
         let mut learnt = false;
+        let at = if from < n { p.at(from) } else { links.bs() };
+        if L::UNIFORM_DISC && from < n {
+            // one disc, every drone active: the drones through the window, as `hello` finds
+            // them, then the BS
+            self.reached_by(from, t, &p, links);
+            for word in 0..self.width {
+                let mut heard = self.mask[word];
+                while heard != 0 {
+                    let j = word * 64 + heard.trailing_zeros() as usize;
+                    heard &= heard - 1;
+                    if !self.lost(Kind::Hello, seq, from, from, j) {
+                        learnt |= self.hold_hello(j, from, me, seq, air);
+                    }
+                }
+            }
+            if self.receives(from, at, n, seq, &p, links) {
+                self.hold_hello(n, from, me, seq, air);
+            }
+            return learnt;
+        }
         for j in 0..=n {
-            if j == from || j < n && !links.active(j) || !self.receives(from, j, seq, &p, links) {
+            if j == from || j < n && !links.active(j) || !self.receives(from, at, j, seq, &p, links) {
                 continue;
             }
-            self.hello[j * (n + 1) + from] = me;
-            self.hseq[j * (n + 1) + from] = seq;
-            if j < n && air.spread && from < n && me.knows && !air.knows[j] {
-                air.knows[j] = true;
-                learnt = true;
-            }
+            learnt |= self.hold_hello(j, from, me, seq, air);
         }
         learnt
+    }
+
+    /// `j` (a drone, or the BS as `n`) holds hello `seq` of `from`, `me`; returns whether it
+    /// newly learnt of the target from it (under `air.spread`).
+    #[inline(always)]
+    fn hold_hello<L>(&mut self, j: usize, from: usize, me: Heard, seq: u64, air: &mut Air<L>) -> bool {
+        let n = self.n;
+        self.hello[j * (n + 1) + from] = me;
+        self.hseq[j * (n + 1) + from] = seq;
+        let learns = j < n && air.spread && from < n && me.knows && !air.knows[j];
+        if learns {
+            air.knows[j] = true;
+        }
+        learns
     }
 
     /// Where, in `ring`, the hello of `j` that `i` (the BS: `n`) holds at `t` is, if it is
@@ -1112,6 +1143,71 @@ impl Model {
     /// every neighbour that alone reaches a node of N2, then, while a node of N2 is not
     /// reached, the neighbour that reaches most of those (the lowest index of a tie).
     fn choose_mprs(&mut self, s: usize, t: f64) {
+        if self.wb == 1 {
+            self.choose_mprs_word(s, t);
+        } else {
+            self.choose_mprs_words(s, t);
+        }
+    }
+
+    /// [`choose_mprs`](Self::choose_mprs) for fewer than 64 drones: every set one word.
+    fn choose_mprs_word(&mut self, s: usize, t: f64) {
+        let n = self.n;
+        let (mut heard, mut n1, mut once, mut twice) = (0u64, 0u64, 0u64, 0u64);
+        let mut reach = [0u64; 64];
+        for j in (0..=n).filter(|&j| j != s) {
+            if !self.fresh_hello(s, j, t) {
+                continue;
+            }
+            heard |= 1 << j;
+            let seq = self.hseq[s * (n + 1) + j];
+            let slot = j * self.ring_k + (seq as usize & (self.ring_k - 1));
+            if self.ring_seq[slot] != seq {
+                continue;
+            }
+            let r = self.ring[slot * 2];
+            if r >> s & 1 == 1 {
+                n1 |= 1 << j;
+                reach[j] = r;
+                twice |= once & r;
+                once |= r;
+            }
+        }
+        let two_hop = once & !n1 & !(1u64 << s);
+        let alone = two_hop & !twice;
+        let (mut mprs, mut left) = (0u64, two_hop);
+        let mut rest = n1;
+        while rest != 0 {
+            let j = rest.trailing_zeros() as usize;
+            rest &= rest - 1;
+            if reach[j] & alone != 0 {
+                mprs |= 1 << j;
+                left &= !reach[j];
+            }
+        }
+        while left != 0 {
+            let (mut best, mut most) = (0usize, 0u32);
+            let mut rest = n1 & !mprs;
+            while rest != 0 {
+                let j = rest.trailing_zeros() as usize;
+                rest &= rest - 1;
+                let k = (reach[j] & left).count_ones();
+                if k > most {
+                    (best, most) = (j, k);
+                }
+            }
+            if most == 0 {
+                break;
+            }
+            mprs |= 1 << best;
+            left &= !reach[best];
+        }
+        self.sets[0] = heard;
+        self.sets[1] = mprs;
+    }
+
+    /// [`choose_mprs`](Self::choose_mprs) for any number of drones (sets of `wb` words).
+    fn choose_mprs_words(&mut self, s: usize, t: f64) {
         let (n, wb) = (self.n, self.wb);
         let (mut sets, mut n1) = (std::mem::take(&mut self.sets), std::mem::take(&mut self.n1));
         sets.iter_mut().for_each(|w| *w = 0);
@@ -1441,6 +1537,30 @@ mod tests {
             topology_lists(&m),
             [(1, vec![0, 2, 3, 4, 5], false), (3, vec![0, 1, 2, 6], false)]
         );
+    }
+
+    #[test]
+    fn the_mpr_choice_of_one_word_is_that_of_any_width() {
+        // 40 drones scattered over a quarter of the area, some hellos lost: after a few rounds
+        // every drone's (and the BS's) heard set and MPRs, both ways
+        let mut c = cfg(40);
+        c.network.tc_senders = TcSenders::Mpr;
+        c.network.message_loss = 0.2;
+        let mut draws = crate::rng::Rng::stream(5, 0, crate::rng::Purpose::Swarm);
+        let xs: Vec<f64> = (0..40).map(|_| 1000.0 + 2500.0 * draws.uniform()).collect();
+        let ys: Vec<f64> = (0..40).map(|_| 1000.0 + 2500.0 * draws.uniform()).collect();
+        let mut m = Model::new(&c, 1, 0);
+        rounds(&mut m, &c, &xs, &ys, 3);
+        let mut chosen = 0;
+        for s in 0..=40 {
+            m.choose_mprs_word(s, 3.0);
+            let one = m.sets[..2].to_vec();
+            m.sets.iter_mut().for_each(|w| *w = u64::MAX);
+            m.choose_mprs_words(s, 3.0);
+            assert_eq!(one, m.sets[..2], "node {s}");
+            chosen += one[1].count_ones();
+        }
+        assert!(chosen > 20, "{chosen} MPRs");
     }
 
     #[test]
