@@ -160,16 +160,19 @@ def _sweep(spec: dict[str, Any], out: Path, runs: int, threads: int, **kw: Any) 
     return sweep(spec, runs=runs, out=out, workers=threads, progress=sys.stderr.isatty(), **kw)
 
 
-def planners_spec() -> dict[str, Any]:
+def planners_spec(fields: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The four planners at every point, under the ideal network and the protocol model; with
+    ``fields`` (the protocol model's, say ``tc_senders``), under that protocol model only."""
+    networks = ["ideal", "protocol"] if not fields else ["protocol"]
     return {"sweep": {"name": "network-planners", "seed": SEED, "target_durations": list(TDS)},
             "scenario": {"planner": list(PLANNERS), "drones": list(DRONES), "comm_range": list(RANGES),
-                         "network": ["ideal", "protocol"]}}
+                         "network": networks, **(fields or {})}}
 
 
-def hello_spec() -> dict[str, Any]:
+def hello_spec(fields: dict[str, Any] | None = None) -> dict[str, Any]:
     return {"sweep": {"name": "network-hello", "seed": SEED, "target_durations": list(TDS)},
             "scenario": {"network": "protocol", "planner": ["coverage", "connectivity"],
-                         "hello_interval": list(HELLO), "message_loss": list(LOSS)},
+                         "hello_interval": list(HELLO), "message_loss": list(LOSS), **(fields or {})},
             "zip": [{"drones": [d for d, _ in HELLO_POINTS], "comm_range": [r for _, r in HELLO_POINTS]}]}
 
 
@@ -936,7 +939,9 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--task-runs", type=_count, default=10, help="loop: runs per task file (10)")
     ap.add_argument("--drones", type=int, default=6, help="cost: the team's size (6)")
     ap.add_argument("--point", default="coverage:6:1000", help="loop, fit, replay, trace: planner:drones:comm_range")
-    ap.add_argument("--fields", nargs="*", default=[], help="table: the model's scenario fields, name=value ...")
+    ap.add_argument("--fields", nargs="*", default=[],
+                    help="table, planners, hello: the protocol model's scenario fields, name=value ... "
+                         "(planners: then the protocol model only; give another --out)")
     ap.add_argument("--table", type=Path, default=Path("docs/network.md"),
                     help="table: where ns-3's figures are (docs/network.md's agreement table)")
     ap.add_argument("--out", type=Path, default=Path("results/network-study"))
@@ -954,9 +959,9 @@ def main(argv: list[str] | None = None) -> None:
 
 def _run(a: argparse.Namespace) -> None:
     if a.what == "planners":
-        _sweep(planners_spec(), a.out / "planners", a.runs or 1000, a.threads)
+        _sweep(planners_spec(parse_fields(a.fields)), a.out / "planners", a.runs or 1000, a.threads)
     elif a.what == "hello":
-        _sweep(hello_spec(), a.out / "hello", a.runs or 1000, a.threads)
+        _sweep(hello_spec(parse_fields(a.fields)), a.out / "hello", a.runs or 1000, a.threads)
     elif a.what == "loop":
         run_loop(a.out, parse_point(a.point), a.runs or 200, a.task_runs, a.threads)
     elif a.what == "fit":

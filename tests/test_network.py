@@ -166,6 +166,10 @@ PINNED = {
     "speeds_log_distance": (dict(planner="connectivity", drones=8, drone_speeds=[3.0, 5.0, 7.0, 5.0, 2.0, 6.0, 5.0, 4.0],
                                  radio="log_distance", shadowing_sigma_db=4.0, mission_time=1200.0),
                             "f5d87b31a3974386"),
+    # OLSR's relays (the same records since their first version, through two cheaper ones)
+    "mpr_connectivity_15": (dict(planner="connectivity", drones=15, tc_senders="mpr"), "f0c137f74ee62640"),
+    "mpr_coverage_26_loss": (dict(planner="coverage", drones=26, mission_time=900.0, tc_senders="mpr",
+                                  message_loss=0.1), "ff4693b777b1b136"),
 }
 
 

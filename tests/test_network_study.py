@@ -210,3 +210,14 @@ def test_the_even_half_of_a_published_table_is_what_its_runs_give(study):
     odd_n = notified[1] - notified[0]
     assert abs(even["time_notify"] - want["time_notify"]) <= 0.5 * (notified[1] + odd_n) / notified[0]
     assert even["time_notify_lo"] < even["time_notify"] < even["time_notify_hi"]
+
+
+def test_the_grids_take_the_protocol_models_fields(study):
+    # with fields (OLSR's relays, say) the planners grid runs the protocol model only: those
+    # fields are refused with the ideal network
+    plain, mpr = study.planners_spec(), study.planners_spec({"tc_senders": "mpr"})
+    assert plain["scenario"]["network"] == ["ideal", "protocol"] and "tc_senders" not in plain["scenario"]
+    assert mpr["scenario"]["network"] == ["protocol"] and mpr["scenario"]["tc_senders"] == "mpr"
+    assert study.hello_spec({"tc_senders": "mpr"})["scenario"]["tc_senders"] == "mpr"
+    assert study.parse_fields(["tc_senders=mpr", "message_loss=0.1", "dead_reckoning=true"]) == {
+        "tc_senders": "mpr", "message_loss": 0.1, "dead_reckoning": True}
