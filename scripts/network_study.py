@@ -440,18 +440,27 @@ def agreement_cells(a: dict[str, float], b: dict[str, float]) -> tuple[str, int]
     return " | ".join(cells), outside
 
 
-def parse_fields(items: Iterable[str]) -> dict[str, Any]:
+#: The fields each subcommand sets itself, refused in its ``--fields``.
+OWN_FIELDS = {"table": ("network", "planner", "drones", "comm_range", "message_loss"),
+              "planners": ("network", "planner", "drones", "comm_range"),
+              "hello": ("network", "planner", "drones", "comm_range", "hello_interval", "message_loss")}
+
+
+def parse_fields(items: Iterable[str], what: str = "table") -> dict[str, Any]:
     """``--fields name=value ...``: scenario fields, each value read as TOML (a bare word as a
-    string)."""
+    string); a field the subcommand ``what`` sets itself (``OWN_FIELDS``) is refused."""
     import tomllib
+
+    from swarmscout.errors import ScenarioError
 
     out: dict[str, Any] = {}
     for item in items:
         name, eq, value = item.partition("=")
         if not eq or not name:
-            from swarmscout.errors import ScenarioError
-
             raise ScenarioError(f"--fields: `{item}` is not allowed", "write name=value, e.g. tc_senders=mpr")
+        if name in OWN_FIELDS.get(what, ()):
+            raise ScenarioError(f"--fields: `{name}` is set by `{what}` itself (it runs over it)",
+                                f"leave out {', '.join(OWN_FIELDS[what])}")
         try:
             out[name] = tomllib.loads(f"v = {value}")["v"]
         except tomllib.TOMLDecodeError:
@@ -959,9 +968,9 @@ def main(argv: list[str] | None = None) -> None:
 
 def _run(a: argparse.Namespace) -> None:
     if a.what == "planners":
-        _sweep(planners_spec(parse_fields(a.fields)), a.out / "planners", a.runs or 1000, a.threads)
+        _sweep(planners_spec(parse_fields(a.fields, "planners")), a.out / "planners", a.runs or 1000, a.threads)
     elif a.what == "hello":
-        _sweep(hello_spec(parse_fields(a.fields)), a.out / "hello", a.runs or 1000, a.threads)
+        _sweep(hello_spec(parse_fields(a.fields, "hello")), a.out / "hello", a.runs or 1000, a.threads)
     elif a.what == "loop":
         run_loop(a.out, parse_point(a.point), a.runs or 200, a.task_runs, a.threads)
     elif a.what == "fit":
@@ -974,7 +983,7 @@ def _run(a: argparse.Namespace) -> None:
     elif a.what == "trace":
         run_trace(parse_point(a.point), a.runs or 7, a.first_run)
     elif a.what == "table":
-        run_table(a.table, parse_fields(a.fields))
+        run_table(a.table, parse_fields(a.fields, "table"))
     else:
         report(a.out, a.img)
 

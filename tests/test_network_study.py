@@ -107,6 +107,9 @@ def test_counts_out_of_range_exit_2_naming_the_option(study, args, capsys, tmp_p
     (["table", "--fields", "nosuch=1"], "unknown field `nosuch`"),
     (["table", "--fields", "tc_senders"], "--fields: `tc_senders` is not allowed"),
     (["table", "--table", "no/such/file.md"], "--table: `no/such/file.md` has no agreement table"),
+    (["table", "--fields", "message_loss=0.2"], "--fields: `message_loss` is set by `table` itself"),
+    (["hello", "--fields", "hello_interval=3"], "--fields: `hello_interval` is set by `hello` itself"),
+    (["planners", "--fields", "drones=10"], "--fields: `drones` is set by `planners` itself"),
 ])
 def test_a_bad_point_or_run_exits_2_saying_what_is_wrong(study, args, says, capsys, tmp_path):
     with pytest.raises(SystemExit) as exc:
@@ -219,5 +222,5 @@ def test_the_grids_take_the_protocol_models_fields(study):
     assert plain["scenario"]["network"] == ["ideal", "protocol"] and "tc_senders" not in plain["scenario"]
     assert mpr["scenario"]["network"] == ["protocol"] and mpr["scenario"]["tc_senders"] == "mpr"
     assert study.hello_spec({"tc_senders": "mpr"})["scenario"]["tc_senders"] == "mpr"
-    assert study.parse_fields(["tc_senders=mpr", "message_loss=0.1", "dead_reckoning=true"]) == {
+    assert study.parse_fields(["tc_senders=mpr", "message_loss=0.1", "dead_reckoning=true"], "planners") == {
         "tc_senders": "mpr", "message_loss": 0.1, "dead_reckoning": True}
