@@ -382,7 +382,8 @@ pub struct Model {
     adj: Vec<u64>,
     bits: Vec<u64>,
     mask: Vec<u64>,
-    /// `tc_senders = "mpr"` (the rest of these fields are empty otherwise).
+    /// `tc_senders = "mpr"`, read at every message (the rest of these fields are empty
+    /// otherwise).
     mpr: bool,
     /// Words of a set over the drones and the BS (bit `n`).
     wb: usize,
@@ -403,6 +404,7 @@ impl Model {
     pub fn new(cfg: &Config, seed: u64, run: u64) -> Self {
         let n = cfg.team.drones;
         let p = cfg.network.clone();
+        let p_mpr = p.tc_senders == TcSenders::Mpr;
         let mut m = Model {
             n,
             p,
@@ -435,7 +437,7 @@ impl Model {
             adj: Vec::new(),
             bits: Vec::new(),
             mask: Vec::new(),
-            mpr: false,
+            mpr: p_mpr,
             wb: (n + 1).div_ceil(64),
             hseq: Vec::new(),
             ring_k: 0,
@@ -444,8 +446,7 @@ impl Model {
             sets: Vec::new(),
             n1: Vec::new(),
         };
-        if m.p.tc_senders == TcSenders::Mpr {
-            m.mpr = true;
+        if m.mpr {
             m.ring_k = ring_slots(&m.p, cfg.world.mission_time, cfg.timing.time_step);
             m.hseq = vec![u64::MAX; (n + 1) * (n + 1)];
             m.ring_seq = vec![u64::MAX; (n + 1) * m.ring_k];
@@ -798,6 +799,7 @@ impl Model {
     /// One disc graph ([`Links::UNIFORM_DISC`]): the drones linked to drone `r` at `t` (itself
     /// excluded), as bits into `mask`: the window's sure links, and those of its pairs near
     /// the range that hold at `t`.
+    #[inline(always)]
     fn reached_by<L: Links>(&mut self, r: usize, t: f64, p: &Places, links: &L) {
         self.cover(t, p, links);
         let (w, (xr, yr)) = (self.width, p.at(r));
@@ -1069,7 +1071,7 @@ impl Model {
         let (seq, t) = (self.hello_seq[from], me.t);
         self.advance(Kind::Hello, from, seq);
         self.choose_mprs(from, t);
-        let slot = from * self.ring_k + (seq as usize & (self.ring_k - 1));
+        let slot = self.ring_slot(from, seq);
         self.ring_seq[slot] = seq;
         self.ring[slot * 2 * wb..(slot + 1) * 2 * wb].copy_from_slice(&self.sets[..2 * wb]);
         let mut learnt = false;
@@ -1116,6 +1118,12 @@ impl Model {
         learns
     }
 
+    /// The slot of hello `seq` of `j` in its ring (the low bits of its number).
+    #[inline(always)]
+    fn ring_slot(&self, j: usize, seq: u64) -> usize {
+        j * self.ring_k + (seq as usize & (self.ring_k - 1))
+    }
+
     /// Where, in `ring`, the hello of `j` that `i` (the BS: `n`) holds at `t` is, if it is
     /// still fresh: its sender's heard set at `base`, its MPRs at `base + wb`.
     #[inline]
@@ -1124,7 +1132,7 @@ impl Model {
             return None;
         }
         let seq = self.hseq[i * (self.n + 1) + j];
-        let slot = j * self.ring_k + (seq as usize & (self.ring_k - 1));
+        let slot = self.ring_slot(j, seq);
         // a fresh hello is among its sender's last `ring_k` (see `ring_slots`)
         debug_assert_eq!(self.ring_seq[slot], seq);
         (self.ring_seq[slot] == seq).then_some(slot * 2 * self.wb)
@@ -1161,7 +1169,7 @@ impl Model {
             }
             heard |= 1 << j;
             let seq = self.hseq[s * (n + 1) + j];
-            let slot = j * self.ring_k + (seq as usize & (self.ring_k - 1));
+            let slot = self.ring_slot(j, seq);
             if self.ring_seq[slot] != seq {
                 continue;
             }
